@@ -1,0 +1,36 @@
+cmake_minimum_required(VERSION 3.25)
+project(shadelab VERSION 0.1.0 DESCRIPTION "A GL-exact software rendering pipeline simulator"
+        LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SHADELAB_NATIVE "Compile for the building machine's CPU (-march=native)" ON)
+set(SHADELAB_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address,undefined' or 'thread'")
+option(SHADELAB_BUILD_TESTS "Build the tests" ON)
+option(SHADELAB_BUILD_BENCH "Build the benchmarks" ON)
+option(SHADELAB_BUILD_TOOLS "Build the command-line tools" ON)
+
+include(cmake/ShadelabWarnings.cmake)
+
+find_package(glm CONFIG REQUIRED)
+find_package(TBB CONFIG REQUIRED)
+
+add_subdirectory(pipeline)
+add_subdirectory(raster)
+add_subdirectory(shaders_cpp)
+add_subdirectory(mesh)
+if(SHADELAB_BUILD_TOOLS AND EXISTS ${PROJECT_SOURCE_DIR}/tools/CMakeLists.txt)
+  add_subdirectory(tools)
+endif()
+if(SHADELAB_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SHADELAB_BUILD_BENCH AND EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,76 @@
+// The render target: RGBA float32 colour attachments, a float32 depth buffer and an
+// optional uint32 primitive-id attachment, all the same size. Storage is row-major in
+// GL window coordinates: row 0 is the bottom row (y up), as glReadPixels returns it.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <glm/vec4.hpp>
+
+namespace shadelab {
+
+// GL_MAX_FRAMEBUFFER_WIDTH/HEIGHT. 16384 keeps the 64-bit edge functions exact with room
+// to spare (raster/fixed_point.h has the bit budget).
+inline constexpr uint32_t kMaxFramebufferSize = 16384;
+
+// GL_MAX_DRAW_BUFFERS as far as shaders here need it: one main colour output and up to
+// three more for shader-written extras (normals, ids as floats, debug views).
+inline constexpr uint32_t kMaxColorAttachments = 4;
+
+// Cleared value of the primitive-id attachment: "no primitive covers this pixel".
+inline constexpr uint32_t kNoPrimitive = 0xFFFFFFFFu;
+
+struct FramebufferLayout {
+  uint32_t color_attachments = 1;  // 0 to kMaxColorAttachments
+  bool depth = true;
+  bool primitive_id = false;
+};
+
+class Framebuffer {
+ public:
+  // Throws shadelab::Error for a zero or oversized dimension or too many attachments.
+  Framebuffer(uint32_t width, uint32_t height, FramebufferLayout layout = {});
+
+  uint32_t width() const { return width_; }
+  uint32_t height() const { return height_; }
+  const FramebufferLayout& layout() const { return layout_; }
+  size_t pixel_count() const { return size_t(width_) * height_; }
+  size_t index(uint32_t x, uint32_t y) const { return size_t(y) * width_ + x; }
+
+  bool has_color(uint32_t attachment) const { return attachment < color_.size(); }
+  bool has_depth() const { return !depth_.empty(); }
+  bool has_primitive_id() const { return !primitive_id_.empty(); }
+
+  // Window coordinates: (0, 0) is the bottom-left pixel.
+  glm::vec4 color(uint32_t x, uint32_t y, uint32_t attachment = 0) const {
+    return color_.at(attachment)[index(x, y)];
+  }
+  float depth(uint32_t x, uint32_t y) const { return depth_[index(x, y)]; }
+  uint32_t primitive_id(uint32_t x, uint32_t y) const { return primitive_id_[index(x, y)]; }
+
+  glm::vec4* color_data(uint32_t attachment = 0) { return color_.at(attachment).data(); }
+  const glm::vec4* color_data(uint32_t attachment = 0) const { return color_.at(attachment).data(); }
+  float* depth_data() { return depth_.data(); }
+  const float* depth_data() const { return depth_.data(); }
+  uint32_t* primitive_id_data() { return primitive_id_.data(); }
+  const uint32_t* primitive_id_data() const { return primitive_id_.data(); }
+
+  void clear_color(glm::vec4 value, uint32_t attachment = 0);
+  void clear_depth(float value = 1.0f);
+  void clear_primitive_id(uint32_t value = kNoPrimitive);
+
+  // Byte size the attachments of a width x height framebuffer with this layout would take.
+  static uint64_t bytes_needed(uint32_t width, uint32_t height, const FramebufferLayout& layout);
+
+ private:
+  uint32_t width_;
+  uint32_t height_;
+  FramebufferLayout layout_;
+  std::vector<std::vector<glm::vec4>> color_;
+  std::vector<float> depth_;
+  std::vector<uint32_t> primitive_id_;
+};
+
+}  // namespace shadelab

@@ -1,0 +1,55 @@
+// The geometry front end between the vertex stage and the tiles.
+// Takes: shaded vertices, the draw's topology, provoking-vertex convention, clip planes
+// and setup state.
+// Produces: chunks of set-up triangles binned into tiles (raster/tile_bins.h), each chunk
+// a consecutive run of primitives, and the counters of what happened to each primitive.
+// Guarantees: primitive order is kept within every tile; a primitive with a non-finite
+// clip coordinate is dropped and counted, never divided by or snapped; pieces of a
+// clipped primitive keep its gl_PrimitiveID and its provoking vertex's flat values.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "shadelab/pipeline/clipping.h"
+#include "shadelab/pipeline/thread_pool.h"
+#include "shadelab/pipeline/vertex_input.h"
+#include "shadelab/pipeline/vertex_stage.h"
+#include "shadelab/raster/tile_bins.h"
+
+namespace shadelab {
+
+struct PrimitiveCounters {
+  uint64_t primitives_submitted = 0;
+  uint64_t clipping_input = 0;
+  uint64_t clipping_output = 0;
+  uint64_t clipped = 0;
+  uint64_t nonfinite = 0;
+  uint64_t culled = 0;
+  uint64_t degenerate = 0;
+  uint64_t outside_scissor = 0;
+  uint64_t rasterized = 0;
+  uint64_t tiles_touched = 0;
+
+  PrimitiveCounters& operator+=(const PrimitiveCounters& other);
+};
+
+struct PrimitiveStageState {
+  Topology topology;
+  ProvokingVertex provoking_vertex;
+  ClipPlanes clip_planes;
+  NoPerspectiveMask noperspective;
+  SetupState setup;
+  TileGrid grid;
+};
+
+// Primitives a chunk holds at least; chunks are also capped in number (per thread) so
+// that the per-tile rows of all chunks stay small.
+inline constexpr uint32_t kMinPrimitivesPerChunk = 2048;
+inline constexpr uint32_t kChunksPerThread = 8;
+
+PrimitiveCounters run_primitive_stage(ThreadPool& pool, const PrimitiveStageState& state,
+                                      const DrawInput& input, const ShadedVertices& shaded,
+                                      std::vector<TileBins>& chunks);
+
+}  // namespace shadelab

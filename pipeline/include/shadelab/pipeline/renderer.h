@@ -1,0 +1,168 @@
+// The entry point: a Renderer owns the threads and scratch memory, and draws.
+//
+//   shadelab::Renderer renderer({.threads = 2});
+//   shadelab::Framebuffer framebuffer(640, 480);
+//   shadelab::DrawStatistics stats =
+//       renderer.draw<MyShader>(framebuffer, state, input, uniforms);
+//
+// A draw runs the whole pipeline: vertex stage -> primitive assembly, clipping, setup and
+// binning -> tiles rasterized and shaded in parallel. The result is bit-identical for
+// every thread count and tile size. One Renderer draws one draw at a time (concurrent
+// calls are serialized); use one Renderer per thread to draw in parallel.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <mutex>
+#include <vector>
+
+#include "shadelab/pipeline/fragment_stage.h"
+#include "shadelab/pipeline/framebuffer.h"
+#include "shadelab/pipeline/primitive_stage.h"
+#include "shadelab/pipeline/shader.h"
+#include "shadelab/pipeline/state.h"
+#include "shadelab/pipeline/statistics.h"
+#include "shadelab/pipeline/thread_pool.h"
+#include "shadelab/pipeline/vertex_stage.h"
+#include "shadelab/raster/tile_rasterizer.h"
+
+namespace shadelab {
+
+// 64x64 pixels, llvmpipe's tile size; bench/ measured it as fast as any (see README).
+inline constexpr uint32_t kDefaultTileSize = 64;
+inline constexpr uint32_t kMinTileSize = 8;
+inline constexpr uint32_t kMaxTileSize = 1024;
+
+// gl_VertexID bound for draws without attributes (vertex shaders that generate geometry
+// from gl_VertexID); it bounds the per-draw vertex storage at 2^24 vertices.
+inline constexpr uint32_t kMaxAttributelessVertices = 1u << 24;
+
+struct RendererOptions {
+  uint32_t threads = 0;                  // 0: one per hardware thread; 1: the calling thread only
+  uint32_t tile_size = kDefaultTileSize; // even, kMinTileSize to kMaxTileSize
+};
+
+// What the pipeline needs to know of a shader, taken off its type once per draw.
+struct ShaderInterface {
+  uint32_t components = 0;
+  std::array<Qualifier, kMaxVaryingComponents> component_qualifier{};
+  uint32_t varying_count = 0;  // declared varyings (the indices overrides name)
+  std::array<uint32_t, kMaxVaryingComponents> varying_first_component{};
+  std::array<uint32_t, kMaxVaryingComponents> varying_components{};
+  bool discards = false;
+  bool writes_depth = false;
+  uint32_t color_outputs = 1;
+};
+
+template <class S>
+ShaderInterface describe_shader() {
+  ShaderInterface info;
+  info.discards = shader_discards<S>();
+  info.writes_depth = shader_writes_depth<S>();
+  info.color_outputs = shader_color_outputs<S>();
+  for (const Varying& varying : S::varyings) {
+    info.varying_first_component[info.varying_count] = info.components;
+    info.varying_components[info.varying_count] = varying.components;
+    ++info.varying_count;
+    for (uint32_t c = 0; c < varying.components; ++c)
+      info.component_qualifier[info.components++] = varying.qualifier;
+  }
+  return info;
+}
+
+// Everything decided once per draw, after validation.
+struct DrawPlan {
+  uint32_t vertex_count = 0;
+  PrimitiveStageState primitive;
+  FragmentState fragment;
+};
+
+class Renderer {
+ public:
+  explicit Renderer(RendererOptions options = {});
+
+  uint32_t threads() const { return pool_.threads(); }
+  uint32_t tile_size() const { return tile_size_; }
+
+  // Draws with shader S. Throws shadelab::Error, naming the draw, for invalid input;
+  // exceptions a shader throws propagate, with the renderer still usable.
+  template <Shader S>
+  DrawStatistics draw(Framebuffer& framebuffer, const PipelineState& state, const DrawInput& input,
+                      const typename S::Uniforms& uniforms);
+
+  // Validates a draw and decides its per-draw state (exposed for tests and tools).
+  DrawPlan plan_draw(uint64_t draw_id, const Framebuffer& framebuffer, const PipelineState& state,
+                     const DrawInput& input, const ShaderInterface& shader) const;
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  static uint64_t elapsed_ns(Clock::time_point from, Clock::time_point to) {
+    return uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(to - from).count());
+  }
+
+  ThreadPool pool_;
+  uint32_t tile_size_;
+  std::mutex mutex_;
+  uint64_t next_draw_id_ = 0;
+  // Scratch reused from draw to draw, so a steady frame loop allocates nothing.
+  ShadedVertices shaded_;
+  std::vector<TileBins> chunks_;
+  std::vector<FragmentCounters> tile_counters_;
+};
+
+template <Shader S>
+DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& state,
+                              const DrawInput& input, const typename S::Uniforms& uniforms) {
+  std::lock_guard lock(mutex_);
+  const uint64_t draw_id = next_draw_id_++;
+  const ShaderInterface shader = describe_shader<S>();
+  const DrawPlan plan = plan_draw(draw_id, framebuffer, state, input, shader);
+
+  DrawStatistics stats;
+  stats.vertices_submitted = input.count;
+
+  const auto vertex_start = Clock::now();
+  mark_referenced_vertices(pool_, draw_id, input, plan.vertex_count, shader.components, shaded_);
+  stats.vertex_shader_invocations = shade_vertices<S>(pool_, input, uniforms, shaded_);
+  const auto setup_start = Clock::now();
+
+  const PrimitiveCounters primitives =
+      run_primitive_stage(pool_, plan.primitive, input, shaded_, chunks_);
+  const auto raster_start = Clock::now();
+
+  const TileGrid& grid = plan.primitive.grid;
+  tile_counters_.assign(grid.count(), FragmentCounters{});
+  const FragmentStage<S> stage(plan.fragment, framebuffer, uniforms);
+  const std::span<const TileBins> chunks(chunks_);
+  pool_.for_each_index(grid.count(), [&](size_t tile) {
+    const PixelRect rect = tile_rect(grid, uint32_t(tile), framebuffer.width(), framebuffer.height());
+    rasterize_tile(uint32_t(tile), rect, chunks, stage, tile_counters_[tile]);
+  });
+  const auto raster_end = Clock::now();
+
+  FragmentCounters fragments;
+  for (const FragmentCounters& tile : tile_counters_) fragments += tile;
+
+  stats.primitives_submitted = primitives.primitives_submitted;
+  stats.clipping_input_primitives = primitives.clipping_input;
+  stats.clipping_output_primitives = primitives.clipping_output;
+  stats.clipped_primitives = primitives.clipped;
+  stats.nonfinite_primitives = primitives.nonfinite;
+  stats.culled_primitives = primitives.culled;
+  stats.degenerate_primitives = primitives.degenerate;
+  stats.outside_scissor_primitives = primitives.outside_scissor;
+  stats.rasterized_primitives = primitives.rasterized;
+  stats.tiles_touched = primitives.tiles_touched;
+  stats.fragment_shader_invocations = fragments.invocations;
+  stats.helper_invocations = fragments.helpers;
+  stats.early_depth_rejects = fragments.early_depth_rejects;
+  stats.late_depth_rejects = fragments.late_depth_rejects;
+  stats.discarded_fragments = fragments.discarded;
+  stats.samples_passed = fragments.samples_passed;
+  stats.vertex_stage_ns = elapsed_ns(vertex_start, setup_start);
+  stats.setup_and_binning_ns = elapsed_ns(setup_start, raster_start);
+  stats.raster_and_fragment_ns = elapsed_ns(raster_start, raster_end);
+  return stats;
+}
+
+}  // namespace shadelab

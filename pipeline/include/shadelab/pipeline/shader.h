@@ -1,0 +1,217 @@
+// How a shader is written: a plain, stateless C++ struct that the pipeline instantiates
+// its loops for, so there is no virtual call per vertex or per fragment.
+//
+//   struct MyShader {
+//     struct Uniforms { glm::mat4 mvp; };
+//     static constexpr std::array varyings{Varying{"color", 3, Qualifier::Smooth}};
+//     static void vertex(const VertexAttributes& in, const Uniforms& u, VertexOutput<3>& out);
+//     static void fragment(const Fragment<3>& in, const Uniforms& u, FragmentOutput& out);
+//   };
+//
+// Optional members: `static constexpr bool discards` and `writes_depth` (both false when
+// absent; either one turns early depth testing off, as in GL), `color_outputs` (1 when
+// absent). A shader that needs derivatives of arbitrary expressions defines
+// `fragment_quad(const FragmentQuad<N>&, const Uniforms&, QuadOutput&)` instead of
+// `fragment` and evaluates its 2x2 quad in lockstep.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+#include "shadelab/pipeline/framebuffer.h"
+#include "shadelab/pipeline/types.h"
+#include "shadelab/pipeline/vertex_input.h"
+
+namespace shadelab {
+
+// GL_MAX_VERTEX_ATTRIBS (GL 4.6 guarantees 16).
+inline constexpr uint32_t kMaxVertexAttributes = 16;
+// GL_MAX_VERTEX_OUTPUT_COMPONENTS (GL 4.6 guarantees 64): the varying floats per vertex.
+// Bounds the per-vertex storage of the clipper, which works on the stack.
+inline constexpr uint32_t kMaxVaryingComponents = 64;
+
+// One varying as a shader declares it: `components` consecutive floats.
+struct Varying {
+  const char* name;
+  uint32_t components;  // 1 to 4
+  Qualifier qualifier;
+};
+
+template <size_t K>
+constexpr uint32_t total_components(const std::array<Varying, K>& varyings) {
+  uint32_t sum = 0;
+  for (const Varying& varying : varyings) sum += varying.components;
+  return sum;
+}
+
+// Offset (in floats) of varying `index` within a vertex's varyings.
+template <size_t K>
+constexpr uint32_t component_offset(const std::array<Varying, K>& varyings, size_t index) {
+  uint32_t offset = 0;
+  for (size_t i = 0; i < index; ++i) offset += varyings[i].components;
+  return offset;
+}
+
+// What a vertex shader reads: the attributes of one vertex. An attribute the draw does not
+// supply reads as GL's current-attribute default (0, 0, 0, 1).
+class VertexAttributes {
+ public:
+  VertexAttributes(std::span<const VertexAttribute> attributes, uint32_t vertex_id)
+      : attributes_(attributes), vertex_id_(vertex_id) {}
+
+  glm::vec4 operator[](uint32_t index) const {
+    glm::vec4 value(0.0f, 0.0f, 0.0f, 1.0f);
+    if (index < attributes_.size()) {
+      const VertexAttribute& attribute = attributes_[index];
+      const float* source = attribute.data.data() + size_t(vertex_id_) * attribute.components;
+      for (uint32_t c = 0; c < attribute.components; ++c) value[c] = source[c];
+    }
+    return value;
+  }
+  // gl_VertexID: the vertex's index in the vertex buffers (the index-buffer value).
+  uint32_t vertex_id() const { return vertex_id_; }
+
+ private:
+  std::span<const VertexAttribute> attributes_;
+  uint32_t vertex_id_;
+};
+
+template <uint32_t N>
+struct VertexOutput {
+  glm::vec4 position{0.0f, 0.0f, 0.0f, 1.0f};  // gl_Position, clip space
+  std::array<float, N> varyings{};
+
+  void write(uint32_t offset, float value) { varyings[offset] = value; }
+  template <int C>
+  void write(uint32_t offset, const glm::vec<C, float>& value) {
+    for (int c = 0; c < C; ++c) varyings[offset + c] = value[c];
+  }
+};
+
+// A 2x2 quad of fragments in window coordinates (y up): lane 0 is (x, y), lane 1 is
+// (x + 1, y), lane 2 is (x, y + 1), lane 3 is (x + 1, y + 1), with x and y even.
+// Helper lanes (uncovered, outside the viewport, or rejected by early depth) are
+// shaded like the others so derivatives exist, and are never written.
+template <uint32_t N>
+struct FragmentQuad {
+  std::array<std::array<float, N>, 4> varyings;
+  std::array<glm::vec4, 4> frag_coord;  // gl_FragCoord: (x + 0.5, y + 0.5, z_window, 1 / w_clip)
+  uint32_t primitive_id;                // gl_PrimitiveID
+  bool front_facing;                    // gl_FrontFacing
+  uint8_t helper_mask;                  // bit i set: lane i is a helper invocation
+};
+
+// Fine derivatives across a quad (GL_ARB_derivative_control's dFdxFine/dFdyFine, which is
+// what llvmpipe computes): d/dx within each row, d/dy within each column.
+template <class T>
+constexpr T quad_dfdx(const std::array<T, 4>& lanes, int lane) {
+  const int row = lane & 2;
+  return lanes[row + 1] - lanes[row];
+}
+template <class T>
+constexpr T quad_dfdy(const std::array<T, 4>& lanes, int lane) {
+  const int column = lane & 1;
+  return lanes[column + 2] - lanes[column];
+}
+
+struct QuadOutput {
+  std::array<std::array<glm::vec4, 4>, kMaxColorAttachments> color{};
+  std::array<float, 4> depth{};  // gl_FragDepth, read only when the shader writes depth
+  uint8_t discard_mask = 0;      // bit i set: lane i discarded
+};
+
+// One lane of a FragmentQuad, for shaders written per fragment. Derivatives of the
+// interpolated varyings and of gl_FragCoord come from the neighbouring lanes.
+template <uint32_t N>
+class Fragment {
+ public:
+  Fragment(const FragmentQuad<N>& quad, int lane) : quad_(quad), lane_(lane) {}
+
+  float varying(uint32_t component) const { return quad_.varyings[lane_][component]; }
+  template <int C>
+  glm::vec<C, float> read(uint32_t offset) const {
+    glm::vec<C, float> value;
+    for (int c = 0; c < C; ++c) value[c] = quad_.varyings[lane_][offset + c];
+    return value;
+  }
+  float dFdx(uint32_t component) const {
+    const int row = lane_ & 2;
+    return quad_.varyings[row + 1][component] - quad_.varyings[row][component];
+  }
+  float dFdy(uint32_t component) const {
+    const int column = lane_ & 1;
+    return quad_.varyings[column + 2][component] - quad_.varyings[column][component];
+  }
+  float fwidth(uint32_t component) const;
+
+  glm::vec4 frag_coord() const { return quad_.frag_coord[lane_]; }
+  bool front_facing() const { return quad_.front_facing; }
+  uint32_t primitive_id() const { return quad_.primitive_id; }
+  bool helper_invocation() const { return (quad_.helper_mask >> lane_) & 1u; }
+  int lane() const { return lane_; }
+
+ private:
+  const FragmentQuad<N>& quad_;
+  int lane_;
+};
+
+template <uint32_t N>
+float Fragment<N>::fwidth(uint32_t component) const {
+  const float dx = dFdx(component), dy = dFdy(component);
+  return (dx < 0 ? -dx : dx) + (dy < 0 ? -dy : dy);
+}
+
+struct FragmentOutput {
+  std::array<glm::vec4, kMaxColorAttachments> color{};
+  float depth = 0.0f;  // gl_FragDepth, read only when the shader writes depth
+  bool discarded = false;
+  void discard() { discarded = true; }
+};
+
+// ---- What the pipeline reads off a shader type ----
+
+template <class S>
+inline constexpr uint32_t varying_components_v = total_components(S::varyings);
+
+template <class S>
+concept PerFragmentShader = requires(const Fragment<varying_components_v<S>>& in,
+                                     const typename S::Uniforms& uniforms, FragmentOutput& out) {
+  S::fragment(in, uniforms, out);
+};
+
+template <class S>
+concept PerQuadShader = requires(const FragmentQuad<varying_components_v<S>>& in,
+                                 const typename S::Uniforms& uniforms, QuadOutput& out) {
+  S::fragment_quad(in, uniforms, out);
+};
+
+template <class S>
+concept Shader = requires(const VertexAttributes& in, const typename S::Uniforms& uniforms,
+                          VertexOutput<varying_components_v<S>>& out) {
+  S::vertex(in, uniforms, out);
+} && (PerFragmentShader<S> || PerQuadShader<S>) &&
+    (varying_components_v<S> <= kMaxVaryingComponents);
+
+template <class S>
+constexpr bool shader_discards() {
+  if constexpr (requires { S::discards; }) return S::discards;
+  return false;
+}
+template <class S>
+constexpr bool shader_writes_depth() {
+  if constexpr (requires { S::writes_depth; }) return S::writes_depth;
+  return false;
+}
+template <class S>
+constexpr uint32_t shader_color_outputs() {
+  if constexpr (requires { S::color_outputs; }) return S::color_outputs;
+  return 1;
+}
+
+}  // namespace shadelab

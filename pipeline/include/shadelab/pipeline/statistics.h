@@ -1,0 +1,44 @@
+// Per-draw counters, after GL_ARB_pipeline_statistics_query, plus the counters a person
+// debugging a draw asks for next. All counts are exact and independent of thread count
+// and tile size.
+#pragma once
+
+#include <cstdint>
+
+namespace shadelab {
+
+struct DrawStatistics {
+  // GL_ARB_pipeline_statistics_query
+  uint64_t vertices_submitted = 0;           // GL_VERTICES_SUBMITTED_ARB
+  uint64_t primitives_submitted = 0;         // GL_PRIMITIVES_SUBMITTED_ARB
+  uint64_t vertex_shader_invocations = 0;    // GL_VERTEX_SHADER_INVOCATIONS_ARB
+  uint64_t clipping_input_primitives = 0;    // GL_CLIPPING_INPUT_PRIMITIVES_ARB
+  uint64_t clipping_output_primitives = 0;   // GL_CLIPPING_OUTPUT_PRIMITIVES_ARB
+  uint64_t fragment_shader_invocations = 0;  // GL_FRAGMENT_SHADER_INVOCATIONS_ARB, helpers excluded
+
+  // Where primitives went.
+  uint64_t clipped_primitives = 0;     // primitives that needed the clipper (not trivially accepted)
+  uint64_t nonfinite_primitives = 0;   // dropped: a NaN or infinite clip-space coordinate
+  uint64_t culled_primitives = 0;      // dropped by face culling
+  uint64_t degenerate_primitives = 0;  // dropped: zero area after snapping to the sub-pixel grid
+  uint64_t outside_scissor_primitives = 0;  // inside the guard band but covering no pixel
+                                            // of the viewport, scissor and framebuffer
+  uint64_t rasterized_primitives = 0;  // set up and binned
+  uint64_t tiles_touched = 0;          // (primitive, tile) pairs binned
+
+  // Where fragments went.
+  uint64_t helper_invocations = 0;     // uncovered or early-rejected lanes of shaded quads
+  uint64_t early_depth_rejects = 0;    // covered samples that failed the depth test before shading
+  uint64_t late_depth_rejects = 0;     // samples that failed the depth test after shading
+  uint64_t discarded_fragments = 0;    // samples the fragment shader discarded
+  uint64_t samples_passed = 0;         // GL_SAMPLES_PASSED: fragments that reached the framebuffer
+
+  // Wall-clock time of each stage, in nanoseconds (cheap enough to leave on).
+  uint64_t vertex_stage_ns = 0;
+  uint64_t setup_and_binning_ns = 0;
+  uint64_t raster_and_fragment_ns = 0;
+
+  DrawStatistics& operator+=(const DrawStatistics& other);
+};
+
+}  // namespace shadelab

@@ -1,0 +1,101 @@
+// The vocabulary of the pipeline: enums and small value types shared by every stage.
+// Each enum mirrors the GL state it emulates; the GL name is given beside each value.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+namespace shadelab {
+
+// Every error the library reports: bad input, bad state, resource limits. The message
+// names the draw, the field, the index and the value involved.
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class Topology : uint8_t {
+  TriangleList,   // GL_TRIANGLES
+  TriangleStrip,  // GL_TRIANGLE_STRIP
+  TriangleFan,    // GL_TRIANGLE_FAN
+};
+
+enum class ProvokingVertex : uint8_t {
+  First,  // GL_FIRST_VERTEX_CONVENTION
+  Last,   // GL_LAST_VERTEX_CONVENTION (GL's default)
+};
+
+// Interpolation qualifier of a varying, as GLSL declares it.
+enum class Qualifier : uint8_t {
+  Smooth,         // perspective-correct (GLSL's default)
+  NoPerspective,  // linear in window space
+  Flat,           // the provoking vertex's value, bit for bit
+};
+
+enum class FrontFace : uint8_t {
+  CounterClockwise,  // GL_CCW (default)
+  Clockwise,         // GL_CW
+};
+
+enum class CullMode : uint8_t {
+  None,          // GL_CULL_FACE disabled
+  Front,         // GL_FRONT
+  Back,          // GL_BACK
+  FrontAndBack,  // GL_FRONT_AND_BACK
+};
+
+enum class CompareFunc : uint8_t {
+  Never,         // GL_NEVER
+  Less,          // GL_LESS (default)
+  Equal,         // GL_EQUAL
+  LessEqual,     // GL_LEQUAL
+  Greater,       // GL_GREATER
+  NotEqual,      // GL_NOTEQUAL
+  GreaterEqual,  // GL_GEQUAL
+  Always,        // GL_ALWAYS
+};
+
+enum class BlendFactor : uint8_t {
+  Zero,              // GL_ZERO
+  One,               // GL_ONE
+  SrcColor,          // GL_SRC_COLOR
+  OneMinusSrcColor,  // GL_ONE_MINUS_SRC_COLOR
+  DstColor,          // GL_DST_COLOR
+  OneMinusDstColor,  // GL_ONE_MINUS_DST_COLOR
+  SrcAlpha,          // GL_SRC_ALPHA
+  OneMinusSrcAlpha,  // GL_ONE_MINUS_SRC_ALPHA
+  DstAlpha,          // GL_DST_ALPHA
+  OneMinusDstAlpha,  // GL_ONE_MINUS_DST_ALPHA
+};
+
+enum class BlendEquation : uint8_t {
+  Add,              // GL_FUNC_ADD
+  Subtract,         // GL_FUNC_SUBTRACT
+  ReverseSubtract,  // GL_FUNC_REVERSE_SUBTRACT
+  Min,              // GL_MIN
+  Max,              // GL_MAX
+};
+
+std::string to_string(Topology topology);
+std::string to_string(ProvokingVertex provoking);
+std::string to_string(Qualifier qualifier);
+std::string to_string(CompareFunc func);
+
+// Whether `incoming compare stored` holds, with GL's argument order (the fragment's
+// depth on the left).
+constexpr bool compare(CompareFunc func, float incoming, float stored) {
+  switch (func) {
+    case CompareFunc::Never: return false;
+    case CompareFunc::Less: return incoming < stored;
+    case CompareFunc::Equal: return incoming == stored;
+    case CompareFunc::LessEqual: return incoming <= stored;
+    case CompareFunc::Greater: return incoming > stored;
+    case CompareFunc::NotEqual: return incoming != stored;
+    case CompareFunc::GreaterEqual: return incoming >= stored;
+    case CompareFunc::Always: return true;
+  }
+  return false;
+}
+
+}  // namespace shadelab

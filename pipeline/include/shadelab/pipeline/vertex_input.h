@@ -1,0 +1,29 @@
+// What a draw reads: vertex attributes (float, 1-4 components each, tightly packed) and
+// an optional u16/u32 index buffer. The pipeline only borrows these spans for the draw.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <variant>
+#include <vector>
+
+namespace shadelab {
+
+// One vertex attribute: `components` floats per vertex, vertex i at data[i * components].
+struct VertexAttribute {
+  std::span<const float> data;
+  uint32_t components = 4;  // 1 to 4; the missing components read as GL fills them (0, 0, 0, 1)
+};
+
+using IndexBuffer = std::variant<std::monostate, std::span<const uint16_t>, std::span<const uint32_t>>;
+
+// The inputs of one draw call: glDrawArrays(first, count) when `indices` is empty,
+// glDrawElements(count, first index) when it holds indices.
+struct DrawInput {
+  std::span<const VertexAttribute> attributes;
+  IndexBuffer indices;
+  uint32_t first = 0;  // first vertex (non-indexed) or first index (indexed)
+  uint32_t count = 0;  // vertices (non-indexed) or indices (indexed) to draw
+};
+
+}  // namespace shadelab

@@ -1,0 +1,71 @@
+// The vertex stage.
+// Takes: the draw's vertex attributes and index buffer, the shader's uniforms.
+// Produces: ShadedVertices, each vertex the draw references shaded exactly once
+// (a post-transform cache as large as the draw), with its clip position and varyings.
+// Guarantees: vertex shader invocations = distinct vertices referenced; an out-of-range
+// index is an error naming the draw, the index position and its value.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
+#include <glm/vec4.hpp>
+
+#include "shadelab/pipeline/shader.h"
+#include "shadelab/pipeline/thread_pool.h"
+#include "shadelab/pipeline/vertex_input.h"
+
+namespace shadelab {
+
+struct ShadedVertices {
+  uint32_t components = 0;           // varying floats per vertex
+  uint32_t vertex_end = 0;           // one past the largest vertex id shaded
+  std::vector<glm::vec4> position;   // clip-space position, by vertex id
+  std::vector<float> varyings;       // by vertex id * components
+  std::vector<uint8_t> referenced;   // by vertex id: 1 when the draw references it
+
+  const glm::vec4& position_of(uint32_t vertex) const { return position[vertex]; }
+  const float* varyings_of(uint32_t vertex) const {
+    return varyings.data() + size_t(vertex) * components;
+  }
+};
+
+// Vertices shaded per task: large enough to amortize scheduling, small enough to balance.
+inline constexpr uint32_t kVerticesPerTask = 2048;
+
+// Marks the vertices the draw references and sizes `shaded` for them. `vertex_count` is
+// the number of vertices the attributes hold (or the limit on gl_VertexID when the draw
+// has no attributes). Throws shadelab::Error for an index at or past vertex_count.
+void mark_referenced_vertices(ThreadPool& pool, uint64_t draw_id, const DrawInput& input,
+                              uint32_t vertex_count, uint32_t components, ShadedVertices& shaded);
+
+// Runs S::vertex on every referenced vertex; returns the number of invocations.
+template <class S>
+uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input,
+                        const typename S::Uniforms& uniforms, ShadedVertices& shaded) {
+  constexpr uint32_t N = varying_components_v<S>;
+  const uint32_t end = shaded.vertex_end;
+  const size_t tasks = (size_t(end) + kVerticesPerTask - 1) / kVerticesPerTask;
+  std::vector<uint64_t> invocations(tasks, 0);
+  pool.for_each_index(tasks, [&](size_t task) {
+    const uint32_t begin = uint32_t(task * kVerticesPerTask);
+    const uint32_t stop = std::min(end, begin + kVerticesPerTask);
+    uint64_t count = 0;
+    for (uint32_t v = begin; v < stop; ++v) {
+      if (!shaded.referenced[v]) continue;
+      VertexOutput<N> out;
+      S::vertex(VertexAttributes(input.attributes, v), uniforms, out);
+      shaded.position[v] = out.position;
+      if constexpr (N > 0)
+        std::copy(out.varyings.begin(), out.varyings.end(), shaded.varyings.begin() + size_t(v) * N);
+      ++count;
+    }
+    invocations[task] = count;
+  });
+  uint64_t total = 0;
+  for (uint64_t count : invocations) total += count;
+  return total;
+}
+
+}  // namespace shadelab

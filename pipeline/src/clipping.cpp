@@ -1,0 +1,111 @@
+#include "shadelab/pipeline/clipping.h"
+
+#include <cmath>
+
+namespace shadelab {
+
+ClipPlanes make_clip_planes(float guard_ndc_left, float guard_ndc_right, float guard_ndc_bottom,
+                            float guard_ndc_top) {
+  ClipPlanes planes;
+  planes.plane[0] = glm::vec4(0, 0, 1, 1);                 // z >= -w  (near)
+  planes.plane[1] = glm::vec4(0, 0, -1, 1);                // z <= w   (far)
+  planes.plane[2] = glm::vec4(1, 0, 0, -guard_ndc_left);   // x >= left * w
+  planes.plane[3] = glm::vec4(-1, 0, 0, guard_ndc_right);  // x <= right * w
+  planes.plane[4] = glm::vec4(0, 1, 0, -guard_ndc_bottom); // y >= bottom * w
+  planes.plane[5] = glm::vec4(0, -1, 0, guard_ndc_top);    // y <= top * w
+  return planes;
+}
+
+static float plane_distance(const glm::vec4& plane, const glm::vec4& p) {
+  return plane.x * p.x + plane.y * p.y + plane.z * p.z + plane.w * p.w;
+}
+
+uint32_t clip_outcode(const ClipPlanes& planes, const glm::vec4& position) {
+  uint32_t code = 0;
+  for (uint32_t i = 0; i < kClipPlaneCount; ++i)
+    if (!(plane_distance(planes.plane[i], position) >= 0.0f)) code |= 1u << i;
+  return code;
+}
+
+// The window-space parameter of `point` on the segment inside -> outside, from whichever
+// of x and y differs between the two (Mesa's draw module does the same); when they
+// coincide on screen the clip-space t is as good as any.
+static float window_space_t(const glm::vec4& inside, const glm::vec4& outside,
+                            const glm::vec4& point, float clip_t) {
+  for (int k = 0; k < 2; ++k) {
+    if (inside[k] != outside[k]) {
+      const float in_coord = inside[k] / inside.w;
+      const float out_coord = outside[k] / outside.w;
+      const float point_coord = point[k] / point.w;
+      const float t = (point_coord - in_coord) / (out_coord - in_coord);
+      return std::isfinite(t) ? t : clip_t;
+    }
+  }
+  return clip_t;
+}
+
+static void intersect(const ClipVertex& inside, const ClipVertex& outside, float d_inside,
+                      float d_outside, uint32_t components, const NoPerspectiveMask& noperspective,
+                      ClipVertex& out) {
+  const float t = d_inside / (d_inside - d_outside);
+  out.position = inside.position + t * (outside.position - inside.position);
+  const float t_window = window_space_t(inside.position, outside.position, out.position, t);
+  for (uint32_t c = 0; c < components; ++c) {
+    const float weight = noperspective[c] ? t_window : t;
+    out.varyings[c] = inside.varyings[c] + weight * (outside.varyings[c] - inside.varyings[c]);
+  }
+}
+
+void clip_triangle(const ClipPlanes& planes, const ClipVertex& a, const ClipVertex& b,
+                   const ClipVertex& c, uint32_t components, const NoPerspectiveMask& noperspective,
+                   ClippedPolygon& out) {
+  // Sutherland-Hodgman, one plane at a time, ping-ponging between `out` and a scratch
+  // polygon; the planes a triangle does not cross are skipped.
+  const uint32_t crossed = clip_outcode(planes, a.position) | clip_outcode(planes, b.position) |
+                           clip_outcode(planes, c.position);
+  ClippedPolygon scratch;
+  ClippedPolygon* current = &out;
+  ClippedPolygon* next = &scratch;
+  current->vertex_count = 3;
+  current->vertex[0] = a;
+  current->vertex[1] = b;
+  current->vertex[2] = c;
+
+  for (uint32_t p = 0; p < kClipPlaneCount && current->vertex_count >= 3; ++p) {
+    if (!(crossed & (1u << p))) continue;
+    const glm::vec4& plane = planes.plane[p];
+    next->vertex_count = 0;
+    const uint32_t n = current->vertex_count;
+    for (uint32_t i = 0; i < n; ++i) {
+      const ClipVertex& from = current->vertex[i];
+      const ClipVertex& to = current->vertex[(i + 1) % n];
+      const float d_from = plane_distance(plane, from.position);
+      const float d_to = plane_distance(plane, to.position);
+      const bool from_inside = d_from >= 0.0f;
+      const bool to_inside = d_to >= 0.0f;
+      // A convex polygon gains at most one vertex a plane; rounding can make a sliver
+      // look non-convex, and such a sliver is dropped rather than overflow the polygon.
+      const uint32_t adds = (from_inside ? 1u : 0u) + (from_inside != to_inside ? 1u : 0u);
+      if (next->vertex_count + adds > kMaxClippedVertices) {
+        out.vertex_count = 0;
+        return;
+      }
+      if (from_inside) next->vertex[next->vertex_count++] = from;
+      if (from_inside != to_inside) {
+        ClipVertex& created = next->vertex[next->vertex_count++];
+        if (from_inside)
+          intersect(from, to, d_from, d_to, components, noperspective, created);
+        else
+          intersect(to, from, d_to, d_from, components, noperspective, created);
+      }
+    }
+    std::swap(current, next);
+  }
+  if (current->vertex_count < 3) current->vertex_count = 0;
+  if (current != &out) {
+    out.vertex_count = current->vertex_count;
+    for (uint32_t i = 0; i < current->vertex_count; ++i) out.vertex[i] = current->vertex[i];
+  }
+}
+
+}  // namespace shadelab

@@ -1,0 +1,146 @@
+#include "shadelab/pipeline/primitive_stage.h"
+
+#include <algorithm>
+#include <cmath>
+#include <variant>
+
+#include "shadelab/pipeline/primitive_assembly.h"
+
+namespace shadelab {
+
+PrimitiveCounters& PrimitiveCounters::operator+=(const PrimitiveCounters& other) {
+  primitives_submitted += other.primitives_submitted;
+  clipping_input += other.clipping_input;
+  clipping_output += other.clipping_output;
+  clipped += other.clipped;
+  nonfinite += other.nonfinite;
+  culled += other.culled;
+  degenerate += other.degenerate;
+  outside_scissor += other.outside_scissor;
+  rasterized += other.rasterized;
+  tiles_touched += other.tiles_touched;
+  return *this;
+}
+
+namespace {
+
+bool is_finite(const glm::vec4& p) {
+  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.w);
+}
+
+void count_setup(SetupResult result, PrimitiveCounters& counters) {
+  switch (result) {
+    case SetupResult::Rasterize: ++counters.rasterized; break;
+    case SetupResult::Culled: ++counters.culled; break;
+    case SetupResult::Degenerate: ++counters.degenerate; break;
+    case SetupResult::OutsideScissor: ++counters.outside_scissor; break;
+  }
+}
+
+void setup_into(const PrimitiveStageState& state, const SetupVertex& a, const SetupVertex& b,
+                const SetupVertex& c, const float* provoking_varyings, uint32_t primitive_id,
+                TileBins& bins, PrimitiveCounters& counters) {
+  TriangleSetup tri;
+  const SetupResult result = setup_triangle(state.setup, a, b, c, provoking_varyings,
+                                            primitive_id, tri, bins.interpolation);
+  count_setup(result, counters);
+  if (result == SetupResult::Rasterize) bins.triangles.push_back(tri);
+}
+
+void load_clip_vertex(const ShadedVertices& shaded, uint32_t vertex, ClipVertex& out) {
+  out.position = shaded.position_of(vertex);
+  const float* source = shaded.varyings_of(vertex);
+  std::copy(source, source + shaded.components, out.varyings.begin());
+}
+
+// One chunk of consecutive primitives: assemble, clip, set up, in primitive order.
+template <class VertexOfElement>
+void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shaded,
+                   VertexOfElement vertex_of_element, uint32_t begin, uint32_t end,
+                   TileBins& bins, PrimitiveCounters& counters) {
+  for (uint32_t primitive = begin; primitive < end; ++primitive) {
+    const AssembledTriangle tri = assemble_triangle(state.topology, state.provoking_vertex, primitive);
+    std::array<uint32_t, 3> vertex;
+    for (int k = 0; k < 3; ++k) vertex[k] = vertex_of_element(tri.element[k]);
+    const glm::vec4& p0 = shaded.position_of(vertex[0]);
+    const glm::vec4& p1 = shaded.position_of(vertex[1]);
+    const glm::vec4& p2 = shaded.position_of(vertex[2]);
+    if (!is_finite(p0) || !is_finite(p1) || !is_finite(p2)) {
+      ++counters.nonfinite;
+      continue;
+    }
+    ++counters.clipping_input;
+    const float* provoking_varyings = shaded.varyings_of(vertex[tri.provoking]);
+
+    const uint32_t code0 = clip_outcode(state.clip_planes, p0);
+    const uint32_t code1 = clip_outcode(state.clip_planes, p1);
+    const uint32_t code2 = clip_outcode(state.clip_planes, p2);
+    if ((code0 | code1 | code2) == 0) {
+      ++counters.clipping_output;
+      setup_into(state, {&p0, shaded.varyings_of(vertex[0])}, {&p1, shaded.varyings_of(vertex[1])},
+                 {&p2, shaded.varyings_of(vertex[2])}, provoking_varyings, primitive, bins,
+                 counters);
+      continue;
+    }
+    ++counters.clipped;
+    if (code0 & code1 & code2) continue;  // all three outside one plane: nothing is left
+
+    ClipVertex a, b, c;
+    load_clip_vertex(shaded, vertex[0], a);
+    load_clip_vertex(shaded, vertex[1], b);
+    load_clip_vertex(shaded, vertex[2], c);
+    ClippedPolygon polygon;
+    clip_triangle(state.clip_planes, a, b, c, shaded.components, state.noperspective, polygon);
+    for (uint32_t k = 1; k + 1 < polygon.vertex_count; ++k) {
+      ++counters.clipping_output;
+      const ClipVertex& v0 = polygon.vertex[0];
+      const ClipVertex& v1 = polygon.vertex[k];
+      const ClipVertex& v2 = polygon.vertex[k + 1];
+      setup_into(state, {&v0.position, v0.varyings.data()}, {&v1.position, v1.varyings.data()},
+                 {&v2.position, v2.varyings.data()}, provoking_varyings, primitive, bins, counters);
+    }
+  }
+}
+
+}  // namespace
+
+PrimitiveCounters run_primitive_stage(ThreadPool& pool, const PrimitiveStageState& state,
+                                      const DrawInput& input, const ShadedVertices& shaded,
+                                      std::vector<TileBins>& chunks) {
+  const uint32_t primitives = primitive_count(state.topology, input.count);
+  const uint32_t max_chunks = std::max(1u, pool.threads() * kChunksPerThread);
+  const uint32_t chunk_count = std::clamp<uint32_t>(
+      (primitives + kMinPrimitivesPerChunk - 1) / kMinPrimitivesPerChunk, 1u, max_chunks);
+  const uint32_t per_chunk = (primitives + chunk_count - 1) / chunk_count;
+  if (chunks.size() < chunk_count) chunks.resize(chunk_count);
+  chunks.resize(chunk_count);
+  std::vector<PrimitiveCounters> counters(chunk_count);
+
+  pool.for_each_index(chunk_count, [&](size_t c) {
+    TileBins& bins = chunks[c];
+    bins.clear();
+    const uint32_t begin = std::min(primitives, uint32_t(c) * per_chunk);
+    const uint32_t end = std::min(primitives, begin + per_chunk);
+    const uint32_t first = input.first;
+    if (std::holds_alternative<std::monostate>(input.indices)) {
+      process_chunk(state, shaded, [first](uint32_t e) { return first + e; }, begin, end, bins,
+                    counters[c]);
+    } else if (auto* u16 = std::get_if<std::span<const uint16_t>>(&input.indices)) {
+      const uint16_t* indices = u16->data() + first;
+      process_chunk(state, shaded, [indices](uint32_t e) { return uint32_t(indices[e]); }, begin,
+                    end, bins, counters[c]);
+    } else {
+      const uint32_t* indices = std::get<std::span<const uint32_t>>(input.indices).data() + first;
+      process_chunk(state, shaded, [indices](uint32_t e) { return indices[e]; }, begin, end, bins,
+                    counters[c]);
+    }
+    counters[c].tiles_touched = bin_triangles(state.grid, bins);
+  });
+
+  PrimitiveCounters total;
+  for (const PrimitiveCounters& chunk : counters) total += chunk;
+  total.primitives_submitted = primitives;
+  return total;
+}
+
+}  // namespace shadelab

@@ -1,0 +1,87 @@
+#include "shadelab/pipeline/vertex_stage.h"
+
+#include <atomic>
+#include <limits>
+#include <sstream>
+#include <variant>
+
+#include "shadelab/pipeline/types.h"
+
+namespace shadelab {
+
+namespace {
+
+// Indices checked per task when marking.
+constexpr size_t kIndicesPerTask = 16384;
+
+struct BadIndex {
+  uint64_t position = std::numeric_limits<uint64_t>::max();
+  uint64_t value = 0;
+};
+
+template <class Index>
+void mark_indexed(ThreadPool& pool, uint64_t draw_id, std::span<const Index> indices, uint32_t first,
+                  uint32_t count, uint32_t vertex_count, ShadedVertices& shaded) {
+  // Pass 1: the largest index, and the first one out of range.
+  const size_t tasks = (size_t(count) + kIndicesPerTask - 1) / kIndicesPerTask;
+  std::vector<uint32_t> largest(tasks, 0);
+  std::vector<BadIndex> bad(tasks);
+  pool.for_each_index(tasks, [&](size_t task) {
+    const size_t begin = first + task * kIndicesPerTask;
+    const size_t end = std::min(size_t(first) + count, begin + kIndicesPerTask);
+    uint32_t max_index = 0;
+    for (size_t k = begin; k < end; ++k) {
+      const uint32_t index = indices[k];
+      if (index >= vertex_count) {
+        bad[task] = {k, index};
+        return;
+      }
+      max_index = std::max(max_index, index);
+    }
+    largest[task] = max_index;
+  });
+  uint32_t max_index = 0;
+  for (size_t task = 0; task < tasks; ++task) {
+    if (bad[task].position != std::numeric_limits<uint64_t>::max()) {
+      std::ostringstream message;
+      message << "draw " << draw_id << ": index buffer position " << bad[task].position
+              << " holds vertex index " << bad[task].value << ", but the vertex buffers hold "
+              << vertex_count << " vertices";
+      throw Error(message.str());
+    }
+    max_index = std::max(max_index, largest[task]);
+  }
+  shaded.vertex_end = count > 0 ? max_index + 1 : 0;
+  shaded.referenced.assign(shaded.vertex_end, 0);
+  // Pass 2: mark. Tasks may mark the same vertex; the stores are relaxed atomics of the
+  // same value, so the race is benign and defined.
+  pool.for_each_index(tasks, [&](size_t task) {
+    const size_t begin = first + task * kIndicesPerTask;
+    const size_t end = std::min(size_t(first) + count, begin + kIndicesPerTask);
+    for (size_t k = begin; k < end; ++k)
+      std::atomic_ref<uint8_t>(shaded.referenced[indices[k]]).store(1, std::memory_order_relaxed);
+  });
+}
+
+}  // namespace
+
+void mark_referenced_vertices(ThreadPool& pool, uint64_t draw_id, const DrawInput& input,
+                              uint32_t vertex_count, uint32_t components, ShadedVertices& shaded) {
+  shaded.components = components;
+  if (std::holds_alternative<std::monostate>(input.indices)) {
+    shaded.vertex_end = input.first + input.count;
+    shaded.referenced.assign(shaded.vertex_end, 0);
+    std::fill(shaded.referenced.begin() + input.first, shaded.referenced.end(), uint8_t(1));
+  } else if (auto* u16 = std::get_if<std::span<const uint16_t>>(&input.indices)) {
+    mark_indexed(pool, draw_id, *u16, input.first, input.count, vertex_count, shaded);
+  } else {
+    mark_indexed(pool, draw_id, std::get<std::span<const uint32_t>>(input.indices), input.first,
+                 input.count, vertex_count, shaded);
+  }
+  // Sized, not cleared: only referenced entries are written and read.
+  if (shaded.position.size() < shaded.vertex_end) shaded.position.resize(shaded.vertex_end);
+  const size_t floats = size_t(shaded.vertex_end) * components;
+  if (shaded.varyings.size() < floats) shaded.varyings.resize(floats);
+}
+
+}  // namespace shadelab

@@ -1,0 +1,81 @@
+// The tiles: each tile is rasterized by one thread, its triangles in primitive order.
+// Takes: the binned chunks (raster/tile_bins.h) and a fragment stage.
+// Produces: for every triangle in the tile, the 2x2 quads (x, y even) that have a covered
+// sample, with their coverage and exact edge values, handed to the fragment stage.
+// Guarantees: a sample is covered when every edge function at its centre is >= the edge's
+// min_covered (the tie rule): exact integers, so a sample on an edge shared by two
+// triangles is covered by exactly one; only samples inside the triangle's bounds (which
+// lie inside the viewport, scissor and framebuffer) are ever covered.
+#pragma once
+
+#include <algorithm>
+#include <span>
+
+#include "shadelab/pipeline/fragment_stage.h"
+#include "shadelab/raster/fixed_point.h"
+#include "shadelab/raster/tile_bins.h"
+
+namespace shadelab {
+
+template <class Stage>
+void rasterize_triangle(const TriangleSetup& tri, const float* interpolation,
+                        const PixelRect& tile, const Stage& stage, FragmentCounters& counters) {
+  const PixelRect rect{std::max(tri.min_x, tile.min_x), std::max(tri.min_y, tile.min_y),
+                       std::min(tri.max_x, tile.max_x), std::min(tri.max_y, tile.max_y)};
+  if (rect.empty()) return;
+  const int32_t quad_x0 = rect.min_x & ~1;
+  const int32_t quad_y0 = rect.min_y & ~1;
+
+  // Edge values at lane 0 of the first quad, and their steps per pixel.
+  std::array<int64_t, 3> row_start, step_x, step_y;
+  for (int e = 0; e < 3; ++e) {
+    const EdgeFunction& edge = tri.edge[e];
+    row_start[e] = evaluate_edge(edge, pixel_center_fixed(quad_x0), pixel_center_fixed(quad_y0));
+    step_x[e] = int64_t(edge.a) * kSubpixelOne;
+    step_y[e] = int64_t(edge.b) * kSubpixelOne;
+  }
+
+  QuadSamples quad;
+  for (int32_t y = quad_y0; y <= rect.max_y; y += 2) {
+    uint8_t rows = 0xF;
+    if (y < rect.min_y) rows &= 0b1100;
+    if (y + 1 > rect.max_y) rows &= 0b0011;
+    std::array<int64_t, 3> value = row_start;
+    for (int32_t x = quad_x0; x <= rect.max_x; x += 2) {
+      uint8_t inside = rows;
+      if (x < rect.min_x) inside &= 0b1010;
+      if (x + 1 > rect.max_x) inside &= 0b0101;
+      for (int e = 0; e < 3; ++e) {
+        const int64_t v = value[e];
+        quad.edge[e] = {v, v + step_x[e], v + step_y[e], v + step_x[e] + step_y[e]};
+        const int64_t min_covered = tri.edge[e].min_covered;
+        for (int lane = 0; lane < 4; ++lane)
+          if (quad.edge[e][lane] < min_covered) inside &= uint8_t(~(1u << lane));
+        value[e] += 2 * step_x[e];
+      }
+      if (inside) {
+        quad.x = x;
+        quad.y = y;
+        quad.coverage = inside;
+        stage.shade_quad(tri, interpolation, quad, counters);
+      }
+    }
+    for (int e = 0; e < 3; ++e) row_start[e] += 2 * step_y[e];
+  }
+}
+
+// Rasterizes tile `tile` (pixel rectangle `rect`): every chunk's row for the tile, chunks
+// in order, so triangles reach the fragment stage in primitive order.
+template <class Stage>
+void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBins> chunks,
+                    const Stage& stage, FragmentCounters& counters) {
+  for (const TileBins& bins : chunks) {
+    const uint32_t begin = bins.tile_start[tile], end = bins.tile_start[tile + 1];
+    for (uint32_t k = begin; k < end; ++k) {
+      const TriangleSetup& tri = bins.triangles[bins.entries[k]];
+      rasterize_triangle(tri, bins.interpolation.data() + tri.varying_offset, rect, stage, counters);
+    }
+  }
+}
+
+}  // namespace shadelab

@@ -1,0 +1,87 @@
+// Triangle setup: the hand-off from the geometry front end to the tile rasterizer.
+// Takes: one (possibly clipped) triangle's clip-space vertices and varyings, its primitive
+// id and provoking vertex, and the draw's viewport, depth range and culling state.
+// Produces: a TriangleSetup (exact integer edge functions over the snapped vertices,
+// facing, pixel bounds, depth and 1/w per vertex) plus the varyings' interpolation data
+// in an arena, or the reason the triangle makes no fragments.
+// Guarantees: vertices snapped to 8 sub-pixel bits (raster/fixed_point.h); the triangle is
+// stored counter-clockwise (positive area) with edge i opposite vertex i, so E_i / area2
+// is vertex i's screen-space barycentric; the tie rule of GL_RULES.md (left edges and
+// horizontal edges with the interior above are inclusive) is folded into each edge's
+// `min_covered`; flat varyings hold the provoking vertex's value, bit for bit.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <glm/vec4.hpp>
+
+#include "shadelab/pipeline/shader.h"
+#include "shadelab/pipeline/state.h"
+
+namespace shadelab {
+
+// E(x, y) = a (px - x0) + b (py - y0) at the fixed-point sample position (px, py) of pixel
+// (x, y), with (x0, y0) the edge's start vertex; positive inside.
+struct EdgeFunction {
+  int32_t a;            // y_start - y_end
+  int32_t b;            // x_end - x_start
+  int32_t x0, y0;       // the edge's start vertex, fixed point
+  int32_t min_covered;  // 0 for inclusive edges (E >= 0 covers), 1 for exclusive (E > 0)
+};
+
+inline int64_t evaluate_edge(const EdgeFunction& e, int64_t px, int64_t py) {
+  return int64_t(e.a) * (px - e.x0) + int64_t(e.b) * (py - e.y0);
+}
+
+struct TriangleSetup {
+  std::array<EdgeFunction, 3> edge;  // edge[i] is opposite vertex i
+  int64_t twice_area;                // > 0, in fixed units squared
+  float inv_twice_area;
+  std::array<float, 3> inv_w;        // 1 / w_clip of each vertex
+  std::array<float, 3> z;            // window depth of each vertex
+  int32_t min_x, min_y, max_x, max_y;  // inclusive pixel bounds, inside the draw's scissor
+  uint32_t primitive_id;             // gl_PrimitiveID of the original primitive
+  uint32_t varying_offset;           // this triangle's f0, d1, d2 blocks in the arena
+  bool front_facing;
+};
+
+// The window rectangle a draw may touch: viewport, scissor and framebuffer intersected.
+struct PixelRect {
+  int32_t min_x, min_y, max_x, max_y;  // inclusive; empty when min > max
+  bool empty() const { return min_x > max_x || min_y > max_y; }
+};
+
+// What setup needs from the draw, decided once per draw.
+struct SetupState {
+  float viewport_scale_x, viewport_scale_y;   // width / 2, height / 2
+  float viewport_offset_x, viewport_offset_y; // x + width / 2, y + height / 2
+  float depth_scale, depth_offset;            // (far - near) / 2, (near + far) / 2
+  PixelRect scissor;
+  FrontFace front_face;
+  CullMode cull;
+  uint32_t components;  // varying floats per vertex
+  // Interpolation mode per component after the draw's overrides.
+  std::array<Qualifier, kMaxVaryingComponents> qualifier;
+};
+
+SetupState make_setup_state(const PipelineState& state, uint32_t framebuffer_width,
+                            uint32_t framebuffer_height, uint32_t components,
+                            const Qualifier* component_qualifiers);
+
+// A vertex as setup sees it: clip position and varyings, wherever they live.
+struct SetupVertex {
+  const glm::vec4* position;
+  const float* varyings;
+};
+
+enum class SetupResult : uint8_t { Rasterize, Culled, Degenerate, OutsideScissor };
+
+// Sets up triangle (v0, v1, v2) in its facing order; `provoking` (0-2) names the vertex
+// whose values flat varyings take. On Rasterize, appends 3 * components floats to `arena`.
+SetupResult setup_triangle(const SetupState& state, const SetupVertex& v0, const SetupVertex& v1,
+                           const SetupVertex& v2, const float* provoking_varyings,
+                           uint32_t primitive_id, TriangleSetup& out, std::vector<float>& arena);
+
+}  // namespace shadelab

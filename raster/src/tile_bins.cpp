@@ -1,0 +1,70 @@
+#include "shadelab/raster/tile_bins.h"
+
+#include <algorithm>
+
+#include "shadelab/raster/fixed_point.h"
+
+namespace shadelab {
+
+TileGrid make_tile_grid(uint32_t framebuffer_width, uint32_t framebuffer_height, uint32_t tile_size) {
+  TileGrid grid;
+  grid.tile_size = tile_size;
+  grid.tiles_x = (framebuffer_width + tile_size - 1) / tile_size;
+  grid.tiles_y = (framebuffer_height + tile_size - 1) / tile_size;
+  return grid;
+}
+
+PixelRect tile_rect(const TileGrid& grid, uint32_t tile, uint32_t framebuffer_width,
+                    uint32_t framebuffer_height) {
+  const int32_t tx = int32_t(tile % grid.tiles_x), ty = int32_t(tile / grid.tiles_x);
+  const int32_t size = int32_t(grid.tile_size);
+  return PixelRect{tx * size, ty * size, std::min(tx * size + size, int32_t(framebuffer_width)) - 1,
+                   std::min(ty * size + size, int32_t(framebuffer_height)) - 1};
+}
+
+// Whether some sample of `rect` can lie inside every edge: each edge is tested at the
+// rect's pixel centre where it is largest.
+static bool edges_may_cover(const TriangleSetup& tri, const PixelRect& rect) {
+  for (const EdgeFunction& edge : tri.edge) {
+    const int64_t px = pixel_center_fixed(edge.a > 0 ? rect.max_x : rect.min_x);
+    const int64_t py = pixel_center_fixed(edge.b > 0 ? rect.max_y : rect.min_y);
+    if (evaluate_edge(edge, px, py) < edge.min_covered) return false;
+  }
+  return true;
+}
+
+// Calls visit(tile) for each tile the triangle may cover.
+template <class Visit>
+static void for_each_tile(const TileGrid& grid, const TriangleSetup& tri, Visit&& visit) {
+  const int32_t size = int32_t(grid.tile_size);
+  const int32_t tx0 = tri.min_x / size, tx1 = tri.max_x / size;
+  const int32_t ty0 = tri.min_y / size, ty1 = tri.max_y / size;
+  if (tx0 == tx1 && ty0 == ty1) {
+    visit(uint32_t(ty0) * grid.tiles_x + uint32_t(tx0));
+    return;
+  }
+  for (int32_t ty = ty0; ty <= ty1; ++ty) {
+    for (int32_t tx = tx0; tx <= tx1; ++tx) {
+      const PixelRect rect{std::max(tx * size, tri.min_x), std::max(ty * size, tri.min_y),
+                           std::min(tx * size + size - 1, tri.max_x),
+                           std::min(ty * size + size - 1, tri.max_y)};
+      if (edges_may_cover(tri, rect)) visit(uint32_t(ty) * grid.tiles_x + uint32_t(tx));
+    }
+  }
+}
+
+uint64_t bin_triangles(const TileGrid& grid, TileBins& bins) {
+  const uint32_t tiles = grid.count();
+  bins.tile_start.assign(size_t(tiles) + 1, 0);
+  // Counting sort: count per tile, prefix sums, then fill in primitive order.
+  for (const TriangleSetup& tri : bins.triangles)
+    for_each_tile(grid, tri, [&](uint32_t tile) { ++bins.tile_start[tile + 1]; });
+  for (uint32_t t = 0; t < tiles; ++t) bins.tile_start[t + 1] += bins.tile_start[t];
+  bins.entries.resize(bins.tile_start[tiles]);
+  std::vector<uint32_t> cursor(bins.tile_start.begin(), bins.tile_start.end() - 1);
+  for (uint32_t i = 0; i < bins.triangles.size(); ++i)
+    for_each_tile(grid, bins.triangles[i], [&](uint32_t tile) { bins.entries[cursor[tile]++] = i; });
+  return bins.entries.size();
+}
+
+}  // namespace shadelab

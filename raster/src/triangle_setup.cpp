@@ -1,0 +1,157 @@
+#include "shadelab/raster/triangle_setup.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "shadelab/raster/fixed_point.h"
+
+namespace shadelab {
+
+SetupState make_setup_state(const PipelineState& state, uint32_t framebuffer_width,
+                            uint32_t framebuffer_height, uint32_t components,
+                            const Qualifier* component_qualifiers) {
+  SetupState setup{};
+  const Viewport& viewport = state.viewport;
+  const float width = float(viewport.width);
+  const float height = float(viewport.height);
+  setup.viewport_scale_x = width / 2;
+  setup.viewport_scale_y = height / 2;
+  setup.viewport_offset_x = float(viewport.x) + width / 2;
+  setup.viewport_offset_y = float(viewport.y) + height / 2;
+  setup.depth_scale = (state.depth_range.far_value - state.depth_range.near_value) / 2;
+  setup.depth_offset = (state.depth_range.near_value + state.depth_range.far_value) / 2;
+
+  // Clipping to -w <= x, y <= w is what limits fragments to the viewport in GL; the
+  // rasterizer does it here instead, with the scissor and the framebuffer's edges.
+  PixelRect rect{std::max(viewport.x, 0), std::max(viewport.y, 0),
+                 int32_t(std::min<int64_t>(int64_t(viewport.x) + viewport.width, framebuffer_width) - 1),
+                 int32_t(std::min<int64_t>(int64_t(viewport.y) + viewport.height, framebuffer_height) - 1)};
+  if (state.scissor) {
+    const ScissorRect& s = *state.scissor;
+    rect.min_x = std::max(rect.min_x, s.x);
+    rect.min_y = std::max(rect.min_y, s.y);
+    rect.max_x = int32_t(std::min<int64_t>(rect.max_x, int64_t(s.x) + s.width - 1));
+    rect.max_y = int32_t(std::min<int64_t>(rect.max_y, int64_t(s.y) + s.height - 1));
+  }
+  setup.scissor = rect;
+  setup.front_face = state.rasterizer.front_face;
+  setup.cull = state.rasterizer.cull;
+  setup.components = components;
+  for (uint32_t c = 0; c < components; ++c) setup.qualifier[c] = component_qualifiers[c];
+  return setup;
+}
+
+// Floor division for the pixel bounds of negative coordinates.
+static int64_t floor_div(int64_t value, int64_t divisor) {
+  int64_t quotient = value / divisor;
+  if ((value % divisor != 0) && ((value < 0) != (divisor < 0))) --quotient;
+  return quotient;
+}
+
+// Inclusive edges under the tie rule, for an edge of a counter-clockwise triangle (interior
+// on the left of the edge's direction): left edges run downwards (dy < 0); horizontal edges
+// with the interior above run rightwards (dy == 0, dx > 0).
+static EdgeFunction make_edge(int32_t xs, int32_t ys, int32_t xe, int32_t ye) {
+  const int32_t dx = xe - xs, dy = ye - ys;
+  const bool inclusive = dy < 0 || (dy == 0 && dx > 0);
+  return EdgeFunction{-dy, dx, xs, ys, inclusive ? 0 : 1};
+}
+
+SetupResult setup_triangle(const SetupState& state, const SetupVertex& v0, const SetupVertex& v1,
+                           const SetupVertex& v2, const float* provoking_varyings,
+                           uint32_t primitive_id, TriangleSetup& out, std::vector<float>& arena) {
+  std::array<const SetupVertex*, 3> vertex{&v0, &v1, &v2};
+  std::array<int32_t, 3> fx, fy;
+  std::array<float, 3> z, inv_w;
+  for (int i = 0; i < 3; ++i) {
+    const glm::vec4& p = *vertex[i]->position;
+    inv_w[i] = 1.0f / p.w;
+    const float xw = p.x * inv_w[i] * state.viewport_scale_x + state.viewport_offset_x;
+    const float yw = p.y * inv_w[i] * state.viewport_scale_y + state.viewport_offset_y;
+    z[i] = p.z * inv_w[i] * state.depth_scale + state.depth_offset;
+    // After clipping every vertex is inside the guard band, give or take the clipper's
+    // rounding (the slack); anything else (a w so small that 1/w overflows) cannot be
+    // snapped within the bit budget and is dropped as degenerate.
+    const float limit = kGuardBandPixels + kGuardBandSlackPixels;
+    if (!(std::fabs(xw) <= limit && std::fabs(yw) <= limit && std::isfinite(z[i])))
+      return SetupResult::Degenerate;
+    fx[i] = snap_to_subpixel(xw);
+    fy[i] = snap_to_subpixel(yw);
+  }
+
+  int64_t twice_area = int64_t(fx[1] - fx[0]) * (fy[2] - fy[0]) -
+                       int64_t(fx[2] - fx[0]) * (fy[1] - fy[0]);
+  if (twice_area == 0) return SetupResult::Degenerate;
+
+  const bool counter_clockwise = twice_area > 0;
+  const bool front_facing = counter_clockwise == (state.front_face == FrontFace::CounterClockwise);
+  switch (state.cull) {
+    case CullMode::None: break;
+    case CullMode::Front: if (front_facing) return SetupResult::Culled; break;
+    case CullMode::Back: if (!front_facing) return SetupResult::Culled; break;
+    case CullMode::FrontAndBack: return SetupResult::Culled;
+  }
+
+  // Store counter-clockwise: swapping vertices 1 and 2 flips the winding; flat varyings
+  // are unaffected because they come from `provoking_varyings`, not from a position.
+  if (!counter_clockwise) {
+    std::swap(vertex[1], vertex[2]);
+    std::swap(fx[1], fx[2]);
+    std::swap(fy[1], fy[2]);
+    std::swap(z[1], z[2]);
+    std::swap(inv_w[1], inv_w[2]);
+    twice_area = -twice_area;
+  }
+
+  const int32_t min_fx = std::min({fx[0], fx[1], fx[2]});
+  const int32_t max_fx = std::max({fx[0], fx[1], fx[2]});
+  const int32_t min_fy = std::min({fy[0], fy[1], fy[2]});
+  const int32_t max_fy = std::max({fy[0], fy[1], fy[2]});
+  // Pixels whose centre (x * 256 + 128) lies within the snapped bounds.
+  const int64_t first_x = -floor_div(-(int64_t(min_fx) - kSubpixelHalf), kSubpixelOne);
+  const int64_t last_x = floor_div(int64_t(max_fx) - kSubpixelHalf, kSubpixelOne);
+  const int64_t first_y = -floor_div(-(int64_t(min_fy) - kSubpixelHalf), kSubpixelOne);
+  const int64_t last_y = floor_div(int64_t(max_fy) - kSubpixelHalf, kSubpixelOne);
+  out.min_x = int32_t(std::max<int64_t>(first_x, state.scissor.min_x));
+  out.max_x = int32_t(std::min<int64_t>(last_x, state.scissor.max_x));
+  out.min_y = int32_t(std::max<int64_t>(first_y, state.scissor.min_y));
+  out.max_y = int32_t(std::min<int64_t>(last_y, state.scissor.max_y));
+  if (out.min_x > out.max_x || out.min_y > out.max_y) return SetupResult::OutsideScissor;
+
+  out.edge[0] = make_edge(fx[1], fy[1], fx[2], fy[2]);
+  out.edge[1] = make_edge(fx[2], fy[2], fx[0], fy[0]);
+  out.edge[2] = make_edge(fx[0], fy[0], fx[1], fy[1]);
+  out.twice_area = twice_area;
+  out.inv_twice_area = float(1.0 / double(twice_area));
+  out.inv_w = inv_w;
+  out.z = z;
+  out.primitive_id = primitive_id;
+  out.front_facing = front_facing;
+
+  // Interpolation data: f0, then d1 = f1 - f0 and d2 = f2 - f0, so that a varying whose
+  // three values are equal interpolates to exactly f0 (both differences are zero).
+  const uint32_t n = state.components;
+  out.varying_offset = uint32_t(arena.size());
+  arena.resize(arena.size() + 3 * size_t(n));
+  float* f0 = arena.data() + out.varying_offset;
+  float* d1 = f0 + n;
+  float* d2 = d1 + n;
+  const float* a0 = vertex[0]->varyings;
+  const float* a1 = vertex[1]->varyings;
+  const float* a2 = vertex[2]->varyings;
+  for (uint32_t c = 0; c < n; ++c) {
+    if (state.qualifier[c] == Qualifier::Flat) {
+      f0[c] = provoking_varyings[c];
+      d1[c] = 0.0f;
+      d2[c] = 0.0f;
+    } else {
+      f0[c] = a0[c];
+      d1[c] = a1[c] - a0[c];
+      d2[c] = a2[c] - a0[c];
+    }
+  }
+  return SetupResult::Rasterize;
+}
+
+}  // namespace shadelab

@@ -1,0 +1,20 @@
+find_package(GTest CONFIG REQUIRED)
+include(GoogleTest)
+
+# One executable per area, so ctest runs them in parallel and a failure names its area.
+function(shadelab_test name)
+  add_executable(${name} ${name}.cpp ${ARGN})
+  target_link_libraries(${name} PRIVATE shadelab::core shadelab::shaders shadelab::mesh
+                        GTest::gtest_main shadelab_options)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${name}")
+endfunction()
+
+shadelab_test(test_fill_rule)
+shadelab_test(test_interpolation)
+shadelab_test(test_provoking_vertex)
+shadelab_test(test_clipping)
+shadelab_test(test_fragment_ops)
+shadelab_test(test_determinism)
+shadelab_test(test_bad_input)
+shadelab_test(test_statistics)

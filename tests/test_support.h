@@ -1,0 +1,51 @@
+// Helpers shared by the tests: draw a list of triangles with one call, read pixels back.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/vec4.hpp>
+
+#include "shadelab/shadelab.h"
+#include "shadelab/shaders/unlit.h"
+
+namespace shadelab::testing {
+
+// Clip-space positions (x, y, z, w), three per triangle.
+using ClipTriangles = std::vector<glm::vec4>;
+
+inline std::vector<float> flatten(const std::vector<glm::vec4>& values) {
+  std::vector<float> out;
+  out.reserve(values.size() * 4);
+  for (const glm::vec4& v : values) out.insert(out.end(), {v.x, v.y, v.z, v.w});
+  return out;
+}
+
+// Window position (pixels, y up) and depth -> clip position with the given w, for a
+// viewport covering a width x height framebuffer and depth range [0, 1].
+inline glm::vec4 clip_from_window(double x, double y, double z, double w, uint32_t width, uint32_t height) {
+  const double x_ndc = 2.0 * x / width - 1.0;
+  const double y_ndc = 2.0 * y / height - 1.0;
+  const double z_ndc = 2.0 * z - 1.0;
+  return glm::vec4(float(x_ndc * w), float(y_ndc * w), float(z_ndc * w), float(w));
+}
+
+// Draws `positions` (clip space) with ConstantColorShader and additive blending of
+// `color`, so each pixel's red channel counts how many triangles covered it.
+inline DrawStatistics draw_counting(Renderer& renderer, Framebuffer& framebuffer,
+                                    const std::vector<glm::vec4>& positions,
+                                    PipelineState state = {}, float color = 1.0f) {
+  const std::vector<float> data = flatten(positions);
+  const VertexAttribute attribute{data, 4};
+  DrawInput input;
+  input.attributes = std::span(&attribute, 1);
+  input.count = uint32_t(positions.size());
+  state.blend.enabled = true;
+  state.blend.src_rgb = state.blend.dst_rgb = BlendFactor::One;
+  state.blend.src_alpha = state.blend.dst_alpha = BlendFactor::One;
+  shaders::ConstantColorShader::Uniforms uniforms;
+  uniforms.color = glm::vec4(color, 0.0f, 0.0f, 1.0f);
+  return renderer.draw<shaders::ConstantColorShader>(framebuffer, state, input, uniforms);
+}
+
+}  // namespace shadelab::testing
