@@ -2,12 +2,18 @@ find_package(GTest CONFIG REQUIRED)
 include(GoogleTest)
 
 # One executable per area, so ctest runs them in parallel and a failure names its area.
+# shadelab_test(NAME [LABELS label...]): tests/NAME.cpp as one executable. The label
+# "threading" marks the tests the ThreadSanitizer stage runs.
 function(shadelab_test name)
-  add_executable(${name} ${name}.cpp ${ARGN})
+  cmake_parse_arguments(ARG "" "" "LABELS" ${ARGN})
+  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
+    return()
+  endif()
+  add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE shadelab::core shadelab::shaders shadelab::mesh
                         GTest::gtest_main shadelab_options)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${name}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${name};${ARG_LABELS}")
 endfunction()
 
 shadelab_test(test_fill_rule)
@@ -15,6 +21,7 @@ shadelab_test(test_interpolation)
 shadelab_test(test_provoking_vertex)
 shadelab_test(test_clipping)
 shadelab_test(test_fragment_ops)
-shadelab_test(test_determinism)
+shadelab_test(test_determinism LABELS threading)
+shadelab_test(test_threading LABELS threading)
 shadelab_test(test_bad_input)
 shadelab_test(test_statistics)

@@ -1,7 +1,7 @@
-// The fragment stage: one 2x2 quad of one triangle at a time.
-// Takes: a set-up triangle, its interpolation data, a quad's coverage and exact edge
-// values at its four samples (from raster/tile_rasterizer.h), the draw's fragment state.
-// Produces: the quad's fragments shaded and, where they survive, written to the
+// The fragment stage: a batch of 2x2 quads of one triangle at a time.
+// Takes: a set-up triangle, its interpolation data, a batch of its 2x2 quads with their
+// coverage and exact edge values at every sample (from raster/tile_rasterizer.h), the draw's fragment state.
+// Produces: the batch's fragments shaded and, where they survive, written to the
 // framebuffer: colour (blended, masked), depth, primitive id.
 // Guarantees: barycentrics come from the exact edge values; smooth varyings are
 // perspective-correct, noperspective linear in window space, flat the provoking value bit
@@ -61,12 +61,14 @@ struct FragmentCounters {
   }
 };
 
-// What the rasterizer hands over for one quad: its origin (even x, y), which lanes are
-// covered, and each edge function's exact value at each lane's sample.
-struct QuadSamples {
-  int32_t x, y;
-  uint8_t coverage;                             // bit i: lane i covered
-  std::array<std::array<int64_t, 4>, 3> edge;   // edge[e][lane]
+// What the rasterizer hands over: up to kBatchQuads quads of one triangle, each with its
+// origin (even x, y), which lanes are covered, and each edge function's exact value at
+// each lane's sample. Lanes past 4 * quad_count repeat lane 0's edge values.
+struct QuadBatch {
+  uint32_t quad_count = 0;
+  std::array<int32_t, kBatchQuads> quad_x{}, quad_y{};
+  uint16_t coverage = 0;  // bit l: lane l covered
+  alignas(64) std::array<std::array<int64_t, kBatchLanes>, 3> edge;  // edge[e][lane]
 };
 
 glm::vec4 blend_colors(const BlendState& blend, const glm::vec4& source, const glm::vec4& destination);
@@ -84,129 +86,143 @@ class FragmentStage {
     primitive_id_ = state.write_primitive_id ? framebuffer.primitive_id_data() : nullptr;
   }
 
-  void shade_quad(const TriangleSetup& tri, const float* interpolation, const QuadSamples& quad,
-                  FragmentCounters& counters) const {
-    // Screen-space barycentrics and window depth at the four samples.
-    std::array<float, 4> b0, b1, b2, depth;
-    for (int lane = 0; lane < 4; ++lane) {
-      b0[lane] = float(quad.edge[0][lane]) * tri.inv_twice_area;
-      b1[lane] = float(quad.edge[1][lane]) * tri.inv_twice_area;
-      b2[lane] = float(quad.edge[2][lane]) * tri.inv_twice_area;
-      const float z = tri.z[0] + b1[lane] * (tri.z[1] - tri.z[0]) + b2[lane] * (tri.z[2] - tri.z[0]);
-      depth[lane] = std::clamp(z, state_.depth_min, state_.depth_max);
+  void shade_batch(const TriangleSetup& tri, const float* interpolation, const QuadBatch& batch,
+                   FragmentCounters& counters) const {
+    const uint32_t lanes = 4 * batch.quad_count;
+    std::array<uint32_t, kBatchLanes> pixel{};
+    for (uint32_t lane = 0; lane < lanes; ++lane) {
+      const uint32_t quad = lane >> 2;
+      pixel[lane] = uint32_t(batch.quad_y[quad] + int32_t((lane >> 1) & 1)) * width_ +
+                    uint32_t(batch.quad_x[quad] + int32_t(lane & 1));
     }
 
-    uint8_t live = quad.coverage;
+    // Screen-space barycentrics and window depth at every lane's sample.
+    alignas(64) LaneArray b0, b1, b2, depth;
+    for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
+      b0[lane] = float(batch.edge[0][lane]) * tri.inv_twice_area;
+      b1[lane] = float(batch.edge[1][lane]) * tri.inv_twice_area;
+      b2[lane] = float(batch.edge[2][lane]) * tri.inv_twice_area;
+      const float z = tri.z[0] + b1[lane] * (tri.z[1] - tri.z[0]) + b2[lane] * (tri.z[2] - tri.z[0]);
+      depth[lane] = std::min(std::max(z, state_.depth_min), state_.depth_max);
+    }
+
+    uint16_t live = batch.coverage;
     if (state_.early_depth) {
-      live = depth_test(quad, depth, live);
-      counters.early_depth_rejects += std::popcount(unsigned(quad.coverage & ~live));
+      live = depth_test(pixel, depth, live);
+      counters.early_depth_rejects += std::popcount(unsigned(batch.coverage & ~live));
       if (live == 0) return;
     }
 
-    // Perspective-correct weights: b_i / w_i normalized; their sum is the interpolated 1/w.
-    std::array<float, 4> p1{}, p2{}, inv_w{};
-    for (int lane = 0; lane < 4; ++lane) {
+    // Perspective-correct weights b_i / w_i, normalized; their sum is the interpolated 1/w.
+    alignas(64) LaneArray p1, p2, inv_w;
+    for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
       const float q0 = b0[lane] * tri.inv_w[0];
       const float q1 = b1[lane] * tri.inv_w[1];
       const float q2 = b2[lane] * tri.inv_w[2];
       inv_w[lane] = q0 + q1 + q2;
-      if (state_.any_perspective) {
-        p1[lane] = q1 / inv_w[lane];
-        p2[lane] = q2 / inv_w[lane];
-      }
+      const float normalize = 1.0f / inv_w[lane];
+      p1[lane] = q1 * normalize;
+      p2[lane] = q2 * normalize;
     }
 
-    FragmentQuad<N> in;
+    FragmentBatch<N> in;
     if constexpr (N > 0) {
       const float* f0 = interpolation;
       const float* d1 = f0 + N;
       const float* d2 = d1 + N;
-      for (int lane = 0; lane < 4; ++lane) {
-        const float weight1[2] = {p1[lane], b1[lane]};
-        const float weight2[2] = {p2[lane], b2[lane]};
-        for (uint32_t c = 0; c < N; ++c) {
-          const InterpolationMode mode = state_.mode[c];
-          const int set = mode == InterpolationMode::Smooth ? 0 : 1;
-          const float value = f0[c] + weight1[set] * d1[c] + weight2[set] * d2[c];
-          in.varyings[lane][c] = mode == InterpolationMode::Flat ? f0[c] : value;
+      for (uint32_t c = 0; c < N; ++c) {
+        LaneArray& out = in.varyings[c];
+        const InterpolationMode mode = state_.mode[c];
+        if (mode == InterpolationMode::Flat) {
+          out.fill(f0[c]);
+          continue;
         }
+        const LaneArray& w1 = mode == InterpolationMode::Smooth ? p1 : b1;
+        const LaneArray& w2 = mode == InterpolationMode::Smooth ? p2 : b2;
+        for (uint32_t lane = 0; lane < kBatchLanes; ++lane)
+          out[lane] = f0[c] + w1[lane] * d1[c] + w2[lane] * d2[c];
       }
     }
-    for (int lane = 0; lane < 4; ++lane) {
-      in.frag_coord[lane] = glm::vec4(float(quad.x + (lane & 1)) + 0.5f,
-                                      float(quad.y + (lane >> 1)) + 0.5f, depth[lane], inv_w[lane]);
+    for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
+      const uint32_t quad = lane < lanes ? lane >> 2 : 0;
+      in.frag_x[lane] = float(batch.quad_x[quad] + int32_t(lane & 1)) + 0.5f;
+      in.frag_y[lane] = float(batch.quad_y[quad] + int32_t((lane >> 1) & 1)) + 0.5f;
     }
+    in.frag_z = depth;
+    in.frag_w = inv_w;
+    in.quad_count = batch.quad_count;
     in.primitive_id = tri.primitive_id;
     in.front_facing = tri.front_facing;
-    in.helper_mask = uint8_t(~live & 0xFu);
+    in.helper_mask = uint16_t(~live & ((1u << lanes) - 1u));
 
-    QuadOutput out;
-    if constexpr (PerQuadShader<S>) {
-      S::fragment_quad(in, uniforms_, out);
+    BatchOutput out;
+    if constexpr (PerBatchShader<S>) {
+      S::fragment_batch(in, uniforms_, out);
     } else {
-      for (int lane = 0; lane < 4; ++lane) {
+      constexpr uint32_t outputs = shader_color_outputs<S>();
+      for (uint32_t lane = 0; lane < lanes; ++lane) {
         FragmentOutput lane_out;
         S::fragment(Fragment<N>(in, lane), uniforms_, lane_out);
-        for (uint32_t k = 0; k < kMaxColorAttachments; ++k) out.color[k][lane] = lane_out.color[k];
+        for (uint32_t k = 0; k < outputs; ++k)
+          for (int channel = 0; channel < 4; ++channel) out.color[k][channel][lane] = lane_out.color[k][channel];
         out.depth[lane] = lane_out.depth;
-        if (lane_out.discarded) out.discard_mask |= uint8_t(1u << lane);
+        if (lane_out.discarded) out.discard_mask |= uint16_t(1u << lane);
       }
     }
     const int shaded = std::popcount(unsigned(live));
     counters.invocations += shaded;
-    counters.helpers += 4 - shaded;
+    counters.helpers += lanes - shaded;
 
     if constexpr (shader_discards<S>()) {
-      const uint8_t discarded = live & out.discard_mask;
+      const uint16_t discarded = live & out.discard_mask;
       counters.discarded += std::popcount(unsigned(discarded));
-      live &= uint8_t(~discarded);
+      live &= uint16_t(~discarded);
     }
     if (!state_.early_depth && state_.depth_test) {
       if constexpr (shader_writes_depth<S>()) {
-        for (int lane = 0; lane < 4; ++lane)
-          depth[lane] = std::clamp(out.depth[lane], state_.depth_min, state_.depth_max);
+        for (uint32_t lane = 0; lane < lanes; ++lane)
+          depth[lane] = std::min(std::max(out.depth[lane], state_.depth_min), state_.depth_max);
       }
-      const uint8_t passed = depth_test(quad, depth, live);
+      const uint16_t passed = depth_test(pixel, depth, live);
       counters.late_depth_rejects += std::popcount(unsigned(live & ~passed));
       live = passed;
     }
     counters.samples_passed += std::popcount(unsigned(live));
     if (live == 0) return;
-    write_colors(quad, out, live);
+    write_colors(pixel, out, live);
     if (primitive_id_) {
-      for (int lane = 0; lane < 4; ++lane)
-        if (live & (1u << lane)) primitive_id_[pixel_index(quad, lane)] = tri.primitive_id;
+      for (uint32_t lane = 0; lane < lanes; ++lane)
+        if (live & (1u << lane)) primitive_id_[pixel[lane]] = tri.primitive_id;
     }
   }
 
  private:
-  size_t pixel_index(const QuadSamples& quad, int lane) const {
-    return size_t(quad.y + (lane >> 1)) * width_ + size_t(quad.x + (lane & 1));
-  }
-
   // Tests the lanes of `mask` against the depth buffer; writes the passing depths when the
   // depth mask allows. Returns the passing lanes.
-  uint8_t depth_test(const QuadSamples& quad, const std::array<float, 4>& depth, uint8_t mask) const {
-    uint8_t passed = 0;
-    for (int lane = 0; lane < 4; ++lane) {
+  uint16_t depth_test(const std::array<uint32_t, kBatchLanes>& pixel, const LaneArray& depth,
+                      uint16_t mask) const {
+    uint16_t passed = 0;
+    for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
       if (!(mask & (1u << lane))) continue;
-      float& stored = depth_[pixel_index(quad, lane)];
+      float& stored = depth_[pixel[lane]];
       if (compare(state_.depth_func, depth[lane], stored)) {
-        passed |= uint8_t(1u << lane);
+        passed |= uint16_t(1u << lane);
         if (state_.depth_write) stored = depth[lane];
       }
     }
     return passed;
   }
 
-  void write_colors(const QuadSamples& quad, const QuadOutput& out, uint8_t live) const {
+  void write_colors(const std::array<uint32_t, kBatchLanes>& pixel, const BatchOutput& out,
+                    uint16_t live) const {
     const ColorMask& mask = state_.color_mask;
     for (uint32_t k = 0; k < state_.color_attachments; ++k) {
       glm::vec4* color = color_[k];
-      for (int lane = 0; lane < 4; ++lane) {
+      const auto& channel = out.color[k];
+      for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
         if (!(live & (1u << lane))) continue;
-        glm::vec4& destination = color[pixel_index(quad, lane)];
-        glm::vec4 value = out.color[k][lane];
+        glm::vec4& destination = color[pixel[lane]];
+        glm::vec4 value(channel[0][lane], channel[1][lane], channel[2][lane], channel[3][lane]);
         if (state_.blend.enabled) value = blend_colors(state_.blend, value, destination);
         if (mask.all()) {
           destination = value;

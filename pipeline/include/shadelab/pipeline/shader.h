@@ -10,9 +10,9 @@
 //
 // Optional members: `static constexpr bool discards` and `writes_depth` (both false when
 // absent; either one turns early depth testing off, as in GL), `color_outputs` (1 when
-// absent). A shader that needs derivatives of arbitrary expressions defines
-// `fragment_quad(const FragmentQuad<N>&, const Uniforms&, QuadOutput&)` instead of
-// `fragment` and evaluates its 2x2 quad in lockstep.
+// absent). A shader that wants SIMD speed, or derivatives of arbitrary expressions, defines
+// `fragment_batch(const FragmentBatch<N>&, const Uniforms&, BatchOutput&)` instead of
+// `fragment` and evaluates a batch of 2x2 quads in lockstep, one value per lane.
 #pragma once
 
 #include <array>
@@ -94,78 +94,85 @@ struct VertexOutput {
   }
 };
 
-// A 2x2 quad of fragments in window coordinates (y up): lane 0 is (x, y), lane 1 is
+// Fragments are shaded in batches of up to kBatchQuads 2x2 quads of one triangle, laid
+// out for SIMD: every value is an array over the batch's lanes, lane 4 q + i being lane i
+// of quad q. Within a quad (window coordinates, y up) lane 0 is (x, y), lane 1 is
 // (x + 1, y), lane 2 is (x, y + 1), lane 3 is (x + 1, y + 1), with x and y even.
-// Helper lanes (uncovered, outside the viewport, or rejected by early depth) are
-// shaded like the others so derivatives exist, and are never written.
+// Helper lanes (uncovered, outside the viewport, or rejected by early depth) are shaded
+// like the others so derivatives exist, and are never written; lanes past
+// 4 * quad_count hold copies of lane 0 and are neither counted nor written.
+// 4 quads = 16 lanes: one AVX-512 register, or two AVX2 ones, per value.
+inline constexpr uint32_t kBatchQuads = 4;
+inline constexpr uint32_t kBatchLanes = 4 * kBatchQuads;
+
+using LaneArray = std::array<float, kBatchLanes>;
+
 template <uint32_t N>
-struct FragmentQuad {
-  std::array<std::array<float, N>, 4> varyings;
-  std::array<glm::vec4, 4> frag_coord;  // gl_FragCoord: (x + 0.5, y + 0.5, z_window, 1 / w_clip)
-  uint32_t primitive_id;                // gl_PrimitiveID
-  bool front_facing;                    // gl_FrontFacing
-  uint8_t helper_mask;                  // bit i set: lane i is a helper invocation
+struct FragmentBatch {
+  alignas(64) std::array<LaneArray, N> varyings;  // varyings[component][lane]
+  // gl_FragCoord: (x + 0.5, y + 0.5, z_window, 1 / w_clip).
+  alignas(64) LaneArray frag_x;
+  alignas(64) LaneArray frag_y;
+  alignas(64) LaneArray frag_z;
+  alignas(64) LaneArray frag_w;
+  uint32_t quad_count;    // 1 to kBatchQuads
+  uint32_t primitive_id;  // gl_PrimitiveID
+  bool front_facing;      // gl_FrontFacing
+  uint16_t helper_mask;   // bit l set: lane l is a helper invocation
 };
 
-// Fine derivatives across a quad (GL_ARB_derivative_control's dFdxFine/dFdyFine, which is
-// what llvmpipe computes): d/dx within each row, d/dy within each column.
-template <class T>
-constexpr T quad_dfdx(const std::array<T, 4>& lanes, int lane) {
-  const int row = lane & 2;
-  return lanes[row + 1] - lanes[row];
+// Fine derivatives within each lane's quad (GL_ARB_derivative_control's dFdxFine and
+// dFdyFine, which is what llvmpipe computes): d/dx along the lane's row, d/dy along its
+// column. Exact for a function linear in window coordinates.
+constexpr float lane_dfdx(const LaneArray& values, uint32_t lane) {
+  const uint32_t row = lane & ~1u;
+  return values[row + 1] - values[row];
 }
-template <class T>
-constexpr T quad_dfdy(const std::array<T, 4>& lanes, int lane) {
-  const int column = lane & 1;
-  return lanes[column + 2] - lanes[column];
+constexpr float lane_dfdy(const LaneArray& values, uint32_t lane) {
+  const uint32_t column = lane & ~2u;
+  return values[column + 2] - values[column];
 }
 
-struct QuadOutput {
-  std::array<std::array<glm::vec4, 4>, kMaxColorAttachments> color{};
-  std::array<float, 4> depth{};  // gl_FragDepth, read only when the shader writes depth
-  uint8_t discard_mask = 0;      // bit i set: lane i discarded
+struct BatchOutput {
+  alignas(64) std::array<std::array<LaneArray, 4>, kMaxColorAttachments> color;  // [output][channel][lane]
+  alignas(64) LaneArray depth;  // gl_FragDepth, read only when the shader writes depth
+  uint16_t discard_mask = 0;    // bit l set: lane l discarded
 };
 
-// One lane of a FragmentQuad, for shaders written per fragment. Derivatives of the
-// interpolated varyings and of gl_FragCoord come from the neighbouring lanes.
+// One lane of a FragmentBatch, for shaders written per fragment. Derivatives of the
+// interpolated varyings and of gl_FragCoord come from the lane's quad.
 template <uint32_t N>
 class Fragment {
  public:
-  Fragment(const FragmentQuad<N>& quad, int lane) : quad_(quad), lane_(lane) {}
+  Fragment(const FragmentBatch<N>& batch, uint32_t lane) : batch_(batch), lane_(lane) {}
 
-  float varying(uint32_t component) const { return quad_.varyings[lane_][component]; }
+  float varying(uint32_t component) const { return batch_.varyings[component][lane_]; }
   template <int C>
   glm::vec<C, float> read(uint32_t offset) const {
     glm::vec<C, float> value;
-    for (int c = 0; c < C; ++c) value[c] = quad_.varyings[lane_][offset + c];
+    for (int c = 0; c < C; ++c) value[c] = batch_.varyings[offset + c][lane_];
     return value;
   }
-  float dFdx(uint32_t component) const {
-    const int row = lane_ & 2;
-    return quad_.varyings[row + 1][component] - quad_.varyings[row][component];
+  float dFdx(uint32_t component) const { return lane_dfdx(batch_.varyings[component], lane_); }
+  float dFdy(uint32_t component) const { return lane_dfdy(batch_.varyings[component], lane_); }
+  float fwidth(uint32_t component) const {
+    const float dx = dFdx(component), dy = dFdy(component);
+    return (dx < 0 ? -dx : dx) + (dy < 0 ? -dy : dy);
   }
-  float dFdy(uint32_t component) const {
-    const int column = lane_ & 1;
-    return quad_.varyings[column + 2][component] - quad_.varyings[column][component];
-  }
-  float fwidth(uint32_t component) const;
 
-  glm::vec4 frag_coord() const { return quad_.frag_coord[lane_]; }
-  bool front_facing() const { return quad_.front_facing; }
-  uint32_t primitive_id() const { return quad_.primitive_id; }
-  bool helper_invocation() const { return (quad_.helper_mask >> lane_) & 1u; }
-  int lane() const { return lane_; }
+  glm::vec4 frag_coord() const {
+    return glm::vec4(batch_.frag_x[lane_], batch_.frag_y[lane_], batch_.frag_z[lane_], batch_.frag_w[lane_]);
+  }
+  bool front_facing() const { return batch_.front_facing; }
+  uint32_t primitive_id() const { return batch_.primitive_id; }
+  bool helper_invocation() const { return (batch_.helper_mask >> lane_) & 1u; }
+  // The lane within its quad: 0 to 3.
+  uint32_t lane() const { return lane_ & 3u; }
 
  private:
-  const FragmentQuad<N>& quad_;
-  int lane_;
+  const FragmentBatch<N>& batch_;
+  uint32_t lane_;
 };
-
-template <uint32_t N>
-float Fragment<N>::fwidth(uint32_t component) const {
-  const float dx = dFdx(component), dy = dFdy(component);
-  return (dx < 0 ? -dx : dx) + (dy < 0 ? -dy : dy);
-}
 
 struct FragmentOutput {
   std::array<glm::vec4, kMaxColorAttachments> color{};
@@ -186,16 +193,16 @@ concept PerFragmentShader = requires(const Fragment<varying_components_v<S>>& in
 };
 
 template <class S>
-concept PerQuadShader = requires(const FragmentQuad<varying_components_v<S>>& in,
-                                 const typename S::Uniforms& uniforms, QuadOutput& out) {
-  S::fragment_quad(in, uniforms, out);
+concept PerBatchShader = requires(const FragmentBatch<varying_components_v<S>>& in,
+                                  const typename S::Uniforms& uniforms, BatchOutput& out) {
+  S::fragment_batch(in, uniforms, out);
 };
 
 template <class S>
 concept Shader = requires(const VertexAttributes& in, const typename S::Uniforms& uniforms,
                           VertexOutput<varying_components_v<S>>& out) {
   S::vertex(in, uniforms, out);
-} && (PerFragmentShader<S> || PerQuadShader<S>) &&
+} && (PerFragmentShader<S> || PerBatchShader<S>) &&
     (varying_components_v<S> <= kMaxVaryingComponents);
 
 template <class S>

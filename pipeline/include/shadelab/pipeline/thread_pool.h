@@ -7,6 +7,7 @@
 #include <memory>
 
 #include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
 #include <tbb/task_arena.h>
@@ -40,6 +41,10 @@ class ThreadPool {
 
  private:
   uint32_t threads_;
+  // oneTBB caps its workers at the hardware threads; a pool asked for more (to test
+  // determinism under oversubscription, say) raises the cap while it lives. TBB applies
+  // the smallest cap among live controls, so two such pools share the smaller one.
+  std::unique_ptr<tbb::global_control> worker_cap_;
   std::unique_ptr<tbb::task_arena> arena_;
 };
 

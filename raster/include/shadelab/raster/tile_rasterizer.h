@@ -1,7 +1,8 @@
 // The tiles: each tile is rasterized by one thread, its triangles in primitive order.
 // Takes: the binned chunks (raster/tile_bins.h) and a fragment stage.
 // Produces: for every triangle in the tile, the 2x2 quads (x, y even) that have a covered
-// sample, with their coverage and exact edge values, handed to the fragment stage.
+// sample, with their coverage and exact edge values, handed to the fragment stage in
+// batches of up to kBatchQuads.
 // Guarantees: a sample is covered when every edge function at its centre is >= the edge's
 // min_covered (the tie rule): exact integers, so a sample on an edge shared by two
 // triangles is covered by exactly one; only samples inside the triangle's bounds (which
@@ -16,6 +17,13 @@
 #include "shadelab/raster/tile_bins.h"
 
 namespace shadelab {
+
+// Lanes past the batch's quads repeat lane 0, so the fragment stage's SIMD loops see
+// finite values everywhere.
+inline void pad_batch(QuadBatch& batch) {
+  for (int e = 0; e < 3; ++e)
+    for (uint32_t lane = 4 * batch.quad_count; lane < kBatchLanes; ++lane) batch.edge[e][lane] = batch.edge[e][0];
+}
 
 template <class Stage>
 void rasterize_triangle(const TriangleSetup& tri, const float* interpolation,
@@ -35,7 +43,9 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation,
     step_y[e] = int64_t(edge.b) * kSubpixelOne;
   }
 
-  QuadSamples quad;
+  // Quads with a covered sample gather into a batch, shaded when full and at the end: the
+  // quads of one triangle never overlap, so batching keeps the result of primitive order.
+  QuadBatch batch;
   for (int32_t y = quad_y0; y <= rect.max_y; y += 2) {
     uint8_t rows = 0xF;
     if (y < rect.min_y) rows &= 0b1100;
@@ -45,22 +55,33 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation,
       uint8_t inside = rows;
       if (x < rect.min_x) inside &= 0b1010;
       if (x + 1 > rect.max_x) inside &= 0b0101;
+      std::array<std::array<int64_t, 4>, 3> lane_value;
       for (int e = 0; e < 3; ++e) {
         const int64_t v = value[e];
-        quad.edge[e] = {v, v + step_x[e], v + step_y[e], v + step_x[e] + step_y[e]};
+        lane_value[e] = {v, v + step_x[e], v + step_y[e], v + step_x[e] + step_y[e]};
         const int64_t min_covered = tri.edge[e].min_covered;
         for (int lane = 0; lane < 4; ++lane)
-          if (quad.edge[e][lane] < min_covered) inside &= uint8_t(~(1u << lane));
+          if (lane_value[e][lane] < min_covered) inside &= uint8_t(~(1u << lane));
         value[e] += 2 * step_x[e];
       }
-      if (inside) {
-        quad.x = x;
-        quad.y = y;
-        quad.coverage = inside;
-        stage.shade_quad(tri, interpolation, quad, counters);
+      if (!inside) continue;
+      const uint32_t quad = batch.quad_count++;
+      batch.quad_x[quad] = x;
+      batch.quad_y[quad] = y;
+      batch.coverage |= uint16_t(inside << (4 * quad));
+      for (int e = 0; e < 3; ++e)
+        for (int lane = 0; lane < 4; ++lane) batch.edge[e][4 * quad + lane] = lane_value[e][lane];
+      if (batch.quad_count == kBatchQuads) {
+        stage.shade_batch(tri, interpolation, batch, counters);
+        batch.quad_count = 0;
+        batch.coverage = 0;
       }
     }
     for (int e = 0; e < 3; ++e) row_start[e] += 2 * step_y[e];
+  }
+  if (batch.quad_count > 0) {
+    pad_batch(batch);
+    stage.shade_batch(tri, interpolation, batch, counters);
   }
 }
 

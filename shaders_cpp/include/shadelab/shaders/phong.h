@@ -14,6 +14,7 @@
 #include <glm/vec4.hpp>
 
 #include "shadelab/pipeline/shader.h"
+#include "shadelab/shaders/lanes.h"
 
 namespace shadelab::shaders {
 
@@ -57,15 +58,30 @@ struct PhongPerFragmentShader {
   static constexpr uint32_t kEyeNormal = component_offset(varyings, 1);
 
   static void vertex(const VertexAttributes& in, const Uniforms& u, VertexOutput<6>& out) {
-    const glm::vec4 position(glm::vec3(in[0]), 1.0f);
+    const glm::vec4 position{glm::vec3(in[0]), 1.0f};
     out.position = u.model_view_projection * position;
     out.write(kEyePosition, glm::vec3(u.model_view * position));
     out.write(kEyeNormal, glm::normalize(u.normal_matrix * glm::vec3(in[1])));
   }
-  static void fragment(const Fragment<6>& in, const Uniforms& u, FragmentOutput& out) {
-    const glm::vec3 n = glm::normalize(in.read<3>(kEyeNormal));
-    const glm::vec3 color = phong_reflection(u.light, u.material, in.read<3>(kEyePosition), n);
-    out.color[0] = glm::vec4(color, 1.0f);
+  // phong_reflection() on a whole batch of fragments, a register of lanes at a time.
+  static void fragment_batch(const FragmentBatch<6>& in, const Uniforms& u, BatchOutput& out) {
+    const Vec3Lanes light = Vec3Lanes::broadcast(glm::vec3(u.light.position));
+    const Vec3Lanes ambient = Vec3Lanes::broadcast(u.light.La * u.material.Ka);
+    const Vec3Lanes diffuse_color = Vec3Lanes::broadcast(u.light.Ld * u.material.Kd);
+    const Vec3Lanes specular_color = Vec3Lanes::broadcast(u.light.Ls * u.material.Ks);
+    const Lanes zero(0.0f), shininess(u.material.shininess);
+    for (uint32_t r = 0; r < 4 * in.quad_count; r += kLaneWidth) {
+      const uint32_t reg = r / kLaneWidth;
+      const Vec3Lanes position = load_vec3_lanes(in, kEyePosition, reg);
+      const Vec3Lanes n = normalize(load_vec3_lanes(in, kEyeNormal, reg));
+      const Vec3Lanes s = normalize(light - position);
+      const Vec3Lanes v = normalize(-position);
+      const Vec3Lanes reflected = reflect(-s, n);
+      const Lanes s_dot_n = xsimd::max(dot(s, n), zero);
+      const Lanes highlight = xsimd::pow(xsimd::max(dot(reflected, v), zero), shininess);
+      const Lanes lit = xsimd::select(s_dot_n > zero, highlight, zero);
+      store_color(out, 0, reg, ambient + diffuse_color * s_dot_n + specular_color * lit, 1.0f);
+    }
   }
 };
 

@@ -1,0 +1,62 @@
+// A fragment batch's lanes as SIMD registers (xsimd), for shaders that evaluate a batch
+// in lockstep through `fragment_batch`: one instruction shades several fragments. Only
+// what the shaders here need: a float per lane, a 3-vector of them, loads from the
+// batch's varyings and stores to its colour outputs.
+#pragma once
+
+#include <cstdint>
+
+#include <glm/vec3.hpp>
+#include <xsimd/xsimd.hpp>
+
+#include "shadelab/pipeline/shader.h"
+
+namespace shadelab::shaders {
+
+// The widest register the build targets (16 floats with AVX-512, 8 with AVX2, 4 with
+// SSE); a batch is kBatchLanes / kLaneWidth registers.
+using Lanes = xsimd::batch<float>;
+inline constexpr uint32_t kLaneWidth = uint32_t(Lanes::size);
+static_assert(kBatchLanes % kLaneWidth == 0, "a batch must be a whole number of registers");
+
+struct Vec3Lanes {
+  Lanes x, y, z;
+
+  static Vec3Lanes broadcast(const glm::vec3& v) { return {Lanes(v.x), Lanes(v.y), Lanes(v.z)}; }
+};
+
+inline Vec3Lanes operator+(const Vec3Lanes& a, const Vec3Lanes& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+inline Vec3Lanes operator-(const Vec3Lanes& a, const Vec3Lanes& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+inline Vec3Lanes operator-(const Vec3Lanes& a) { return {-a.x, -a.y, -a.z}; }
+inline Vec3Lanes operator*(const Vec3Lanes& a, const Lanes& s) { return {a.x * s, a.y * s, a.z * s}; }
+inline Vec3Lanes operator*(const Vec3Lanes& a, const Vec3Lanes& b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }
+inline Lanes dot(const Vec3Lanes& a, const Vec3Lanes& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+// As glm::normalize: v / length(v), with a true division (no reciprocal estimate).
+inline Vec3Lanes normalize(const Vec3Lanes& v) {
+  const Lanes length = xsimd::sqrt(dot(v, v));
+  return {v.x / length, v.y / length, v.z / length};
+}
+// As GLSL reflect(i, n) = i - 2 dot(n, i) n.
+inline Vec3Lanes reflect(const Vec3Lanes& i, const Vec3Lanes& n) { return i - n * (Lanes(2.0f) * dot(n, i)); }
+
+// Register `r` (lanes r * kLaneWidth onwards) of a lane array.
+inline Lanes load_lanes(const LaneArray& values, uint32_t r) {
+  return Lanes::load_aligned(values.data() + r * kLaneWidth);
+}
+
+template <uint32_t N>
+Vec3Lanes load_vec3_lanes(const FragmentBatch<N>& batch, uint32_t offset, uint32_t r) {
+  return {load_lanes(batch.varyings[offset], r), load_lanes(batch.varyings[offset + 1], r),
+          load_lanes(batch.varyings[offset + 2], r)};
+}
+
+// Writes (rgb, alpha) of register `r`'s lanes to colour output `attachment`.
+inline void store_color(BatchOutput& out, uint32_t attachment, uint32_t r, const Vec3Lanes& rgb, float alpha) {
+  auto& color = out.color[attachment];
+  rgb.x.store_aligned(color[0].data() + r * kLaneWidth);
+  rgb.y.store_aligned(color[1].data() + r * kLaneWidth);
+  rgb.z.store_aligned(color[2].data() + r * kLaneWidth);
+  Lanes(alpha).store_aligned(color[3].data() + r * kLaneWidth);
+}
+
+}  // namespace shadelab::shaders

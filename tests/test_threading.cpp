@@ -1,0 +1,108 @@
+// The thread pool and concurrent use of the library: every index runs exactly once, any
+// thread count; renderers drawing at the same time on different threads produce the
+// same images as one renderer alone. These tests also run under ThreadSanitizer.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstring>
+#include <thread>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "shadelab/mesh/procedural.h"
+#include "shadelab/shaders/phong.h"
+#include "test_support.h"
+
+namespace shadelab {
+namespace {
+
+TEST(ThreadPool, EveryIndexRunsExactlyOnce) {
+  for (uint32_t threads : {1u, 2u, 3u, 8u}) {
+    ThreadPool pool(threads);
+    EXPECT_EQ(pool.threads(), threads);
+    for (size_t count : {size_t(0), size_t(1), size_t(7), size_t(1000)}) {
+      std::vector<std::atomic<int>> runs(count);
+      pool.for_each_index(count, [&](size_t i) { runs[i].fetch_add(1, std::memory_order_relaxed); });
+      for (size_t i = 0; i < count; ++i) EXPECT_EQ(runs[i].load(), 1) << "index " << i << " of " << count;
+    }
+  }
+}
+
+TEST(ThreadPool, OneThreadRunsOnTheCallingThreadInOrder) {
+  ThreadPool pool(1);
+  const std::thread::id caller = std::this_thread::get_id();
+  std::vector<size_t> order;
+  pool.for_each_index(5, [&](size_t i) {
+    EXPECT_EQ(std::this_thread::get_id(), caller);
+    order.push_back(i);
+  });
+  EXPECT_EQ(order, (std::vector<size_t>{0, 1, 2, 3, 4}));
+}
+
+TEST(ThreadPool, ExceptionsPropagateAndThePoolStaysUsable) {
+  ThreadPool pool(2);
+  EXPECT_THROW(pool.for_each_index(100, [](size_t i) {
+    if (i == 57) throw std::runtime_error("index 57");
+  }), std::runtime_error);
+  std::atomic<size_t> sum = 0;
+  pool.for_each_index(100, [&](size_t i) { sum += i; });
+  EXPECT_EQ(sum.load(), 4950u);
+}
+
+std::vector<glm::vec4> render_sphere(Renderer& renderer, float offset) {
+  const Mesh sphere = make_uv_sphere(1.0f, 30, 30);
+  const std::vector<VertexAttribute> attributes = sphere.attributes();
+  Framebuffer framebuffer(160, 120);
+  shaders::PhongPerFragmentShader::Uniforms uniforms;
+  uniforms.model_view = glm::translate(glm::mat4(1.0f), glm::vec3(offset, 0.0f, -3.0f));
+  uniforms.normal_matrix = glm::mat3(glm::transpose(glm::inverse(uniforms.model_view)));
+  uniforms.model_view_projection = glm::perspective(glm::radians(50.0f), 160.0f / 120.0f, 0.1f, 10.0f) *
+                                   uniforms.model_view;
+  PipelineState state;
+  state.depth.test = true;
+  DrawInput input;
+  input.attributes = attributes;
+  input.indices = std::span<const uint32_t>(sphere.indices);
+  input.count = uint32_t(sphere.indices.size());
+  renderer.draw<shaders::PhongPerFragmentShader>(framebuffer, state, input, uniforms);
+  return {framebuffer.color_data(), framebuffer.color_data() + framebuffer.pixel_count()};
+}
+
+TEST(Concurrency, RenderersOnSeveralThreadsMatchOneRendererAlone) {
+  Renderer alone({.threads = 1});
+  const std::vector<glm::vec4> left = render_sphere(alone, -0.5f);
+  const std::vector<glm::vec4> right = render_sphere(alone, 0.5f);
+  ASSERT_FALSE(std::memcmp(left.data(), right.data(), left.size() * sizeof(glm::vec4)) == 0)
+      << "the two scenes must differ for the comparison to mean anything";
+
+  constexpr int kThreads = 4;
+  std::vector<std::vector<glm::vec4>> results(kThreads);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      Renderer renderer({.threads = 2});
+      for (int repeat = 0; repeat < 3; ++repeat) results[t] = render_sphere(renderer, t % 2 ? 0.5f : -0.5f);
+    });
+  }
+  for (std::thread& thread : threads) thread.join();
+  for (int t = 0; t < kThreads; ++t) {
+    const std::vector<glm::vec4>& expected = t % 2 ? right : left;
+    EXPECT_EQ(std::memcmp(results[t].data(), expected.data(), expected.size() * sizeof(glm::vec4)), 0)
+        << "thread " << t;
+  }
+}
+
+TEST(Concurrency, OneRendererSharedByThreadsSerializesDraws) {
+  Renderer shared({.threads = 2});
+  Renderer alone({.threads = 1});
+  const std::vector<glm::vec4> expected = render_sphere(alone, 0.25f);
+  std::vector<std::vector<glm::vec4>> results(3);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 3; ++t) threads.emplace_back([&, t] { results[t] = render_sphere(shared, 0.25f); });
+  for (std::thread& thread : threads) thread.join();
+  for (const auto& result : results)
+    EXPECT_EQ(std::memcmp(result.data(), expected.data(), expected.size() * sizeof(glm::vec4)), 0);
+}
+
+}  // namespace
+}  // namespace shadelab
