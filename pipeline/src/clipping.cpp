@@ -27,28 +27,36 @@ uint32_t clip_outcode(const ClipPlanes& planes, const glm::vec4& position) {
   return code;
 }
 
-// The window-space parameter of `point` on the segment inside -> outside, from whichever
-// of x and y differs between the two (Mesa's draw module does the same); when they
-// coincide on screen the clip-space t is as good as any.
+// The window-space parameter of `point` on the segment inside -> outside, measured along
+// whichever of x and y the segment spans more of in NDC (Mesa's draw module picks the first
+// that differs in clip space, which fails for an edge vertical on screen whose clip-space
+// x still differs); when the two ends coincide on screen the clip-space t is as good as any.
 static float window_space_t(const glm::vec4& inside, const glm::vec4& outside,
                             const glm::vec4& point, float clip_t) {
+  float best_span = 0.0f;
+  float t = clip_t;
   for (int k = 0; k < 2; ++k) {
-    if (inside[k] != outside[k]) {
-      const float in_coord = inside[k] / inside.w;
-      const float out_coord = outside[k] / outside.w;
-      const float point_coord = point[k] / point.w;
-      const float t = (point_coord - in_coord) / (out_coord - in_coord);
-      return std::isfinite(t) ? t : clip_t;
-    }
+    const float in_coord = inside[k] / inside.w;
+    const float out_coord = outside[k] / outside.w;
+    const float span = out_coord - in_coord;
+    if (!std::isfinite(span) || !(std::fabs(span) > best_span)) continue;
+    const float candidate = (point[k] / point.w - in_coord) / span;
+    if (!std::isfinite(candidate)) continue;
+    best_span = std::fabs(span);
+    t = candidate;
   }
-  return clip_t;
+  return t;
 }
 
-static void intersect(const ClipVertex& inside, const ClipVertex& outside, float d_inside,
-                      float d_outside, uint32_t components, const NoPerspectiveMask& noperspective,
-                      ClipVertex& out) {
+static void intersect(const glm::vec4& plane, const ClipVertex& inside, const ClipVertex& outside,
+                      float d_inside, float d_outside, uint32_t components,
+                      const NoPerspectiveMask& noperspective, ClipVertex& out) {
   const float t = d_inside / (d_inside - d_outside);
   out.position = inside.position + t * (outside.position - inside.position);
+  // Put the new vertex exactly on the plane in the coordinate the plane constrains: with
+  // both ends far out (1e30) the lerp alone cannot resolve the plane's position.
+  for (int k = 0; k < 3; ++k)
+    if (plane[k] != 0.0f) out.position[k] = -plane.w * out.position.w / plane[k];
   const float t_window = window_space_t(inside.position, outside.position, out.position, t);
   for (uint32_t c = 0; c < components; ++c) {
     const float weight = noperspective[c] ? t_window : t;
@@ -94,9 +102,9 @@ void clip_triangle(const ClipPlanes& planes, const ClipVertex& a, const ClipVert
       if (from_inside != to_inside) {
         ClipVertex& created = next->vertex[next->vertex_count++];
         if (from_inside)
-          intersect(from, to, d_from, d_to, components, noperspective, created);
+          intersect(plane, from, to, d_from, d_to, components, noperspective, created);
         else
-          intersect(to, from, d_to, d_from, components, noperspective, created);
+          intersect(plane, to, from, d_to, d_from, components, noperspective, created);
       }
     }
     std::swap(current, next);

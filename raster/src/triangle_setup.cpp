@@ -66,6 +66,9 @@ SetupResult setup_triangle(const SetupState& state, const SetupVertex& v0, const
   std::array<float, 3> z, inv_w;
   for (int i = 0; i < 3; ++i) {
     const glm::vec4& p = *vertex[i]->position;
+    // Clipping leaves w > 0 except for the degenerate vertex (0, 0, 0, 0), which passes
+    // every plane at distance 0; its triangle has no area on screen.
+    if (!(p.w > 0.0f)) return SetupResult::Degenerate;
     inv_w[i] = 1.0f / p.w;
     const float xw = p.x * inv_w[i] * state.viewport_scale_x + state.viewport_offset_x;
     const float yw = p.y * inv_w[i] * state.viewport_scale_y + state.viewport_offset_y;

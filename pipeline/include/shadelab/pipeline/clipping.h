@@ -6,9 +6,11 @@
 // kMaxClippedVertices vertices, in the input's winding order.
 // Guarantees: a new vertex on edge (inside a, outside b) is a + t (b - a) with
 // t = d_a / (d_a - d_b), always computed from the inside vertex so that an edge shared by
-// two triangles gets bit-identical new vertices; smooth varyings use t (which keeps them
+// two triangles gets bit-identical new vertices, and set exactly onto the plane in the
+// coordinate the plane constrains; smooth varyings use t (which keeps them
 // perspective-correct); noperspective varyings use t recomputed in window space, as
-// Mesa's draw module does; flat varyings are not touched here: every piece of a clipped
+// Mesa's draw module does (along the axis the edge spans most on screen); flat varyings
+// are not touched here: every piece of a clipped
 // triangle takes them from the original provoking vertex. Vertices with w <= 0 lie
 // outside -w <= z <= w and so are always clipped away, never divided by.
 #pragma once

@@ -169,9 +169,14 @@ class FragmentStage {
         if (lane_out.discarded) out.discard_mask |= uint16_t(1u << lane);
       }
     }
+    // Helpers are the other lanes of quads that have a live lane; a quad the early depth
+    // test emptied is shaded only because it shares the batch, and is not counted, so the
+    // counts do not depend on how quads were batched.
     const int shaded = std::popcount(unsigned(live));
+    int active_quads = 0;
+    for (uint32_t quad = 0; quad < batch.quad_count; ++quad) active_quads += (live >> (4 * quad)) & 0xFu ? 1 : 0;
     counters.invocations += shaded;
-    counters.helpers += lanes - shaded;
+    counters.helpers += 4 * active_quads - shaded;
 
     if constexpr (shader_discards<S>()) {
       const uint16_t discarded = live & out.discard_mask;

@@ -27,7 +27,8 @@ struct DrawStatistics {
   uint64_t tiles_touched = 0;          // (primitive, tile) pairs binned
 
   // Where fragments went.
-  uint64_t helper_invocations = 0;     // uncovered or early-rejected lanes of shaded quads
+  uint64_t helper_invocations = 0;     // the other lanes (uncovered, outside the viewport or
+                                       // rejected by early depth) of quads with a shaded fragment
   uint64_t early_depth_rejects = 0;    // covered samples that failed the depth test before shading
   uint64_t late_depth_rejects = 0;     // samples that failed the depth test after shading
   uint64_t discarded_fragments = 0;    // samples the fragment shader discarded
