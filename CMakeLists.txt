@@ -18,7 +18,6 @@ option(SHADELAB_BUILD_TOOLS "Build the command-line tools" ON)
 include(cmake/ShadelabWarnings.cmake)
 
 find_package(glm CONFIG REQUIRED)
-find_package(TBB CONFIG REQUIRED)
 
 add_subdirectory(pipeline)
 add_subdirectory(raster)

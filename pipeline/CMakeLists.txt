@@ -1,5 +1,5 @@
 # shadelab::core: the pipeline (this folder) and the rasterizer (../raster). Depends on
-# GLM and oneTBB only, so a program can link the rasterizer alone.
+# GLM and the C++ threads (pthreads) only, so a program can link the rasterizer alone.
 add_library(shadelab_core
   src/clipping.cpp
   src/fragment_stage.cpp
@@ -13,5 +13,6 @@ add_library(shadelab::core ALIAS shadelab_core)
 target_include_directories(shadelab_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/raster/include>)
-target_link_libraries(shadelab_core PUBLIC glm::glm TBB::tbb PRIVATE shadelab_options)
+find_package(Threads REQUIRED)
+target_link_libraries(shadelab_core PUBLIC glm::glm Threads::Threads PRIVATE shadelab_options)
 target_compile_features(shadelab_core PUBLIC cxx_std_20)

@@ -6,7 +6,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config
-  libglm-dev libtbb-dev libxsimd-dev libopenimageio-dev
+  libglm-dev libxsimd-dev libopenimageio-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

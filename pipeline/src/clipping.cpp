@@ -52,7 +52,9 @@ static void intersect(const glm::vec4& plane, const ClipVertex& inside, const Cl
                       float d_inside, float d_outside, uint32_t components,
                       const NoPerspectiveMask& noperspective, ClipVertex& out) {
   const float t = d_inside / (d_inside - d_outside);
-  out.position = inside.position + t * (outside.position - inside.position);
+  // (1 - t) a + t b rather than a + t (b - a): the difference of two vertices near
+  // FLT_MAX overflows, the weighted sum does not.
+  out.position = (1.0f - t) * inside.position + t * outside.position;
   // Put the new vertex exactly on the plane in the coordinate the plane constrains: with
   // both ends far out (1e30) the lerp alone cannot resolve the plane's position.
   for (int k = 0; k < 3; ++k)

@@ -1,19 +1,75 @@
 #include "shadelab/pipeline/thread_pool.h"
 
 #include <algorithm>
-#include <thread>
-
-#include <tbb/info.h>
 
 namespace shadelab {
 
-ThreadPool::ThreadPool(uint32_t threads) {
-  threads_ = threads != 0 ? threads : std::max(1u, std::thread::hardware_concurrency());
-  if (threads_ > 1) {
-    if (int(threads_) > tbb::info::default_concurrency())
-      worker_cap_ = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                        threads_);
-    arena_ = std::make_unique<tbb::task_arena>(int(threads_));
+ThreadPool::ThreadPool(uint32_t threads)
+    : threads_(threads != 0 ? threads : std::max(1u, std::thread::hardware_concurrency())) {
+  workers_.reserve(threads_ - 1);
+  for (uint32_t i = 1; i < threads_; ++i) workers_.emplace_back([this] { worker_main(); });
+}
+
+ThreadPool::~ThreadPool() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  loop_started_.notify_all();
+  for (std::thread& worker : workers_) worker.join();
+}
+
+void ThreadPool::run(size_t count, Invoke invoke, void* context) {
+  std::lock_guard serialize(loop_mutex_);
+  {
+    std::lock_guard lock(mutex_);
+    count_ = count;
+    invoke_ = invoke;
+    context_ = context;
+    next_index_.store(0, std::memory_order_relaxed);
+    failed_.store(false, std::memory_order_relaxed);
+    error_ = nullptr;
+    busy_workers_ = uint32_t(workers_.size());
+    ++generation_;
+  }
+  loop_started_.notify_all();
+  work();
+  std::unique_lock lock(mutex_);
+  // Every worker joins every loop before it is over, so none can still be reading this
+  // loop's state when the next one is set up.
+  loop_finished_.wait(lock, [this] { return busy_workers_ == 0; });
+  if (error_) std::rethrow_exception(error_);
+}
+
+void ThreadPool::work() {
+  for (;;) {
+    const size_t i = next_index_.fetch_add(1, std::memory_order_relaxed);
+    if (i >= count_ || failed_.load(std::memory_order_relaxed)) return;
+    try {
+      invoke_(context_, i);
+    } catch (...) {
+      std::lock_guard lock(mutex_);
+      if (!error_) error_ = std::current_exception();
+      failed_.store(true, std::memory_order_relaxed);
+    }
+  }
+}
+
+void ThreadPool::worker_main() {
+  uint64_t joined = 0;
+  for (;;) {
+    {
+      std::unique_lock lock(mutex_);
+      loop_started_.wait(lock, [&] { return stopping_ || generation_ != joined; });
+      if (stopping_) return;
+      joined = generation_;
+    }
+    work();
+    {
+      std::lock_guard lock(mutex_);
+      --busy_workers_;
+    }
+    loop_finished_.notify_one();
   }
 }
 

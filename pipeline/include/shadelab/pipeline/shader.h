@@ -199,11 +199,18 @@ concept PerBatchShader = requires(const FragmentBatch<varying_components_v<S>>& 
 };
 
 template <class S>
+constexpr uint32_t shader_color_outputs() {
+  if constexpr (requires { S::color_outputs; }) return S::color_outputs;
+  return 1;
+}
+
+template <class S>
 concept Shader = requires(const VertexAttributes& in, const typename S::Uniforms& uniforms,
                           VertexOutput<varying_components_v<S>>& out) {
   S::vertex(in, uniforms, out);
 } && (PerFragmentShader<S> || PerBatchShader<S>) &&
-    (varying_components_v<S> <= kMaxVaryingComponents);
+    (varying_components_v<S> <= kMaxVaryingComponents) &&
+    (shader_color_outputs<S>() <= kMaxColorAttachments);
 
 template <class S>
 constexpr bool shader_discards() {
@@ -214,11 +221,6 @@ template <class S>
 constexpr bool shader_writes_depth() {
   if constexpr (requires { S::writes_depth; }) return S::writes_depth;
   return false;
-}
-template <class S>
-constexpr uint32_t shader_color_outputs() {
-  if constexpr (requires { S::color_outputs; }) return S::color_outputs;
-  return 1;
 }
 
 }  // namespace shadelab

@@ -1,16 +1,21 @@
-// The threads a Renderer runs on: a oneTBB task arena of a fixed size. With one thread
-// everything runs on the calling thread, in order, which is what a debugger wants.
+// The threads a Renderer runs on: threads - 1 workers plus the calling thread, which takes
+// part in every parallel loop. With one thread everything runs on the calling thread, in
+// order, which is what a debugger wants.
+//
+// Built on std::thread, std::mutex and std::condition_variable rather than oneTBB: Debian's
+// libtbb is not built with ThreadSanitizer, so TSan cannot see the synchronization inside
+// it and reports TBB's own task hand-offs as races, which would make the TSan stage
+// meaningless. Every synchronization here goes through pthreads, which TSan intercepts.
 #pragma once
 
+#include <atomic>
+#include <condition_variable>
 #include <cstddef>
 #include <cstdint>
-#include <memory>
-
-#include <tbb/blocked_range.h>
-#include <tbb/global_control.h>
-#include <tbb/parallel_for.h>
-#include <tbb/partitioner.h>
-#include <tbb/task_arena.h>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
 
 namespace shadelab {
 
@@ -18,34 +23,53 @@ class ThreadPool {
  public:
   // threads == 0: one per hardware thread.
   explicit ThreadPool(uint32_t threads);
+  ~ThreadPool();
+  ThreadPool(const ThreadPool&) = delete;
+  ThreadPool& operator=(const ThreadPool&) = delete;
 
   uint32_t threads() const { return threads_; }
 
   // Calls body(i) for every i in [0, count), each exactly once, in any order and on any
-  // thread of the pool. Exceptions propagate to the caller.
+  // thread of the pool; indices are handed out one at a time, so uneven work balances.
+  // Returns when all calls have returned. If a call throws, the remaining indices are
+  // skipped and the first exception is rethrown here; the pool stays usable.
   template <class Body>
   void for_each_index(size_t count, Body&& body) {
     if (threads_ == 1 || count <= 1) {
       for (size_t i = 0; i < count; ++i) body(i);
       return;
     }
-    arena_->execute([&] {
-      tbb::parallel_for(
-          tbb::blocked_range<size_t>(0, count, 1),
-          [&](const tbb::blocked_range<size_t>& range) {
-            for (size_t i = range.begin(); i != range.end(); ++i) body(i);
-          },
-          tbb::simple_partitioner());
-    });
+    using BodyType = std::remove_reference_t<Body>;
+    run(count, [](void* context, size_t i) { (*static_cast<BodyType*>(context))(i); },
+        const_cast<void*>(static_cast<const void*>(&body)));
   }
 
  private:
+  using Invoke = void (*)(void* context, size_t index);
+
+  void run(size_t count, Invoke invoke, void* context);
+  void work();  // takes indices of the current loop until none is left
+  void worker_main();
+
   uint32_t threads_;
-  // oneTBB caps its workers at the hardware threads; a pool asked for more (to test
-  // determinism under oversubscription, say) raises the cap while it lives. TBB applies
-  // the smallest cap among live controls, so two such pools share the smaller one.
-  std::unique_ptr<tbb::global_control> worker_cap_;
-  std::unique_ptr<tbb::task_arena> arena_;
+  std::vector<std::thread> workers_;
+
+  std::mutex mutex_;
+  std::condition_variable loop_started_;
+  std::condition_variable loop_finished_;
+  uint64_t generation_ = 0;  // which loop the workers should join; guarded by mutex_
+  uint32_t busy_workers_ = 0;
+  bool stopping_ = false;
+  std::exception_ptr error_;
+
+  // The current loop. Written under mutex_ before the loop starts, read by its threads.
+  size_t count_ = 0;
+  Invoke invoke_ = nullptr;
+  void* context_ = nullptr;
+  std::atomic<size_t> next_index_{0};
+  std::atomic<bool> failed_{false};
+  // Serializes for_each_index calls from different threads on one pool.
+  std::mutex loop_mutex_;
 };
 
 }  // namespace shadelab

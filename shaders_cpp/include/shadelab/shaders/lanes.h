@@ -7,7 +7,13 @@
 #include <cstdint>
 
 #include <glm/vec3.hpp>
+// GCC 12 warns that _mm512_sqrt_ps's "undefined" source operand may be used
+// uninitialized when inlined (GCC bug 105593, fixed in GCC 13); the warning is located in
+// the intrinsics header, so it is silenced where that header is first included.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <xsimd/xsimd.hpp>
+#pragma GCC diagnostic pop
 
 #include "shadelab/pipeline/shader.h"
 
