@@ -63,12 +63,14 @@ struct FragmentCounters {
 
 // What the rasterizer hands over: up to kBatchQuads quads of one triangle, each with its
 // origin (even x, y), which lanes are covered, and each edge function's exact value at
-// each lane's sample. Lanes past 4 * quad_count repeat lane 0's edge values.
+// the quad's lane 0; a lane's value adds the edge's per-pixel steps (`step_x`, `step_y`)
+// for its offset in the quad. Quads past quad_count repeat quad 0.
 struct QuadBatch {
   uint32_t quad_count = 0;
   std::array<int32_t, kBatchQuads> quad_x{}, quad_y{};
   uint16_t coverage = 0;  // bit l: lane l covered
-  alignas(64) std::array<std::array<int64_t, kBatchLanes>, 3> edge;  // edge[e][lane]
+  std::array<std::array<int64_t, kBatchQuads>, 3> edge{};  // edge[e][quad], at lane 0
+  std::array<int64_t, 3> step_x{}, step_y{};                // edge e's change per pixel in x, y
 };
 
 glm::vec4 blend_colors(const BlendState& blend, const glm::vec4& source, const glm::vec4& destination);
@@ -89,19 +91,37 @@ class FragmentStage {
   void shade_batch(const TriangleSetup& tri, const float* interpolation, const QuadBatch& batch,
                    FragmentCounters& counters) const {
     const uint32_t lanes = 4 * batch.quad_count;
-    std::array<uint32_t, kBatchLanes> pixel{};
-    for (uint32_t lane = 0; lane < lanes; ++lane) {
-      const uint32_t quad = lane >> 2;
-      pixel[lane] = uint32_t(batch.quad_y[quad] + int32_t((lane >> 1) & 1)) * width_ +
-                    uint32_t(batch.quad_x[quad] + int32_t(lane & 1));
+    // Each lane's pixel index and window position; padding quads repeat quad 0.
+    std::array<uint32_t, kBatchLanes> pixel;
+    FragmentBatch<N> in;
+    for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+      const uint32_t source = quad < batch.quad_count ? quad : 0;
+      const int32_t x = batch.quad_x[source], y = batch.quad_y[source];
+      const uint32_t origin = uint32_t(y) * width_ + uint32_t(x);
+      for (uint32_t i = 0; i < 4; ++i) {
+        pixel[4 * quad + i] = origin + (i & 1) + ((i >> 1) ? width_ : 0);
+        in.frag_x[4 * quad + i] = float(x + int32_t(i & 1)) + 0.5f;
+        in.frag_y[4 * quad + i] = float(y + int32_t(i >> 1)) + 0.5f;
+      }
     }
 
-    // Screen-space barycentrics and window depth at every lane's sample.
+    // Exact edge values at every lane's sample, then screen-space barycentrics (edge value
+    // over twice the area) and window depth.
+    alignas(64) std::array<std::array<int64_t, kBatchLanes>, 3> edge;
+    for (int e = 0; e < 3; ++e) {
+      for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+        const int64_t origin = batch.edge[e][quad < batch.quad_count ? quad : 0];
+        edge[e][4 * quad + 0] = origin;
+        edge[e][4 * quad + 1] = origin + batch.step_x[e];
+        edge[e][4 * quad + 2] = origin + batch.step_y[e];
+        edge[e][4 * quad + 3] = origin + batch.step_x[e] + batch.step_y[e];
+      }
+    }
     alignas(64) LaneArray b0, b1, b2, depth;
     for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
-      b0[lane] = float(batch.edge[0][lane]) * tri.inv_twice_area;
-      b1[lane] = float(batch.edge[1][lane]) * tri.inv_twice_area;
-      b2[lane] = float(batch.edge[2][lane]) * tri.inv_twice_area;
+      b0[lane] = float(edge[0][lane]) * tri.inv_twice_area;
+      b1[lane] = float(edge[1][lane]) * tri.inv_twice_area;
+      b2[lane] = float(edge[2][lane]) * tri.inv_twice_area;
       const float z = tri.z[0] + b1[lane] * (tri.z[1] - tri.z[0]) + b2[lane] * (tri.z[2] - tri.z[0]);
       depth[lane] = std::min(std::max(z, state_.depth_min), state_.depth_max);
     }
@@ -125,7 +145,6 @@ class FragmentStage {
       p2[lane] = q2 * normalize;
     }
 
-    FragmentBatch<N> in;
     if constexpr (N > 0) {
       const float* f0 = interpolation;
       const float* d1 = f0 + N;
@@ -142,11 +161,6 @@ class FragmentStage {
         for (uint32_t lane = 0; lane < kBatchLanes; ++lane)
           out[lane] = f0[c] + w1[lane] * d1[c] + w2[lane] * d2[c];
       }
-    }
-    for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
-      const uint32_t quad = lane < lanes ? lane >> 2 : 0;
-      in.frag_x[lane] = float(batch.quad_x[quad] + int32_t(lane & 1)) + 0.5f;
-      in.frag_y[lane] = float(batch.quad_y[quad] + int32_t((lane >> 1) & 1)) + 0.5f;
     }
     in.frag_z = depth;
     in.frag_w = inv_w;
@@ -203,19 +217,39 @@ class FragmentStage {
 
  private:
   // Tests the lanes of `mask` against the depth buffer; writes the passing depths when the
-  // depth mask allows. Returns the passing lanes.
+  // depth mask allows. Returns the passing lanes. The comparison runs over all lanes at
+  // once (every lane's pixel index is valid: padding quads repeat quad 0).
   uint16_t depth_test(const std::array<uint32_t, kBatchLanes>& pixel, const LaneArray& depth,
                       uint16_t mask) const {
-    uint16_t passed = 0;
-    for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
-      if (!(mask & (1u << lane))) continue;
-      float& stored = depth_[pixel[lane]];
-      if (compare(state_.depth_func, depth[lane], stored)) {
-        passed |= uint16_t(1u << lane);
-        if (state_.depth_write) stored = depth[lane];
-      }
+    alignas(64) LaneArray stored;
+    for (uint32_t lane = 0; lane < kBatchLanes; ++lane) stored[lane] = depth_[pixel[lane]];
+    const uint16_t passed = compare_lanes(state_.depth_func, depth, stored) & mask;
+    if (state_.depth_write) {
+      for (uint32_t lane = 0; lane < kBatchLanes; ++lane)
+        if (passed & (1u << lane)) depth_[pixel[lane]] = depth[lane];
     }
     return passed;
+  }
+
+  // Bit l set where `incoming[l] func stored[l]` holds; the switch is outside the lane
+  // loop so each case is one vector comparison.
+  static uint16_t compare_lanes(CompareFunc func, const LaneArray& incoming, const LaneArray& stored) {
+    uint32_t bits = 0;
+    auto each = [&](auto&& holds) {
+      for (uint32_t lane = 0; lane < kBatchLanes; ++lane)
+        bits |= uint32_t(holds(incoming[lane], stored[lane])) << lane;
+    };
+    switch (func) {
+      case CompareFunc::Never: break;
+      case CompareFunc::Less: each([](float a, float b) { return a < b; }); break;
+      case CompareFunc::Equal: each([](float a, float b) { return a == b; }); break;
+      case CompareFunc::LessEqual: each([](float a, float b) { return a <= b; }); break;
+      case CompareFunc::Greater: each([](float a, float b) { return a > b; }); break;
+      case CompareFunc::NotEqual: each([](float a, float b) { return a != b; }); break;
+      case CompareFunc::GreaterEqual: each([](float a, float b) { return a >= b; }); break;
+      case CompareFunc::Always: bits = 0xFFFFu; break;
+    }
+    return uint16_t(bits);
   }
 
   void write_colors(const std::array<uint32_t, kBatchLanes>& pixel, const BatchOutput& out,

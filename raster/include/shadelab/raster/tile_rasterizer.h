@@ -18,13 +18,6 @@
 
 namespace shadelab {
 
-// Lanes past the batch's quads repeat lane 0, so the fragment stage's SIMD loops see
-// finite values everywhere.
-inline void pad_batch(QuadBatch& batch) {
-  for (int e = 0; e < 3; ++e)
-    for (uint32_t lane = 4 * batch.quad_count; lane < kBatchLanes; ++lane) batch.edge[e][lane] = batch.edge[e][0];
-}
-
 template <class Stage>
 void rasterize_triangle(const TriangleSetup& tri, const float* interpolation,
                         const PixelRect& tile, const Stage& stage, FragmentCounters& counters) {
@@ -34,55 +27,60 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation,
   const int32_t quad_x0 = rect.min_x & ~1;
   const int32_t quad_y0 = rect.min_y & ~1;
 
-  // Edge values at lane 0 of the first quad, and their steps per pixel.
-  std::array<int64_t, 3> row_start, step_x, step_y;
-  for (int e = 0; e < 3; ++e) {
-    const EdgeFunction& edge = tri.edge[e];
-    row_start[e] = evaluate_edge(edge, pixel_center_fixed(quad_x0), pixel_center_fixed(quad_y0));
-    step_x[e] = int64_t(edge.a) * kSubpixelOne;
-    step_y[e] = int64_t(edge.b) * kSubpixelOne;
-  }
-
   // Quads with a covered sample gather into a batch, shaded when full and at the end: the
   // quads of one triangle never overlap, so batching keeps the result of primitive order.
   QuadBatch batch;
+  // Edge values at lane 0 of the first quad; per-pixel steps; and, per edge, the offsets
+  // from lane 0 to the quad's smallest and largest lane value (a linear function is
+  // extreme at the corners), which decide most quads without testing lanes.
+  std::array<int64_t, 3> row_start, min_offset, max_offset, min_covered;
+  for (int e = 0; e < 3; ++e) {
+    const EdgeFunction& edge = tri.edge[e];
+    row_start[e] = evaluate_edge(edge, pixel_center_fixed(quad_x0), pixel_center_fixed(quad_y0));
+    batch.step_x[e] = int64_t(edge.a) * kSubpixelOne;
+    batch.step_y[e] = int64_t(edge.b) * kSubpixelOne;
+    min_offset[e] = std::min<int64_t>(batch.step_x[e], 0) + std::min<int64_t>(batch.step_y[e], 0);
+    max_offset[e] = std::max<int64_t>(batch.step_x[e], 0) + std::max<int64_t>(batch.step_y[e], 0);
+    min_covered[e] = edge.min_covered;
+  }
+
   for (int32_t y = quad_y0; y <= rect.max_y; y += 2) {
     uint8_t rows = 0xF;
     if (y < rect.min_y) rows &= 0b1100;
     if (y + 1 > rect.max_y) rows &= 0b0011;
     std::array<int64_t, 3> value = row_start;
-    for (int32_t x = quad_x0; x <= rect.max_x; x += 2) {
+    for (int32_t x = quad_x0; x <= rect.max_x; x += 2, value[0] += 2 * batch.step_x[0],
+                 value[1] += 2 * batch.step_x[1], value[2] += 2 * batch.step_x[2]) {
       uint8_t inside = rows;
       if (x < rect.min_x) inside &= 0b1010;
       if (x + 1 > rect.max_x) inside &= 0b0101;
-      std::array<std::array<int64_t, 4>, 3> lane_value;
+      bool outside = false;
       for (int e = 0; e < 3; ++e) {
-        const int64_t v = value[e];
-        lane_value[e] = {v, v + step_x[e], v + step_y[e], v + step_x[e] + step_y[e]};
-        const int64_t min_covered = tri.edge[e].min_covered;
+        if (value[e] + max_offset[e] < min_covered[e]) {
+          outside = true;
+          break;
+        }
+        if (value[e] + min_offset[e] >= min_covered[e]) continue;  // all four lanes inside
+        const int64_t lane_value[4] = {value[e], value[e] + batch.step_x[e], value[e] + batch.step_y[e],
+                                       value[e] + batch.step_x[e] + batch.step_y[e]};
         for (int lane = 0; lane < 4; ++lane)
-          if (lane_value[e][lane] < min_covered) inside &= uint8_t(~(1u << lane));
-        value[e] += 2 * step_x[e];
+          if (lane_value[lane] < min_covered[e]) inside &= uint8_t(~(1u << lane));
       }
-      if (!inside) continue;
+      if (outside || !inside) continue;
       const uint32_t quad = batch.quad_count++;
       batch.quad_x[quad] = x;
       batch.quad_y[quad] = y;
       batch.coverage |= uint16_t(inside << (4 * quad));
-      for (int e = 0; e < 3; ++e)
-        for (int lane = 0; lane < 4; ++lane) batch.edge[e][4 * quad + lane] = lane_value[e][lane];
+      for (int e = 0; e < 3; ++e) batch.edge[e][quad] = value[e];
       if (batch.quad_count == kBatchQuads) {
         stage.shade_batch(tri, interpolation, batch, counters);
         batch.quad_count = 0;
         batch.coverage = 0;
       }
     }
-    for (int e = 0; e < 3; ++e) row_start[e] += 2 * step_y[e];
+    for (int e = 0; e < 3; ++e) row_start[e] += 2 * batch.step_y[e];
   }
-  if (batch.quad_count > 0) {
-    pad_batch(batch);
-    stage.shade_batch(tri, interpolation, batch, counters);
-  }
+  if (batch.quad_count > 0) stage.shade_batch(tri, interpolation, batch, counters);
 }
 
 // Rasterizes tile `tile` (pixel rectangle `rect`): every chunk's row for the tile, chunks
