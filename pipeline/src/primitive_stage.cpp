@@ -112,7 +112,6 @@ PrimitiveCounters run_primitive_stage(ThreadPool& pool, const PrimitiveStageStat
   const uint32_t chunk_count = std::clamp<uint32_t>(
       (primitives + kMinPrimitivesPerChunk - 1) / kMinPrimitivesPerChunk, 1u, max_chunks);
   const uint32_t per_chunk = (primitives + chunk_count - 1) / chunk_count;
-  if (chunks.size() < chunk_count) chunks.resize(chunk_count);
   chunks.resize(chunk_count);
   std::vector<PrimitiveCounters> counters(chunk_count);
 

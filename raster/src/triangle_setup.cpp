@@ -70,9 +70,11 @@ SetupResult setup_triangle(const SetupState& state, const SetupVertex& v0, const
     // every plane at distance 0; its triangle has no area on screen.
     if (!(p.w > 0.0f)) return SetupResult::Degenerate;
     inv_w[i] = 1.0f / p.w;
-    const float xw = p.x * inv_w[i] * state.viewport_scale_x + state.viewport_offset_x;
-    const float yw = p.y * inv_w[i] * state.viewport_scale_y + state.viewport_offset_y;
-    z[i] = p.z * inv_w[i] * state.depth_scale + state.depth_offset;
+    // The viewport transform as llvmpipe computes it: NDC = clip * (1 / w), then one fused
+    // multiply-add, so snapped coordinates agree with it bit for bit.
+    const float xw = std::fma(p.x * inv_w[i], state.viewport_scale_x, state.viewport_offset_x);
+    const float yw = std::fma(p.y * inv_w[i], state.viewport_scale_y, state.viewport_offset_y);
+    z[i] = std::fma(p.z * inv_w[i], state.depth_scale, state.depth_offset);
     // After clipping every vertex is inside the guard band, give or take the clipper's
     // rounding (the slack); anything else (a w so small that 1/w overflows) cannot be
     // snapped within the bit budget and is dropped as degenerate.

@@ -82,7 +82,7 @@ class FragmentStage {
   using Uniforms = typename S::Uniforms;
 
   FragmentStage(const FragmentState& state, Framebuffer& framebuffer, const Uniforms& uniforms)
-      : state_(state), uniforms_(uniforms), width_(framebuffer.width()) {
+      : state_(state), uniforms_(uniforms), width_(framebuffer.width()), height_(framebuffer.height()) {
     for (uint32_t k = 0; k < state.color_attachments; ++k) color_[k] = framebuffer.color_data(k);
     depth_ = framebuffer.has_depth() ? framebuffer.depth_data() : nullptr;
     primitive_id_ = state.write_primitive_id ? framebuffer.primitive_id_data() : nullptr;
@@ -91,15 +91,21 @@ class FragmentStage {
   void shade_batch(const TriangleSetup& tri, const float* interpolation, const QuadBatch& batch,
                    FragmentCounters& counters) const {
     const uint32_t lanes = 4 * batch.quad_count;
-    // Each lane's pixel index and window position; padding quads repeat quad 0.
+    // Each lane's pixel index and window position; padding quads repeat quad 0. A quad's
+    // origin is always inside the framebuffer; a lane past its right or top edge (odd
+    // sizes) is never covered and takes the origin's index, so every index can be read.
     std::array<uint32_t, kBatchLanes> pixel;
     FragmentBatch<N> in;
     for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
       const uint32_t source = quad < batch.quad_count ? quad : 0;
       const int32_t x = batch.quad_x[source], y = batch.quad_y[source];
       const uint32_t origin = uint32_t(y) * width_ + uint32_t(x);
+      const bool has_right = uint32_t(x) + 1 < width_, has_top = uint32_t(y) + 1 < height_;
       for (uint32_t i = 0; i < 4; ++i) {
-        pixel[4 * quad + i] = origin + (i & 1) + ((i >> 1) ? width_ : 0);
+        const bool right = i & 1, top = i >> 1;
+        pixel[4 * quad + i] = (right && !has_right) || (top && !has_top)
+                                  ? origin
+                                  : origin + (right ? 1 : 0) + (top ? width_ : 0);
         in.frag_x[4 * quad + i] = float(x + int32_t(i & 1)) + 0.5f;
         in.frag_y[4 * quad + i] = float(y + int32_t(i >> 1)) + 0.5f;
       }
@@ -218,7 +224,7 @@ class FragmentStage {
  private:
   // Tests the lanes of `mask` against the depth buffer; writes the passing depths when the
   // depth mask allows. Returns the passing lanes. The comparison runs over all lanes at
-  // once (every lane's pixel index is valid: padding quads repeat quad 0).
+  // once (every lane's pixel index can be read; see shade_batch).
   uint16_t depth_test(const std::array<uint32_t, kBatchLanes>& pixel, const LaneArray& depth,
                       uint16_t mask) const {
     alignas(64) LaneArray stored;
@@ -278,6 +284,7 @@ class FragmentStage {
   const FragmentState& state_;
   const Uniforms& uniforms_;
   uint32_t width_;
+  uint32_t height_;
   std::array<glm::vec4*, kMaxColorAttachments> color_{};
   float* depth_ = nullptr;
   uint32_t* primitive_id_ = nullptr;

@@ -82,20 +82,4 @@ std::string to_string(ProvokingVertex provoking);
 std::string to_string(Qualifier qualifier);
 std::string to_string(CompareFunc func);
 
-// Whether `incoming compare stored` holds, with GL's argument order (the fragment's
-// depth on the left).
-constexpr bool compare(CompareFunc func, float incoming, float stored) {
-  switch (func) {
-    case CompareFunc::Never: return false;
-    case CompareFunc::Less: return incoming < stored;
-    case CompareFunc::Equal: return incoming == stored;
-    case CompareFunc::LessEqual: return incoming <= stored;
-    case CompareFunc::Greater: return incoming > stored;
-    case CompareFunc::NotEqual: return incoming != stored;
-    case CompareFunc::GreaterEqual: return incoming >= stored;
-    case CompareFunc::Always: return true;
-  }
-  return false;
-}
-
 }  // namespace shadelab
