@@ -43,6 +43,19 @@ void report(benchmark::State& state, const DrawStatistics& last) {
   state.counters["raster_frag_ms"] = double(last.raster_and_fragment_ns) / 1e6;
 }
 
+// The timed loop: whole frames (clear colour and depth, draw), then the last frame's counts.
+void run_phong_frames(benchmark::State& state, Renderer& renderer, Framebuffer& framebuffer,
+                      const PipelineState& pipeline, const DrawInput& input,
+                      const shaders::PhongPerFragmentShader::Uniforms& uniforms) {
+  DrawStatistics last;
+  for (auto _ : state) {
+    framebuffer.clear_color(glm::vec4(0.0f));
+    framebuffer.clear_depth(1.0f);
+    last = renderer.draw<shaders::PhongPerFragmentShader>(framebuffer, pipeline, input, uniforms);
+  }
+  report(state, last);
+}
+
 // Args: triangles, threads, tile size.
 void BM_SphereFrame(benchmark::State& state) {
   const Mesh sphere = make_uv_sphere_with_triangles(1.0f, uint32_t(state.range(0)));
@@ -59,13 +72,7 @@ void BM_SphereFrame(benchmark::State& state) {
   // The sphere's diameter is about 80 % of the image height, like the framed dragon.
   const auto uniforms = phong_uniforms(glm::translate(glm::mat4(1.0f), glm::vec3(0, 0, -3.0f)),
                                        float(kWidth) / kHeight);
-  DrawStatistics last;
-  for (auto _ : state) {
-    framebuffer.clear_color(glm::vec4(0.0f));
-    framebuffer.clear_depth(1.0f);
-    last = renderer.draw<shaders::PhongPerFragmentShader>(framebuffer, pipeline, input, uniforms);
-  }
-  report(state, last);
+  run_phong_frames(state, renderer, framebuffer, pipeline, input, uniforms);
 }
 BENCHMARK(BM_SphereFrame)
     ->ArgNames({"triangles", "threads", "tile"})
@@ -98,19 +105,13 @@ void BM_OverdrawFrame(benchmark::State& state) {
   input.count = uint32_t(positions.size() / 3);
   PipelineState pipeline;
   pipeline.depth.test = true;
-  // Positions are already in clip space (w = 1): identity transforms, eye at the origin
-  // looking down -z, with the quads' eye-space position taken as their NDC position.
+  // The model-view-projection matrix is the identity, so positions are clip coordinates
+  // (w = 1); the model-view matrix puts the quads 2 units in front of the eye for lighting.
   shaders::PhongPerFragmentShader::Uniforms uniforms;
   uniforms.light.position = glm::vec4(0.5f, 0.5f, 2.0f, 1.0f);
   uniforms.model_view = glm::translate(glm::mat4(1.0f), glm::vec3(0, 0, -2.0f));
   uniforms.material.shininess = 40.0f;
-  DrawStatistics last;
-  for (auto _ : state) {
-    framebuffer.clear_color(glm::vec4(0.0f));
-    framebuffer.clear_depth(1.0f);
-    last = renderer.draw<shaders::PhongPerFragmentShader>(framebuffer, pipeline, input, uniforms);
-  }
-  report(state, last);
+  run_phong_frames(state, renderer, framebuffer, pipeline, input, uniforms);
 }
 BENCHMARK(BM_OverdrawFrame)
     ->ArgNames({"threads", "tile"})
