@@ -49,8 +49,7 @@ void run_phong_frames(benchmark::State& state, Renderer& renderer, Framebuffer& 
                       const shaders::PhongPerFragmentShader::Uniforms& uniforms) {
   DrawStatistics last;
   for (auto _ : state) {
-    framebuffer.clear_color(glm::vec4(0.0f));
-    framebuffer.clear_depth(1.0f);
+    renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = 1.0f});
     last = renderer.draw<shaders::PhongPerFragmentShader>(framebuffer, pipeline, input, uniforms);
   }
   report(state, last);

@@ -118,22 +118,25 @@ PrimitiveCounters run_primitive_stage(ThreadPool& pool, const PrimitiveStageStat
   pool.for_each_index(chunk_count, [&](size_t c) {
     TileBins& bins = chunks[c];
     bins.clear();
+    // Counted locally and stored once, so chunks on different threads share no cache line.
+    PrimitiveCounters local;
     const uint32_t begin = std::min(primitives, uint32_t(c) * per_chunk);
     const uint32_t end = std::min(primitives, begin + per_chunk);
     const uint32_t first = input.first;
     if (std::holds_alternative<std::monostate>(input.indices)) {
       process_chunk(state, shaded, [first](uint32_t e) { return first + e; }, begin, end, bins,
-                    counters[c]);
+                    local);
     } else if (auto* u16 = std::get_if<std::span<const uint16_t>>(&input.indices)) {
       const uint16_t* indices = u16->data() + first;
       process_chunk(state, shaded, [indices](uint32_t e) { return uint32_t(indices[e]); }, begin,
-                    end, bins, counters[c]);
+                    end, bins, local);
     } else {
       const uint32_t* indices = std::get<std::span<const uint32_t>>(input.indices).data() + first;
       process_chunk(state, shaded, [indices](uint32_t e) { return indices[e]; }, begin, end, bins,
-                    counters[c]);
+                    local);
     }
-    counters[c].tiles_touched = bin_triangles(state.grid, bins);
+    local.tiles_touched = bin_triangles(state.grid, bins);
+    counters[c] = local;
   });
 
   PrimitiveCounters total;

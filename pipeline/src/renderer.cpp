@@ -98,6 +98,27 @@ Renderer::Renderer(RendererOptions options) : pool_(options.threads), tile_size_
   }
 }
 
+void Renderer::clear(Framebuffer& framebuffer, const ClearValues& values) {
+  std::lock_guard lock(mutex_);
+  // Bands of rows, a few per thread, so the stores spread over all threads.
+  const uint32_t height = framebuffer.height();
+  const uint32_t bands = std::min(height, 4 * threads());
+  const size_t width = framebuffer.width();
+  pool_.for_each_index(bands, [&](size_t band) {
+    const size_t begin = width * (height * band / bands);
+    const size_t end = width * (height * (band + 1) / bands);
+    if (values.color) {
+      for (uint32_t k = 0; k < framebuffer.layout().color_attachments; ++k)
+        std::fill(framebuffer.color_data(k) + begin, framebuffer.color_data(k) + end, *values.color);
+    }
+    if (values.depth && framebuffer.has_depth())
+      std::fill(framebuffer.depth_data() + begin, framebuffer.depth_data() + end, *values.depth);
+    if (values.primitive_id && framebuffer.has_primitive_id())
+      std::fill(framebuffer.primitive_id_data() + begin, framebuffer.primitive_id_data() + end,
+                *values.primitive_id);
+  });
+}
+
 DrawPlan Renderer::plan_draw(uint64_t draw_id, const Framebuffer& framebuffer,
                              const PipelineState& state, const DrawInput& input,
                              const ShaderInterface& shader) const {

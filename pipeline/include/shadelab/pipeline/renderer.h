@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 #include <vector>
 
 #include "shadelab/pipeline/fragment_stage.h"
@@ -36,6 +37,13 @@ inline constexpr uint32_t kMaxTileSize = 1024;
 // gl_VertexID bound for draws without attributes (vertex shaders that generate geometry
 // from gl_VertexID); it bounds the per-draw vertex storage at 2^24 vertices.
 inline constexpr uint32_t kMaxAttributelessVertices = 1u << 24;
+
+// glClear's values; an attachment whose value is absent is left alone.
+struct ClearValues {
+  std::optional<glm::vec4> color;          // every colour attachment
+  std::optional<float> depth;
+  std::optional<uint32_t> primitive_id;
+};
 
 struct RendererOptions {
   uint32_t threads = 0;                  // 0: one per hardware thread; 1: the calling thread only
@@ -90,6 +98,9 @@ class Renderer {
   DrawStatistics draw(Framebuffer& framebuffer, const PipelineState& state, const DrawInput& input,
                       const typename S::Uniforms& uniforms);
 
+  // glClear on the renderer's threads (a 1080p colour + depth clear is 40 MB of stores).
+  void clear(Framebuffer& framebuffer, const ClearValues& values);
+
   // Validates a draw and decides its per-draw state (exposed for tests and tools).
   DrawPlan plan_draw(uint64_t draw_id, const Framebuffer& framebuffer, const PipelineState& state,
                      const DrawInput& input, const ShaderInterface& shader) const;
@@ -136,7 +147,11 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   const std::span<const TileBins> chunks(chunks_);
   pool_.for_each_index(grid.count(), [&](size_t tile) {
     const PixelRect rect = tile_rect(grid, uint32_t(tile), framebuffer.width(), framebuffer.height());
-    rasterize_tile(uint32_t(tile), rect, chunks, stage, tile_counters_[tile]);
+    // Counted locally and stored once: neighbouring tiles' counters share cache lines,
+    // and updating them in place from two threads would serialize the threads.
+    FragmentCounters counters;
+    rasterize_tile(uint32_t(tile), rect, chunks, stage, counters);
+    tile_counters_[tile] = counters;
   });
   const auto raster_end = Clock::now();
 
