@@ -2,18 +2,21 @@ find_package(GTest CONFIG REQUIRED)
 include(GoogleTest)
 
 # One executable per area, so ctest runs them in parallel and a failure names its area.
-# shadelab_test(NAME [LABELS label...]): tests/NAME.cpp as one executable. The label
-# "threading" marks the tests the ThreadSanitizer stage runs.
+# shadelab_test(NAME [LABELS label]): tests/NAME.cpp as one executable, its tests labelled
+# NAME unless a label is given. The label "threading" marks the tests the ThreadSanitizer
+# stage runs.
 function(shadelab_test name)
   cmake_parse_arguments(ARG "" "" "LABELS" ${ARGN})
-  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
-    return()
-  endif()
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE shadelab::core shadelab::shaders shadelab::mesh
                         GTest::gtest_main shadelab_options)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${name};${ARG_LABELS}")
+  # One label per test (a list does not survive gtest_discover_tests' PROPERTIES).
+  set(label ${name})
+  if(ARG_LABELS)
+    set(label ${ARG_LABELS})
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
 endfunction()
 
 shadelab_test(test_fill_rule)

@@ -104,5 +104,26 @@ TEST(Concurrency, OneRendererSharedByThreadsSerializesDraws) {
     EXPECT_EQ(std::memcmp(result.data(), expected.data(), expected.size() * sizeof(glm::vec4)), 0);
 }
 
+// Renderer::clear splits the framebuffer into bands of rows over the threads: every pixel
+// of every named attachment must get the value, and attachments not named keep theirs.
+TEST(Concurrency, ClearOnThePoolCoversEveryPixelOfNamedAttachmentsOnly) {
+  for (uint32_t threads : {1u, 3u}) {
+    for (auto [width, height] : {std::pair{1u, 1u}, std::pair{7u, 5u}, std::pair{203u, 157u}}) {
+      Renderer renderer({.threads = threads});
+      Framebuffer framebuffer(width, height, {.color_attachments = 2, .depth = true, .primitive_id = true});
+      framebuffer.clear_depth(0.25f);
+      renderer.clear(framebuffer, {.color = glm::vec4(0.5f, 1.0f, 2.0f, 4.0f), .primitive_id = 7u});
+      for (uint32_t y = 0; y < height; ++y) {
+        for (uint32_t x = 0; x < width; ++x) {
+          ASSERT_EQ(framebuffer.color(x, y, 0), glm::vec4(0.5f, 1.0f, 2.0f, 4.0f)) << x << "," << y;
+          ASSERT_EQ(framebuffer.color(x, y, 1), glm::vec4(0.5f, 1.0f, 2.0f, 4.0f)) << x << "," << y;
+          ASSERT_EQ(framebuffer.primitive_id(x, y), 7u);
+          ASSERT_EQ(framebuffer.depth(x, y), 0.25f) << "depth was not named and must be kept";
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace shadelab
