@@ -80,6 +80,7 @@ BENCHMARK(BM_SphereFrame)
     ->Args({871414, 2, 16})
     ->Args({871414, 2, 32})
     ->Args({871414, 2, 128})
+    ->Args({871414, 2, 256})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
@@ -119,6 +120,7 @@ BENCHMARK(BM_OverdrawFrame)
     ->Args({2, 16})
     ->Args({2, 32})
     ->Args({2, 128})
+    ->Args({2, 256})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -29,8 +29,11 @@
 
 namespace shadelab {
 
-// 64x64 pixels, llvmpipe's tile size; bench/ measured it as fast as any (see README).
-inline constexpr uint32_t kDefaultTileSize = 64;
+// Measured in bench/ on 2 threads at 1920x1080 (README, Benchmarks): 128 and 256 beat
+// llvmpipe's 64 by 5-10 % on both frame benchmarks (fewer bin entries, less per-tile
+// setup of each triangle), 16 and 32 lose 10-30 %. 128 rather than 256 keeps 135 tiles at
+// 1080p, enough to balance many more than two threads.
+inline constexpr uint32_t kDefaultTileSize = 128;
 inline constexpr uint32_t kMinTileSize = 8;
 inline constexpr uint32_t kMaxTileSize = 1024;
 

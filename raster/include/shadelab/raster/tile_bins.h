@@ -15,7 +15,7 @@
 namespace shadelab {
 
 struct TileGrid {
-  uint32_t tile_size = 64;  // pixels, even so 2x2 quads never straddle tiles
+  uint32_t tile_size = 0;  // pixels, even so 2x2 quads never straddle tiles
   uint32_t tiles_x = 0;
   uint32_t tiles_y = 0;
   uint32_t count() const { return tiles_x * tiles_y; }

@@ -37,10 +37,11 @@ inline Vec3Lanes operator-(const Vec3Lanes& a) { return {-a.x, -a.y, -a.z}; }
 inline Vec3Lanes operator*(const Vec3Lanes& a, const Lanes& s) { return {a.x * s, a.y * s, a.z * s}; }
 inline Vec3Lanes operator*(const Vec3Lanes& a, const Vec3Lanes& b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }
 inline Lanes dot(const Vec3Lanes& a, const Vec3Lanes& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-// As glm::normalize: v / length(v), with a true division (no reciprocal estimate).
+// As glm::normalize: v * inversesqrt(dot(v, v)), with inversesqrt = 1 / sqrt computed
+// exactly (a true division, no reciprocal-square-root estimate).
 inline Vec3Lanes normalize(const Vec3Lanes& v) {
-  const Lanes length = xsimd::sqrt(dot(v, v));
-  return {v.x / length, v.y / length, v.z / length};
+  const Lanes inverse_length = Lanes(1.0f) / xsimd::sqrt(dot(v, v));
+  return v * inverse_length;
 }
 // As GLSL reflect(i, n) = i - 2 dot(n, i) n.
 inline Vec3Lanes reflect(const Vec3Lanes& i, const Vec3Lanes& n) { return i - n * (Lanes(2.0f) * dot(n, i)); }
