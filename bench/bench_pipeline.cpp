@@ -75,11 +75,11 @@ void BM_SphereFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_SphereFrame)
     ->ArgNames({"triangles", "threads", "tile"})
-    ->Args({871414, 1, 64})
-    ->Args({871414, 2, 64})
+    ->Args({871414, 1, 128})
+    ->Args({871414, 2, 128})
     ->Args({871414, 2, 16})
     ->Args({871414, 2, 32})
-    ->Args({871414, 2, 128})
+    ->Args({871414, 2, 64})
     ->Args({871414, 2, 256})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
@@ -115,11 +115,11 @@ void BM_OverdrawFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_OverdrawFrame)
     ->ArgNames({"threads", "tile"})
-    ->Args({1, 64})
-    ->Args({2, 64})
+    ->Args({1, 128})
+    ->Args({2, 128})
     ->Args({2, 16})
     ->Args({2, 32})
-    ->Args({2, 128})
+    ->Args({2, 64})
     ->Args({2, 256})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();

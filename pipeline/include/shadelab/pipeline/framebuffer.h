@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <new>
 #include <vector>
 
 #include <glm/vec4.hpp>
@@ -21,6 +22,25 @@ inline constexpr uint32_t kMaxColorAttachments = 4;
 
 // Cleared value of the primitive-id attachment: "no primitive covers this pixel".
 inline constexpr uint32_t kNoPrimitive = 0xFFFFFFFFu;
+
+// Attachments start on a cache line (64 bytes), so that a tile whose width is a multiple
+// of 16 pixels owns whole cache lines of every row it covers: two threads shading
+// neighbouring tiles then never write the same line.
+template <class T>
+struct CacheLineAllocator {
+  using value_type = T;
+  static constexpr std::align_val_t kAlignment{64};
+  CacheLineAllocator() = default;
+  template <class U>
+  CacheLineAllocator(const CacheLineAllocator<U>&) {}
+  T* allocate(size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlignment)); }
+  void deallocate(T* p, size_t) { ::operator delete(p, kAlignment); }
+  template <class U>
+  bool operator==(const CacheLineAllocator<U>&) const { return true; }
+};
+
+template <class T>
+using AttachmentStorage = std::vector<T, CacheLineAllocator<T>>;
 
 struct FramebufferLayout {
   uint32_t color_attachments = 1;  // 0 to kMaxColorAttachments
@@ -68,9 +88,9 @@ class Framebuffer {
   uint32_t width_;
   uint32_t height_;
   FramebufferLayout layout_;
-  std::vector<std::vector<glm::vec4>> color_;
-  std::vector<float> depth_;
-  std::vector<uint32_t> primitive_id_;
+  std::vector<AttachmentStorage<glm::vec4>> color_;
+  AttachmentStorage<float> depth_;
+  AttachmentStorage<uint32_t> primitive_id_;
 };
 
 }  // namespace shadelab

@@ -43,9 +43,9 @@ inline constexpr uint32_t kMaxAttributelessVertices = 1u << 24;
 
 // glClear's values; an attachment whose value is absent is left alone.
 struct ClearValues {
-  std::optional<glm::vec4> color;          // every colour attachment
-  std::optional<float> depth;
-  std::optional<uint32_t> primitive_id;
+  std::optional<glm::vec4> color{};  // every colour attachment
+  std::optional<float> depth{};
+  std::optional<uint32_t> primitive_id{};
 };
 
 struct RendererOptions {
@@ -148,7 +148,11 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   tile_counters_.assign(grid.count(), FragmentCounters{});
   const FragmentStage<S> stage(plan.fragment, framebuffer, uniforms);
   const std::span<const TileBins> chunks(chunks_);
-  pool_.for_each_index(grid.count(), [&](size_t tile) {
+  // Tiles are handed out column by column: the tiles two threads shade at the same time
+  // are then one above the other and touch disjoint memory, never the two sides of one
+  // cache line of a row.
+  pool_.for_each_index(grid.count(), [&](size_t order) {
+    const size_t tile = (order % grid.tiles_y) * grid.tiles_x + order / grid.tiles_y;
     const PixelRect rect = tile_rect(grid, uint32_t(tile), framebuffer.width(), framebuffer.height());
     // Counted locally and stored once: neighbouring tiles' counters share cache lines,
     // and updating them in place from two threads would serialize the threads.
