@@ -19,11 +19,13 @@ namespace {
 
 constexpr uint32_t kWidth = 1920, kHeight = 1080;
 
-shaders::PhongPerFragmentShader::Uniforms phong_uniforms(const glm::mat4& model_view, float aspect) {
+shaders::PhongPerFragmentShader::Uniforms phong_uniforms(const glm::mat4& model_view,
+                                                         float aspect) {
   shaders::PhongPerFragmentShader::Uniforms u;
   u.model_view = model_view;
   u.normal_matrix = glm::mat3(glm::transpose(glm::inverse(model_view)));
-  u.model_view_projection = glm::perspective(glm::radians(45.0f), aspect, 0.1f, 100.0f) * model_view;
+  u.model_view_projection =
+      glm::perspective(glm::radians(45.0f), aspect, 0.1f, 100.0f) * model_view;
   u.light.position = glm::vec4(3.0f, 4.0f, 2.0f, 1.0f);
   u.material.shininess = 40.0f;
   return u;
@@ -31,8 +33,8 @@ shaders::PhongPerFragmentShader::Uniforms phong_uniforms(const glm::mat4& model_
 
 void report(benchmark::State& state, const DrawStatistics& last) {
   const double frames = double(state.iterations());
-  state.counters["Mtri/s"] =
-      benchmark::Counter(double(last.primitives_submitted) * frames / 1e6, benchmark::Counter::kIsRate);
+  state.counters["Mtri/s"] = benchmark::Counter(double(last.primitives_submitted) * frames / 1e6,
+                                                benchmark::Counter::kIsRate);
   state.counters["Mfrag/s"] = benchmark::Counter(
       double(last.fragment_shader_invocations) * frames / 1e6, benchmark::Counter::kIsRate);
   state.counters["fragments"] = double(last.fragment_shader_invocations);
@@ -97,7 +99,8 @@ void BM_OverdrawFrame(benchmark::State& state) {
       normals.insert(normals.end(), {0.0f, 0.0f, 1.0f});
     }
   }
-  const std::array<VertexAttribute, 2> attributes{VertexAttribute{positions, 3}, VertexAttribute{normals, 3}};
+  const std::array<VertexAttribute, 2> attributes{VertexAttribute{positions, 3},
+                                                  VertexAttribute{normals, 3}};
   Renderer renderer({.threads = uint32_t(state.range(0)), .tile_size = uint32_t(state.range(1))});
   Framebuffer framebuffer(kWidth, kHeight);
   DrawInput input;
@@ -139,7 +142,12 @@ void BM_TinyDraw(benchmark::State& state) {
     last = renderer.draw<shaders::ConstantColorShader>(framebuffer, pipeline, input, {});
   report(state, last);
 }
-BENCHMARK(BM_TinyDraw)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_TinyDraw)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace shadelab

@@ -41,7 +41,8 @@ inline bool reference_covers(FixedPoint v0, FixedPoint v1, FixedPoint v2, int x,
 }
 
 // Coverage count per pixel (row-major, y up) of a list of fixed-point triangles.
-inline std::vector<int> reference_coverage(const std::vector<FixedPoint>& vertices, int width, int height) {
+inline std::vector<int> reference_coverage(const std::vector<FixedPoint>& vertices, int width,
+                                           int height) {
   std::vector<int> count(size_t(width) * height, 0);
   for (size_t t = 0; t + 2 < vertices.size(); t += 3)
     for (int y = 0; y < height; ++y)

@@ -20,9 +20,9 @@
 namespace shadelab {
 namespace {
 
-using ::testing::HasSubstr;
 using testing::clip_from_window;
 using testing::flatten;
+using ::testing::HasSubstr;
 
 // The message of the shadelab::Error that `action` throws; fails the test when it throws
 // nothing or something else.
@@ -83,17 +83,19 @@ TEST(BadInput, NonFinitePositionsAreDroppedAndCountedTheRestDrawn) {
           const auto rect = window_rect(4 * band, 0, 4 * band + 4, height, width, height);
           scene.insert(scene.end(), rect.begin(), rect.end());
         }
-        scene[6 + vertex][component] = bad;      // middle band, first triangle
-        scene[9 + vertex][component] = bad;      // middle band, second triangle
+        scene[6 + vertex][component] = bad;  // middle band, first triangle
+        scene[9 + vertex][component] = bad;  // middle band, second triangle
         Framebuffer framebuffer(width, height);
         const DrawStatistics stats = testing::draw_counting(renderer, framebuffer, scene);
         const std::string label = "value " + std::to_string(bad) + " vertex " +
-                                  std::to_string(vertex) + " component " + std::to_string(component);
+                                  std::to_string(vertex) + " component " +
+                                  std::to_string(component);
         EXPECT_EQ(stats.nonfinite_primitives, 2u) << label;
         EXPECT_EQ(stats.clipping_input_primitives, 4u) << label;
         EXPECT_EQ(stats.rasterized_primitives, 4u) << label;
         EXPECT_EQ(stats.samples_passed, 32u) << label;
-        expect_red(framebuffer, [](uint32_t x, uint32_t) { return x / 4 == 1 ? 0.0f : 1.0f; }, label);
+        expect_red(
+            framebuffer, [](uint32_t x, uint32_t) { return x / 4 == 1 ? 0.0f : 1.0f; }, label);
       }
     }
   }
@@ -106,12 +108,13 @@ TEST(BadInput, VertexWithNegativeWIsClippedToTheVisibleWedge) {
   // which contains the whole viewport. So GL covers every pixel, exactly once.
   Renderer renderer({.threads = 1});
   Framebuffer framebuffer(16, 16);
-  const DrawStatistics stats = testing::draw_counting(
-      renderer, framebuffer, {{-1, -1, 0, 1}, {1, -1, 0, 1}, {0, 2, 0, -1}});
+  const DrawStatistics stats =
+      testing::draw_counting(renderer, framebuffer, {{-1, -1, 0, 1}, {1, -1, 0, 1}, {0, 2, 0, -1}});
   EXPECT_EQ(stats.clipped_primitives, 1u);
   EXPECT_EQ(stats.nonfinite_primitives, 0u);
   EXPECT_EQ(stats.samples_passed, 256u);
-  expect_red(framebuffer, [](uint32_t, uint32_t) { return 1.0f; }, "negative w");
+  expect_red(
+      framebuffer, [](uint32_t, uint32_t) { return 1.0f; }, "negative w");
 }
 
 TEST(BadInput, VertexAtInfinityIsClippedToTheVisibleStrip) {
@@ -119,11 +122,12 @@ TEST(BadInput, VertexAtInfinityIsClippedToTheVisibleStrip) {
   // projects to the strip |x| <= 1, y >= -1, again the whole viewport.
   Renderer renderer({.threads = 1});
   Framebuffer framebuffer(16, 16);
-  const DrawStatistics stats = testing::draw_counting(
-      renderer, framebuffer, {{-1, -1, 0, 1}, {1, -1, 0, 1}, {0, 1, 0, 0}});
+  const DrawStatistics stats =
+      testing::draw_counting(renderer, framebuffer, {{-1, -1, 0, 1}, {1, -1, 0, 1}, {0, 1, 0, 0}});
   EXPECT_EQ(stats.clipped_primitives, 1u);
   EXPECT_EQ(stats.samples_passed, 256u);
-  expect_red(framebuffer, [](uint32_t, uint32_t) { return 1.0f; }, "w = 0");
+  expect_red(
+      framebuffer, [](uint32_t, uint32_t) { return 1.0f; }, "w = 0");
 }
 
 TEST(BadInput, TrianglesWhollyBehindTheEyeDrawNothing) {
@@ -132,19 +136,25 @@ TEST(BadInput, TrianglesWhollyBehindTheEyeDrawNothing) {
   // far, left and bottom; v1 near, right and top), which makes the clipper do the work.
   Renderer renderer({.threads = 1});
   Framebuffer framebuffer(16, 16);
-  const DrawStatistics stats = testing::draw_counting(
-      renderer, framebuffer,
-      {{-1e6f, -1e6f, 2, -1}, {1e6f, 1e6f, -2, -1}, {0, 0, 0, -1},
-       // The zero vector lies on every clip plane but is not a point: setup cannot divide
-       // by its w, and drops the triangle as degenerate.
-       {-1, -1, 0, 1}, {1, -1, 0, 1}, {0, 0, 0, 0}});
+  const DrawStatistics stats =
+      testing::draw_counting(renderer, framebuffer,
+                             {{-1e6f, -1e6f, 2, -1},
+                              {1e6f, 1e6f, -2, -1},
+                              {0, 0, 0, -1},
+                              // The zero vector lies on every clip plane but is not a point: setup
+                              // cannot divide by its w, and drops the triangle as degenerate.
+                              {-1, -1, 0, 1},
+                              {1, -1, 0, 1},
+                              {0, 0, 0, 0}});
   EXPECT_EQ(stats.clipped_primitives, 1u);
   EXPECT_EQ(stats.rasterized_primitives, 0u);
   EXPECT_EQ(stats.degenerate_primitives, 1u);
   EXPECT_EQ(stats.samples_passed, 0u);
-  expect_red(framebuffer, [](uint32_t, uint32_t) { return 0.0f; }, "behind the eye");
-  EXPECT_EQ(stats.clipping_output_primitives,
-            stats.degenerate_primitives + stats.culled_primitives + stats.outside_scissor_primitives);
+  expect_red(
+      framebuffer, [](uint32_t, uint32_t) { return 0.0f; }, "behind the eye");
+  EXPECT_EQ(
+      stats.clipping_output_primitives,
+      stats.degenerate_primitives + stats.culled_primitives + stats.outside_scissor_primitives);
 }
 
 TEST(BadInput, ScreenCoveringTriangleWithVerticesAt1e30CoversTheScreen) {
@@ -158,7 +168,8 @@ TEST(BadInput, ScreenCoveringTriangleWithVerticesAt1e30CoversTheScreen) {
       renderer, framebuffer, {{-1e30f, -1e30f, 0, 1}, {1e30f, -1e30f, 0, 1}, {0, 1e30f, 0, 1}});
   EXPECT_EQ(stats.clipped_primitives, 1u);
   EXPECT_EQ(stats.samples_passed, size * size);
-  expect_red(framebuffer, [](uint32_t, uint32_t) { return 1.0f; }, "1e30");
+  expect_red(
+      framebuffer, [](uint32_t, uint32_t) { return 1.0f; }, "1e30");
 }
 
 TEST(BadInput, CoordinatesFarBeyondTheGuardBandAreClipped) {
@@ -171,7 +182,8 @@ TEST(BadInput, CoordinatesFarBeyondTheGuardBandAreClipped) {
     const DrawStatistics stats = testing::draw_counting(
         renderer, framebuffer, {{-1, -1, 0, 1}, {1e30f, -1, 0, 1}, {-1, 1, 0, 1}});
     EXPECT_EQ(stats.samples_passed, size * size);
-    expect_red(framebuffer, [](uint32_t, uint32_t) { return 1.0f; }, "x 1e30");
+    expect_red(
+        framebuffer, [](uint32_t, uint32_t) { return 1.0f; }, "x 1e30");
   }
   {
     // w = 1e30 puts (0, 0, 0, 1e30) at the NDC origin: the triangle (-1,-1), (1,-1), (0,0),
@@ -183,8 +195,9 @@ TEST(BadInput, CoordinatesFarBeyondTheGuardBandAreClipped) {
         renderer, framebuffer, {{-1, -1, 0, 1}, {1, -1, 0, 1}, {0, 0, 0, 1e30f}});
     EXPECT_EQ(stats.clipped_primitives, 0u);
     EXPECT_EQ(stats.samples_passed, 64u);
-    expect_red(framebuffer, [](uint32_t x, uint32_t y) { return x >= y && x + y <= 14 ? 1.0f : 0.0f; },
-               "w 1e30");
+    expect_red(
+        framebuffer, [](uint32_t x, uint32_t y) { return x >= y && x + y <= 14 ? 1.0f : 0.0f; },
+        "w 1e30");
   }
   {
     // z = +-1e30 at the apex: z <= w (or z >= -w) holds only for c <= 1e-30 in
@@ -197,7 +210,8 @@ TEST(BadInput, CoordinatesFarBeyondTheGuardBandAreClipped) {
       EXPECT_EQ(stats.clipped_primitives, 1u) << z;
       EXPECT_EQ(stats.nonfinite_primitives, 0u) << z;
       EXPECT_EQ(stats.samples_passed, 0u) << z;
-      expect_red(framebuffer, [](uint32_t, uint32_t) { return 0.0f; }, "z 1e30");
+      expect_red(
+          framebuffer, [](uint32_t, uint32_t) { return 0.0f; }, "z 1e30");
     }
   }
 }
@@ -212,14 +226,15 @@ TEST(BadInput, ScreenCoveringTriangleNearFloatMaxCoversTheScreen) {
       renderer, framebuffer, {{-3e38f, -3e38f, 0, 1}, {3e38f, -3e38f, 0, 1}, {0, 3e38f, 0, 1}});
   EXPECT_EQ(stats.nonfinite_primitives, 0u);
   EXPECT_EQ(stats.samples_passed, size * size);
-  expect_red(framebuffer, [](uint32_t, uint32_t) { return 1.0f; }, "3e38");
+  expect_red(
+      framebuffer, [](uint32_t, uint32_t) { return 1.0f; }, "3e38");
 }
 
 // ---- Errors naming the draw ----
 
 TEST(BadInput, OutOfRangeIndexNamesThePositionAndValue) {
-  const std::vector<float> data = flatten(
-      {{-1, -1, 0, 1}, {1, -1, 0, 1}, {1, 1, 0, 1}, {-1, 1, 0, 1}});  // 4 vertices
+  const std::vector<float> data =
+      flatten({{-1, -1, 0, 1}, {1, -1, 0, 1}, {1, 1, 0, 1}, {-1, 1, 0, 1}});  // 4 vertices
   const VertexAttribute attribute{data, 4};
   {
     const std::vector<uint16_t> indices = {0, 1, 2, 2, 1, 7};
@@ -239,7 +254,8 @@ TEST(BadInput, OutOfRangeIndexNamesThePositionAndValue) {
     const DrawStatistics stats = draw_input(renderer, framebuffer, input);
     EXPECT_EQ(stats.vertex_shader_invocations, 3u);
     input.count = 6;
-    EXPECT_THAT(error_message([&] { draw_input(renderer, framebuffer, input); }), HasSubstr("draw 2:"));
+    EXPECT_THAT(error_message([&] { draw_input(renderer, framebuffer, input); }),
+                HasSubstr("draw 2:"));
   }
   {
     // u32, with the draw starting at index 3: the position is the one in the index buffer.
@@ -292,7 +308,8 @@ TEST(BadInput, AttributeShapesAreValidated) {
   }
   for (uint32_t components : {0u, 5u}) {
     const std::string message = message_for({{sixteen, 4}, {sixteen, components}}, 3);
-    EXPECT_THAT(message, HasSubstr("attribute 1 has " + std::to_string(components) + " components"));
+    EXPECT_THAT(message,
+                HasSubstr("attribute 1 has " + std::to_string(components) + " components"));
   }
   {
     const std::string message = message_for({{ten, 4}}, 1);
@@ -363,10 +380,12 @@ TEST(BadInput, FramebufferSizesAndAttachmentsAreValidated) {
 
 TEST(BadInput, TileSizesAreValidated) {
   for (uint32_t tile : {0u, 7u, 6u, 9u, 1025u, 2000u}) {
-    const std::string message = error_message([&] { Renderer renderer({.threads = 1, .tile_size = tile}); });
+    const std::string message =
+        error_message([&] { Renderer renderer({.threads = 1, .tile_size = tile}); });
     EXPECT_THAT(message, HasSubstr("tile size " + std::to_string(tile)));
   }
-  for (uint32_t tile : {8u, 10u, 1024u}) EXPECT_NO_THROW(Renderer({.threads = 1, .tile_size = tile}));
+  for (uint32_t tile : {8u, 10u, 1024u})
+    EXPECT_NO_THROW(Renderer({.threads = 1, .tile_size = tile}));
 }
 
 TEST(BadInput, ViewportScissorAndDepthRangeAreValidated) {
@@ -478,7 +497,8 @@ struct ThrowingShader {
   };
   static constexpr std::array<Varying, 0> varyings{};
   static void vertex(const VertexAttributes& in, const Uniforms& uniforms, VertexOutput<0>& out) {
-    if (int64_t(in.vertex_id()) == uniforms.throw_at_vertex) throw ShaderFailure("vertex shader failed");
+    if (int64_t(in.vertex_id()) == uniforms.throw_at_vertex)
+      throw ShaderFailure("vertex shader failed");
     out.position = in[0];
   }
   static void fragment(const Fragment<0>& in, const Uniforms& uniforms, FragmentOutput& out) {
@@ -510,10 +530,12 @@ TEST(BadInput, ShaderExceptionsPropagateAndTheRendererRecovers) {
     const DrawStatistics stats = testing::draw_counting(renderer, framebuffer, full_screen_quad());
     EXPECT_EQ(stats.fragment_shader_invocations, size * size) << after;
     EXPECT_EQ(stats.vertex_shader_invocations, 6u) << after;
-    expect_red(framebuffer, [](uint32_t, uint32_t) { return 1.0f; }, after);
+    expect_red(
+        framebuffer, [](uint32_t, uint32_t) { return 1.0f; }, after);
     // And the throwing shader itself, told not to throw, draws all of its vertices.
     Framebuffer again(size, size);
-    const DrawStatistics full = renderer.draw<ThrowingShader>(again, PipelineState{}, many_input, {});
+    const DrawStatistics full =
+        renderer.draw<ThrowingShader>(again, PipelineState{}, many_input, {});
     EXPECT_EQ(full.vertex_shader_invocations, 6144u) << after;
     EXPECT_EQ(full.samples_passed, size * size) << after;
   };

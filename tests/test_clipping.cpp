@@ -18,9 +18,9 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "reference_homogeneous.h"
 #include "shadelab/pipeline/clipping.h"
 #include "shadelab/raster/fixed_point.h"
-#include "reference_homogeneous.h"
 #include "test_support.h"
 
 namespace shadelab {
@@ -29,7 +29,9 @@ namespace {
 // ---- Unit-test helpers ----
 
 // Guard band of +-4 NDC for the unit tests, so x/y planes are easy to reach by hand.
-ClipPlanes unit_planes() { return make_clip_planes(-4.0f, 4.0f, -4.0f, 4.0f); }
+ClipPlanes unit_planes() {
+  return make_clip_planes(-4.0f, 4.0f, -4.0f, 4.0f);
+}
 
 ClipVertex make_vertex(const glm::vec4& position, std::initializer_list<float> varyings) {
   ClipVertex v{};
@@ -46,9 +48,11 @@ NoPerspectiveMask mask(std::initializer_list<bool> flags) {
 
 bool same_bits(const ClipVertex& a, const ClipVertex& b, uint32_t components) {
   for (int c = 0; c < 4; ++c)
-    if (std::bit_cast<uint32_t>(a.position[c]) != std::bit_cast<uint32_t>(b.position[c])) return false;
+    if (std::bit_cast<uint32_t>(a.position[c]) != std::bit_cast<uint32_t>(b.position[c]))
+      return false;
   for (uint32_t c = 0; c < components; ++c)
-    if (std::bit_cast<uint32_t>(a.varyings[c]) != std::bit_cast<uint32_t>(b.varyings[c])) return false;
+    if (std::bit_cast<uint32_t>(a.varyings[c]) != std::bit_cast<uint32_t>(b.varyings[c]))
+      return false;
   return true;
 }
 
@@ -73,17 +77,22 @@ Expected near_intersection(const ClipVertex& in, const ClipVertex& out, uint32_t
   const double t = d_in / (d_in - d_out);
   Expected e{a + t * (b - a), {}};
   for (uint32_t c = 0; c < components; ++c)
-    e.varyings.push_back(double(in.varyings[c]) + t * (double(out.varyings[c]) - double(in.varyings[c])));
+    e.varyings.push_back(double(in.varyings[c]) +
+                         t * (double(out.varyings[c]) - double(in.varyings[c])));
   return e;
 }
 
-double tolerance(double expected) { return 1e-6 * std::max(1.0, std::fabs(expected)); }
+double tolerance(double expected) {
+  return 1e-6 * std::max(1.0, std::fabs(expected));
+}
 
 bool close_to(const ClipVertex& actual, const Expected& expected) {
   for (int c = 0; c < 4; ++c)
-    if (std::fabs(actual.position[c] - expected.position[c]) > tolerance(expected.position[c])) return false;
+    if (std::fabs(actual.position[c] - expected.position[c]) > tolerance(expected.position[c]))
+      return false;
   for (size_t c = 0; c < expected.varyings.size(); ++c)
-    if (std::fabs(actual.varyings[c] - expected.varyings[c]) > tolerance(expected.varyings[c])) return false;
+    if (std::fabs(actual.varyings[c] - expected.varyings[c]) > tolerance(expected.varyings[c]))
+      return false;
   return true;
 }
 
@@ -108,7 +117,8 @@ void expect_polygon(const ClippedPolygon& polygon, const std::vector<Expected>& 
   bool found = false;
   for (uint32_t start = 0; start < n && !found; ++start) {
     bool all = true;
-    for (uint32_t i = 0; i < n && all; ++i) all = close_to(polygon.vertex[(start + i) % n], expected[i]);
+    for (uint32_t i = 0; i < n && all; ++i)
+      all = close_to(polygon.vertex[(start + i) % n], expected[i]);
     found = all;
   }
   EXPECT_TRUE(found) << "polygon:" << describe(polygon, components);
@@ -132,8 +142,8 @@ using testing::ReferenceTriangle;
 // Per-pixel comparison of a counting draw (red = times covered) with the reference.
 struct CoverageReport {
   uint32_t inside = 0, outside = 0, near = 0;  // reference classification counts
-  uint32_t mismatches = 0;                      // certain pixels covered the wrong number of times
-  uint32_t double_hits = 0;                     // any pixel covered more than once
+  uint32_t mismatches = 0;                     // certain pixels covered the wrong number of times
+  uint32_t double_hits = 0;                    // any pixel covered more than once
   std::string first_mismatch;
 };
 
@@ -170,7 +180,8 @@ CoverageReport compare_coverage(const Framebuffer& framebuffer,
 constexpr uint32_t kSize = 32;
 
 // Draws one triangle (clip space) into a fresh kSize x kSize framebuffer and compares.
-CoverageReport draw_and_compare(const std::array<glm::vec4, 3>& tri, DrawStatistics* stats = nullptr) {
+CoverageReport draw_and_compare(const std::array<glm::vec4, 3>& tri,
+                                DrawStatistics* stats = nullptr) {
   Renderer renderer({.threads = 1});
   Framebuffer framebuffer(kSize, kSize);
   const DrawStatistics s = testing::draw_counting(renderer, framebuffer, {tri[0], tri[1], tri[2]});
@@ -181,7 +192,8 @@ CoverageReport draw_and_compare(const std::array<glm::vec4, 3>& tri, DrawStatist
 std::string describe(const std::array<glm::vec4, 3>& tri) {
   std::ostringstream text;
   text.precision(9);
-  for (const glm::vec4& v : tri) text << "(" << v.x << ", " << v.y << ", " << v.z << ", " << v.w << ") ";
+  for (const glm::vec4& v : tri)
+    text << "(" << v.x << ", " << v.y << ", " << v.z << ", " << v.w << ") ";
   return text.str();
 }
 
@@ -197,12 +209,12 @@ TEST(ClipPlanes, OutcodesNameThePlanesAVertexIsOutside) {
   };
   const std::array<Case, 14> cases{{
       {{0, 0, 0, 1}, 0},
-      {{0, 0, -1, 1}, 0},          // on the near plane: inside (distance 0)
-      {{0, 0, 1, 1}, 0},           // on the far plane
+      {{0, 0, -1, 1}, 0},  // on the near plane: inside (distance 0)
+      {{0, 0, 1, 1}, 0},   // on the far plane
       {{0, 0, -1.5f, 1}, 1u << 0},
       {{0, 0, 2, 1}, 1u << 1},
-      {{-3, 0, 0, 1}, 0},          // on the left guard plane
-      {{-6.5f, 0, 0, 2}, 1u << 2}, // x < -3 w, with w = 2
+      {{-3, 0, 0, 1}, 0},           // on the left guard plane
+      {{-6.5f, 0, 0, 2}, 1u << 2},  // x < -3 w, with w = 2
       {{5, 0, 0, 1}, 0},
       {{10.5f, 0, 0, 2}, 1u << 3},
       {{0, -2.5f, 0, 1}, 1u << 4},
@@ -258,7 +270,8 @@ TEST(ClipTriangle, OneVertexBehindTheNearPlaneGivesAQuadrilateral) {
   ClippedPolygon polygon;
   clip_triangle(unit_planes(), a, b, c, 3, mask({}), polygon);
   expect_polygon(polygon,
-                 {expected_of(a, 3), expected_of(b, 3), near_intersection(b, c, 3), near_intersection(a, c, 3)},
+                 {expected_of(a, 3), expected_of(b, 3), near_intersection(b, c, 3),
+                  near_intersection(a, c, 3)},
                  3);
   // The new vertices lie on the near plane.
   for (uint32_t i = 0; i < polygon.vertex_count; ++i) {
@@ -273,7 +286,8 @@ TEST(ClipTriangle, TwoVerticesBehindTheNearPlaneGiveATriangle) {
   const ClipVertex c = make_vertex({0.8f, 0.7f, -1.75f, 1.25f}, {2.5f, -7.0f});
   ClippedPolygon polygon;
   clip_triangle(unit_planes(), a, b, c, 2, mask({}), polygon);
-  expect_polygon(polygon, {expected_of(a, 2), near_intersection(a, b, 2), near_intersection(a, c, 2)}, 2);
+  expect_polygon(polygon,
+                 {expected_of(a, 2), near_intersection(a, b, 2), near_intersection(a, c, 2)}, 2);
 }
 
 TEST(ClipTriangle, TriangleEntirelyBehindTheNearPlaneLeavesNothing) {
@@ -314,7 +328,8 @@ TEST(ClipTriangle, GuardBandPlaneCutsAtTheGuardBand) {
     const glm::dvec4 p(in.position), q(out.position);
     const double d_in = 4 * p.w - p.x, d_out = 4 * q.w - q.x;
     const double t = d_in / (d_in - d_out);
-    return Expected{p + t * (q - p), {in.varyings[0] + t * (double(out.varyings[0]) - in.varyings[0])}};
+    return Expected{p + t * (q - p),
+                    {in.varyings[0] + t * (double(out.varyings[0]) - in.varyings[0])}};
   };
   // a -> b: t = 4 / (4 + 4) = 0.5, so (6, 0.5, 0, 1.5) with varying 4; c -> b: the same t.
   EXPECT_EQ(cut(a, b).position, glm::dvec4(6.0, 0.5, 0.0, 1.5));
@@ -336,7 +351,8 @@ void expect_noperspective_in_window_space(const std::array<ClipVertex, 3>& tri) 
   for (uint32_t i = 0; i < polygon.vertex_count; ++i) {
     const ClipVertex& v = polygon.vertex[i];
     const glm::dvec4 p(v.position);
-    const std::array<double, 3> screen = ndc_barycentrics(original, glm::dvec2(p.x / p.w, p.y / p.w));
+    const std::array<double, 3> screen =
+        ndc_barycentrics(original, glm::dvec2(p.x / p.w, p.y / p.w));
     for (uint32_t c : {1u, 2u}) {
       double expected = 0.0;
       for (int k = 0; k < 3; ++k) expected += screen[k] * tri[k].varyings[c];
@@ -360,10 +376,12 @@ std::array<ClipVertex, 3> noperspective_case() {
 TEST(ClipTriangle, SmoothVaryingsUseTheClipSpaceParameter) {
   const std::array<ClipVertex, 3> tri = noperspective_case();
   ClippedPolygon polygon;
-  clip_triangle(unit_planes(), tri[0], tri[1], tri[2], 4, mask({false, true, true, false}), polygon);
+  clip_triangle(unit_planes(), tri[0], tri[1], tri[2], 4, mask({false, true, true, false}),
+                polygon);
   // Smooth components 0 and 3 follow near_intersection's t; 1 and 2 are checked below.
   std::vector<Expected> expected{expected_of(tri[0], 4), expected_of(tri[1], 4),
-                                 near_intersection(tri[1], tri[2], 4), near_intersection(tri[0], tri[2], 4)};
+                                 near_intersection(tri[1], tri[2], 4),
+                                 near_intersection(tri[0], tri[2], 4)};
   ASSERT_EQ(polygon.vertex_count, 4u) << describe(polygon, 4);
   // Compare position and the smooth components only, in order a, b, I(b, c), I(a, c).
   for (uint32_t i = 0; i < 4; ++i) {
@@ -371,7 +389,8 @@ TEST(ClipTriangle, SmoothVaryingsUseTheClipSpaceParameter) {
     for (int c = 0; c < 4; ++c)
       EXPECT_NEAR(v.position[c], expected[i].position[c], tolerance(expected[i].position[c])) << i;
     for (uint32_t c : {0u, 3u})
-      EXPECT_NEAR(v.varyings[c], expected[i].varyings[c], tolerance(expected[i].varyings[c])) << i << "," << c;
+      EXPECT_NEAR(v.varyings[c], expected[i].varyings[c], tolerance(expected[i].varyings[c]))
+          << i << "," << c;
   }
   // The clip-space and window-space parameters really differ here: the noperspective
   // component is far from what the clip-space t gives, so an implementation that used one
@@ -433,7 +452,8 @@ TEST(ClipTriangle, VerticesBehindTheEyeNeverSurvive) {
 }
 
 // The polygon vertex that is none of `originals`.
-std::vector<ClipVertex> new_vertices(const ClippedPolygon& polygon, std::initializer_list<ClipVertex> originals,
+std::vector<ClipVertex> new_vertices(const ClippedPolygon& polygon,
+                                     std::initializer_list<ClipVertex> originals,
                                      uint32_t components) {
   std::vector<ClipVertex> out;
   for (uint32_t i = 0; i < polygon.vertex_count; ++i) {
@@ -462,7 +482,8 @@ TEST(ClipTriangle, SharedEdgeGetsBitIdenticalNewVertices) {
     const glm::vec4 from_a = a.position + t_a * (b.position - a.position);
     const glm::vec4 from_b = b.position + t_b * (a.position - b.position);
     bool differs = false;
-    for (int k = 0; k < 4; ++k) differs |= std::bit_cast<uint32_t>(from_a[k]) != std::bit_cast<uint32_t>(from_b[k]);
+    for (int k = 0; k < 4; ++k)
+      differs |= std::bit_cast<uint32_t>(from_a[k]) != std::bit_cast<uint32_t>(from_b[k]);
     ASSERT_TRUE(differs) << "test geometry: direction makes no difference here";
   }
 
@@ -474,7 +495,8 @@ TEST(ClipTriangle, SharedEdgeGetsBitIdenticalNewVertices) {
     for (uint32_t i = 0; i < polygon.vertex_count; ++i) {
       const glm::vec4& p = polygon.vertex[i].position;
       bool close = true;
-      for (int k = 0; k < 4; ++k) close &= std::fabs(p[k] - on_edge.position[k]) <= tolerance(on_edge.position[k]);
+      for (int k = 0; k < 4; ++k)
+        close &= std::fabs(p[k] - on_edge.position[k]) <= tolerance(on_edge.position[k]);
       if (close) return &polygon.vertex[i];
     }
     return nullptr;
@@ -483,7 +505,8 @@ TEST(ClipTriangle, SharedEdgeGetsBitIdenticalNewVertices) {
   const ClipVertex* in_second = find_on_edge(second);
   ASSERT_NE(in_first, nullptr) << describe(first, 3);
   ASSERT_NE(in_second, nullptr) << describe(second, 3);
-  EXPECT_TRUE(same_bits(*in_first, *in_second, 3)) << describe(first, 3) << "\nvs" << describe(second, 3);
+  EXPECT_TRUE(same_bits(*in_first, *in_second, 3))
+      << describe(first, 3) << "\nvs" << describe(second, 3);
   // Two new vertices each, one of them shared.
   EXPECT_EQ(new_vertices(first, {a, c}, 3).size(), 2u);
   EXPECT_EQ(new_vertices(second, {a, d}, 3).size(), 2u);
@@ -555,7 +578,8 @@ void expect_huge_triangle_covers_every_pixel_once(float reach) {
     for (uint32_t x = 0; x < kSize; ++x) {
       if (framebuffer.color(x, y).r == 1.0f) continue;
       if (wrong++ == 0)
-        ADD_FAILURE() << "pixel " << x << "," << y << " covered " << framebuffer.color(x, y).r << " times";
+        ADD_FAILURE() << "pixel " << x << "," << y << " covered " << framebuffer.color(x, y).r
+                      << " times";
     }
   }
   EXPECT_EQ(wrong, 0u) << "of " << kSize * kSize << " pixels";
@@ -588,11 +612,13 @@ TEST(ClipEndToEnd, VertexBehindTheEyeRendersTheVisiblePart) {
   auto project = [](double x, double y, double z) {
     return glm::vec4(float(x), float(y), float(-(101.0 * z + 200.0) / 99.0), float(-z));
   };
-  expect_coverage({project(-8.0, -6.0, -10.0), project(8.0, -6.0, -10.0), project(0.0, 8.0 / 3.0, 2.0)}, 200);
+  expect_coverage(
+      {project(-8.0, -6.0, -10.0), project(8.0, -6.0, -10.0), project(0.0, 8.0 / 3.0, 2.0)}, 200);
   // Two vertices behind the eye: a just in front of the near plane at NDC (-0.82, -0.82),
   // b and c behind it; the near plane cuts a -> b at NDC (0.9, -0.8) and a -> c at
   // (-0.8, 0.9), a triangle of about a third of the screen.
-  expect_coverage({project(-0.9, -0.9, -1.1), project(36.9, 1.2, 1.0), project(1.2, 36.9, 1.0)}, 200);
+  expect_coverage({project(-0.9, -0.9, -1.1), project(36.9, 1.2, 1.0), project(1.2, 36.9, 1.0)},
+                  200);
 }
 
 TEST(ClipEndToEnd, TriangleEntirelyBehindTheEyeRendersNothing) {
@@ -602,20 +628,23 @@ TEST(ClipEndToEnd, TriangleEntirelyBehindTheEyeRendersNothing) {
     return glm::vec4(float(x), float(y), float(-(101.0 * z + 200.0) / 99.0), float(-z));
   };
   const std::vector<std::array<glm::vec4, 3>> cases{
-      {glm::vec4(0.5f, 0.5f, 0.0f, -1.0f), glm::vec4(-0.5f, 0.5f, 0.0f, -1.0f), glm::vec4(0.0f, -0.5f, 0.0f, -1.0f)},
+      {glm::vec4(0.5f, 0.5f, 0.0f, -1.0f), glm::vec4(-0.5f, 0.5f, 0.0f, -1.0f),
+       glm::vec4(0.0f, -0.5f, 0.0f, -1.0f)},
       {project(-1.0, -1.0, 3.0), project(2.0, -0.5, 2.0), project(0.5, 1.0, 4.0)},
   };
   for (const auto& tri : cases) {
     SCOPED_TRACE(describe(tri));
     Renderer renderer({.threads = 1});
     Framebuffer framebuffer(kSize, kSize);
-    const DrawStatistics stats = testing::draw_counting(renderer, framebuffer, {tri[0], tri[1], tri[2]});
+    const DrawStatistics stats =
+        testing::draw_counting(renderer, framebuffer, {tri[0], tri[1], tri[2]});
     EXPECT_EQ(stats.fragment_shader_invocations, 0u);
     EXPECT_EQ(stats.clipping_input_primitives, 1u);
     EXPECT_EQ(stats.clipped_primitives, 1u);
     EXPECT_EQ(stats.clipping_output_primitives, 0u);
     for (uint32_t y = 0; y < kSize; ++y)
-      for (uint32_t x = 0; x < kSize; ++x) ASSERT_EQ(framebuffer.color(x, y).r, 0.0f) << x << "," << y;
+      for (uint32_t x = 0; x < kSize; ++x)
+        ASSERT_EQ(framebuffer.color(x, y).r, 0.0f) << x << "," << y;
   }
 }
 
@@ -645,10 +674,12 @@ TEST(ClipEndToEnd, SharedEdgeCrossingTheNearPlaneHasNoCrackAndNoDoubleHit) {
       // Edge a-b is the line opposite c (index 2) in the first, opposite d (2) in the second.
       const Cover p = first.classify(x, y, 1.0, 2), q = second.classify(x, y, 1.0, 2);
       if (p == Cover::Near || q == Cover::Near) continue;
-      const float expected = (p == Cover::Inside ? 1.0f : 0.0f) + (q == Cover::Inside ? 1.0f : 0.0f);
+      const float expected =
+          (p == Cover::Inside ? 1.0f : 0.0f) + (q == Cover::Inside ? 1.0f : 0.0f);
       ++certain;
       if (count != expected && mismatches++ == 0)
-        ADD_FAILURE() << "pixel " << x << "," << y << " covered " << count << ", expected " << expected;
+        ADD_FAILURE() << "pixel " << x << "," << y << " covered " << count << ", expected "
+                      << expected;
     }
   }
   EXPECT_EQ(mismatches, 0u);
@@ -669,15 +700,40 @@ TEST(ClipStatistics, CountsMatchHandCounts) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const std::vector<Scene> scenes{
       {"inside", {{-0.5f, -0.5f, 0, 1}, {0.5f, -0.5f, 0, 1}, {0, 0.5f, 0, 1}}, 1, 1, 0, 0},
-      {"one vertex behind near", {{-0.5f, -0.5f, 0, 1}, {0.5f, -0.5f, 0, 1}, {0, 0.5f, -3, 1}}, 1, 2, 1, 0},
-      {"two vertices behind near", {{-0.5f, -0.5f, 0, 1}, {0.5f, -0.5f, -3, 1}, {0, 0.5f, -3, 1}}, 1, 1, 1, 0},
-      {"all behind near", {{-0.5f, -0.5f, -3, 1}, {0.5f, -0.5f, -3, 1}, {0, 0.5f, -3, 1}}, 1, 0, 1, 0},
+      {"one vertex behind near",
+       {{-0.5f, -0.5f, 0, 1}, {0.5f, -0.5f, 0, 1}, {0, 0.5f, -3, 1}},
+       1,
+       2,
+       1,
+       0},
+      {"two vertices behind near",
+       {{-0.5f, -0.5f, 0, 1}, {0.5f, -0.5f, -3, 1}, {0, 0.5f, -3, 1}},
+       1,
+       1,
+       1,
+       0},
+      {"all behind near",
+       {{-0.5f, -0.5f, -3, 1}, {0.5f, -0.5f, -3, 1}, {0, 0.5f, -3, 1}},
+       1,
+       0,
+       1,
+       0},
       {"beyond far", {{-0.5f, -0.5f, 2, 1}, {0.5f, -0.5f, 2, 1}, {0, 0.5f, 2, 1}}, 1, 0, 1, 0},
       {"NaN", {{-0.5f, -0.5f, 0, 1}, {nan, -0.5f, 0, 1}, {0, 0.5f, 0, 1}}, 0, 0, 0, 1},
       // Off the viewport but inside the guard band: no clipping, only scissoring.
       {"off viewport", {{2, -0.5f, 0, 1}, {3, -0.5f, 0, 1}, {2.5f, 0.5f, 0, 1}}, 1, 1, 0, 0},
-      {"one vertex beyond right guard", {{-0.5f, -0.5f, 0, 1}, {1e7f, 0, 0, 1}, {-0.5f, 0.5f, 0, 1}}, 1, 2, 1, 0},
-      {"all beyond right guard", {{1e6f, -0.5f, 0, 1}, {2e6f, -0.5f, 0, 1}, {1.5e6f, 0.5f, 0, 1}}, 1, 0, 1, 0},
+      {"one vertex beyond right guard",
+       {{-0.5f, -0.5f, 0, 1}, {1e7f, 0, 0, 1}, {-0.5f, 0.5f, 0, 1}},
+       1,
+       2,
+       1,
+       0},
+      {"all beyond right guard",
+       {{1e6f, -0.5f, 0, 1}, {2e6f, -0.5f, 0, 1}, {1.5e6f, 0.5f, 0, 1}},
+       1,
+       0,
+       1,
+       0},
       // a (0, 0, 0, 1) inside; b (6e5, 0, 0, 1) beyond the right guard plane only; c
       // (0, 0.5, -1.5, 1) behind near only. Near: a, b, I(b, c) = b + 2/3 (c - b) =
       // (2e5, 1/3, -1, 1) (inside the guard band), I(a, c) = (0, 1/3, -1, 1). Right:
@@ -685,7 +741,12 @@ TEST(ClipStatistics, CountsMatchHandCounts) {
       {"near and right guard", {{0, 0, 0, 1}, {6e5f, 0, 0, 1}, {0, 0.5f, -1.5f, 1}}, 1, 3, 1, 0},
       // b only beyond the right guard plane, but c so far behind near that I(b, c) is
       // beyond it too: a, X(a, b), X(I(b, c), I(a, c)), I(a, c): 4 vertices, 2 triangles.
-      {"near and right guard, 4 left", {{0, 0, 0, 1}, {1e7f, 0, 0, 1}, {0, 0.5f, -3, 1}}, 1, 2, 1, 0},
+      {"near and right guard, 4 left",
+       {{0, 0, 0, 1}, {1e7f, 0, 0, 1}, {0, 0.5f, -3, 1}},
+       1,
+       2,
+       1,
+       0},
   };
   Renderer renderer({.threads = 1});
   for (const Scene& scene : scenes) {
@@ -727,7 +788,8 @@ TEST(ClipStatistics, StripWithOneVertexBehindTheNearPlane) {
   // A strip of 4 triangles whose element 2 is behind the near plane: triangles 0, 1 and 2
   // contain it and each loses one corner (quadrilateral: 2 outputs), triangle 3 is whole.
   std::vector<glm::vec4> v;
-  for (int k = 0; k < 6; ++k) v.emplace_back(-0.8f + 0.3f * float(k), k % 2 ? -0.6f : 0.6f, k == 2 ? -3.0f : 0.0f, 1.0f);
+  for (int k = 0; k < 6; ++k)
+    v.emplace_back(-0.8f + 0.3f * float(k), k % 2 ? -0.6f : 0.6f, k == 2 ? -3.0f : 0.0f, 1.0f);
   const std::vector<float> data = testing::flatten(v);
   const VertexAttribute attribute{data, 4};
   DrawInput input;

@@ -28,7 +28,8 @@ struct Images {
 
 Images render_scene(RendererOptions options) {
   Renderer renderer(options);
-  Framebuffer framebuffer(kWidth, kHeight, {.color_attachments = 1, .depth = true, .primitive_id = true});
+  Framebuffer framebuffer(kWidth, kHeight,
+                          {.color_attachments = 1, .depth = true, .primitive_id = true});
   framebuffer.clear_color(glm::vec4(0.1f, 0.2f, 0.3f, 1.0f));
   Images images;
 
@@ -36,7 +37,8 @@ Images render_scene(RendererOptions options) {
   const Mesh sphere = make_uv_sphere(1.0f, 40, 40);
   const std::vector<VertexAttribute> attributes = sphere.attributes();
   shaders::PhongPerFragmentShader::Uniforms phong;
-  const glm::mat4 projection = glm::perspective(glm::radians(60.0f), float(kWidth) / kHeight, 0.5f, 10.0f);
+  const glm::mat4 projection =
+      glm::perspective(glm::radians(60.0f), float(kWidth) / kHeight, 0.5f, 10.0f);
   phong.model_view = glm::translate(glm::mat4(1.0f), glm::vec3(0.2f, 0.0f, -1.3f));
   phong.normal_matrix = glm::mat3(glm::transpose(glm::inverse(phong.model_view)));
   phong.model_view_projection = projection * phong.model_view;
@@ -53,7 +55,8 @@ Images render_scene(RendererOptions options) {
   // 2. Random overlapping translucent triangles, blended in primitive order (the result
   //    depends on that order), some tiny, some larger than the screen.
   std::mt19937 random(42);
-  std::uniform_real_distribution<float> coordinate(-1.5f, 1.5f), unit(0.0f, 1.0f), tiny(-0.01f, 0.01f);
+  std::uniform_real_distribution<float> coordinate(-1.5f, 1.5f), unit(0.0f, 1.0f),
+      tiny(-0.01f, 0.01f);
   std::vector<float> positions, colors;
   for (int t = 0; t < 400; ++t) {
     const float cx = coordinate(random), cy = coordinate(random);
@@ -76,8 +79,10 @@ Images render_scene(RendererOptions options) {
   blended.count = uint32_t(positions.size() / 4);
   images.stats += renderer.draw<shaders::VertexColorShader>(framebuffer, blend, blended, {});
 
-  images.color.assign(framebuffer.color_data(), framebuffer.color_data() + framebuffer.pixel_count());
-  images.depth.assign(framebuffer.depth_data(), framebuffer.depth_data() + framebuffer.pixel_count());
+  images.color.assign(framebuffer.color_data(),
+                      framebuffer.color_data() + framebuffer.pixel_count());
+  images.depth.assign(framebuffer.depth_data(),
+                      framebuffer.depth_data() + framebuffer.pixel_count());
   images.primitive_id.assign(framebuffer.primitive_id_data(),
                              framebuffer.primitive_id_data() + framebuffer.pixel_count());
   return images;
@@ -104,12 +109,14 @@ TEST(Determinism, BitIdenticalAcrossThreadCountsAndTileSizes) {
       EXPECT_TRUE(same_bytes(images.depth, reference.depth));
       EXPECT_TRUE(same_bytes(images.primitive_id, reference.primitive_id));
       // Every counter but the tile count and the timings is independent of the tiling.
-      EXPECT_EQ(images.stats.fragment_shader_invocations, reference.stats.fragment_shader_invocations);
+      EXPECT_EQ(images.stats.fragment_shader_invocations,
+                reference.stats.fragment_shader_invocations);
       EXPECT_EQ(images.stats.helper_invocations, reference.stats.helper_invocations);
       EXPECT_EQ(images.stats.early_depth_rejects, reference.stats.early_depth_rejects);
       EXPECT_EQ(images.stats.samples_passed, reference.stats.samples_passed);
       EXPECT_EQ(images.stats.vertex_shader_invocations, reference.stats.vertex_shader_invocations);
-      EXPECT_EQ(images.stats.clipping_output_primitives, reference.stats.clipping_output_primitives);
+      EXPECT_EQ(images.stats.clipping_output_primitives,
+                reference.stats.clipping_output_primitives);
     }
   }
 }

@@ -6,8 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <numbers>
 #include <map>
+#include <numbers>
 #include <numeric>
 #include <random>
 
@@ -33,7 +33,8 @@ FixedPoint snap(double x, double y) {
   return FixedPoint{int64_t(std::lround(x * 256.0)), int64_t(std::lround(y * 256.0))};
 }
 
-std::vector<int> render_counts(const std::vector<FixedPoint>& vertices, RendererOptions options = {.threads = 1},
+std::vector<int> render_counts(const std::vector<FixedPoint>& vertices,
+                               RendererOptions options = {.threads = 1},
                                const std::vector<float>& w = {}) {
   std::vector<glm::vec4> clip;
   for (size_t i = 0; i < vertices.size(); ++i)
@@ -47,8 +48,12 @@ std::vector<int> render_counts(const std::vector<FixedPoint>& vertices, Renderer
   return counts;
 }
 
-int max_count(const std::vector<int>& counts) { return *std::max_element(counts.begin(), counts.end()); }
-int total(const std::vector<int>& counts) { return std::accumulate(counts.begin(), counts.end(), 0); }
+int max_count(const std::vector<int>& counts) {
+  return *std::max_element(counts.begin(), counts.end());
+}
+int total(const std::vector<int>& counts) {
+  return std::accumulate(counts.begin(), counts.end(), 0);
+}
 
 void expect_same_counts(const std::vector<int>& actual, const std::vector<int>& expected) {
   int mismatches = 0;
@@ -79,9 +84,11 @@ std::vector<FixedPoint> rotated_quad_grid(bool both_diagonals) {
       }
       if (both_diagonals) {
         const FixedPoint centre{(corner[0].x + corner[2].x) / 2, (corner[0].y + corner[2].y) / 2};
-        for (int k = 0; k < 4; ++k) vertices.insert(vertices.end(), {centre, corner[k], corner[(k + 1) % 4]});
+        for (int k = 0; k < 4; ++k)
+          vertices.insert(vertices.end(), {centre, corner[k], corner[(k + 1) % 4]});
       } else {
-        vertices.insert(vertices.end(), {corner[0], corner[1], corner[2], corner[0], corner[2], corner[3]});
+        vertices.insert(vertices.end(),
+                        {corner[0], corner[1], corner[2], corner[0], corner[2], corner[3]});
       }
     }
   }
@@ -111,7 +118,8 @@ TEST(FillRule, FanAroundVertexOnPixelCentreHitsThatPixelOnce) {
   }
   std::vector<FixedPoint> fan, other_triangulation;
   for (int k = 0; k < kSpokes; ++k) fan.insert(fan.end(), {centre, rim[k], rim[(k + 1) % kSpokes]});
-  for (int k = 1; k + 1 < kSpokes; ++k) other_triangulation.insert(other_triangulation.end(), {rim[0], rim[k], rim[k + 1]});
+  for (int k = 1; k + 1 < kSpokes; ++k)
+    other_triangulation.insert(other_triangulation.end(), {rim[0], rim[k], rim[k + 1]});
 
   const std::vector<int> counts = render_counts(fan);
   EXPECT_EQ(counts[size_t(64) * kSize + 64], 1) << "the pixel whose centre is the shared vertex";
@@ -129,15 +137,18 @@ TEST(FillRule, RandomSnappedTrianglesMatchReference) {
   for (int t = 0; t < 300; ++t) {
     const FixedPoint a{coordinate(random), coordinate(random)};
     if (t % 3 == 0) {  // small and sliver triangles, where the tie rule decides most samples
-      vertices.insert(vertices.end(), {a, {a.x + small(random), a.y + small(random)},
+      vertices.insert(vertices.end(), {a,
+                                       {a.x + small(random), a.y + small(random)},
                                        {a.x + small(random), a.y + small(random)}});
     } else {
-      vertices.insert(vertices.end(), {a, {coordinate(random), coordinate(random)},
-                                       {coordinate(random), coordinate(random)}});
+      vertices.insert(
+          vertices.end(),
+          {a, {coordinate(random), coordinate(random)}, {coordinate(random), coordinate(random)}});
     }
   }
   // Some vertices exactly on pixel centres and edges through them.
-  vertices.insert(vertices.end(), {{10 * 256 + 128, 10 * 256 + 128}, {40 * 256 + 128, 10 * 256 + 128},
+  vertices.insert(vertices.end(), {{10 * 256 + 128, 10 * 256 + 128},
+                                   {40 * 256 + 128, 10 * 256 + 128},
                                    {10 * 256 + 128, 40 * 256 + 128}});
   expect_same_counts(render_counts(vertices), testing::reference_coverage(vertices, kSize, kSize));
 }
@@ -165,8 +176,10 @@ std::vector<FixedPoint> jittered_mesh(uint32_t seed) {
   for (int j = 0; j < kCells; ++j) {
     for (int i = 0; i < kCells; ++i) {
       const FixedPoint a = at(i, j), b = at(i + 1, j), c = at(i + 1, j + 1), d = at(i, j + 1);
-      if (flip(random)) vertices.insert(vertices.end(), {a, b, c, a, c, d});
-      else vertices.insert(vertices.end(), {a, b, d, b, c, d});
+      if (flip(random))
+        vertices.insert(vertices.end(), {a, b, c, a, c, d});
+      else
+        vertices.insert(vertices.end(), {a, b, d, b, c, d});
     }
   }
   return vertices;

@@ -161,8 +161,8 @@ TEST(FragmentOps, WindowDepthFollowsTheDepthRangeFormula) {
   struct Range {
     float near_value, far_value;
   };
-  const Range ranges[] = {{0.0f, 1.0f}, {1.0f, 0.0f},  {0.25f, 0.75f}, {0.9f, 0.1f},
-                          {0.3f, 0.3f}, {0.0f, 0.5f}};
+  const Range ranges[] = {{0.0f, 1.0f}, {1.0f, 0.0f}, {0.25f, 0.75f},
+                          {0.9f, 0.1f}, {0.3f, 0.3f}, {0.0f, 0.5f}};
   const float z_ndc_values[] = {-1.0f, -0.6f, -0.25f, 0.0f, 0.3f, 0.7f, 1.0f};
   Renderer renderer({.threads = 1});
   for (const Range& range : ranges) {
@@ -227,7 +227,8 @@ TEST(FragmentOps, DepthIsLinearInScreenSpaceWhateverW) {
       }
       ++covered;
       const double b1 = px / 8, b2 = py / 8, b0 = 1 - b1 - b2;
-      EXPECT_NEAR(framebuffer.depth(x, y), b0 * z[0] + b1 * z[1] + b2 * z[2], 2e-6) << x << "," << y;
+      EXPECT_NEAR(framebuffer.depth(x, y), b0 * z[0] + b1 * z[1] + b2 * z[2], 2e-6)
+          << x << "," << y;
     }
   }
   EXPECT_EQ(covered, 28);  // 7 + 6 + ... + 1 pixels below the hypotenuse
@@ -242,10 +243,10 @@ struct DepthCase {
   bool lower, equal, greater;
 };
 constexpr DepthCase kDepthCases[] = {
-    {CompareFunc::Never, false, false, false},       {CompareFunc::Less, true, false, false},
-    {CompareFunc::Equal, false, true, false},        {CompareFunc::LessEqual, true, true, false},
-    {CompareFunc::Greater, false, false, true},      {CompareFunc::NotEqual, true, false, true},
-    {CompareFunc::GreaterEqual, false, true, true},  {CompareFunc::Always, true, true, true},
+    {CompareFunc::Never, false, false, false},      {CompareFunc::Less, true, false, false},
+    {CompareFunc::Equal, false, true, false},       {CompareFunc::LessEqual, true, true, false},
+    {CompareFunc::Greater, false, false, true},     {CompareFunc::NotEqual, true, false, true},
+    {CompareFunc::GreaterEqual, false, true, true}, {CompareFunc::Always, true, true, true},
 };
 
 TEST(FragmentOps, EveryDepthFunctionWritesExactlyThePixelsItPasses) {
@@ -309,7 +310,8 @@ TEST(FragmentOps, DisabledDepthTestPassesEverythingAndWritesNoDepth) {
   state.depth.test = false;
   state.depth.write = true;
   state.depth.func = CompareFunc::Never;
-  const DrawStatistics stats = draw_constant(renderer, framebuffer, full_screen_quad(0.5f), state, kRed);
+  const DrawStatistics stats =
+      draw_constant(renderer, framebuffer, full_screen_quad(0.5f), state, kRed);
   EXPECT_EQ(count_pixels(framebuffer, kRed), 16u);
   EXPECT_EQ(stats.samples_passed, 16u);
   for (uint32_t y = 0; y < 4; ++y)
@@ -323,7 +325,8 @@ TEST(FragmentOps, DepthTestWithoutDepthBufferAlwaysPasses) {
   PipelineState state;
   state.depth.test = true;
   state.depth.func = CompareFunc::Never;
-  const DrawStatistics stats = draw_constant(renderer, framebuffer, full_screen_quad(), state, kRed);
+  const DrawStatistics stats =
+      draw_constant(renderer, framebuffer, full_screen_quad(), state, kRed);
   EXPECT_EQ(count_pixels(framebuffer, kRed), 16u);
   EXPECT_EQ(stats.samples_passed, 16u);
   EXPECT_EQ(stats.early_depth_rejects, 0u);
@@ -395,7 +398,8 @@ TEST(FragmentOps, StripTrianglesShareTheFacingOfTheirFirst) {
   // A 4-vertex strip: triangle 1 is (v1, v3, v2) for facing, so both halves of the quad
   // are front-facing; reversing the strip's start makes both back-facing.
   const std::vector<glm::vec4> strip = {{-1, -1, 0, 1}, {1, -1, 0, 1}, {-1, 1, 0, 1}, {1, 1, 0, 1}};
-  const std::vector<glm::vec4> reversed = {{1, -1, 0, 1}, {-1, -1, 0, 1}, {1, 1, 0, 1}, {-1, 1, 0, 1}};
+  const std::vector<glm::vec4> reversed = {
+      {1, -1, 0, 1}, {-1, -1, 0, 1}, {1, 1, 0, 1}, {-1, 1, 0, 1}};
   for (const auto& [positions, front] : {std::pair{strip, 1.0f}, std::pair{reversed, 0.0f}}) {
     Renderer renderer({.threads = 1});
     Framebuffer framebuffer(4, 4);
@@ -412,14 +416,20 @@ TEST(FragmentOps, ZeroAreaTrianglesAreDroppedAsDegenerate) {
   Framebuffer framebuffer(8, 8);
   const std::vector<glm::vec4> triangles = {
       // Collinear along the diagonal.
-      {-1, -1, 0, 1}, {0, 0, 0, 1}, {1, 1, 0, 1},
+      {-1, -1, 0, 1},
+      {0, 0, 0, 1},
+      {1, 1, 0, 1},
       // Two coincident vertices.
-      {-1, -1, 0, 1}, {1, 1, 0, 1}, {1, 1, 0, 1},
+      {-1, -1, 0, 1},
+      {1, 1, 0, 1},
+      {1, 1, 0, 1},
       // A real triangle 1/1000 pixel wide: its vertices snap to the same 1/256 column.
-      clip_from_window(2.0, 0.0, 0.5, 1, 8, 8), clip_from_window(2.001, 0.0, 0.5, 1, 8, 8),
+      clip_from_window(2.0, 0.0, 0.5, 1, 8, 8),
+      clip_from_window(2.001, 0.0, 0.5, 1, 8, 8),
       clip_from_window(2.0, 8.0, 0.5, 1, 8, 8),
       // A visible triangle in the same draw.
-      clip_from_window(4, 4, 0.5, 1, 8, 8), clip_from_window(8, 4, 0.5, 1, 8, 8),
+      clip_from_window(4, 4, 0.5, 1, 8, 8),
+      clip_from_window(8, 4, 0.5, 1, 8, 8),
       clip_from_window(8, 8, 0.5, 1, 8, 8)};
   const DrawStatistics stats = testing::draw_counting(renderer, framebuffer, triangles);
   EXPECT_EQ(stats.degenerate_primitives, 3u);
@@ -438,11 +448,11 @@ TEST(FragmentOps, ZeroAreaTrianglesAreDroppedAsDegenerate) {
 
 // ---- Blending ----
 
-constexpr BlendFactor kFactors[] = {
-    BlendFactor::Zero,     BlendFactor::One,      BlendFactor::SrcColor,
-    BlendFactor::OneMinusSrcColor, BlendFactor::DstColor, BlendFactor::OneMinusDstColor,
-    BlendFactor::SrcAlpha, BlendFactor::OneMinusSrcAlpha, BlendFactor::DstAlpha,
-    BlendFactor::OneMinusDstAlpha};
+constexpr BlendFactor kFactors[] = {BlendFactor::Zero,     BlendFactor::One,
+                                    BlendFactor::SrcColor, BlendFactor::OneMinusSrcColor,
+                                    BlendFactor::DstColor, BlendFactor::OneMinusDstColor,
+                                    BlendFactor::SrcAlpha, BlendFactor::OneMinusSrcAlpha,
+                                    BlendFactor::DstAlpha, BlendFactor::OneMinusDstAlpha};
 constexpr BlendEquation kEquations[] = {BlendEquation::Add, BlendEquation::Subtract,
                                         BlendEquation::ReverseSubtract, BlendEquation::Min,
                                         BlendEquation::Max};
@@ -451,42 +461,63 @@ constexpr BlendEquation kEquations[] = {BlendEquation::Add, BlendEquation::Subtr
 // A, where SRC_COLOR means As and DST_COLOR means Ad.
 double rgb_factor(BlendFactor f, const glm::dvec4& s, const glm::dvec4& d, int c) {
   switch (f) {
-    case BlendFactor::Zero: return 0;
-    case BlendFactor::One: return 1;
-    case BlendFactor::SrcColor: return s[c];
-    case BlendFactor::OneMinusSrcColor: return 1 - s[c];
-    case BlendFactor::DstColor: return d[c];
-    case BlendFactor::OneMinusDstColor: return 1 - d[c];
-    case BlendFactor::SrcAlpha: return s.a;
-    case BlendFactor::OneMinusSrcAlpha: return 1 - s.a;
-    case BlendFactor::DstAlpha: return d.a;
-    case BlendFactor::OneMinusDstAlpha: return 1 - d.a;
+    case BlendFactor::Zero:
+      return 0;
+    case BlendFactor::One:
+      return 1;
+    case BlendFactor::SrcColor:
+      return s[c];
+    case BlendFactor::OneMinusSrcColor:
+      return 1 - s[c];
+    case BlendFactor::DstColor:
+      return d[c];
+    case BlendFactor::OneMinusDstColor:
+      return 1 - d[c];
+    case BlendFactor::SrcAlpha:
+      return s.a;
+    case BlendFactor::OneMinusSrcAlpha:
+      return 1 - s.a;
+    case BlendFactor::DstAlpha:
+      return d.a;
+    case BlendFactor::OneMinusDstAlpha:
+      return 1 - d.a;
   }
   return -1000;
 }
 double alpha_factor(BlendFactor f, const glm::dvec4& s, const glm::dvec4& d) {
   switch (f) {
-    case BlendFactor::Zero: return 0;
-    case BlendFactor::One: return 1;
+    case BlendFactor::Zero:
+      return 0;
+    case BlendFactor::One:
+      return 1;
     case BlendFactor::SrcColor:
-    case BlendFactor::SrcAlpha: return s.a;
+    case BlendFactor::SrcAlpha:
+      return s.a;
     case BlendFactor::OneMinusSrcColor:
-    case BlendFactor::OneMinusSrcAlpha: return 1 - s.a;
+    case BlendFactor::OneMinusSrcAlpha:
+      return 1 - s.a;
     case BlendFactor::DstColor:
-    case BlendFactor::DstAlpha: return d.a;
+    case BlendFactor::DstAlpha:
+      return d.a;
     case BlendFactor::OneMinusDstColor:
-    case BlendFactor::OneMinusDstAlpha: return 1 - d.a;
+    case BlendFactor::OneMinusDstAlpha:
+      return 1 - d.a;
   }
   return -1000;
 }
 // glBlendEquation; MIN and MAX ignore the factors.
 double blend_equation(BlendEquation e, double s, double sf, double d, double df) {
   switch (e) {
-    case BlendEquation::Add: return s * sf + d * df;
-    case BlendEquation::Subtract: return s * sf - d * df;
-    case BlendEquation::ReverseSubtract: return d * df - s * sf;
-    case BlendEquation::Min: return s < d ? s : d;
-    case BlendEquation::Max: return s > d ? s : d;
+    case BlendEquation::Add:
+      return s * sf + d * df;
+    case BlendEquation::Subtract:
+      return s * sf - d * df;
+    case BlendEquation::ReverseSubtract:
+      return d * df - s * sf;
+    case BlendEquation::Min:
+      return s < d ? s : d;
+    case BlendEquation::Max:
+      return s > d ? s : d;
   }
   return -1000;
 }
@@ -524,9 +555,9 @@ TEST(FragmentOps, EveryBlendFactorAndEquationMatchesGLsFormulas) {
           EXPECT_EQ(got[c], float(expected))
               << "rgb factors " << i << "," << j << " equation " << e << " channel " << c;
         }
-        const double expected_alpha =
-            blend_equation(state.blend.equation_alpha, s.a, alpha_factor(state.blend.src_alpha, s, d),
-                           d.a, alpha_factor(state.blend.dst_alpha, s, d));
+        const double expected_alpha = blend_equation(state.blend.equation_alpha, s.a,
+                                                     alpha_factor(state.blend.src_alpha, s, d), d.a,
+                                                     alpha_factor(state.blend.dst_alpha, s, d));
         EXPECT_EQ(got.a, float(expected_alpha)) << "alpha factors " << (i + 3) % 10 << ","
                                                 << (j + 7) % 10 << " equation " << (e + 2) % 5;
       }
@@ -539,7 +570,8 @@ TEST(FragmentOps, BlendingIsOffByDefault) {
   Renderer renderer({.threads = 1});
   Framebuffer framebuffer(2, 2);
   framebuffer.clear_color(glm::vec4(0.5f));
-  draw_constant(renderer, framebuffer, full_screen_quad(), PipelineState{}, glm::vec4(0.25f, 0, 0, 0));
+  draw_constant(renderer, framebuffer, full_screen_quad(), PipelineState{},
+                glm::vec4(0.25f, 0, 0, 0));
   EXPECT_EQ(count_pixels(framebuffer, glm::vec4(0.25f, 0, 0, 0)), 4u);
 }
 
@@ -591,7 +623,8 @@ TEST(FragmentOps, PrimitiveIdAttachmentHoldsEachPixelsPrimitive) {
   };
   Renderer renderer({.threads = 1});
   {
-    Framebuffer framebuffer(width, height, {.color_attachments = 1, .depth = true, .primitive_id = true});
+    Framebuffer framebuffer(width, height,
+                            {.color_attachments = 1, .depth = true, .primitive_id = true});
     ASSERT_TRUE(framebuffer.has_primitive_id());
     EXPECT_EQ(framebuffer.primitive_id(0, 0), kNoPrimitive);
     draw_constant(renderer, framebuffer, scene, PipelineState{}, kRed);
@@ -602,7 +635,8 @@ TEST(FragmentOps, PrimitiveIdAttachmentHoldsEachPixelsPrimitive) {
   {
     // gl_PrimitiveID counts from the draw's first vertex: skipping triangle A renumbers
     // the others from 0, and A's pixels keep the cleared value.
-    Framebuffer framebuffer(width, height, {.color_attachments = 1, .depth = true, .primitive_id = true});
+    Framebuffer framebuffer(width, height,
+                            {.color_attachments = 1, .depth = true, .primitive_id = true});
     const std::vector<float> data = flatten(scene);
     const VertexAttribute attribute{data, 4};
     DrawInput input;
@@ -619,11 +653,13 @@ TEST(FragmentOps, PrimitiveIdAttachmentHoldsEachPixelsPrimitive) {
   {
     // Fragments that fail the depth test write no primitive id. The 8x4 rectangle's
     // diagonal y = x / 2 passes no pixel centre: triangle 0 holds x >= 2 y + 1.
-    Framebuffer framebuffer(width, height, {.color_attachments = 1, .depth = true, .primitive_id = true});
+    Framebuffer framebuffer(width, height,
+                            {.color_attachments = 1, .depth = true, .primitive_id = true});
     PipelineState state;
     state.depth.test = true;
     draw_constant(renderer, framebuffer, window_rect(0, 0, 8, 4, 0.25, width, height), state, kRed);
-    draw_constant(renderer, framebuffer, window_rect(0, 0, 4, 4, 0.75, width, height), state, kBlue);
+    draw_constant(renderer, framebuffer, window_rect(0, 0, 4, 4, 0.75, width, height), state,
+                  kBlue);
     for (uint32_t y = 0; y < height; ++y)
       for (uint32_t x = 0; x < width; ++x)
         EXPECT_EQ(framebuffer.primitive_id(x, y), x >= 2 * y + 1 ? 0u : 1u) << x << "," << y;
@@ -638,7 +674,8 @@ TEST(FragmentOps, ShaderOutputsGoToTheirOwnAttachments) {
     // Three attachments, two outputs: attachment 2 keeps its clear value.
     Framebuffer framebuffer(5, 3, {.color_attachments = 3});
     for (uint32_t k = 0; k < 3; ++k) framebuffer.clear_color(untouched, k);
-    draw_positions<TwoOutputShader>(renderer, framebuffer, full_screen_quad(), PipelineState{}, uniforms);
+    draw_positions<TwoOutputShader>(renderer, framebuffer, full_screen_quad(), PipelineState{},
+                                    uniforms);
     EXPECT_EQ(count_pixels(framebuffer, kRed, 0), 15u);
     EXPECT_EQ(count_pixels(framebuffer, kGreen, 1), 15u);
     EXPECT_EQ(count_pixels(framebuffer, untouched, 2), 15u);
@@ -646,7 +683,8 @@ TEST(FragmentOps, ShaderOutputsGoToTheirOwnAttachments) {
   {
     // One attachment: only output 0 lands.
     Framebuffer framebuffer(5, 3, {.color_attachments = 1});
-    draw_positions<TwoOutputShader>(renderer, framebuffer, full_screen_quad(), PipelineState{}, uniforms);
+    draw_positions<TwoOutputShader>(renderer, framebuffer, full_screen_quad(), PipelineState{},
+                                    uniforms);
     EXPECT_EQ(count_pixels(framebuffer, kRed, 0), 15u);
   }
   {
@@ -741,7 +779,8 @@ TEST(FragmentOps, FragDepthReplacesTheGeometrysDepthAndIsTestedLate) {
   for (uint32_t y = 0; y < height; ++y)
     for (uint32_t x = 0; x < width; ++x) {
       EXPECT_EQ(framebuffer.color(x, y), x >= 5 ? kGreen : kRed) << x << "," << y;
-      EXPECT_EQ(framebuffer.depth(x, y), x >= 5 ? 0.5f : 0.25f + 0.0625f * float(x)) << x << "," << y;
+      EXPECT_EQ(framebuffer.depth(x, y), x >= 5 ? 0.5f : 0.25f + 0.0625f * float(x))
+          << x << "," << y;
     }
 }
 
@@ -822,10 +861,12 @@ TEST(FragmentOps, OddSizedFramebuffersAreCoveredExactlyOnce) {
     for (uint32_t tile : {8u, 64u}) {
       Renderer renderer({.threads = 1, .tile_size = tile});
       Framebuffer framebuffer(width, height);
-      const DrawStatistics stats = testing::draw_counting(renderer, framebuffer, full_screen_quad());
+      const DrawStatistics stats =
+          testing::draw_counting(renderer, framebuffer, full_screen_quad());
       for (uint32_t y = 0; y < height; ++y)
         for (uint32_t x = 0; x < width; ++x)
-          ASSERT_EQ(framebuffer.color(x, y).r, 1.0f) << width << "x" << height << " at " << x << "," << y;
+          ASSERT_EQ(framebuffer.color(x, y).r, 1.0f)
+              << width << "x" << height << " at " << x << "," << y;
       EXPECT_EQ(stats.fragment_shader_invocations, uint64_t(width) * height);
     }
   }
@@ -838,10 +879,11 @@ TEST(FragmentOps, WidestFramebufferDrawsAtItsFarEnd) {
   Renderer renderer({.threads = 1});
   {
     Framebuffer framebuffer(width, height);
-    const DrawStatistics stats = testing::draw_counting(
-        renderer, framebuffer,
-        {clip_from_window(16376, 0, 0.5, 1, width, height), clip_from_window(16384, 0, 0.5, 1, width, height),
-         clip_from_window(16384, 8, 0.5, 1, width, height)});
+    const DrawStatistics stats =
+        testing::draw_counting(renderer, framebuffer,
+                               {clip_from_window(16376, 0, 0.5, 1, width, height),
+                                clip_from_window(16384, 0, 0.5, 1, width, height),
+                                clip_from_window(16384, 8, 0.5, 1, width, height)});
     EXPECT_EQ(stats.fragment_shader_invocations, 36u);
     EXPECT_EQ(stats.tiles_touched, 1u);
     uint64_t lit = 0;
@@ -860,10 +902,11 @@ TEST(FragmentOps, WidestFramebufferDrawsAtItsFarEnd) {
     // from 2048 j + 1024 on (the hypotenuse x = 2048 y never passes a pixel centre), so
     // 15360 - 2048 j pixels: 65536 in all, half the framebuffer.
     Framebuffer framebuffer(width, height);
-    const DrawStatistics stats = testing::draw_counting(
-        renderer, framebuffer,
-        {clip_from_window(0, 0, 0.5, 1, width, height), clip_from_window(16384, 0, 0.5, 1, width, height),
-         clip_from_window(16384, 8, 0.5, 1, width, height)});
+    const DrawStatistics stats =
+        testing::draw_counting(renderer, framebuffer,
+                               {clip_from_window(0, 0, 0.5, 1, width, height),
+                                clip_from_window(16384, 0, 0.5, 1, width, height),
+                                clip_from_window(16384, 8, 0.5, 1, width, height)});
     EXPECT_EQ(stats.fragment_shader_invocations, 65536u);
     for (uint32_t y = 0; y < height; ++y) {
       uint32_t row = 0;

@@ -45,7 +45,9 @@ constexpr double kInteriorMargin = 1.0;
 
 const glm::vec4 kClearColor(-1000.0f);
 
-bool same_bits(float a, float b) { return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b); }
+bool same_bits(float a, float b) {
+  return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b);
+}
 bool same_bits(const glm::vec4& a, const glm::vec4& b) {
   return same_bits(a.x, b.x) && same_bits(a.y, b.y) && same_bits(a.z, b.z) && same_bits(a.w, b.w);
 }
@@ -58,7 +60,8 @@ bool same_bits(const glm::vec4& a, const glm::vec4& b) {
 template <Qualifier Q>
 struct VaryingShader {
   struct Uniforms {};
-  static constexpr std::array varyings{Varying{"value", 3, Q}, Varying{"other", 1, Qualifier::Smooth}};
+  static constexpr std::array varyings{Varying{"value", 3, Q},
+                                       Varying{"other", 1, Qualifier::Smooth}};
   static constexpr uint32_t kValue = component_offset(varyings, 0);
   static constexpr uint32_t kOther = component_offset(varyings, 1);
 
@@ -96,7 +99,8 @@ struct DerivativeShader {
     out.write(0, in[1].x);
   }
   static void fragment(const Fragment<1>& in, const Uniforms&, FragmentOutput& out) {
-    out.color[0] = glm::vec4(in.dFdx(0), in.dFdy(0), in.fwidth(0), in.helper_invocation() ? 1.0f : 0.0f);
+    out.color[0] =
+        glm::vec4(in.dFdx(0), in.dFdy(0), in.fwidth(0), in.helper_invocation() ? 1.0f : 0.0f);
   }
 };
 
@@ -130,8 +134,9 @@ struct BatchExpressionShader {
 // ---- Drawing ----
 
 template <class S>
-DrawStatistics draw_triangle(Renderer& renderer, Framebuffer& framebuffer, const PipelineState& state,
-                             const Triangle& position, const Triangle& value) {
+DrawStatistics draw_triangle(Renderer& renderer, Framebuffer& framebuffer,
+                             const PipelineState& state, const Triangle& position,
+                             const Triangle& value) {
   const std::vector<float> positions = testing::flatten({position.begin(), position.end()});
   const std::vector<float> values = testing::flatten({value.begin(), value.end()});
   const std::array<VertexAttribute, 2> attributes{VertexAttribute{positions, 4},
@@ -146,9 +151,15 @@ DrawStatistics draw_triangle(Renderer& renderer, Framebuffer& framebuffer, const
 template <class F>
 void with_varying_shader(Qualifier declared, F&& f) {
   switch (declared) {
-    case Qualifier::Smooth: f.template operator()<VaryingShader<Qualifier::Smooth>>(); return;
-    case Qualifier::NoPerspective: f.template operator()<VaryingShader<Qualifier::NoPerspective>>(); return;
-    case Qualifier::Flat: f.template operator()<VaryingShader<Qualifier::Flat>>(); return;
+    case Qualifier::Smooth:
+      f.template operator()<VaryingShader<Qualifier::Smooth>>();
+      return;
+    case Qualifier::NoPerspective:
+      f.template operator()<VaryingShader<Qualifier::NoPerspective>>();
+      return;
+    case Qualifier::Flat:
+      f.template operator()<VaryingShader<Qualifier::Flat>>();
+      return;
   }
 }
 
@@ -185,7 +196,8 @@ class ReferenceTriangle {
       window_[i] = {(double(clip[i].x) / w + 1.0) * m.width / 2 + m.x,
                     (double(clip[i].y) / w + 1.0) * m.height / 2 + m.y};
       z_ndc_[i] = double(clip[i].z) / w;
-      z_window_[i] = (m.far_value - m.near_value) / 2 * z_ndc_[i] + (m.near_value + m.far_value) / 2;
+      z_window_[i] =
+          (m.far_value - m.near_value) / 2 * z_ndc_[i] + (m.near_value + m.far_value) / 2;
     }
     twice_area_ = cross(window_[1] - window_[0], window_[2] - window_[0]);
     // z_ndc = sum b_i z_i is affine; its gradient from the barycentrics' gradients.
@@ -224,8 +236,9 @@ class ReferenceTriangle {
   double depth_clip_distance(double px, double py) const {
     const double z = interpolate_linear(barycentrics(px, py), z_ndc_);
     const double inside = std::min(z + 1.0, 1.0 - z);
-    if (z_ndc_gradient_ == 0) return inside >= 0 ? std::numeric_limits<double>::infinity()
-                                                 : -std::numeric_limits<double>::infinity();
+    if (z_ndc_gradient_ == 0)
+      return inside >= 0 ? std::numeric_limits<double>::infinity()
+                         : -std::numeric_limits<double>::infinity();
     return inside / z_ndc_gradient_;
   }
 
@@ -247,11 +260,14 @@ class ReferenceTriangle {
   static double interpolate_linear(const std::array<double, 3>& b, const std::array<double, 3>& f) {
     return b[0] * f[0] + b[1] * f[1] + b[2] * f[2];
   }
-  double interpolate(Qualifier q, const std::array<double, 3>& b, const std::array<double, 3>& f) const {
+  double interpolate(Qualifier q, const std::array<double, 3>& b,
+                     const std::array<double, 3>& f) const {
     return q == Qualifier::Smooth ? smooth(b, f) : interpolate_linear(b, f);
   }
   // gl_FragCoord.z: window depth, linear in screen space.
-  double window_depth(const std::array<double, 3>& b) const { return interpolate_linear(b, z_window_); }
+  double window_depth(const std::array<double, 3>& b) const {
+    return interpolate_linear(b, z_window_);
+  }
   // gl_FragCoord.w: 1 / w_clip, linear in screen space.
   double inverse_w(const std::array<double, 3>& b) const {
     return b[0] / w_[0] + b[1] / w_[1] + b[2] / w_[2];
@@ -299,7 +315,8 @@ struct WorstError {
   std::string where() const {
     std::ostringstream text;
     text.precision(9);
-    text << "worst at pixel (" << x << ", " << y << "): expected " << expected << ", got " << actual;
+    text << "worst at pixel (" << x << ", " << y << "): expected " << expected << ", got "
+         << actual;
     return text.str();
   }
 };
@@ -333,7 +350,8 @@ CheckCounts check_varyings(const Framebuffer& framebuffer, const ReferenceTriang
       if (reference.edge_distance(px, py) >= kInteriorMargin &&
           reference.depth_clip_distance(px, py) <= -kInteriorMargin) {
         ++counts.clipped_away;
-        if (!same_bits(color, kClearColor) && clipped_written++ == 0) first_clipped_written = pixel_name(x, y);
+        if (!same_bits(color, kClearColor) && clipped_written++ == 0)
+          first_clipped_written = pixel_name(x, y);
         continue;
       }
       if (reference.drawn_distance(px, py) < kInteriorMargin) continue;
@@ -349,7 +367,8 @@ CheckCounts check_varyings(const Framebuffer& framebuffer, const ReferenceTriang
             first_flat_mismatch = text.str();
           }
         } else {
-          worst[c].add(reference.interpolate(modes[c], b, component(values, c)), color[c], int(x), int(y));
+          worst[c].add(reference.interpolate(modes[c], b, component(values, c)), color[c], int(x),
+                       int(y));
         }
       }
     }
@@ -357,8 +376,8 @@ CheckCounts check_varyings(const Framebuffer& framebuffer, const ReferenceTriang
   for (int c = 0; c < 4; ++c) {
     if (modes[c] == Qualifier::Flat) continue;
     const double tolerance = kRelativeTolerance * range_of(component(values, c));
-    EXPECT_LE(worst[c].error, tolerance) << "component " << c << " (" << to_string(modes[c])
-                                         << "), " << worst[c].where();
+    EXPECT_LE(worst[c].error, tolerance)
+        << "component " << c << " (" << to_string(modes[c]) << "), " << worst[c].where();
   }
   EXPECT_EQ(flat_mismatches, 0u) << "flat values differ from the provoking vertex's, first at "
                                  << first_flat_mismatch;
@@ -379,11 +398,14 @@ constexpr uint32_t kPiglitSize = 128;
 
 // Distinct values per vertex: component 0 is vertex 0's barycentric (piglit's colours),
 // component 2 holds values no float represents exactly, so flat is checked bit for bit.
-const Triangle kPiglitValues{glm::vec4(1.0f, 0.0f, 0.1f, -5.0f), glm::vec4(0.0f, 1.0f, 1.0f / 3.0f, 20.0f),
+const Triangle kPiglitValues{glm::vec4(1.0f, 0.0f, 0.1f, -5.0f),
+                             glm::vec4(0.0f, 1.0f, 1.0f / 3.0f, 20.0f),
                              glm::vec4(0.0f, 0.0f, 0.7f, 7.25f)};
 
-Triangle project(const std::array<glm::dvec3, 3>& eye, double near_distance, double far_distance = 10.0) {
-  const glm::dmat4 projection = glm::perspectiveRH_NO(glm::radians(90.0), 1.0, near_distance, far_distance);
+Triangle project(const std::array<glm::dvec3, 3>& eye, double near_distance,
+                 double far_distance = 10.0) {
+  const glm::dmat4 projection =
+      glm::perspectiveRH_NO(glm::radians(90.0), 1.0, near_distance, far_distance);
   Triangle clip;
   for (int i = 0; i < 3; ++i) clip[i] = glm::vec4(projection * glm::dvec4(eye[i], 1.0));
   return clip;
@@ -413,8 +435,9 @@ constexpr NearClipCase kNearClipCases[] = {
 
 // A piglit-matrix draw: the triangle in `order`, the qualifier under test in `mode` set
 // either by the shader's declaration or by an override of a shader declaring another.
-void run_piglit_case(Renderer& renderer, const NearClipCase& clip_case, const std::array<int, 3>& order,
-                     ProvokingVertex provoking, Qualifier mode, bool by_override) {
+void run_piglit_case(Renderer& renderer, const NearClipCase& clip_case,
+                     const std::array<int, 3>& order, ProvokingVertex provoking, Qualifier mode,
+                     bool by_override) {
   const Triangle unordered_clip = project(kEyeTriangle, clip_case.near_distance);
   Triangle clip, values;
   for (int i = 0; i < 3; ++i) {
@@ -426,8 +449,9 @@ void run_piglit_case(Renderer& renderer, const NearClipCase& clip_case, const st
   Qualifier declared = mode;
   if (by_override) {
     // Declared as the next qualifier round the cycle, so every override changes something.
-    declared = mode == Qualifier::Smooth ? Qualifier::NoPerspective
-               : mode == Qualifier::NoPerspective ? Qualifier::Flat : Qualifier::Smooth;
+    declared = mode == Qualifier::Smooth          ? Qualifier::NoPerspective
+               : mode == Qualifier::NoPerspective ? Qualifier::Flat
+                                                  : Qualifier::Smooth;
     state.qualifier_overrides = {QualifierOverride{0, mode}};
   }
   Framebuffer framebuffer(kPiglitSize, kPiglitSize);
@@ -442,8 +466,8 @@ void run_piglit_case(Renderer& renderer, const NearClipCase& clip_case, const st
 
   const ReferenceTriangle reference(clip, mapping_of(state, framebuffer));
   const int provoking_index = provoking == ProvokingVertex::First ? 0 : 2;  // triangle list
-  const CheckCounts counts =
-      check_varyings(framebuffer, reference, values, {mode, mode, mode, Qualifier::Smooth}, provoking_index);
+  const CheckCounts counts = check_varyings(framebuffer, reference, values,
+                                            {mode, mode, mode, Qualifier::Smooth}, provoking_index);
   EXPECT_GT(counts.interior, clip_case.min_interior_pixels);
   if (clip_case.clipped_primitives > 0) {
     EXPECT_GT(counts.clipped_away, 100u);
@@ -479,11 +503,13 @@ TEST(Interpolation, OverrideChangesOnlyTheNamedVarying) {
     state.qualifier_overrides = {QualifierOverride{1, Qualifier::Flat}};
     Framebuffer framebuffer(kPiglitSize, kPiglitSize);
     framebuffer.clear_color(kClearColor);
-    draw_triangle<VaryingShader<Qualifier::NoPerspective>>(renderer, framebuffer, state, clip, kPiglitValues);
+    draw_triangle<VaryingShader<Qualifier::NoPerspective>>(renderer, framebuffer, state, clip,
+                                                           kPiglitValues);
     const ReferenceTriangle reference(clip, mapping_of(state, framebuffer));
-    const CheckCounts counts = check_varyings(
-        framebuffer, reference, kPiglitValues,
-        {Qualifier::NoPerspective, Qualifier::NoPerspective, Qualifier::NoPerspective, Qualifier::Flat}, 0);
+    const CheckCounts counts = check_varyings(framebuffer, reference, kPiglitValues,
+                                              {Qualifier::NoPerspective, Qualifier::NoPerspective,
+                                               Qualifier::NoPerspective, Qualifier::Flat},
+                                              0);
     EXPECT_GT(counts.interior, clip_case.min_interior_pixels);
   }
 }
@@ -516,12 +542,13 @@ TEST(Interpolation, EqualVertexValuesInterpolateExactly) {
   for (const Case& clip_case : cases) {
     Triangle clip;
     for (int i = 0; i < 3; ++i)
-      clip[i] = testing::clip_from_window(window[i].x, window[i].y, clip_case.z_window[i], w[i], kSize, kSize);
+      clip[i] = testing::clip_from_window(window[i].x, window[i].y, clip_case.z_window[i], w[i],
+                                          kSize, kSize);
     const ReferenceTriangle reference(clip, WindowMapping{0, 0, kSize, kSize, 0, 1});
     for (float constant : constants) {
       for (Qualifier mode : {Qualifier::Smooth, Qualifier::NoPerspective, Qualifier::Flat}) {
-        SCOPED_TRACE(::testing::Message() << clip_case.name << ", value " << constant << ", "
-                                          << to_string(mode));
+        SCOPED_TRACE(::testing::Message()
+                     << clip_case.name << ", value " << constant << ", " << to_string(mode));
         const Triangle values{glm::vec4(constant), glm::vec4(constant), glm::vec4(constant)};
         PipelineState state;
         // Both varyings switched, so every component interpolates in `mode`.
@@ -548,8 +575,9 @@ TEST(Interpolation, EqualVertexValuesInterpolateExactly) {
             if (!same_bits(color, values[0]) && wrong++ == 0) first_wrong = color;
           }
         }
-        EXPECT_EQ(wrong, 0u) << "first wrong pixel holds (" << first_wrong.x << ", " << first_wrong.y
-                             << ", " << first_wrong.z << ", " << first_wrong.w << ")";
+        EXPECT_EQ(wrong, 0u) << "first wrong pixel holds (" << first_wrong.x << ", "
+                             << first_wrong.y << ", " << first_wrong.z << ", " << first_wrong.w
+                             << ")";
         EXPECT_EQ(interior_missing, 0u);
         EXPECT_GE(written, interior);
         EXPECT_GT(interior, clip_case.min_interior_pixels);
@@ -573,8 +601,11 @@ TEST(Interpolation, FragCoordIsPixelCentreWindowDepthAndInverseW) {
       {"default viewport and depth range", 0.5, {}, {}, 4000},
       // The viewport is 112x120 and offset: the triangle's area scales by 112 * 120 / 128^2 = 0.82.
       {"offset viewport, depth range [0.2, 0.6]", 0.5, {8, 4, 112, 120}, {0.2f, 0.6f}, 3000},
-      {"near plane clipping, offset viewport, depth range [0.2, 0.6]", 1.5, {8, 4, 112, 120},
-       {0.2f, 0.6f}, 1800},
+      {"near plane clipping, offset viewport, depth range [0.2, 0.6]",
+       1.5,
+       {8, 4, 112, 120},
+       {0.2f, 0.6f},
+       1800},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
@@ -626,15 +657,16 @@ const std::array<glm::dvec2, 3> kExactWindow{{{4, 4}, {60, 12}, {20, 58}}};
 Triangle exact_triangle(const std::array<double, 3>& w) {
   Triangle clip;
   for (int i = 0; i < 3; ++i)
-    clip[i] = testing::clip_from_window(kExactWindow[i].x, kExactWindow[i].y, 0.5, w[i], kDerivativeSize,
-                                        kDerivativeSize);
+    clip[i] = testing::clip_from_window(kExactWindow[i].x, kExactWindow[i].y, 0.5, w[i],
+                                        kDerivativeSize, kDerivativeSize);
   return clip;
 }
 
 // g = 3 x + 5 y at each vertex (small integers, exact in float).
 Triangle linear_gradient_values() {
   Triangle values;
-  for (int i = 0; i < 3; ++i) values[i] = glm::vec4(float(3 * kExactWindow[i].x + 5 * kExactWindow[i].y));
+  for (int i = 0; i < 3; ++i)
+    values[i] = glm::vec4(float(3 * kExactWindow[i].x + 5 * kExactWindow[i].y));
   return values;
 }
 
@@ -674,13 +706,15 @@ void check_linear_derivatives(Renderer& renderer, const Triangle& clip, uint64_t
 TEST(Interpolation, DerivativesOfNoPerspectiveLinearGradient) {
   Renderer renderer({.threads = 1});
   // w = 1, 2, 4: a noperspective varying ignores them.
-  check_linear_derivatives<DerivativeShader<Qualifier::NoPerspective>>(renderer, exact_triangle({1, 2, 4}), 1300);
+  check_linear_derivatives<DerivativeShader<Qualifier::NoPerspective>>(
+      renderer, exact_triangle({1, 2, 4}), 1300);
 }
 
 TEST(Interpolation, DerivativesOfSmoothLinearGradientAtEqualW) {
   Renderer renderer({.threads = 1});
   // w = 1 everywhere: perspective-correct is linear in window space.
-  check_linear_derivatives<DerivativeShader<Qualifier::Smooth>>(renderer, exact_triangle({1, 1, 1}), 1300);
+  check_linear_derivatives<DerivativeShader<Qualifier::Smooth>>(renderer, exact_triangle({1, 1, 1}),
+                                                                1300);
 }
 
 TEST(Interpolation, DerivativesOfSmoothVaryingAreFineQuadDifferences) {
@@ -694,11 +728,15 @@ TEST(Interpolation, DerivativesOfSmoothVaryingAreFineQuadDifferences) {
   const Triangle values{glm::vec4(0.0f), glm::vec4(10.0f), glm::vec4(40.0f)};
   Framebuffer framebuffer(kDerivativeSize, kDerivativeSize);
   framebuffer.clear_color(kClearColor);
-  draw_triangle<DerivativeShader<Qualifier::Smooth>>(renderer, framebuffer, PipelineState{}, clip, values);
+  draw_triangle<DerivativeShader<Qualifier::Smooth>>(renderer, framebuffer, PipelineState{}, clip,
+                                                     values);
 
-  const ReferenceTriangle reference(clip, WindowMapping{0, 0, kDerivativeSize, kDerivativeSize, 0, 1});
+  const ReferenceTriangle reference(clip,
+                                    WindowMapping{0, 0, kDerivativeSize, kDerivativeSize, 0, 1});
   const std::array<double, 3> f = component(values, 0);
-  const auto value_at = [&](uint32_t x, uint32_t y) { return reference.smooth(reference.barycentrics(x + 0.5, y + 0.5), f); };
+  const auto value_at = [&](uint32_t x, uint32_t y) {
+    return reference.smooth(reference.barycentrics(x + 0.5, y + 0.5), f);
+  };
   WorstError dx, dy, width;
   uint64_t written = 0;
   for (uint32_t y = 0; y < kDerivativeSize; ++y) {
@@ -724,10 +762,12 @@ TEST(Interpolation, PerBatchShaderDerivativesOfAnExpression) {
   Renderer renderer({.threads = 1});
   // u = x / 8 + y / 16 at the (integer) vertices: exact in float, linear on screen.
   Triangle values;
-  for (int i = 0; i < 3; ++i) values[i] = glm::vec4(float(kExactWindow[i].x / 8 + kExactWindow[i].y / 16));
+  for (int i = 0; i < 3; ++i)
+    values[i] = glm::vec4(float(kExactWindow[i].x / 8 + kExactWindow[i].y / 16));
   Framebuffer framebuffer(kDerivativeSize, kDerivativeSize);
   framebuffer.clear_color(kClearColor);
-  draw_triangle<BatchExpressionShader>(renderer, framebuffer, PipelineState{}, exact_triangle({1, 2, 4}), values);
+  draw_triangle<BatchExpressionShader>(renderer, framebuffer, PipelineState{},
+                                       exact_triangle({1, 2, 4}), values);
 
   // h = u^2 + 3u at a pixel centre, from the exact u there.
   const auto h_at = [](uint32_t x, uint32_t y) {
@@ -769,7 +809,8 @@ constexpr uint32_t kHelperSize = 8;
 Triangle window_triangle(const std::array<glm::dvec2, 3>& window, double z_window = 0.5) {
   Triangle clip;
   for (int i = 0; i < 3; ++i)
-    clip[i] = testing::clip_from_window(window[i].x, window[i].y, z_window, 1.0, kHelperSize, kHelperSize);
+    clip[i] = testing::clip_from_window(window[i].x, window[i].y, z_window, 1.0, kHelperSize,
+                                        kHelperSize);
   return clip;
 }
 
@@ -784,9 +825,17 @@ struct HelperCase {
 const std::vector<HelperCase>& helper_cases() {
   static const std::vector<HelperCase> cases = {
       // Centre (4.5, 4.5) only: x, y >= 4.25, x + y <= 9.125. Quad (4, 4), lane 0.
-      {"one pixel, lane 0", {{{4.25, 4.25}, {4.875, 4.25}, {4.25, 4.875}}}, {{4, 4}}, {{4, 4, 0b1110}}, 3},
+      {"one pixel, lane 0",
+       {{{4.25, 4.25}, {4.875, 4.25}, {4.25, 4.875}}},
+       {{4, 4}},
+       {{4, 4, 0b1110}},
+       3},
       // Centre (5.5, 5.5) only. Quad (4, 4), lane 3.
-      {"one pixel, lane 3", {{{5.25, 5.25}, {5.875, 5.25}, {5.25, 5.875}}}, {{5, 5}}, {{5, 5, 0b0111}}, 3},
+      {"one pixel, lane 3",
+       {{{5.25, 5.25}, {5.875, 5.25}, {5.25, 5.875}}},
+       {{5, 5}},
+       {{5, 5, 0b0111}},
+       3},
       // x, y >= 4.25, x + y <= 10.625: centres (4.5, 4.5), (5.5, 4.5), (4.5, 5.5), not
       // (5.5, 5.5). Quad (4, 4), lanes 0, 1, 2.
       {"three pixels of one quad",
@@ -817,26 +866,29 @@ TEST(Interpolation, HelperInvocationsRunButNeverWrite) {
     // derivatives come from the helper lanes' values.
     Framebuffer framebuffer(kHelperSize, kHelperSize);
     framebuffer.clear_color(kClearColor);
-    const DrawStatistics stats =
-        draw_triangle<DerivativeShader<Qualifier::NoPerspective>>(renderer, framebuffer, PipelineState{}, clip, g);
+    const DrawStatistics stats = draw_triangle<DerivativeShader<Qualifier::NoPerspective>>(
+        renderer, framebuffer, PipelineState{}, clip, g);
     EXPECT_EQ(stats.fragment_shader_invocations, c.covered.size());
     EXPECT_EQ(stats.helper_invocations, c.helpers);
     EXPECT_EQ(stats.samples_passed, c.covered.size());
     for (uint32_t y = 0; y < kHelperSize; ++y) {
       for (uint32_t x = 0; x < kHelperSize; ++x) {
-        const bool covered = std::find(c.covered.begin(), c.covered.end(), std::array<uint32_t, 2>{x, y}) !=
-                             c.covered.end();
+        const bool covered = std::find(c.covered.begin(), c.covered.end(),
+                                       std::array<uint32_t, 2>{x, y}) != c.covered.end();
         const glm::vec4 color = framebuffer.color(x, y);
         if (!covered) {
-          EXPECT_TRUE(same_bits(color, kClearColor)) << "pixel (" << x << ", " << y << ") was written";
+          EXPECT_TRUE(same_bits(color, kClearColor))
+              << "pixel (" << x << ", " << y << ") was written";
           continue;
         }
         // Extrapolating from a triangle under a pixel wide amplifies float error a
         // little (values ~ 40, weights up to ~3): still well inside 1e-3.
         EXPECT_NEAR(color.x, 3.0, kDerivativeTolerance) << "dFdx at (" << x << ", " << y << ")";
         EXPECT_NEAR(color.y, 5.0, kDerivativeTolerance) << "dFdy at (" << x << ", " << y << ")";
-        EXPECT_NEAR(color.z, 8.0, 2 * kDerivativeTolerance) << "fwidth at (" << x << ", " << y << ")";
-        EXPECT_EQ(color.w, 0.0f) << "covered pixel (" << x << ", " << y << ") saw gl_HelperInvocation";
+        EXPECT_NEAR(color.z, 8.0, 2 * kDerivativeTolerance)
+            << "fwidth at (" << x << ", " << y << ")";
+        EXPECT_EQ(color.w, 0.0f) << "covered pixel (" << x << ", " << y
+                                 << ") saw gl_HelperInvocation";
       }
     }
 
@@ -874,7 +926,8 @@ TEST(Interpolation, EarlyDepthRejectedLanesBecomeHelpers) {
   framebuffer.depth_data()[framebuffer.index(5, 4)] = 0.0f;
   PipelineState state;
   state.depth.test = true;
-  const DrawStatistics stats = draw_triangle<BatchExpressionShader>(renderer, framebuffer, state, clip, g);
+  const DrawStatistics stats =
+      draw_triangle<BatchExpressionShader>(renderer, framebuffer, state, clip, g);
   EXPECT_EQ(stats.early_depth_rejects, 1u);
   EXPECT_EQ(stats.fragment_shader_invocations, 2u);
   EXPECT_EQ(stats.helper_invocations, 2u);
@@ -919,7 +972,8 @@ TEST(Interpolation, HelperCountOfALargeTriangleIsFourPerQuadMinusCovered) {
       renderer, framebuffer, PipelineState{}, exact_triangle(w), linear_gradient_values());
   std::array<testing::FixedPoint, 3> fixed;
   for (int i = 0; i < 3; ++i)
-    fixed[i] = {int64_t(kExactWindow[i].x) * kSubpixelOne, int64_t(kExactWindow[i].y) * kSubpixelOne};
+    fixed[i] = {int64_t(kExactWindow[i].x) * kSubpixelOne,
+                int64_t(kExactWindow[i].y) * kSubpixelOne};
   uint64_t covered = 0, quads = 0, wrongly_written = 0;
   for (uint32_t qy = 0; qy < kDerivativeSize; qy += 2) {
     for (uint32_t qx = 0; qx < kDerivativeSize; qx += 2) {
@@ -952,9 +1006,9 @@ TEST(Interpolation, HelperCountOfALargeTriangleIsFourPerQuadMinusCovered) {
 TEST(Interpolation, NoPerspectiveAfterClippingAnEdgeVerticalOnScreen) {
   Renderer renderer({.threads = 1});
   constexpr uint32_t kSize = 64;
-  const Triangle clip{testing::clip_from_window(40, 10, 0.5, 1.0, kSize, kSize),    // A
-                      testing::clip_from_window(40, 54, -1.0, 4.0, kSize, kSize),   // B, clipped
-                      testing::clip_from_window(10, 30, 0.5, 2.0, kSize, kSize)};   // C
+  const Triangle clip{testing::clip_from_window(40, 10, 0.5, 1.0, kSize, kSize),   // A
+                      testing::clip_from_window(40, 54, -1.0, 4.0, kSize, kSize),  // B, clipped
+                      testing::clip_from_window(10, 30, 0.5, 2.0, kSize, kSize)};  // C
   const Triangle values{glm::vec4(0.0f, 0.0f, 0.0f, 1.0f), glm::vec4(1.0f, 1.0f, 1.0f, 2.0f),
                         glm::vec4(0.5f, 0.0f, 1.0f, 3.0f)};
   Framebuffer framebuffer(kSize, kSize);
@@ -963,9 +1017,10 @@ TEST(Interpolation, NoPerspectiveAfterClippingAnEdgeVerticalOnScreen) {
       renderer, framebuffer, PipelineState{}, clip, values);
   EXPECT_EQ(stats.clipped_primitives, 1u);
   const ReferenceTriangle reference(clip, WindowMapping{0, 0, kSize, kSize, 0, 1});
-  const CheckCounts counts = check_varyings(
-      framebuffer, reference, values,
-      {Qualifier::NoPerspective, Qualifier::NoPerspective, Qualifier::NoPerspective, Qualifier::Smooth}, 2);
+  const CheckCounts counts = check_varyings(framebuffer, reference, values,
+                                            {Qualifier::NoPerspective, Qualifier::NoPerspective,
+                                             Qualifier::NoPerspective, Qualifier::Smooth},
+                                            2);
   // Twice the area is 1320 px^2; z_ndc >= -1 keeps b_B <= 1/3, 5/9 of the area (367 px^2).
   EXPECT_GT(counts.interior, 250u);
 }

@@ -18,8 +18,8 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
-#include "shadelab/pipeline/primitive_assembly.h"
 #include "reference_homogeneous.h"
+#include "shadelab/pipeline/primitive_assembly.h"
 #include "test_support.h"
 
 namespace shadelab {
@@ -35,9 +35,12 @@ constexpr std::array kConventions{ProvokingVertex::First, ProvokingVertex::Last}
 uint32_t table_vertex_number(Topology topology, ProvokingVertex convention, uint32_t i) {
   const bool first = convention == ProvokingVertex::First;
   switch (topology) {
-    case Topology::TriangleList: return first ? 3 * i - 2 : 3 * i;
-    case Topology::TriangleStrip: return first ? i : i + 2;
-    case Topology::TriangleFan: return first ? i + 1 : i + 2;
+    case Topology::TriangleList:
+      return first ? 3 * i - 2 : 3 * i;
+    case Topology::TriangleStrip:
+      return first ? i : i + 2;
+    case Topology::TriangleFan:
+      return first ? i + 1 : i + 2;
   }
   return 0;
 }
@@ -51,9 +54,12 @@ uint32_t expected_provoking_element(Topology topology, ProvokingVertex conventio
 // definitions: strips p_i = {v_i, v_(i+1+i%2), v_(i+2-i%2)}, fans {v_(i+1), v_(i+2), v_0}).
 std::array<uint32_t, 3> expected_winding(Topology topology, uint32_t p) {
   switch (topology) {
-    case Topology::TriangleList: return {3 * p, 3 * p + 1, 3 * p + 2};
-    case Topology::TriangleStrip: return {p, p + 1 + p % 2, p + 2 - p % 2};
-    case Topology::TriangleFan: return {p + 1, p + 2, 0};
+    case Topology::TriangleList:
+      return {3 * p, 3 * p + 1, 3 * p + 2};
+    case Topology::TriangleStrip:
+      return {p, p + 1 + p % 2, p + 2 - p % 2};
+    case Topology::TriangleFan:
+      return {p + 1, p + 2, 0};
   }
   return {};
 }
@@ -87,9 +93,12 @@ constexpr std::array kIndexings{Indexing::None, Indexing::U16, Indexing::U32};
 
 std::string indexing_name(Indexing indexing) {
   switch (indexing) {
-    case Indexing::None: return "non-indexed";
-    case Indexing::U16: return "u16 indices";
-    case Indexing::U32: return "u32 indices";
+    case Indexing::None:
+      return "non-indexed";
+    case Indexing::U16:
+      return "u16 indices";
+    case Indexing::U32:
+      return "u32 indices";
   }
   return "?";
 }
@@ -178,9 +187,11 @@ Rendered render(const Scene& scene, ProvokingVertex convention, Indexing indexin
   state.topology = scene.topology;
   state.provoking_vertex = convention;
   Flavour::adjust(state);
-  Rendered out{Framebuffer(scene.width, scene.height,
-                           FramebufferLayout{.color_attachments = 2, .depth = false, .primitive_id = true}),
-               {}, vertex_of_element};
+  Rendered out{
+      Framebuffer(scene.width, scene.height,
+                  FramebufferLayout{.color_attachments = 2, .depth = false, .primitive_id = true}),
+      {},
+      vertex_of_element};
   Renderer renderer({.threads = 1});
   out.stats = renderer.draw<typename Flavour::Shader>(out.framebuffer, state, input, {});
   return out;
@@ -189,9 +200,12 @@ Rendered render(const Scene& scene, ProvokingVertex convention, Indexing indexin
 // Elements of primitive p, from the table's definitions (not from assemble_triangle).
 std::array<uint32_t, 3> elements_of(Topology topology, uint32_t p) {
   switch (topology) {
-    case Topology::TriangleList: return {3 * p, 3 * p + 1, 3 * p + 2};
-    case Topology::TriangleStrip: return {p, p + 1, p + 2};
-    case Topology::TriangleFan: return {0, p + 1, p + 2};
+    case Topology::TriangleList:
+      return {3 * p, 3 * p + 1, 3 * p + 2};
+    case Topology::TriangleStrip:
+      return {p, p + 1, p + 2};
+    case Topology::TriangleFan:
+      return {0, p + 1, p + 2};
   }
   return {};
 }
@@ -209,13 +223,14 @@ struct Checked {
 // For every pixel certainly inside primitive p (by the double-precision reference), the
 // colour must be the table's provoking vertex's flat value bit for bit and the primitive
 // id must be p. Reports the first wrong pixel per primitive.
-Checked check_flat_and_id(const Scene& scene, const Rendered& rendered, ProvokingVertex convention) {
+Checked check_flat_and_id(const Scene& scene, const Rendered& rendered,
+                          ProvokingVertex convention) {
   Checked checked;
   const uint32_t primitives = primitives_of(scene);
   for (uint32_t p = 0; p < primitives; ++p) {
     const std::array<uint32_t, 3> e = elements_of(scene.topology, p);
-    const ReferenceTriangle reference({scene.element[e[0]], scene.element[e[1]], scene.element[e[2]]},
-                                      scene.width, scene.height);
+    const ReferenceTriangle reference(
+        {scene.element[e[0]], scene.element[e[1]], scene.element[e[2]]}, scene.width, scene.height);
     const uint32_t provoking = expected_provoking_element(scene.topology, convention, p);
     const glm::vec4 expected = flat_value(rendered.vertex_of_element[provoking]);
     uint32_t pixels = 0;
@@ -232,8 +247,8 @@ Checked check_flat_and_id(const Scene& scene, const Rendered& rendered, Provokin
                         << color.x << ", " << color.y << ", " << color.z << ", " << color.w
                         << ") id " << id << "; expected element " << provoking << " (vertex id "
                         << rendered.vertex_of_element[provoking] << ") value (" << expected.x
-                        << ", " << expected.y << ", " << expected.z << ", " << expected.w
-                        << ") id " << p;
+                        << ", " << expected.y << ", " << expected.z << ", " << expected.w << ") id "
+                        << p;
         }
       }
     }
@@ -272,7 +287,8 @@ Scene strip_scene(uint32_t rotation) {
   Scene scene{Topology::TriangleStrip, {}, rotation, 64, 28};
   for (uint32_t e = 0; e < 8; ++e) {
     const uint32_t k = rotation + e;
-    scene.element.push_back(at_window(4.0 + 6.0 * k, k % 2 == 0 ? 24.0 : 4.0, 1.0 + 0.5 * (k % 3), scene));
+    scene.element.push_back(
+        at_window(4.0 + 6.0 * k, k % 2 == 0 ? 24.0 : 4.0, 1.0 + 0.5 * (k % 3), scene));
   }
   return scene;
 }
@@ -285,17 +301,20 @@ Scene fan_scene(uint32_t rotation) {
   const double direction = rotation == 1 ? -1.0 : 1.0;
   for (uint32_t k = 0; k < 7; ++k) {
     const double angle = (120.0 * rotation + direction * 40.0 * k) * std::numbers::pi / 180.0;
-    scene.element.push_back(
-        at_window(32.0 + 28.0 * std::cos(angle), 32.0 + 28.0 * std::sin(angle), 1.0 + 0.3 * k, scene));
+    scene.element.push_back(at_window(32.0 + 28.0 * std::cos(angle), 32.0 + 28.0 * std::sin(angle),
+                                      1.0 + 0.3 * k, scene));
   }
   return scene;
 }
 
 Scene scene_for(Topology topology, uint32_t rotation) {
   switch (topology) {
-    case Topology::TriangleList: return list_scene(rotation);
-    case Topology::TriangleStrip: return strip_scene(rotation);
-    case Topology::TriangleFan: return fan_scene(rotation);
+    case Topology::TriangleList:
+      return list_scene(rotation);
+    case Topology::TriangleStrip:
+      return strip_scene(rotation);
+    case Topology::TriangleFan:
+      return fan_scene(rotation);
   }
   return list_scene(rotation);
 }
@@ -327,7 +346,8 @@ TEST(PrimitiveAssembly, ProvokingVertexAndWindingMatchTheTable) {
         const std::array<uint32_t, 3> winding = expected_winding(topology, p);
         bool rotation_found = false;
         for (int r = 0; r < 3; ++r) {
-          rotation_found |= tri.element[0] == winding[r] && tri.element[1] == winding[(r + 1) % 3] &&
+          rotation_found |= tri.element[0] == winding[r] &&
+                            tri.element[1] == winding[(r + 1) % 3] &&
                             tri.element[2] == winding[(r + 2) % 3];
         }
         EXPECT_TRUE(rotation_found) << "elements " << tri.element[0] << ", " << tri.element[1]
@@ -341,17 +361,23 @@ TEST(PrimitiveAssembly, ProvokingVertexAndWindingMatchTheTable) {
 TEST(PrimitiveAssembly, TableSpotChecksInOneBasedNumbers) {
   // A few entries read straight off glProvokingVertex's table (1-based), as a guard against
   // an off-by-one shared by the table helper above and the library.
-  const AssembledTriangle list_first = assemble_triangle(Topology::TriangleList, ProvokingVertex::First, 1);
+  const AssembledTriangle list_first =
+      assemble_triangle(Topology::TriangleList, ProvokingVertex::First, 1);
   EXPECT_EQ(list_first.element[list_first.provoking] + 1, 4u);  // primitive 2: vertex 3 * 2 - 2
-  const AssembledTriangle list_last = assemble_triangle(Topology::TriangleList, ProvokingVertex::Last, 1);
+  const AssembledTriangle list_last =
+      assemble_triangle(Topology::TriangleList, ProvokingVertex::Last, 1);
   EXPECT_EQ(list_last.element[list_last.provoking] + 1, 6u);  // primitive 2: vertex 3 * 2
-  const AssembledTriangle strip_first = assemble_triangle(Topology::TriangleStrip, ProvokingVertex::First, 3);
+  const AssembledTriangle strip_first =
+      assemble_triangle(Topology::TriangleStrip, ProvokingVertex::First, 3);
   EXPECT_EQ(strip_first.element[strip_first.provoking] + 1, 4u);  // primitive 4: vertex 4
-  const AssembledTriangle strip_last = assemble_triangle(Topology::TriangleStrip, ProvokingVertex::Last, 3);
+  const AssembledTriangle strip_last =
+      assemble_triangle(Topology::TriangleStrip, ProvokingVertex::Last, 3);
   EXPECT_EQ(strip_last.element[strip_last.provoking] + 1, 6u);  // primitive 4: vertex 6
-  const AssembledTriangle fan_first = assemble_triangle(Topology::TriangleFan, ProvokingVertex::First, 0);
+  const AssembledTriangle fan_first =
+      assemble_triangle(Topology::TriangleFan, ProvokingVertex::First, 0);
   EXPECT_EQ(fan_first.element[fan_first.provoking] + 1, 2u);  // primitive 1: vertex 2, not the hub
-  const AssembledTriangle fan_last = assemble_triangle(Topology::TriangleFan, ProvokingVertex::Last, 4);
+  const AssembledTriangle fan_last =
+      assemble_triangle(Topology::TriangleFan, ProvokingVertex::Last, 4);
   EXPECT_EQ(fan_last.element[fan_last.provoking] + 1, 7u);  // primitive 5: vertex 7
 }
 
@@ -430,19 +456,22 @@ TEST(ProvokingVertex, StripOddTrianglesAreReversedSoAWellWoundStripIsAllFrontFac
   // Front faces culled: nothing is left.
   PipelineState cull_front;
   cull_front.rasterizer.cull = CullMode::Front;
-  const Rendered none = render<CompileTimeFlat>(ccw, ProvokingVertex::Last, Indexing::None, cull_front);
+  const Rendered none =
+      render<CompileTimeFlat>(ccw, ProvokingVertex::Last, Indexing::None, cull_front);
   EXPECT_EQ(none.stats.culled_primitives, 6u);
   EXPECT_EQ(none.stats.samples_passed, 0u);
   // The strip that starts clockwise (strip_scene(1)) is all back-facing: back culling
   // removes every triangle, and with glFrontFace(GL_CW) it is all front-facing again.
   const Scene cw = strip_scene(1);
   EXPECT_LT(window_area(cw.element[0], cw.element[1], cw.element[2]), 0.0) << "test geometry";
-  const Rendered culled = render<CompileTimeFlat>(cw, ProvokingVertex::Last, Indexing::U16, cull_back);
+  const Rendered culled =
+      render<CompileTimeFlat>(cw, ProvokingVertex::Last, Indexing::U16, cull_back);
   EXPECT_EQ(culled.stats.culled_primitives, 6u);
   EXPECT_EQ(culled.stats.samples_passed, 0u);
   PipelineState cw_front = cull_back;
   cw_front.rasterizer.front_face = FrontFace::Clockwise;
-  const Rendered kept = render<CompileTimeFlat>(cw, ProvokingVertex::First, Indexing::U16, cw_front);
+  const Rendered kept =
+      render<CompileTimeFlat>(cw, ProvokingVertex::First, Indexing::U16, cw_front);
   EXPECT_EQ(kept.stats.culled_primitives, 0u);
   const Checked checked = check_flat_and_id(cw, kept, ProvokingVertex::First);
   for (uint32_t p = 0; p < 6; ++p) EXPECT_GE(checked.pixels[p], 10u) << "primitive " << p;
@@ -451,7 +480,9 @@ TEST(ProvokingVertex, StripOddTrianglesAreReversedSoAWellWoundStripIsAllFrontFac
 // ---- Through the clipper ----
 
 // Whether element e lies behind the near plane (z < -w).
-bool behind_near(const Scene& scene, uint32_t e) { return scene.element[e].z < -scene.element[e].w; }
+bool behind_near(const Scene& scene, uint32_t e) {
+  return scene.element[e].z < -scene.element[e].w;
+}
 
 // Runs the flat/id check, then counts the primitives whose provoking vertex was clipped
 // away yet which left pixels on screen: the cases where a renderer that took the flat
@@ -521,10 +552,11 @@ TEST(ProvokingVertex, FanClippedByTheNearPlaneKeepsFlatValuesAndPrimitiveIds) {
 //   v6 (28, 22), v7 (40 + reach, 12).
 Scene off_screen_strip(double reach) {
   Scene scene{Topology::TriangleStrip, {}, 0, 40, 24};
-  const std::array<glm::dvec2, 8> window{glm::dvec2(-reach, 12), glm::dvec2(4, 2),  glm::dvec2(4, 22),
-                                         glm::dvec2(12, 2),      glm::dvec2(20, 22), glm::dvec2(28, 2),
-                                         glm::dvec2(28, 22),     glm::dvec2(40 + reach, 12)};
-  for (uint32_t k = 0; k < 8; ++k) scene.element.push_back(at_window(window[k].x, window[k].y, k % 2 ? 2.0 : 1.0, scene));
+  const std::array<glm::dvec2, 8> window{
+      glm::dvec2(-reach, 12), glm::dvec2(4, 2),  glm::dvec2(4, 22),  glm::dvec2(12, 2),
+      glm::dvec2(20, 22),     glm::dvec2(28, 2), glm::dvec2(28, 22), glm::dvec2(40 + reach, 12)};
+  for (uint32_t k = 0; k < 8; ++k)
+    scene.element.push_back(at_window(window[k].x, window[k].y, k % 2 ? 2.0 : 1.0, scene));
   return scene;
 }
 

@@ -45,7 +45,8 @@ struct CountingShader {
 // 1/256 grid (no snapping needed) and the values are small, so double arithmetic is exact.
 // Tie rule: a centre on an edge counts when the edge is a left edge or a horizontal edge
 // with the interior above it.
-std::vector<std::pair<int, int>> covered_pixels(std::array<glm::dvec2, 3> v, int width, int height) {
+std::vector<std::pair<int, int>> covered_pixels(std::array<glm::dvec2, 3> v, int width,
+                                                int height) {
   auto cross = [](glm::dvec2 a, glm::dvec2 b) { return a.x * b.y - a.y * b.x; };
   const double area = cross(v[1] - v[0], v[2] - v[0]);
   std::vector<std::pair<int, int>> pixels;
@@ -91,18 +92,30 @@ std::vector<glm::vec4> full_screen_quad() {
 
 // The counters that must not depend on threads or tiles (all but tiles_touched and times).
 std::vector<uint64_t> exact_counters(const DrawStatistics& s) {
-  return {s.vertices_submitted,         s.primitives_submitted,       s.vertex_shader_invocations,
-          s.clipping_input_primitives,  s.clipping_output_primitives, s.fragment_shader_invocations,
-          s.clipped_primitives,         s.nonfinite_primitives,       s.culled_primitives,
-          s.degenerate_primitives,      s.outside_scissor_primitives, s.rasterized_primitives,
-          s.helper_invocations,         s.early_depth_rejects,        s.late_depth_rejects,
-          s.discarded_fragments,        s.samples_passed};
+  return {s.vertices_submitted,
+          s.primitives_submitted,
+          s.vertex_shader_invocations,
+          s.clipping_input_primitives,
+          s.clipping_output_primitives,
+          s.fragment_shader_invocations,
+          s.clipped_primitives,
+          s.nonfinite_primitives,
+          s.culled_primitives,
+          s.degenerate_primitives,
+          s.outside_scissor_primitives,
+          s.rasterized_primitives,
+          s.helper_invocations,
+          s.early_depth_rejects,
+          s.late_depth_rejects,
+          s.discarded_fragments,
+          s.samples_passed};
 }
 
 // Where primitives go: every primitive that leaves the clipper is accounted for once.
 void expect_primitives_add_up(const DrawStatistics& s) {
   EXPECT_EQ(s.clipping_output_primitives, s.culled_primitives + s.degenerate_primitives +
-                                              s.outside_scissor_primitives + s.rasterized_primitives);
+                                              s.outside_scissor_primitives +
+                                              s.rasterized_primitives);
   EXPECT_EQ(s.primitives_submitted, s.clipping_input_primitives + s.nonfinite_primitives);
 }
 
@@ -118,7 +131,8 @@ TEST(Statistics, PrimitivesSubmittedPerTopologyIgnoreLeftoverVertices) {
   const std::vector<float> data = flatten(positions);
   const VertexAttribute attribute{data, 4};
   Renderer renderer({.threads = 1});
-  for (Topology topology : {Topology::TriangleList, Topology::TriangleStrip, Topology::TriangleFan}) {
+  for (Topology topology :
+       {Topology::TriangleList, Topology::TriangleStrip, Topology::TriangleFan}) {
     for (uint32_t n = 0; n <= 8; ++n) {
       for (uint32_t first : {0u, 3u}) {
         Framebuffer framebuffer(8, 8);
@@ -271,14 +285,27 @@ TEST(Statistics, ClippingCountsAndTheStatsAddUp) {
   // quadrilateral from vertex 0.
   const uint32_t size = 16;
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  const std::vector<glm::vec4> scene = {
-      clip_of({0, 12}, size, size), clip_of({4, 12}, size, size), clip_of({0, 16}, size, size),
-      clip_of({8, 12}, size, size), clip_of({8, 16}, size, size), clip_of({12, 12}, size, size),
-      clip_of({0, 0}, size, size),  clip_of({8, 8}, size, size),  clip_of({16, 16}, size, size),
-      {2, 0, 0, 1},                 {3, 0, 0, 1},                 {2, 1, 0, 1},
-      {-1, -1, 0, 1},               {nan, -1, 0, 1},              {0, 1, 0, 1},
-      {-1, -1, -2, 1},              {1, -1, -2, 1},               {0, 1, -2, 1},
-      {-1, -1, 0, 1},               {1, -1, 0, 1},                {0, 1, -2, 1}};
+  const std::vector<glm::vec4> scene = {clip_of({0, 12}, size, size),
+                                        clip_of({4, 12}, size, size),
+                                        clip_of({0, 16}, size, size),
+                                        clip_of({8, 12}, size, size),
+                                        clip_of({8, 16}, size, size),
+                                        clip_of({12, 12}, size, size),
+                                        clip_of({0, 0}, size, size),
+                                        clip_of({8, 8}, size, size),
+                                        clip_of({16, 16}, size, size),
+                                        {2, 0, 0, 1},
+                                        {3, 0, 0, 1},
+                                        {2, 1, 0, 1},
+                                        {-1, -1, 0, 1},
+                                        {nan, -1, 0, 1},
+                                        {0, 1, 0, 1},
+                                        {-1, -1, -2, 1},
+                                        {1, -1, -2, 1},
+                                        {0, 1, -2, 1},
+                                        {-1, -1, 0, 1},
+                                        {1, -1, 0, 1},
+                                        {0, 1, -2, 1}};
   Renderer renderer({.threads = 1});
   Framebuffer framebuffer(size, size);
   PipelineState state;
@@ -360,7 +387,8 @@ TEST(Statistics, OutsideScissorPrimitivesAreCounted) {
   {
     // A full-screen quad: both triangles reach the scissor, 64 fragments.
     Framebuffer framebuffer(size, size);
-    const DrawStatistics stats = testing::draw_counting(renderer, framebuffer, full_screen_quad(), state);
+    const DrawStatistics stats =
+        testing::draw_counting(renderer, framebuffer, full_screen_quad(), state);
     EXPECT_EQ(stats.rasterized_primitives, 2u);
     EXPECT_EQ(stats.outside_scissor_primitives, 0u);
     EXPECT_EQ(stats.fragment_shader_invocations, 64u);
@@ -371,11 +399,14 @@ TEST(Statistics, OutsideScissorPrimitivesAreCounted) {
   {
     // On screen but outside the scissor, and off screen: both counted, nothing shaded.
     Framebuffer framebuffer(size, size);
-    const DrawStatistics stats = testing::draw_counting(
-        renderer, framebuffer,
-        {clip_of({10, 10}, size, size), clip_of({14, 10}, size, size), clip_of({10, 14}, size, size),
-         {2, 0, 0, 1}, {3, 0, 0, 1}, {2, 1, 0, 1}},
-        state);
+    const DrawStatistics stats = testing::draw_counting(renderer, framebuffer,
+                                                        {clip_of({10, 10}, size, size),
+                                                         clip_of({14, 10}, size, size),
+                                                         clip_of({10, 14}, size, size),
+                                                         {2, 0, 0, 1},
+                                                         {3, 0, 0, 1},
+                                                         {2, 1, 0, 1}},
+                                                        state);
     EXPECT_EQ(stats.outside_scissor_primitives, 2u);
     EXPECT_EQ(stats.rasterized_primitives, 0u);
     EXPECT_EQ(stats.clipped_primitives, 0u);  // inside the guard band: no clipping needed
@@ -387,7 +418,8 @@ TEST(Statistics, OutsideScissorPrimitivesAreCounted) {
     PipelineState empty;
     empty.scissor = ScissorRect{4, 4, 0, 8};
     Framebuffer framebuffer(size, size);
-    const DrawStatistics stats = testing::draw_counting(renderer, framebuffer, full_screen_quad(), empty);
+    const DrawStatistics stats =
+        testing::draw_counting(renderer, framebuffer, full_screen_quad(), empty);
     EXPECT_EQ(stats.outside_scissor_primitives, 2u);
     EXPECT_EQ(stats.samples_passed, 0u);
   }
@@ -414,7 +446,7 @@ TEST(Statistics, FullScreenQuadShadesEveryPixelOnce) {
     uint32_t width, height;
     int64_t helpers;  // -1: from the oracle
   };
-  const Case cases[] = {{4, 4, 8}, {8, 8, 16}, {64, 64, 128}, {1, 1, 3},
+  const Case cases[] = {{4, 4, 8},  {8, 8, 16},  {64, 64, 128}, {1, 1, 3},
                         {3, 5, -1}, {13, 7, -1}, {2, 1, -1}};
   Renderer renderer({.threads = 1});
   for (const Case& c : cases) {
@@ -474,9 +506,10 @@ TEST(Statistics, HelperInvocationsOfPartlyCoveredQuads) {
       EXPECT_EQ(oracle.helpers, expected.helpers);
     }
     Framebuffer framebuffer(size, size);
-    const DrawStatistics stats = testing::draw_counting(
-        renderer, framebuffer,
-        {clip_of(c.window[0], size, size), clip_of(c.window[1], size, size), clip_of(c.window[2], size, size)});
+    const DrawStatistics stats =
+        testing::draw_counting(renderer, framebuffer,
+                               {clip_of(c.window[0], size, size), clip_of(c.window[1], size, size),
+                                clip_of(c.window[2], size, size)});
     EXPECT_EQ(stats.fragment_shader_invocations, expected.invocations) << c.window[1].x;
     EXPECT_EQ(stats.helper_invocations, expected.helpers) << c.window[1].x;
     EXPECT_EQ(stats.samples_passed, expected.invocations) << c.window[1].x;
@@ -499,7 +532,8 @@ TEST(Statistics, DepthRejectsAndSamplesPassedAccountForEveryCoveredSample) {
   PipelineState state;
   state.depth.test = true;
   Framebuffer framebuffer(48, 48);
-  const DrawStatistics tested = renderer.draw<shaders::ConstantColorShader>(framebuffer, state, input, {});
+  const DrawStatistics tested =
+      renderer.draw<shaders::ConstantColorShader>(framebuffer, state, input, {});
   EXPECT_GT(tested.early_depth_rejects, 0u);
   EXPECT_EQ(tested.samples_passed + tested.early_depth_rejects, plain.samples_passed);
   EXPECT_EQ(tested.fragment_shader_invocations, tested.samples_passed);
@@ -552,12 +586,12 @@ TEST(Statistics, TilesTouchedBySmallTriangles) {
   Renderer renderer({.threads = 1, .tile_size = 64});
   for (const Case& c : cases) {
     Framebuffer framebuffer(128, 128);
-    const DrawStatistics stats = testing::draw_counting(
-        renderer, framebuffer,
-        {clip_of(c.window[0], 128, 128), clip_of(c.window[1], 128, 128), clip_of(c.window[2], 128, 128)});
+    const DrawStatistics stats =
+        testing::draw_counting(renderer, framebuffer,
+                               {clip_of(c.window[0], 128, 128), clip_of(c.window[1], 128, 128),
+                                clip_of(c.window[2], 128, 128)});
     EXPECT_EQ(stats.tiles_touched, c.tiles) << c.window[1].x << "," << c.window[2].y;
-    EXPECT_EQ(stats.fragment_shader_invocations,
-              covered_pixels(c.window, 128, 128).size());
+    EXPECT_EQ(stats.fragment_shader_invocations, covered_pixels(c.window, 128, 128).size());
   }
 }
 
@@ -572,35 +606,46 @@ TEST(Statistics, CountsDoNotDependOnThreadsOrTileSize) {
   state.depth.test = true;
   state.rasterizer.cull = CullMode::Back;
   std::vector<uint64_t> reference;
-  for (const RendererOptions options :
-       {RendererOptions{1, 64}, RendererOptions{2, 8}, RendererOptions{2, 16}, RendererOptions{1, 1024}}) {
+  for (const RendererOptions options : {RendererOptions{1, 64}, RendererOptions{2, 8},
+                                        RendererOptions{2, 16}, RendererOptions{1, 1024}}) {
     Renderer renderer(options);
     Framebuffer framebuffer(70, 50);
-    const DrawStatistics stats = renderer.draw<shaders::ConstantColorShader>(framebuffer, state, input, {});
+    const DrawStatistics stats =
+        renderer.draw<shaders::ConstantColorShader>(framebuffer, state, input, {});
     EXPECT_EQ(stats.vertex_shader_invocations, mesh.vertex_count());
     EXPECT_GT(stats.samples_passed, 0u);
     if (reference.empty())
       reference = exact_counters(stats);
     else
-      EXPECT_EQ(exact_counters(stats), reference) << options.threads << " threads, tile " << options.tile_size;
+      EXPECT_EQ(exact_counters(stats), reference)
+          << options.threads << " threads, tile " << options.tile_size;
   }
 }
 
 TEST(Statistics, StatisticsAddUpAcrossDraws) {
   // operator+= sums every field (a frame's total is the sum of its draws).
   using Field = uint64_t DrawStatistics::*;
-  constexpr Field kFields[] = {
-      &DrawStatistics::vertices_submitted,         &DrawStatistics::primitives_submitted,
-      &DrawStatistics::vertex_shader_invocations,  &DrawStatistics::clipping_input_primitives,
-      &DrawStatistics::clipping_output_primitives, &DrawStatistics::fragment_shader_invocations,
-      &DrawStatistics::clipped_primitives,         &DrawStatistics::nonfinite_primitives,
-      &DrawStatistics::culled_primitives,          &DrawStatistics::degenerate_primitives,
-      &DrawStatistics::outside_scissor_primitives, &DrawStatistics::rasterized_primitives,
-      &DrawStatistics::tiles_touched,              &DrawStatistics::helper_invocations,
-      &DrawStatistics::early_depth_rejects,        &DrawStatistics::late_depth_rejects,
-      &DrawStatistics::discarded_fragments,        &DrawStatistics::samples_passed,
-      &DrawStatistics::vertex_stage_ns,            &DrawStatistics::setup_and_binning_ns,
-      &DrawStatistics::raster_and_fragment_ns};
+  constexpr Field kFields[] = {&DrawStatistics::vertices_submitted,
+                               &DrawStatistics::primitives_submitted,
+                               &DrawStatistics::vertex_shader_invocations,
+                               &DrawStatistics::clipping_input_primitives,
+                               &DrawStatistics::clipping_output_primitives,
+                               &DrawStatistics::fragment_shader_invocations,
+                               &DrawStatistics::clipped_primitives,
+                               &DrawStatistics::nonfinite_primitives,
+                               &DrawStatistics::culled_primitives,
+                               &DrawStatistics::degenerate_primitives,
+                               &DrawStatistics::outside_scissor_primitives,
+                               &DrawStatistics::rasterized_primitives,
+                               &DrawStatistics::tiles_touched,
+                               &DrawStatistics::helper_invocations,
+                               &DrawStatistics::early_depth_rejects,
+                               &DrawStatistics::late_depth_rejects,
+                               &DrawStatistics::discarded_fragments,
+                               &DrawStatistics::samples_passed,
+                               &DrawStatistics::vertex_stage_ns,
+                               &DrawStatistics::setup_and_binning_ns,
+                               &DrawStatistics::raster_and_fragment_ns};
   static_assert(sizeof(DrawStatistics) == std::size(kFields) * sizeof(uint64_t),
                 "a counter was added: list it here");
   DrawStatistics a, b;

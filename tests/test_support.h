@@ -23,7 +23,8 @@ inline std::vector<float> flatten(const std::vector<glm::vec4>& values) {
 
 // Window position (pixels, y up) and depth -> clip position with the given w, for a
 // viewport covering a width x height framebuffer and depth range [0, 1].
-inline glm::vec4 clip_from_window(double x, double y, double z, double w, uint32_t width, uint32_t height) {
+inline glm::vec4 clip_from_window(double x, double y, double z, double w, uint32_t width,
+                                  uint32_t height) {
   const double x_ndc = 2.0 * x / width - 1.0;
   const double y_ndc = 2.0 * y / height - 1.0;
   const double z_ndc = 2.0 * z - 1.0;

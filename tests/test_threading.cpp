@@ -22,8 +22,10 @@ TEST(ThreadPool, EveryIndexRunsExactlyOnce) {
     EXPECT_EQ(pool.threads(), threads);
     for (size_t count : {size_t(0), size_t(1), size_t(7), size_t(1000)}) {
       std::vector<std::atomic<int>> runs(count);
-      pool.for_each_index(count, [&](size_t i) { runs[i].fetch_add(1, std::memory_order_relaxed); });
-      for (size_t i = 0; i < count; ++i) EXPECT_EQ(runs[i].load(), 1) << "index " << i << " of " << count;
+      pool.for_each_index(count,
+                          [&](size_t i) { runs[i].fetch_add(1, std::memory_order_relaxed); });
+      for (size_t i = 0; i < count; ++i)
+        EXPECT_EQ(runs[i].load(), 1) << "index " << i << " of " << count;
     }
   }
 }
@@ -41,9 +43,11 @@ TEST(ThreadPool, OneThreadRunsOnTheCallingThreadInOrder) {
 
 TEST(ThreadPool, ExceptionsPropagateAndThePoolStaysUsable) {
   ThreadPool pool(2);
-  EXPECT_THROW(pool.for_each_index(100, [](size_t i) {
-    if (i == 57) throw std::runtime_error("index 57");
-  }), std::runtime_error);
+  EXPECT_THROW(pool.for_each_index(100,
+                                   [](size_t i) {
+                                     if (i == 57) throw std::runtime_error("index 57");
+                                   }),
+               std::runtime_error);
   std::atomic<size_t> sum = 0;
   pool.for_each_index(100, [&](size_t i) { sum += i; });
   EXPECT_EQ(sum.load(), 4950u);
@@ -56,8 +60,8 @@ std::vector<glm::vec4> render_sphere(Renderer& renderer, float offset) {
   shaders::PhongPerFragmentShader::Uniforms uniforms;
   uniforms.model_view = glm::translate(glm::mat4(1.0f), glm::vec3(offset, 0.0f, -3.0f));
   uniforms.normal_matrix = glm::mat3(glm::transpose(glm::inverse(uniforms.model_view)));
-  uniforms.model_view_projection = glm::perspective(glm::radians(50.0f), 160.0f / 120.0f, 0.1f, 10.0f) *
-                                   uniforms.model_view;
+  uniforms.model_view_projection =
+      glm::perspective(glm::radians(50.0f), 160.0f / 120.0f, 0.1f, 10.0f) * uniforms.model_view;
   PipelineState state;
   state.depth.test = true;
   DrawInput input;
@@ -81,13 +85,15 @@ TEST(Concurrency, RenderersOnSeveralThreadsMatchOneRendererAlone) {
   for (int t = 0; t < kThreads; ++t) {
     threads.emplace_back([&, t] {
       Renderer renderer({.threads = 2});
-      for (int repeat = 0; repeat < 3; ++repeat) results[t] = render_sphere(renderer, t % 2 ? 0.5f : -0.5f);
+      for (int repeat = 0; repeat < 3; ++repeat)
+        results[t] = render_sphere(renderer, t % 2 ? 0.5f : -0.5f);
     });
   }
   for (std::thread& thread : threads) thread.join();
   for (int t = 0; t < kThreads; ++t) {
     const std::vector<glm::vec4>& expected = t % 2 ? right : left;
-    EXPECT_EQ(std::memcmp(results[t].data(), expected.data(), expected.size() * sizeof(glm::vec4)), 0)
+    EXPECT_EQ(std::memcmp(results[t].data(), expected.data(), expected.size() * sizeof(glm::vec4)),
+              0)
         << "thread " << t;
   }
 }
@@ -98,7 +104,8 @@ TEST(Concurrency, OneRendererSharedByThreadsSerializesDraws) {
   const std::vector<glm::vec4> expected = render_sphere(alone, 0.25f);
   std::vector<std::vector<glm::vec4>> results(3);
   std::vector<std::thread> threads;
-  for (int t = 0; t < 3; ++t) threads.emplace_back([&, t] { results[t] = render_sphere(shared, 0.25f); });
+  for (int t = 0; t < 3; ++t)
+    threads.emplace_back([&, t] { results[t] = render_sphere(shared, 0.25f); });
   for (std::thread& thread : threads) thread.join();
   for (const auto& result : results)
     EXPECT_EQ(std::memcmp(result.data(), expected.data(), expected.size() * sizeof(glm::vec4)), 0);
@@ -110,7 +117,8 @@ TEST(Concurrency, ClearOnThePoolCoversEveryPixelOfNamedAttachmentsOnly) {
   for (uint32_t threads : {1u, 3u}) {
     for (auto [width, height] : {std::pair{1u, 1u}, std::pair{7u, 5u}, std::pair{203u, 157u}}) {
       Renderer renderer({.threads = threads});
-      Framebuffer framebuffer(width, height, {.color_attachments = 2, .depth = true, .primitive_id = true});
+      Framebuffer framebuffer(width, height,
+                              {.color_attachments = 2, .depth = true, .primitive_id = true});
       framebuffer.clear_depth(0.25f);
       renderer.clear(framebuffer, {.color = glm::vec4(0.5f, 1.0f, 2.0f, 4.0f), .primitive_id = 7u});
       for (uint32_t y = 0; y < height; ++y) {

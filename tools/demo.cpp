@@ -33,11 +33,13 @@ int main(int argc, char** argv) {
     const glm::mat4 projection =
         glm::perspective(glm::radians(24.0f), float(kWidth) / kHeight, 0.1f, 100.0f);
     const glm::mat4 view = glm::lookAt(glm::vec3(0, 0.6f, 9.5f), glm::vec3(0), glm::vec3(0, 1, 0));
-    const Qualifier normal_qualifier[3] = {Qualifier::Smooth, Qualifier::NoPerspective, Qualifier::Flat};
+    const Qualifier normal_qualifier[3] = {Qualifier::Smooth, Qualifier::NoPerspective,
+                                           Qualifier::Flat};
     DrawStatistics total;
     for (int i = 0; i < 3; ++i) {
       shaders::PhongPerFragmentShader::Uniforms uniforms;
-      uniforms.model_view = view * glm::translate(glm::mat4(1.0f), glm::vec3(2.6f * float(i - 1), 0, 0));
+      uniforms.model_view =
+          view * glm::translate(glm::mat4(1.0f), glm::vec3(2.6f * float(i - 1), 0, 0));
       uniforms.normal_matrix = glm::mat3(glm::transpose(glm::inverse(uniforms.model_view)));
       uniforms.model_view_projection = projection * uniforms.model_view;
       uniforms.light.position = view * glm::vec4(4, 6, 8, 1);
@@ -52,15 +54,17 @@ int main(int argc, char** argv) {
       total += renderer.draw<shaders::PhongPerFragmentShader>(framebuffer, state, input, uniforms);
     }
     tools::write_color_image(framebuffer, path);
-    std::printf("shadelab-demo: wrote %s (%ux%u): per-fragment Phong with the normal smooth, "
-                "noperspective and flat (left to right)\n",
-                path.c_str(), kWidth, kHeight);
-    std::printf("  %llu vertex shader invocations, %llu triangles rasterized, %llu fragments "
-                "shaded (+%llu helpers), %u threads\n",
-                (unsigned long long)total.vertex_shader_invocations,
-                (unsigned long long)total.rasterized_primitives,
-                (unsigned long long)total.fragment_shader_invocations,
-                (unsigned long long)total.helper_invocations, renderer.threads());
+    std::printf(
+        "shadelab-demo: wrote %s (%ux%u): per-fragment Phong with the normal smooth, "
+        "noperspective and flat (left to right)\n",
+        path.c_str(), kWidth, kHeight);
+    std::printf(
+        "  %llu vertex shader invocations, %llu triangles rasterized, %llu fragments "
+        "shaded (+%llu helpers), %u threads\n",
+        (unsigned long long)total.vertex_shader_invocations,
+        (unsigned long long)total.rasterized_primitives,
+        (unsigned long long)total.fragment_shader_invocations,
+        (unsigned long long)total.helper_invocations, renderer.threads());
     return 0;
   } catch (const std::exception& error) {
     std::fprintf(stderr, "shadelab-demo: %s\n", error.what());

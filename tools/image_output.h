@@ -9,6 +9,7 @@
 namespace shadelab::tools {
 
 // Throws shadelab::Error naming the file when it cannot be written.
-void write_color_image(const Framebuffer& framebuffer, const std::string& path, uint32_t attachment = 0);
+void write_color_image(const Framebuffer& framebuffer, const std::string& path,
+                       uint32_t attachment = 0);
 
 }  // namespace shadelab::tools

@@ -26,7 +26,8 @@ Mesh make_uv_sphere(float radius, uint32_t stacks, uint32_t slices) {
   mesh.normals.reserve(mesh.positions.capacity());
   auto add_vertex = [&](double x, double y, double z) {
     mesh.normals.insert(mesh.normals.end(), {float(x), float(y), float(z)});
-    mesh.positions.insert(mesh.positions.end(), {float(radius * x), float(radius * y), float(radius * z)});
+    mesh.positions.insert(mesh.positions.end(),
+                          {float(radius * x), float(radius * y), float(radius * z)});
   };
   add_vertex(0, 1, 0);  // north pole: vertex 0
   for (uint32_t ring = 1; ring <= rings; ++ring) {
@@ -39,7 +40,9 @@ Mesh make_uv_sphere(float radius, uint32_t stacks, uint32_t slices) {
   const uint32_t south = uint32_t(mesh.positions.size() / 3);
   add_vertex(0, -1, 0);
 
-  auto ring_vertex = [&](uint32_t ring, uint32_t slice) { return 1 + (ring - 1) * slices + slice % slices; };
+  auto ring_vertex = [&](uint32_t ring, uint32_t slice) {
+    return 1 + (ring - 1) * slices + slice % slices;
+  };
   mesh.indices.reserve(size_t(6) * slices * rings);
   for (uint32_t slice = 0; slice < slices; ++slice)
     mesh.indices.insert(mesh.indices.end(), {0u, ring_vertex(1, slice), ring_vertex(1, slice + 1)});
@@ -51,7 +54,8 @@ Mesh make_uv_sphere(float radius, uint32_t stacks, uint32_t slices) {
     }
   }
   for (uint32_t slice = 0; slice < slices; ++slice)
-    mesh.indices.insert(mesh.indices.end(), {south, ring_vertex(rings, slice + 1), ring_vertex(rings, slice)});
+    mesh.indices.insert(mesh.indices.end(),
+                        {south, ring_vertex(rings, slice + 1), ring_vertex(rings, slice)});
   return mesh;
 }
 

@@ -7,12 +7,12 @@ namespace shadelab {
 ClipPlanes make_clip_planes(float guard_ndc_left, float guard_ndc_right, float guard_ndc_bottom,
                             float guard_ndc_top) {
   ClipPlanes planes;
-  planes.plane[0] = glm::vec4(0, 0, 1, 1);                 // z >= -w  (near)
-  planes.plane[1] = glm::vec4(0, 0, -1, 1);                // z <= w   (far)
-  planes.plane[2] = glm::vec4(1, 0, 0, -guard_ndc_left);   // x >= left * w
-  planes.plane[3] = glm::vec4(-1, 0, 0, guard_ndc_right);  // x <= right * w
-  planes.plane[4] = glm::vec4(0, 1, 0, -guard_ndc_bottom); // y >= bottom * w
-  planes.plane[5] = glm::vec4(0, -1, 0, guard_ndc_top);    // y <= top * w
+  planes.plane[0] = glm::vec4(0, 0, 1, 1);                  // z >= -w  (near)
+  planes.plane[1] = glm::vec4(0, 0, -1, 1);                 // z <= w   (far)
+  planes.plane[2] = glm::vec4(1, 0, 0, -guard_ndc_left);    // x >= left * w
+  planes.plane[3] = glm::vec4(-1, 0, 0, guard_ndc_right);   // x <= right * w
+  planes.plane[4] = glm::vec4(0, 1, 0, -guard_ndc_bottom);  // y >= bottom * w
+  planes.plane[5] = glm::vec4(0, -1, 0, guard_ndc_top);     // y <= top * w
   return planes;
 }
 

@@ -6,18 +6,29 @@ namespace shadelab {
 
 // A blend factor as four weights: GL applies the RGB factor's first three to R, G, B and
 // the alpha factor's fourth to A.
-static glm::vec4 blend_factor(BlendFactor factor, const glm::vec4& source, const glm::vec4& destination) {
+static glm::vec4 blend_factor(BlendFactor factor, const glm::vec4& source,
+                              const glm::vec4& destination) {
   switch (factor) {
-    case BlendFactor::Zero: return glm::vec4(0.0f);
-    case BlendFactor::One: return glm::vec4(1.0f);
-    case BlendFactor::SrcColor: return source;
-    case BlendFactor::OneMinusSrcColor: return glm::vec4(1.0f) - source;
-    case BlendFactor::DstColor: return destination;
-    case BlendFactor::OneMinusDstColor: return glm::vec4(1.0f) - destination;
-    case BlendFactor::SrcAlpha: return glm::vec4(source.a);
-    case BlendFactor::OneMinusSrcAlpha: return glm::vec4(1.0f - source.a);
-    case BlendFactor::DstAlpha: return glm::vec4(destination.a);
-    case BlendFactor::OneMinusDstAlpha: return glm::vec4(1.0f - destination.a);
+    case BlendFactor::Zero:
+      return glm::vec4(0.0f);
+    case BlendFactor::One:
+      return glm::vec4(1.0f);
+    case BlendFactor::SrcColor:
+      return source;
+    case BlendFactor::OneMinusSrcColor:
+      return glm::vec4(1.0f) - source;
+    case BlendFactor::DstColor:
+      return destination;
+    case BlendFactor::OneMinusDstColor:
+      return glm::vec4(1.0f) - destination;
+    case BlendFactor::SrcAlpha:
+      return glm::vec4(source.a);
+    case BlendFactor::OneMinusSrcAlpha:
+      return glm::vec4(1.0f - source.a);
+    case BlendFactor::DstAlpha:
+      return glm::vec4(destination.a);
+    case BlendFactor::OneMinusDstAlpha:
+      return glm::vec4(1.0f - destination.a);
   }
   return glm::vec4(0.0f);
 }
@@ -25,24 +36,30 @@ static glm::vec4 blend_factor(BlendFactor factor, const glm::vec4& source, const
 static float blend_equation(BlendEquation equation, float source, float source_factor,
                             float destination, float destination_factor) {
   switch (equation) {
-    case BlendEquation::Add: return source * source_factor + destination * destination_factor;
-    case BlendEquation::Subtract: return source * source_factor - destination * destination_factor;
+    case BlendEquation::Add:
+      return source * source_factor + destination * destination_factor;
+    case BlendEquation::Subtract:
+      return source * source_factor - destination * destination_factor;
     case BlendEquation::ReverseSubtract:
       return destination * destination_factor - source * source_factor;
-    case BlendEquation::Min: return std::min(source, destination);  // factors unused, as in GL
-    case BlendEquation::Max: return std::max(source, destination);
+    case BlendEquation::Min:
+      return std::min(source, destination);  // factors unused, as in GL
+    case BlendEquation::Max:
+      return std::max(source, destination);
   }
   return source;
 }
 
-glm::vec4 blend_colors(const BlendState& blend, const glm::vec4& source, const glm::vec4& destination) {
+glm::vec4 blend_colors(const BlendState& blend, const glm::vec4& source,
+                       const glm::vec4& destination) {
   const glm::vec4 src_rgb = blend_factor(blend.src_rgb, source, destination);
   const glm::vec4 dst_rgb = blend_factor(blend.dst_rgb, source, destination);
   const float src_alpha = blend_factor(blend.src_alpha, source, destination).a;
   const float dst_alpha = blend_factor(blend.dst_alpha, source, destination).a;
   glm::vec4 result;
   for (int c = 0; c < 3; ++c)
-    result[c] = blend_equation(blend.equation_rgb, source[c], src_rgb[c], destination[c], dst_rgb[c]);
+    result[c] =
+        blend_equation(blend.equation_rgb, source[c], src_rgb[c], destination[c], dst_rgb[c]);
   result.a = blend_equation(blend.equation_alpha, source.a, src_alpha, destination.a, dst_alpha);
   return result;
 }

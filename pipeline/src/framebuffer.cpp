@@ -33,16 +33,20 @@ void Framebuffer::clear_color(glm::vec4 value, uint32_t attachment) {
   std::fill(target.begin(), target.end(), value);
 }
 
-void Framebuffer::clear_depth(float value) { std::fill(depth_.begin(), depth_.end(), value); }
+void Framebuffer::clear_depth(float value) {
+  std::fill(depth_.begin(), depth_.end(), value);
+}
 
 void Framebuffer::clear_primitive_id(uint32_t value) {
   std::fill(primitive_id_.begin(), primitive_id_.end(), value);
 }
 
-uint64_t Framebuffer::bytes_needed(uint32_t width, uint32_t height, const FramebufferLayout& layout) {
+uint64_t Framebuffer::bytes_needed(uint32_t width, uint32_t height,
+                                   const FramebufferLayout& layout) {
   const uint64_t pixels = uint64_t(width) * height;
-  return pixels * (uint64_t(layout.color_attachments) * sizeof(glm::vec4) +
-                   (layout.depth ? sizeof(float) : 0) + (layout.primitive_id ? sizeof(uint32_t) : 0));
+  return pixels *
+         (uint64_t(layout.color_attachments) * sizeof(glm::vec4) +
+          (layout.depth ? sizeof(float) : 0) + (layout.primitive_id ? sizeof(uint32_t) : 0));
 }
 
 }  // namespace shadelab

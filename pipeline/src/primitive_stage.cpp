@@ -30,10 +30,18 @@ bool is_finite(const glm::vec4& p) {
 
 void count_setup(SetupResult result, PrimitiveCounters& counters) {
   switch (result) {
-    case SetupResult::Rasterize: ++counters.rasterized; break;
-    case SetupResult::Culled: ++counters.culled; break;
-    case SetupResult::Degenerate: ++counters.degenerate; break;
-    case SetupResult::OutsideScissor: ++counters.outside_scissor; break;
+    case SetupResult::Rasterize:
+      ++counters.rasterized;
+      break;
+    case SetupResult::Culled:
+      ++counters.culled;
+      break;
+    case SetupResult::Degenerate:
+      ++counters.degenerate;
+      break;
+    case SetupResult::OutsideScissor:
+      ++counters.outside_scissor;
+      break;
   }
 }
 
@@ -41,8 +49,8 @@ void setup_into(const PrimitiveStageState& state, const SetupVertex& a, const Se
                 const SetupVertex& c, const float* provoking_varyings, uint32_t primitive_id,
                 TileBins& bins, PrimitiveCounters& counters) {
   TriangleSetup tri;
-  const SetupResult result = setup_triangle(state.setup, a, b, c, provoking_varyings,
-                                            primitive_id, tri, bins.interpolation);
+  const SetupResult result = setup_triangle(state.setup, a, b, c, provoking_varyings, primitive_id,
+                                            tri, bins.interpolation);
   count_setup(result, counters);
   if (result == SetupResult::Rasterize) bins.triangles.push_back(tri);
 }
@@ -56,10 +64,11 @@ void load_clip_vertex(const ShadedVertices& shaded, uint32_t vertex, ClipVertex&
 // One chunk of consecutive primitives: assemble, clip, set up, in primitive order.
 template <class VertexOfElement>
 void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shaded,
-                   VertexOfElement vertex_of_element, uint32_t begin, uint32_t end,
-                   TileBins& bins, PrimitiveCounters& counters) {
+                   VertexOfElement vertex_of_element, uint32_t begin, uint32_t end, TileBins& bins,
+                   PrimitiveCounters& counters) {
   for (uint32_t primitive = begin; primitive < end; ++primitive) {
-    const AssembledTriangle tri = assemble_triangle(state.topology, state.provoking_vertex, primitive);
+    const AssembledTriangle tri =
+        assemble_triangle(state.topology, state.provoking_vertex, primitive);
     std::array<uint32_t, 3> vertex;
     for (int k = 0; k < 3; ++k) vertex[k] = vertex_of_element(tri.element[k]);
     const glm::vec4& p0 = shaded.position_of(vertex[0]);
@@ -124,16 +133,17 @@ PrimitiveCounters run_primitive_stage(ThreadPool& pool, const PrimitiveStageStat
     const uint32_t end = std::min(primitives, begin + per_chunk);
     const uint32_t first = input.first;
     if (std::holds_alternative<std::monostate>(input.indices)) {
-      process_chunk(state, shaded, [first](uint32_t e) { return first + e; }, begin, end, bins,
-                    local);
+      process_chunk(
+          state, shaded, [first](uint32_t e) { return first + e; }, begin, end, bins, local);
     } else if (auto* u16 = std::get_if<std::span<const uint16_t>>(&input.indices)) {
       const uint16_t* indices = u16->data() + first;
-      process_chunk(state, shaded, [indices](uint32_t e) { return uint32_t(indices[e]); }, begin,
-                    end, bins, local);
+      process_chunk(
+          state, shaded, [indices](uint32_t e) { return uint32_t(indices[e]); }, begin, end, bins,
+          local);
     } else {
       const uint32_t* indices = std::get<std::span<const uint32_t>>(input.indices).data() + first;
-      process_chunk(state, shaded, [indices](uint32_t e) { return indices[e]; }, begin, end, bins,
-                    local);
+      process_chunk(
+          state, shaded, [indices](uint32_t e) { return indices[e]; }, begin, end, bins, local);
     }
     local.tiles_touched = bin_triangles(state.grid, bins);
     counters[c] = local;

@@ -53,7 +53,8 @@ uint32_t validate_vertex_input(uint64_t draw_id, const DrawInput& input) {
     }
   }
   if (vertex_count > 0xFFFFFFFFull)
-    fail(draw_id, "the attributes hold ", vertex_count, " vertices; at most 2^32 - 1 are supported");
+    fail(draw_id, "the attributes hold ", vertex_count,
+         " vertices; at most 2^32 - 1 are supported");
 
   const bool indexed = !std::holds_alternative<std::monostate>(input.indices);
   const uint64_t end = uint64_t(input.first) + input.count;
@@ -70,7 +71,8 @@ uint32_t validate_vertex_input(uint64_t draw_id, const DrawInput& input) {
   return uint32_t(vertex_count);
 }
 
-Viewport resolve_viewport(uint64_t draw_id, const Viewport& requested, const Framebuffer& framebuffer) {
+Viewport resolve_viewport(uint64_t draw_id, const Viewport& requested,
+                          const Framebuffer& framebuffer) {
   Viewport viewport = requested;
   if (viewport.width == 0 && viewport.height == 0) {
     viewport.width = int32_t(framebuffer.width());
@@ -89,7 +91,8 @@ Viewport resolve_viewport(uint64_t draw_id, const Viewport& requested, const Fra
 
 }  // namespace
 
-Renderer::Renderer(RendererOptions options) : pool_(options.threads), tile_size_(options.tile_size) {
+Renderer::Renderer(RendererOptions options)
+    : pool_(options.threads), tile_size_(options.tile_size) {
   if (tile_size_ < kMinTileSize || tile_size_ > kMaxTileSize || tile_size_ % 2 != 0) {
     std::ostringstream message;
     message << "tile size " << options.tile_size << " is not an even number from " << kMinTileSize
@@ -109,7 +112,8 @@ void Renderer::clear(Framebuffer& framebuffer, const ClearValues& values) {
     const size_t end = width * (height * (band + 1) / bands);
     if (values.color) {
       for (uint32_t k = 0; k < framebuffer.layout().color_attachments; ++k)
-        std::fill(framebuffer.color_data(k) + begin, framebuffer.color_data(k) + end, *values.color);
+        std::fill(framebuffer.color_data(k) + begin, framebuffer.color_data(k) + end,
+                  *values.color);
     }
     if (values.depth && framebuffer.has_depth())
       std::fill(framebuffer.depth_data() + begin, framebuffer.depth_data() + end, *values.depth);
@@ -129,18 +133,18 @@ DrawPlan Renderer::plan_draw(uint64_t draw_id, const Framebuffer& framebuffer,
   resolved.viewport = resolve_viewport(draw_id, state.viewport, framebuffer);
   // glDepthRangef clamps both values to [0, 1].
   for (float* value : {&resolved.depth_range.near_value, &resolved.depth_range.far_value}) {
-    if (!std::isfinite(*value))
-      fail(draw_id, "depth range value ", *value, " is not finite");
+    if (!std::isfinite(*value)) fail(draw_id, "depth range value ", *value, " is not finite");
     *value = std::clamp(*value, 0.0f, 1.0f);
   }
   if (state.scissor && (state.scissor->width < 0 || state.scissor->height < 0))
-    fail(draw_id, "scissor size ", state.scissor->width, "x", state.scissor->height, " is negative");
+    fail(draw_id, "scissor size ", state.scissor->width, "x", state.scissor->height,
+         " is negative");
 
   std::array<Qualifier, kMaxVaryingComponents> qualifier = shader.component_qualifier;
   for (const QualifierOverride& change : state.qualifier_overrides) {
     if (change.varying >= shader.varying_count)
-      fail(draw_id, "qualifier override names varying ", change.varying, " but the shader declares ",
-           shader.varying_count, " varyings");
+      fail(draw_id, "qualifier override names varying ", change.varying,
+           " but the shader declares ", shader.varying_count, " varyings");
     const uint32_t first = shader.varying_first_component[change.varying];
     for (uint32_t c = 0; c < shader.varying_components[change.varying]; ++c)
       qualifier[first + c] = change.qualifier;
@@ -154,11 +158,11 @@ DrawPlan Renderer::plan_draw(uint64_t draw_id, const Framebuffer& framebuffer,
   primitive.grid = make_tile_grid(framebuffer.width(), framebuffer.height(), tile_size_);
   // Guard-band planes: the NDC x (y) at which window x (y) reaches +-kGuardBandPixels.
   const SetupState& setup = primitive.setup;
-  primitive.clip_planes = make_clip_planes(
-      (-kGuardBandPixels - setup.viewport_offset_x) / setup.viewport_scale_x,
-      (kGuardBandPixels - setup.viewport_offset_x) / setup.viewport_scale_x,
-      (-kGuardBandPixels - setup.viewport_offset_y) / setup.viewport_scale_y,
-      (kGuardBandPixels - setup.viewport_offset_y) / setup.viewport_scale_y);
+  primitive.clip_planes =
+      make_clip_planes((-kGuardBandPixels - setup.viewport_offset_x) / setup.viewport_scale_x,
+                       (kGuardBandPixels - setup.viewport_offset_x) / setup.viewport_scale_x,
+                       (-kGuardBandPixels - setup.viewport_offset_y) / setup.viewport_scale_y,
+                       (kGuardBandPixels - setup.viewport_offset_y) / setup.viewport_scale_y);
   primitive.noperspective.fill(false);
   for (uint32_t c = 0; c < shader.components; ++c)
     primitive.noperspective[c] = qualifier[c] == Qualifier::NoPerspective;
@@ -173,9 +177,10 @@ DrawPlan Renderer::plan_draw(uint64_t draw_id, const Framebuffer& framebuffer,
   fragment.depth_max = std::max(resolved.depth_range.near_value, resolved.depth_range.far_value);
   fragment.blend = state.blend;
   fragment.color_mask = state.color_mask;
-  fragment.color_attachments = state.color_mask.none()
-                                   ? 0
-                                   : std::min(shader.color_outputs, framebuffer.layout().color_attachments);
+  fragment.color_attachments =
+      state.color_mask.none()
+          ? 0
+          : std::min(shader.color_outputs, framebuffer.layout().color_attachments);
   fragment.write_primitive_id = framebuffer.has_primitive_id();
   for (uint32_t c = 0; c < shader.components; ++c) {
     switch (qualifier[c]) {
@@ -183,8 +188,12 @@ DrawPlan Renderer::plan_draw(uint64_t draw_id, const Framebuffer& framebuffer,
         fragment.mode[c] = InterpolationMode::Smooth;
         fragment.any_perspective = true;
         break;
-      case Qualifier::NoPerspective: fragment.mode[c] = InterpolationMode::NoPerspective; break;
-      case Qualifier::Flat: fragment.mode[c] = InterpolationMode::Flat; break;
+      case Qualifier::NoPerspective:
+        fragment.mode[c] = InterpolationMode::NoPerspective;
+        break;
+      case Qualifier::Flat:
+        fragment.mode[c] = InterpolationMode::Flat;
+        break;
     }
   }
   return plan;

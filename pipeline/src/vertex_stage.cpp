@@ -20,8 +20,8 @@ struct BadIndex {
 };
 
 template <class Index>
-void mark_indexed(ThreadPool& pool, uint64_t draw_id, std::span<const Index> indices, uint32_t first,
-                  uint32_t count, uint32_t vertex_count, ShadedVertices& shaded) {
+void mark_indexed(ThreadPool& pool, uint64_t draw_id, std::span<const Index> indices,
+                  uint32_t first, uint32_t count, uint32_t vertex_count, ShadedVertices& shaded) {
   // Pass 1: the largest index, and the first one out of range.
   const size_t tasks = (size_t(count) + kIndicesPerTask - 1) / kIndicesPerTask;
   std::vector<uint32_t> largest(tasks, 0);

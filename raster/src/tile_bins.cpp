@@ -6,7 +6,8 @@
 
 namespace shadelab {
 
-TileGrid make_tile_grid(uint32_t framebuffer_width, uint32_t framebuffer_height, uint32_t tile_size) {
+TileGrid make_tile_grid(uint32_t framebuffer_width, uint32_t framebuffer_height,
+                        uint32_t tile_size) {
   TileGrid grid;
   grid.tile_size = tile_size;
   grid.tiles_x = (framebuffer_width + tile_size - 1) / tile_size;
@@ -63,7 +64,8 @@ uint64_t bin_triangles(const TileGrid& grid, TileBins& bins) {
   bins.entries.resize(bins.tile_start[tiles]);
   std::vector<uint32_t> cursor(bins.tile_start.begin(), bins.tile_start.end() - 1);
   for (uint32_t i = 0; i < bins.triangles.size(); ++i)
-    for_each_tile(grid, bins.triangles[i], [&](uint32_t tile) { bins.entries[cursor[tile]++] = i; });
+    for_each_tile(grid, bins.triangles[i],
+                  [&](uint32_t tile) { bins.entries[cursor[tile]++] = i; });
   return bins.entries.size();
 }
 

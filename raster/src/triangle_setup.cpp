@@ -24,9 +24,10 @@ SetupState make_setup_state(const PipelineState& state, uint32_t framebuffer_wid
 
   // Clipping to -w <= x, y <= w is what limits fragments to the viewport in GL; the
   // rasterizer does it here instead, with the scissor and the framebuffer's edges.
-  PixelRect rect{std::max(viewport.x, 0), std::max(viewport.y, 0),
-                 int32_t(std::min<int64_t>(int64_t(viewport.x) + viewport.width, framebuffer_width) - 1),
-                 int32_t(std::min<int64_t>(int64_t(viewport.y) + viewport.height, framebuffer_height) - 1)};
+  PixelRect rect{
+      std::max(viewport.x, 0), std::max(viewport.y, 0),
+      int32_t(std::min<int64_t>(int64_t(viewport.x) + viewport.width, framebuffer_width) - 1),
+      int32_t(std::min<int64_t>(int64_t(viewport.y) + viewport.height, framebuffer_height) - 1)};
   if (state.scissor) {
     const ScissorRect& s = *state.scissor;
     rect.min_x = std::max(rect.min_x, s.x);
@@ -85,17 +86,23 @@ SetupResult setup_triangle(const SetupState& state, const SetupVertex& v0, const
     fy[i] = snap_to_subpixel(yw);
   }
 
-  int64_t twice_area = int64_t(fx[1] - fx[0]) * (fy[2] - fy[0]) -
-                       int64_t(fx[2] - fx[0]) * (fy[1] - fy[0]);
+  int64_t twice_area =
+      int64_t(fx[1] - fx[0]) * (fy[2] - fy[0]) - int64_t(fx[2] - fx[0]) * (fy[1] - fy[0]);
   if (twice_area == 0) return SetupResult::Degenerate;
 
   const bool counter_clockwise = twice_area > 0;
   const bool front_facing = counter_clockwise == (state.front_face == FrontFace::CounterClockwise);
   switch (state.cull) {
-    case CullMode::None: break;
-    case CullMode::Front: if (front_facing) return SetupResult::Culled; break;
-    case CullMode::Back: if (!front_facing) return SetupResult::Culled; break;
-    case CullMode::FrontAndBack: return SetupResult::Culled;
+    case CullMode::None:
+      break;
+    case CullMode::Front:
+      if (front_facing) return SetupResult::Culled;
+      break;
+    case CullMode::Back:
+      if (!front_facing) return SetupResult::Culled;
+      break;
+    case CullMode::FrontAndBack:
+      return SetupResult::Culled;
   }
 
   // Store counter-clockwise: swapping vertices 1 and 2 flips the winding; flat varyings

@@ -10,9 +10,9 @@
 namespace shadelab {
 
 struct Mesh {
-  std::vector<float> positions;  // xyz per vertex
-  std::vector<float> normals;    // xyz per vertex, unit length
-  std::vector<uint32_t> indices; // three per triangle
+  std::vector<float> positions;   // xyz per vertex
+  std::vector<float> normals;     // xyz per vertex, unit length
+  std::vector<uint32_t> indices;  // three per triangle
 
   uint32_t vertex_count() const { return uint32_t(positions.size() / 3); }
   uint32_t triangle_count() const { return uint32_t(indices.size() / 3); }

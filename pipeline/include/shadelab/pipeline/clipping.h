@@ -5,9 +5,9 @@
 // Produces: a convex polygon (a triangle fan around its first vertex) of up to
 // kMaxClippedVertices vertices, in the input's winding order.
 // Guarantees: a new vertex on edge (inside a, outside b) is a + t (b - a) with
-// t = d_a / (d_a - d_b) (evaluated as (1 - t) a + t b), always computed from the inside vertex so that an edge shared by
-// two triangles gets bit-identical new vertices, and set exactly onto the plane in the
-// coordinate the plane constrains; smooth varyings use t (which keeps them
+// t = d_a / (d_a - d_b) (evaluated as (1 - t) a + t b), always computed from the inside vertex so
+// that an edge shared by two triangles gets bit-identical new vertices, and set exactly onto the
+// plane in the coordinate the plane constrains; smooth varyings use t (which keeps them
 // perspective-correct); noperspective varyings use t recomputed in window space, as
 // Mesa's draw module does (along the axis the edge spans most on screen); flat varyings
 // are not touched here: every piece of a clipped

@@ -1,7 +1,7 @@
 // The fragment stage: a batch of 2x2 quads of one triangle at a time.
 // Takes: a set-up triangle, its interpolation data, a batch of its 2x2 quads with their
-// coverage and exact edge values at every sample (from raster/tile_rasterizer.h), the draw's fragment state.
-// Produces: the batch's fragments shaded and, where they survive, written to the
+// coverage and exact edge values at every sample (from raster/tile_rasterizer.h), the draw's
+// fragment state. Produces: the batch's fragments shaded and, where they survive, written to the
 // framebuffer: colour (blended, masked), depth, primitive id.
 // Guarantees: barycentrics come from the exact edge values; smooth varyings are
 // perspective-correct, noperspective linear in window space, flat the provoking value bit
@@ -38,7 +38,7 @@ struct FragmentState {
   ColorMask color_mask;
   uint32_t color_attachments = 0;  // outputs written: min(shader outputs, attachments)
   bool write_primitive_id = false;
-  bool any_perspective = false;    // some component is smooth: compute perspective weights
+  bool any_perspective = false;  // some component is smooth: compute perspective weights
   std::array<InterpolationMode, kMaxVaryingComponents> mode{};
 };
 
@@ -68,12 +68,13 @@ struct FragmentCounters {
 struct QuadBatch {
   uint32_t quad_count = 0;
   std::array<int32_t, kBatchQuads> quad_x{}, quad_y{};
-  uint16_t coverage = 0;  // bit l: lane l covered
+  uint16_t coverage = 0;                                   // bit l: lane l covered
   std::array<std::array<int64_t, kBatchQuads>, 3> edge{};  // edge[e][quad], at lane 0
-  std::array<int64_t, 3> step_x{}, step_y{};                // edge e's change per pixel in x, y
+  std::array<int64_t, 3> step_x{}, step_y{};               // edge e's change per pixel in x, y
 };
 
-glm::vec4 blend_colors(const BlendState& blend, const glm::vec4& source, const glm::vec4& destination);
+glm::vec4 blend_colors(const BlendState& blend, const glm::vec4& source,
+                       const glm::vec4& destination);
 
 template <class S>
 class FragmentStage {
@@ -82,7 +83,10 @@ class FragmentStage {
   using Uniforms = typename S::Uniforms;
 
   FragmentStage(const FragmentState& state, Framebuffer& framebuffer, const Uniforms& uniforms)
-      : state_(state), uniforms_(uniforms), width_(framebuffer.width()), height_(framebuffer.height()) {
+      : state_(state),
+        uniforms_(uniforms),
+        width_(framebuffer.width()),
+        height_(framebuffer.height()) {
     for (uint32_t k = 0; k < state.color_attachments; ++k) color_[k] = framebuffer.color_data(k);
     depth_ = framebuffer.has_depth() ? framebuffer.depth_data() : nullptr;
     primitive_id_ = state.write_primitive_id ? framebuffer.primitive_id_data() : nullptr;
@@ -128,7 +132,8 @@ class FragmentStage {
       b0[lane] = float(edge[0][lane]) * tri.inv_twice_area;
       b1[lane] = float(edge[1][lane]) * tri.inv_twice_area;
       b2[lane] = float(edge[2][lane]) * tri.inv_twice_area;
-      const float z = tri.z[0] + b1[lane] * (tri.z[1] - tri.z[0]) + b2[lane] * (tri.z[2] - tri.z[0]);
+      const float z =
+          tri.z[0] + b1[lane] * (tri.z[1] - tri.z[0]) + b2[lane] * (tri.z[2] - tri.z[0]);
       depth[lane] = std::min(std::max(z, state_.depth_min), state_.depth_max);
     }
 
@@ -184,7 +189,8 @@ class FragmentStage {
         FragmentOutput lane_out;
         S::fragment(Fragment<N>(in, lane), uniforms_, lane_out);
         for (uint32_t k = 0; k < outputs; ++k)
-          for (int channel = 0; channel < 4; ++channel) out.color[k][channel][lane] = lane_out.color[k][channel];
+          for (int channel = 0; channel < 4; ++channel)
+            out.color[k][channel][lane] = lane_out.color[k][channel];
         out.depth[lane] = lane_out.depth;
         if (lane_out.discarded) out.discard_mask |= uint16_t(1u << lane);
       }
@@ -194,7 +200,8 @@ class FragmentStage {
     // counts do not depend on how quads were batched.
     const int shaded = std::popcount(unsigned(live));
     int active_quads = 0;
-    for (uint32_t quad = 0; quad < batch.quad_count; ++quad) active_quads += (live >> (4 * quad)) & 0xFu ? 1 : 0;
+    for (uint32_t quad = 0; quad < batch.quad_count; ++quad)
+      active_quads += (live >> (4 * quad)) & 0xFu ? 1 : 0;
     counters.invocations += shaded;
     counters.helpers += 4 * active_quads - shaded;
 
@@ -239,21 +246,37 @@ class FragmentStage {
 
   // Bit l set where `incoming[l] func stored[l]` holds; the switch is outside the lane
   // loop so each case is one vector comparison.
-  static uint16_t compare_lanes(CompareFunc func, const LaneArray& incoming, const LaneArray& stored) {
+  static uint16_t compare_lanes(CompareFunc func, const LaneArray& incoming,
+                                const LaneArray& stored) {
     uint32_t bits = 0;
     auto each = [&](auto&& holds) {
       for (uint32_t lane = 0; lane < kBatchLanes; ++lane)
         bits |= uint32_t(holds(incoming[lane], stored[lane])) << lane;
     };
     switch (func) {
-      case CompareFunc::Never: break;
-      case CompareFunc::Less: each([](float a, float b) { return a < b; }); break;
-      case CompareFunc::Equal: each([](float a, float b) { return a == b; }); break;
-      case CompareFunc::LessEqual: each([](float a, float b) { return a <= b; }); break;
-      case CompareFunc::Greater: each([](float a, float b) { return a > b; }); break;
-      case CompareFunc::NotEqual: each([](float a, float b) { return a != b; }); break;
-      case CompareFunc::GreaterEqual: each([](float a, float b) { return a >= b; }); break;
-      case CompareFunc::Always: bits = 0xFFFFu; break;
+      case CompareFunc::Never:
+        break;
+      case CompareFunc::Less:
+        each([](float a, float b) { return a < b; });
+        break;
+      case CompareFunc::Equal:
+        each([](float a, float b) { return a == b; });
+        break;
+      case CompareFunc::LessEqual:
+        each([](float a, float b) { return a <= b; });
+        break;
+      case CompareFunc::Greater:
+        each([](float a, float b) { return a > b; });
+        break;
+      case CompareFunc::NotEqual:
+        each([](float a, float b) { return a != b; });
+        break;
+      case CompareFunc::GreaterEqual:
+        each([](float a, float b) { return a >= b; });
+        break;
+      case CompareFunc::Always:
+        bits = 0xFFFFu;
+        break;
     }
     return uint16_t(bits);
   }

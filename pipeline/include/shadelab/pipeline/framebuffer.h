@@ -36,7 +36,9 @@ struct CacheLineAllocator {
   T* allocate(size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlignment)); }
   void deallocate(T* p, size_t) { ::operator delete(p, kAlignment); }
   template <class U>
-  bool operator==(const CacheLineAllocator<U>&) const { return true; }
+  bool operator==(const CacheLineAllocator<U>&) const {
+    return true;
+  }
 };
 
 template <class T>
@@ -71,7 +73,9 @@ class Framebuffer {
   uint32_t primitive_id(uint32_t x, uint32_t y) const { return primitive_id_[index(x, y)]; }
 
   glm::vec4* color_data(uint32_t attachment = 0) { return color_.at(attachment).data(); }
-  const glm::vec4* color_data(uint32_t attachment = 0) const { return color_.at(attachment).data(); }
+  const glm::vec4* color_data(uint32_t attachment = 0) const {
+    return color_.at(attachment).data();
+  }
   float* depth_data() { return depth_.data(); }
   const float* depth_data() const { return depth_.data(); }
   uint32_t* primitive_id_data() { return primitive_id_.data(); }

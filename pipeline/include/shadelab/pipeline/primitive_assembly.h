@@ -24,9 +24,11 @@ struct AssembledTriangle {
 // not make a whole triangle are ignored, as GL ignores them.
 constexpr uint32_t primitive_count(Topology topology, uint32_t element_count) {
   switch (topology) {
-    case Topology::TriangleList: return element_count / 3;
+    case Topology::TriangleList:
+      return element_count / 3;
     case Topology::TriangleStrip:
-    case Topology::TriangleFan: return element_count >= 3 ? element_count - 2 : 0;
+    case Topology::TriangleFan:
+      return element_count >= 3 ? element_count - 2 : 0;
   }
   return 0;
 }

@@ -49,8 +49,8 @@ struct ClearValues {
 };
 
 struct RendererOptions {
-  uint32_t threads = 0;                  // 0: one per hardware thread; 1: the calling thread only
-  uint32_t tile_size = kDefaultTileSize; // even, kMinTileSize to kMaxTileSize
+  uint32_t threads = 0;                   // 0: one per hardware thread; 1: the calling thread only
+  uint32_t tile_size = kDefaultTileSize;  // even, kMinTileSize to kMaxTileSize
 };
 
 // What the pipeline needs to know of a shader, taken off its type once per draw.
@@ -153,7 +153,8 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   // cache line of a row.
   pool_.for_each_index(grid.count(), [&](size_t order) {
     const size_t tile = (order % grid.tiles_y) * grid.tiles_x + order / grid.tiles_y;
-    const PixelRect rect = tile_rect(grid, uint32_t(tile), framebuffer.width(), framebuffer.height());
+    const PixelRect rect =
+        tile_rect(grid, uint32_t(tile), framebuffer.width(), framebuffer.height());
     // Counted locally and stored once: neighbouring tiles' counters share cache lines,
     // and updating them in place from two threads would serialize the threads.
     FragmentCounters counters;

@@ -134,7 +134,8 @@ constexpr float lane_dfdy(const LaneArray& values, uint32_t lane) {
 }
 
 struct BatchOutput {
-  alignas(64) std::array<std::array<LaneArray, 4>, kMaxColorAttachments> color;  // [output][channel][lane]
+  alignas(64)
+      std::array<std::array<LaneArray, 4>, kMaxColorAttachments> color;  // [output][channel][lane]
   alignas(64) LaneArray depth;  // gl_FragDepth, read only when the shader writes depth
   uint16_t discard_mask = 0;    // bit l set: lane l discarded
 };
@@ -161,7 +162,8 @@ class Fragment {
   }
 
   glm::vec4 frag_coord() const {
-    return glm::vec4(batch_.frag_x[lane_], batch_.frag_y[lane_], batch_.frag_z[lane_], batch_.frag_w[lane_]);
+    return glm::vec4(batch_.frag_x[lane_], batch_.frag_y[lane_], batch_.frag_z[lane_],
+                     batch_.frag_w[lane_]);
   }
   bool front_facing() const { return batch_.front_facing; }
   uint32_t primitive_id() const { return batch_.primitive_id; }
@@ -208,8 +210,8 @@ template <class S>
 concept Shader = requires(const VertexAttributes& in, const typename S::Uniforms& uniforms,
                           VertexOutput<varying_components_v<S>>& out) {
   S::vertex(in, uniforms, out);
-} && (PerFragmentShader<S> || PerBatchShader<S>) &&
-    (varying_components_v<S> <= kMaxVaryingComponents) &&
+}
+&&(PerFragmentShader<S> || PerBatchShader<S>)&&(varying_components_v<S> <= kMaxVaryingComponents) &&
     (shader_color_outputs<S>() <= kMaxColorAttachments);
 
 template <class S>

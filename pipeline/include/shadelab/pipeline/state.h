@@ -40,9 +40,9 @@ struct RasterizerState {
 };
 
 struct DepthState {
-  bool test = false;                       // GL_DEPTH_TEST
-  CompareFunc func = CompareFunc::Less;    // glDepthFunc
-  bool write = true;                       // glDepthMask
+  bool test = false;                     // GL_DEPTH_TEST
+  CompareFunc func = CompareFunc::Less;  // glDepthFunc
+  bool write = true;                     // glDepthMask
 };
 
 struct BlendState {

@@ -17,22 +17,22 @@ struct DrawStatistics {
   uint64_t fragment_shader_invocations = 0;  // GL_FRAGMENT_SHADER_INVOCATIONS_ARB, helpers excluded
 
   // Where primitives went.
-  uint64_t clipped_primitives = 0;     // primitives that needed the clipper (not trivially accepted)
-  uint64_t nonfinite_primitives = 0;   // dropped: a NaN or infinite clip-space coordinate
-  uint64_t culled_primitives = 0;      // dropped by face culling
+  uint64_t clipped_primitives = 0;    // primitives that needed the clipper (not trivially accepted)
+  uint64_t nonfinite_primitives = 0;  // dropped: a NaN or infinite clip-space coordinate
+  uint64_t culled_primitives = 0;     // dropped by face culling
   uint64_t degenerate_primitives = 0;  // dropped: zero area after snapping to the sub-pixel grid
   uint64_t outside_scissor_primitives = 0;  // inside the guard band but covering no pixel
                                             // of the viewport, scissor and framebuffer
-  uint64_t rasterized_primitives = 0;  // set up and binned
-  uint64_t tiles_touched = 0;          // (primitive, tile) pairs binned
+  uint64_t rasterized_primitives = 0;       // set up and binned
+  uint64_t tiles_touched = 0;               // (primitive, tile) pairs binned
 
   // Where fragments went.
-  uint64_t helper_invocations = 0;     // the other lanes (uncovered, outside the viewport or
-                                       // rejected by early depth) of quads with a shaded fragment
-  uint64_t early_depth_rejects = 0;    // covered samples that failed the depth test before shading
-  uint64_t late_depth_rejects = 0;     // samples that failed the depth test after shading
-  uint64_t discarded_fragments = 0;    // samples the fragment shader discarded
-  uint64_t samples_passed = 0;         // GL_SAMPLES_PASSED: fragments that reached the framebuffer
+  uint64_t helper_invocations = 0;   // the other lanes (uncovered, outside the viewport or
+                                     // rejected by early depth) of quads with a shaded fragment
+  uint64_t early_depth_rejects = 0;  // covered samples that failed the depth test before shading
+  uint64_t late_depth_rejects = 0;   // samples that failed the depth test after shading
+  uint64_t discarded_fragments = 0;  // samples the fragment shader discarded
+  uint64_t samples_passed = 0;       // GL_SAMPLES_PASSED: fragments that reached the framebuffer
 
   // Wall-clock time of each stage, in nanoseconds (cheap enough to leave on).
   uint64_t vertex_stage_ns = 0;

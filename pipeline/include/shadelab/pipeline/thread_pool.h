@@ -40,7 +40,8 @@ class ThreadPool {
       return;
     }
     using BodyType = std::remove_reference_t<Body>;
-    run(count, [](void* context, size_t i) { (*static_cast<BodyType*>(context))(i); },
+    run(
+        count, [](void* context, size_t i) { (*static_cast<BodyType*>(context))(i); },
         const_cast<void*>(static_cast<const void*>(&body)));
   }
 

@@ -15,7 +15,8 @@ struct VertexAttribute {
   uint32_t components = 4;  // 1 to 4; the missing components read as GL fills them (0, 0, 0, 1)
 };
 
-using IndexBuffer = std::variant<std::monostate, std::span<const uint16_t>, std::span<const uint32_t>>;
+using IndexBuffer =
+    std::variant<std::monostate, std::span<const uint16_t>, std::span<const uint32_t>>;
 
 // The inputs of one draw call: glDrawArrays(first, count) when `indices` is empty,
 // glDrawElements(count, first index) when it holds indices.

@@ -19,11 +19,11 @@
 namespace shadelab {
 
 struct ShadedVertices {
-  uint32_t components = 0;           // varying floats per vertex
-  uint32_t vertex_end = 0;           // one past the largest vertex id shaded
-  std::vector<glm::vec4> position;   // clip-space position, by vertex id
-  std::vector<float> varyings;       // by vertex id * components
-  std::vector<uint8_t> referenced;   // by vertex id: 1 when the draw references it
+  uint32_t components = 0;          // varying floats per vertex
+  uint32_t vertex_end = 0;          // one past the largest vertex id shaded
+  std::vector<glm::vec4> position;  // clip-space position, by vertex id
+  std::vector<float> varyings;      // by vertex id * components
+  std::vector<uint8_t> referenced;  // by vertex id: 1 when the draw references it
 
   const glm::vec4& position_of(uint32_t vertex) const { return position[vertex]; }
   const float* varyings_of(uint32_t vertex) const {
@@ -58,7 +58,8 @@ uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input,
       S::vertex(VertexAttributes(input.attributes, v), uniforms, out);
       shaded.position[v] = out.position;
       if constexpr (N > 0)
-        std::copy(out.varyings.begin(), out.varyings.end(), shaded.varyings.begin() + size_t(v) * N);
+        std::copy(out.varyings.begin(), out.varyings.end(),
+                  shaded.varyings.begin() + size_t(v) * N);
       ++count;
     }
     invocations[task] = count;

@@ -16,8 +16,8 @@
 namespace shadelab {
 
 inline constexpr int kSubpixelBits = 8;
-inline constexpr int32_t kSubpixelOne = 1 << kSubpixelBits;   // one pixel in fixed units
-inline constexpr int32_t kSubpixelHalf = kSubpixelOne / 2;    // pixel centres lie at +0.5
+inline constexpr int32_t kSubpixelOne = 1 << kSubpixelBits;  // one pixel in fixed units
+inline constexpr int32_t kSubpixelHalf = kSubpixelOne / 2;   // pixel centres lie at +0.5
 
 // Window coordinates a vertex may have before the rasterizer needs the clipper to cut the
 // triangle at x/y: +-2^21 pixels.

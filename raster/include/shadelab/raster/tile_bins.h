@@ -21,7 +21,8 @@ struct TileGrid {
   uint32_t count() const { return tiles_x * tiles_y; }
 };
 
-TileGrid make_tile_grid(uint32_t framebuffer_width, uint32_t framebuffer_height, uint32_t tile_size);
+TileGrid make_tile_grid(uint32_t framebuffer_width, uint32_t framebuffer_height,
+                        uint32_t tile_size);
 
 // The pixel rectangle of tile `tile`, clipped to the framebuffer.
 PixelRect tile_rect(const TileGrid& grid, uint32_t tile, uint32_t framebuffer_width,

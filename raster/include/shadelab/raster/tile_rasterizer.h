@@ -19,8 +19,8 @@
 namespace shadelab {
 
 template <class Stage>
-void rasterize_triangle(const TriangleSetup& tri, const float* interpolation,
-                        const PixelRect& tile, const Stage& stage, FragmentCounters& counters) {
+void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, const PixelRect& tile,
+                        const Stage& stage, FragmentCounters& counters) {
   const PixelRect rect{std::max(tri.min_x, tile.min_x), std::max(tri.min_y, tile.min_y),
                        std::min(tri.max_x, tile.max_x), std::min(tri.max_y, tile.max_y)};
   if (rect.empty()) return;
@@ -61,7 +61,8 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation,
           break;
         }
         if (value[e] + min_offset[e] >= min_covered[e]) continue;  // all four lanes inside
-        const int64_t lane_value[4] = {value[e], value[e] + batch.step_x[e], value[e] + batch.step_y[e],
+        const int64_t lane_value[4] = {value[e], value[e] + batch.step_x[e],
+                                       value[e] + batch.step_y[e],
                                        value[e] + batch.step_x[e] + batch.step_y[e]};
         for (int lane = 0; lane < 4; ++lane)
           if (lane_value[lane] < min_covered[e]) inside &= uint8_t(~(1u << lane));
@@ -92,7 +93,8 @@ void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBi
     const uint32_t begin = bins.tile_start[tile], end = bins.tile_start[tile + 1];
     for (uint32_t k = begin; k < end; ++k) {
       const TriangleSetup& tri = bins.triangles[bins.entries[k]];
-      rasterize_triangle(tri, bins.interpolation.data() + tri.varying_offset, rect, stage, counters);
+      rasterize_triangle(tri, bins.interpolation.data() + tri.varying_offset, rect, stage,
+                         counters);
     }
   }
 }

@@ -39,11 +39,11 @@ struct TriangleSetup {
   std::array<EdgeFunction, 3> edge;  // edge[i] is opposite vertex i
   int64_t twice_area;                // > 0, in fixed units squared
   float inv_twice_area;
-  std::array<float, 3> inv_w;        // 1 / w_clip of each vertex
-  std::array<float, 3> z;            // window depth of each vertex
+  std::array<float, 3> inv_w;          // 1 / w_clip of each vertex
+  std::array<float, 3> z;              // window depth of each vertex
   int32_t min_x, min_y, max_x, max_y;  // inclusive pixel bounds, inside the draw's scissor
-  uint32_t primitive_id;             // gl_PrimitiveID of the original primitive
-  uint32_t varying_offset;           // this triangle's f0, d1, d2 blocks in the arena
+  uint32_t primitive_id;               // gl_PrimitiveID of the original primitive
+  uint32_t varying_offset;             // this triangle's f0, d1, d2 blocks in the arena
   bool front_facing;
 };
 
@@ -55,9 +55,9 @@ struct PixelRect {
 
 // What setup needs from the draw, decided once per draw.
 struct SetupState {
-  float viewport_scale_x, viewport_scale_y;   // width / 2, height / 2
-  float viewport_offset_x, viewport_offset_y; // x + width / 2, y + height / 2
-  float depth_scale, depth_offset;            // (far - near) / 2, (near + far) / 2
+  float viewport_scale_x, viewport_scale_y;    // width / 2, height / 2
+  float viewport_offset_x, viewport_offset_y;  // x + width / 2, y + height / 2
+  float depth_scale, depth_offset;             // (far - near) / 2, (near + far) / 2
   PixelRect scissor;
   FrontFace front_face;
   CullMode cull;

@@ -31,12 +31,24 @@ struct Vec3Lanes {
   static Vec3Lanes broadcast(const glm::vec3& v) { return {Lanes(v.x), Lanes(v.y), Lanes(v.z)}; }
 };
 
-inline Vec3Lanes operator+(const Vec3Lanes& a, const Vec3Lanes& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-inline Vec3Lanes operator-(const Vec3Lanes& a, const Vec3Lanes& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-inline Vec3Lanes operator-(const Vec3Lanes& a) { return {-a.x, -a.y, -a.z}; }
-inline Vec3Lanes operator*(const Vec3Lanes& a, const Lanes& s) { return {a.x * s, a.y * s, a.z * s}; }
-inline Vec3Lanes operator*(const Vec3Lanes& a, const Vec3Lanes& b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }
-inline Lanes dot(const Vec3Lanes& a, const Vec3Lanes& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline Vec3Lanes operator+(const Vec3Lanes& a, const Vec3Lanes& b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+inline Vec3Lanes operator-(const Vec3Lanes& a, const Vec3Lanes& b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+inline Vec3Lanes operator-(const Vec3Lanes& a) {
+  return {-a.x, -a.y, -a.z};
+}
+inline Vec3Lanes operator*(const Vec3Lanes& a, const Lanes& s) {
+  return {a.x * s, a.y * s, a.z * s};
+}
+inline Vec3Lanes operator*(const Vec3Lanes& a, const Vec3Lanes& b) {
+  return {a.x * b.x, a.y * b.y, a.z * b.z};
+}
+inline Lanes dot(const Vec3Lanes& a, const Vec3Lanes& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
 // As glm::normalize: v * inversesqrt(dot(v, v)), with inversesqrt = 1 / sqrt computed
 // exactly (a true division, no reciprocal-square-root estimate).
 inline Vec3Lanes normalize(const Vec3Lanes& v) {
@@ -44,7 +56,9 @@ inline Vec3Lanes normalize(const Vec3Lanes& v) {
   return v * inverse_length;
 }
 // As GLSL reflect(i, n) = i - 2 dot(n, i) n.
-inline Vec3Lanes reflect(const Vec3Lanes& i, const Vec3Lanes& n) { return i - n * (Lanes(2.0f) * dot(n, i)); }
+inline Vec3Lanes reflect(const Vec3Lanes& i, const Vec3Lanes& n) {
+  return i - n * (Lanes(2.0f) * dot(n, i));
+}
 
 // Register `r` (lanes r * kLaneWidth onwards) of a lane array.
 inline Lanes load_lanes(const LaneArray& values, uint32_t r) {
@@ -58,7 +72,8 @@ Vec3Lanes load_vec3_lanes(const FragmentBatch<N>& batch, uint32_t offset, uint32
 }
 
 // Writes (rgb, alpha) of register `r`'s lanes to colour output `attachment`.
-inline void store_color(BatchOutput& out, uint32_t attachment, uint32_t r, const Vec3Lanes& rgb, float alpha) {
+inline void store_color(BatchOutput& out, uint32_t attachment, uint32_t r, const Vec3Lanes& rgb,
+                        float alpha) {
   auto& color = out.color[attachment];
   rgb.x.store_aligned(color[0].data() + r * kLaneWidth);
   rgb.y.store_aligned(color[1].data() + r * kLaneWidth);

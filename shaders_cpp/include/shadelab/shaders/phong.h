@@ -40,7 +40,8 @@ inline glm::vec3 phong_reflection(const PointLight& light, const PhongMaterial& 
   const glm::vec3 diffuse = light.Ld * material.Kd * s_dot_n;
   glm::vec3 specular(0.0f);
   if (s_dot_n > 0.0f)
-    specular = light.Ls * material.Ks * std::pow(std::max(glm::dot(r, v), 0.0f), material.shininess);
+    specular =
+        light.Ls * material.Ks * std::pow(std::max(glm::dot(r, v), 0.0f), material.shininess);
   return ambient + diffuse + specular;
 }
 
