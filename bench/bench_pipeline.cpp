@@ -70,7 +70,7 @@ void BM_SphereFrame(benchmark::State& state) {
   PipelineState pipeline;
   pipeline.depth.test = true;
   pipeline.rasterizer.cull = CullMode::Back;
-  // The sphere's diameter is about 80 % of the image height, like the framed dragon.
+  // The sphere's diameter is about 85 % of the image height, like the framed dragon.
   const auto uniforms = phong_uniforms(glm::translate(glm::mat4(1.0f), glm::vec3(0, 0, -3.0f)),
                                        float(kWidth) / kHeight);
   run_phong_frames(state, renderer, framebuffer, pipeline, input, uniforms);
