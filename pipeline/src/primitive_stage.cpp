@@ -117,7 +117,10 @@ PrimitiveCounters run_primitive_stage(ThreadPool& pool, const PrimitiveStageStat
                                       const DrawInput& input, const ShadedVertices& shaded,
                                       std::vector<TileBins>& chunks) {
   const uint32_t primitives = primitive_count(state.topology, input.count);
-  const uint32_t max_chunks = std::max(1u, pool.threads() * kChunksPerThread);
+  const uint64_t rows_allowed =
+      std::max<uint64_t>(1, kMaxBinRowEntries / (uint64_t(state.grid.count()) + 1));
+  const uint32_t max_chunks = uint32_t(
+      std::clamp<uint64_t>(rows_allowed, 1, std::max(1u, pool.threads() * kChunksPerThread)));
   const uint32_t chunk_count = std::clamp<uint32_t>(
       (primitives + kMinPrimitivesPerChunk - 1) / kMinPrimitivesPerChunk, 1u, max_chunks);
   const uint32_t per_chunk = (primitives + chunk_count - 1) / chunk_count;

@@ -43,10 +43,13 @@ struct PrimitiveStageState {
   TileGrid grid;
 };
 
-// Primitives a chunk holds at least; chunks are also capped in number (per thread) so
-// that the per-tile rows of all chunks stay small.
+// Primitives a chunk holds at least. Chunks are handed to threads one at a time, and
+// their costs differ (culled and visible parts of a mesh), so there are many per thread
+// to keep the last one short; their number is also capped so that all chunks' per-tile
+// rows together stay small (16384^2 pixels in 8-pixel tiles are 4M tiles).
 inline constexpr uint32_t kMinPrimitivesPerChunk = 2048;
-inline constexpr uint32_t kChunksPerThread = 8;
+inline constexpr uint32_t kChunksPerThread = 32;
+inline constexpr uint64_t kMaxBinRowEntries = uint64_t(1) << 24;
 
 PrimitiveCounters run_primitive_stage(ThreadPool& pool, const PrimitiveStageState& state,
                                       const DrawInput& input, const ShadedVertices& shaded,
