@@ -63,10 +63,7 @@ void BM_SphereFrame(benchmark::State& state) {
   const std::vector<VertexAttribute> attributes = sphere.attributes();
   Renderer renderer({.threads = uint32_t(state.range(1)), .tile_size = uint32_t(state.range(2))});
   Framebuffer framebuffer(kWidth, kHeight);
-  DrawInput input;
-  input.attributes = attributes;
-  input.indices = std::span<const uint32_t>(sphere.indices);
-  input.count = uint32_t(sphere.indices.size());
+  const DrawInput input = indexed_draw(attributes, sphere.indices);
   PipelineState pipeline;
   pipeline.depth.test = true;
   pipeline.rasterizer.cull = CullMode::Back;

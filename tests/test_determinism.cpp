@@ -46,10 +46,7 @@ Images render_scene(RendererOptions options) {
   PipelineState lit;
   lit.depth.test = true;
   lit.rasterizer.cull = CullMode::Back;
-  DrawInput input;
-  input.attributes = attributes;
-  input.indices = std::span<const uint32_t>(sphere.indices);
-  input.count = uint32_t(sphere.indices.size());
+  const DrawInput input = indexed_draw(attributes, sphere.indices);
   images.stats += renderer.draw<shaders::PhongPerFragmentShader>(framebuffer, lit, input, phong);
 
   // 2. Random overlapping translucent triangles, blended in primitive order (the result

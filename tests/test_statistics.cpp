@@ -521,10 +521,7 @@ TEST(Statistics, DepthRejectsAndSamplesPassedAccountForEveryCoveredSample) {
   // and the covered samples are those of the same draw without the depth test.
   const Mesh mesh = make_uv_sphere(0.8f, 10, 16);
   const std::vector<VertexAttribute> attributes = mesh.attributes();
-  DrawInput input;
-  input.attributes = attributes;
-  input.indices = std::span<const uint32_t>(mesh.indices);
-  input.count = uint32_t(mesh.indices.size());
+  const DrawInput input = indexed_draw(attributes, mesh.indices);
   Renderer renderer({.threads = 1});
   Framebuffer plain_framebuffer(48, 48);
   const DrawStatistics plain =
@@ -598,10 +595,7 @@ TEST(Statistics, TilesTouchedBySmallTriangles) {
 TEST(Statistics, CountsDoNotDependOnThreadsOrTileSize) {
   const Mesh mesh = make_uv_sphere(0.9f, 12, 20);
   const std::vector<VertexAttribute> attributes = mesh.attributes();
-  DrawInput input;
-  input.attributes = attributes;
-  input.indices = std::span<const uint32_t>(mesh.indices);
-  input.count = uint32_t(mesh.indices.size());
+  const DrawInput input = indexed_draw(attributes, mesh.indices);
   PipelineState state;
   state.depth.test = true;
   state.rasterizer.cull = CullMode::Back;

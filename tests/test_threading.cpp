@@ -64,10 +64,7 @@ std::vector<glm::vec4> render_sphere(Renderer& renderer, float offset) {
       glm::perspective(glm::radians(50.0f), 160.0f / 120.0f, 0.1f, 10.0f) * uniforms.model_view;
   PipelineState state;
   state.depth.test = true;
-  DrawInput input;
-  input.attributes = attributes;
-  input.indices = std::span<const uint32_t>(sphere.indices);
-  input.count = uint32_t(sphere.indices.size());
+  const DrawInput input = indexed_draw(attributes, sphere.indices);
   renderer.draw<shaders::PhongPerFragmentShader>(framebuffer, state, input, uniforms);
   return {framebuffer.color_data(), framebuffer.color_data() + framebuffer.pixel_count()};
 }

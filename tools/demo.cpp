@@ -25,10 +25,7 @@ int main(int argc, char** argv) {
 
     const Mesh sphere = make_uv_sphere(1.0f, 24, 32);
     const std::vector<VertexAttribute> attributes = sphere.attributes();
-    DrawInput input;
-    input.attributes = attributes;
-    input.indices = std::span<const uint32_t>(sphere.indices);
-    input.count = uint32_t(sphere.indices.size());
+    const DrawInput input = indexed_draw(attributes, sphere.indices);
 
     const glm::mat4 projection =
         glm::perspective(glm::radians(24.0f), float(kWidth) / kHeight, 0.1f, 100.0f);

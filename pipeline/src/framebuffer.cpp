@@ -41,12 +41,4 @@ void Framebuffer::clear_primitive_id(uint32_t value) {
   std::fill(primitive_id_.begin(), primitive_id_.end(), value);
 }
 
-uint64_t Framebuffer::bytes_needed(uint32_t width, uint32_t height,
-                                   const FramebufferLayout& layout) {
-  const uint64_t pixels = uint64_t(width) * height;
-  return pixels *
-         (uint64_t(layout.color_attachments) * sizeof(glm::vec4) +
-          (layout.depth ? sizeof(float) : 0) + (layout.primitive_id ? sizeof(uint32_t) : 0));
-}
-
 }  // namespace shadelab

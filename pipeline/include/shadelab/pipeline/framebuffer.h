@@ -85,9 +85,6 @@ class Framebuffer {
   void clear_depth(float value = 1.0f);
   void clear_primitive_id(uint32_t value = kNoPrimitive);
 
-  // Byte size the attachments of a width x height framebuffer with this layout would take.
-  static uint64_t bytes_needed(uint32_t width, uint32_t height, const FramebufferLayout& layout);
-
  private:
   uint32_t width_;
   uint32_t height_;

@@ -104,11 +104,11 @@ class Renderer {
   // glClear on the renderer's threads (a 1080p colour + depth clear is 40 MB of stores).
   void clear(Framebuffer& framebuffer, const ClearValues& values);
 
-  // Validates a draw and decides its per-draw state (exposed for tests and tools).
+ private:
+  // Validates a draw and decides its per-draw state.
   DrawPlan plan_draw(uint64_t draw_id, const Framebuffer& framebuffer, const PipelineState& state,
                      const DrawInput& input, const ShaderInterface& shader) const;
 
- private:
   using Clock = std::chrono::steady_clock;
   static uint64_t elapsed_ns(Clock::time_point from, Clock::time_point to) {
     return uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(to - from).count());

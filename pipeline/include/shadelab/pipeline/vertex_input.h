@@ -27,4 +27,11 @@ struct DrawInput {
   uint32_t count = 0;  // vertices (non-indexed) or indices (indexed) to draw
 };
 
+// glDrawElements(GL_..., indices.size(), GL_UNSIGNED_INT, 0) over `attributes`: the
+// whole index buffer. The result borrows both spans.
+inline DrawInput indexed_draw(std::span<const VertexAttribute> attributes,
+                              std::span<const uint32_t> indices) {
+  return DrawInput{attributes, indices, 0, uint32_t(indices.size())};
+}
+
 }  // namespace shadelab
