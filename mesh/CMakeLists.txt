@@ -1,5 +1,13 @@
-# shadelab::mesh: meshes as vertex attributes and indices (procedural for now).
-add_library(shadelab_mesh src/procedural.cpp)
+# shadelab::mesh: meshes as vertex attributes and indices. Procedural shapes, the mesh file
+# loader (Assimp and nlohmann-json, both private: a program linking this gets the mesh API,
+# not their headers; shadelab::core never sees them) and the paths of the project's assets.
+find_package(assimp CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+add_library(shadelab_mesh src/mesh.cpp src/procedural.cpp src/load_mesh.cpp src/file_checks.cpp
+            src/assets.cpp)
 add_library(shadelab::mesh ALIAS shadelab_mesh)
 target_include_directories(shadelab_mesh PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(shadelab_mesh PUBLIC shadelab::core PRIVATE shadelab_options)
+target_link_libraries(shadelab_mesh PUBLIC shadelab::core
+                      PRIVATE assimp::assimp nlohmann_json::nlohmann_json shadelab_options)
+# asset_path() finds assets/ here, from any working directory (assets.h).
+target_compile_definitions(shadelab_mesh PRIVATE SHADELAB_ASSET_DIR="${PROJECT_SOURCE_DIR}/assets")
