@@ -19,9 +19,8 @@ namespace {
 
 constexpr uint32_t kWidth = 1920, kHeight = 1080;
 
-shaders::PhongPerFragmentShader::Uniforms phong_uniforms(const glm::mat4& model_view,
-                                                         float aspect) {
-  shaders::PhongPerFragmentShader::Uniforms u;
+shaders::ShadingUniforms phong_uniforms(const glm::mat4& model_view, float aspect) {
+  shaders::ShadingUniforms u;
   u.model_view = model_view;
   u.normal_matrix = glm::mat3(glm::transpose(glm::inverse(model_view)));
   u.model_view_projection =
@@ -48,11 +47,11 @@ void report(benchmark::State& state, const DrawStatistics& last) {
 // The timed loop: whole frames (clear colour and depth, draw), then the last frame's counts.
 void run_phong_frames(benchmark::State& state, Renderer& renderer, Framebuffer& framebuffer,
                       const PipelineState& pipeline, const DrawInput& input,
-                      const shaders::PhongPerFragmentShader::Uniforms& uniforms) {
+                      const shaders::ShadingUniforms& uniforms) {
   DrawStatistics last;
   for (auto _ : state) {
     renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = 1.0f});
-    last = renderer.draw<shaders::PhongPerFragmentShader>(framebuffer, pipeline, input, uniforms);
+    last = renderer.draw<shaders::PhongPerFragmentShader<>>(framebuffer, pipeline, input, uniforms);
   }
   report(state, last);
 }
@@ -107,7 +106,7 @@ void BM_OverdrawFrame(benchmark::State& state) {
   pipeline.depth.test = true;
   // The model-view-projection matrix is the identity, so positions are clip coordinates
   // (w = 1); the model-view matrix puts the quads 2 units in front of the eye for lighting.
-  shaders::PhongPerFragmentShader::Uniforms uniforms;
+  shaders::ShadingUniforms uniforms;
   uniforms.light.position = glm::vec4(0.5f, 0.5f, 2.0f, 1.0f);
   uniforms.model_view = glm::translate(glm::mat4(1.0f), glm::vec3(0, 0, -2.0f));
   uniforms.material.shininess = 40.0f;

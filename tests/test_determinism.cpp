@@ -36,7 +36,7 @@ Images render_scene(RendererOptions options) {
   // 1. A lit sphere, depth tested, partly through the near plane.
   const Mesh sphere = make_uv_sphere(1.0f, 40, 40);
   const std::vector<VertexAttribute> attributes = sphere.attributes();
-  shaders::PhongPerFragmentShader::Uniforms phong;
+  shaders::ShadingUniforms phong;
   const glm::mat4 projection =
       glm::perspective(glm::radians(60.0f), float(kWidth) / kHeight, 0.5f, 10.0f);
   phong.model_view = glm::translate(glm::mat4(1.0f), glm::vec3(0.2f, 0.0f, -1.3f));
@@ -47,7 +47,7 @@ Images render_scene(RendererOptions options) {
   lit.depth.test = true;
   lit.rasterizer.cull = CullMode::Back;
   const DrawInput input = indexed_draw(attributes, sphere.indices);
-  images.stats += renderer.draw<shaders::PhongPerFragmentShader>(framebuffer, lit, input, phong);
+  images.stats += renderer.draw<shaders::PhongPerFragmentShader<>>(framebuffer, lit, input, phong);
 
   // 2. Random overlapping translucent triangles, blended in primitive order (the result
   //    depends on that order), some tiny, some larger than the screen.

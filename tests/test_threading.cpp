@@ -57,7 +57,7 @@ std::vector<glm::vec4> render_sphere(Renderer& renderer, float offset) {
   const Mesh sphere = make_uv_sphere(1.0f, 30, 30);
   const std::vector<VertexAttribute> attributes = sphere.attributes();
   Framebuffer framebuffer(160, 120);
-  shaders::PhongPerFragmentShader::Uniforms uniforms;
+  shaders::ShadingUniforms uniforms;
   uniforms.model_view = glm::translate(glm::mat4(1.0f), glm::vec3(offset, 0.0f, -3.0f));
   uniforms.normal_matrix = glm::mat3(glm::transpose(glm::inverse(uniforms.model_view)));
   uniforms.model_view_projection =
@@ -65,7 +65,7 @@ std::vector<glm::vec4> render_sphere(Renderer& renderer, float offset) {
   PipelineState state;
   state.depth.test = true;
   const DrawInput input = indexed_draw(attributes, sphere.indices);
-  renderer.draw<shaders::PhongPerFragmentShader>(framebuffer, state, input, uniforms);
+  renderer.draw<shaders::PhongPerFragmentShader<>>(framebuffer, state, input, uniforms);
   return {framebuffer.color_data(), framebuffer.color_data() + framebuffer.pixel_count()};
 }
 

@@ -7,11 +7,13 @@
 #include <cstdint>
 
 #include <glm/vec3.hpp>
-// GCC 12 warns that _mm512_sqrt_ps's "undefined" source operand may be used
-// uninitialized when inlined (GCC bug 105593, fixed in GCC 13); the warning is located in
-// the intrinsics header, so it is silenced where that header is first included.
+// GCC 12 warns that the "undefined" source operand of AVX-512 intrinsics (_mm512_sqrt_ps,
+// and the many that xsimd::pow inlines) is, or may be, used uninitialized (GCC bug 105593,
+// fixed in GCC 13); the warning is located in the intrinsics header, so it is silenced
+// where that header is first included.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #include <xsimd/xsimd.hpp>
 #pragma GCC diagnostic pop
 

@@ -1,0 +1,52 @@
+// Diffuse (Lambertian) reflection, the OpenGL 4 Shading Language Cookbook's first shader
+// (ch. 3, "diffuse"): at eye-space position p with unit normal n and light position L
+// (eye space), s = normalize(L - p) and
+//   colour = Ld Kd max(s.n, 0),
+// with no ambient or specular term (phong.h has those). Evaluated per vertex (Gouraud
+// shading: the colour is interpolated) or per fragment (the eye-space position and normal
+// are). Attribute 0: object-space position (xyz); attribute 1: object-space normal (xyz).
+#pragma once
+
+#include <algorithm>
+
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+
+#include "shadelab/pipeline/types.h"
+#include "shadelab/shaders/lanes.h"
+#include "shadelab/shaders/lighting.h"
+#include "shadelab/shaders/lighting_shaders.h"
+
+namespace shadelab::shaders {
+
+// The diffusely reflected light at eye-space `position` with unit normal `n`, in float.
+inline glm::vec3 diffuse_reflection(const PointLight& light, const PhongMaterial& material,
+                                    const glm::vec3& position, const glm::vec3& n) {
+  const glm::vec3 s = glm::normalize(glm::vec3(light.position) - position);
+  return light.Ld * material.Kd * std::max(glm::dot(s, n), 0.0f);
+}
+
+struct DiffuseModel {
+  static glm::vec3 shade(const ShadingUniforms& u, const glm::vec3& position, const glm::vec3& n) {
+    return diffuse_reflection(u.light, u.material, position, n);
+  }
+
+  struct BatchConstants {
+    explicit BatchConstants(const ShadingUniforms& u)
+        : light(Vec3Lanes::broadcast(glm::vec3(u.light.position))),
+          diffuse(Vec3Lanes::broadcast(u.light.Ld * u.material.Kd)) {}
+    Vec3Lanes light, diffuse;
+  };
+  static Vec3Lanes shade(const BatchConstants& k, const Vec3Lanes& position, const Vec3Lanes& n) {
+    const Vec3Lanes s = normalize(k.light - position);
+    return k.diffuse * xsimd::max(dot(s, n), Lanes(0.0f));
+  }
+};
+
+template <Sides sides = Sides::One, Qualifier color = Qualifier::Smooth>
+struct DiffusePerVertexShader : PerVertexLighting<DiffuseModel, sides, color> {};
+
+template <Sides sides = Sides::One>
+struct DiffusePerFragmentShader : PerFragmentLighting<DiffuseModel, sides> {};
+
+}  // namespace shadelab::shaders

@@ -1,0 +1,116 @@
+// How the lighting shaders of diffuse.h, phong.h and gooch.h are made from a reflection
+// model, so that each model is written once per stage and every model gets the same
+// per-vertex and per-fragment shaders, one- and two-sided:
+//   - PerVertexLighting (Gouraud shading): the vertex shader evaluates the model and the
+//     colour varying carries the result, with the qualifier the shader is instantiated
+//     with. Two-sided, it evaluates the model with n and with -n (the cookbook's
+//     FrontColor and BackColor) and each fragment takes the one its face needs.
+//   - PerFragmentLighting: the vertex shader passes the eye-space position and normal on,
+//     and each fragment renormalizes the interpolated normal (reversed on back faces when
+//     two-sided) and evaluates the model, a SIMD register of lanes at a time.
+// Both read attribute 0 (object-space position, xyz), attribute 1 (object-space normal,
+// xyz) and ShadingUniforms; they write the colour with alpha 1.
+#pragma once
+
+#include <array>
+#include <concepts>
+#include <cstdint>
+
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+#include "shadelab/pipeline/shader.h"
+#include "shadelab/shaders/lanes.h"
+#include "shadelab/shaders/lighting.h"
+
+namespace shadelab::shaders {
+
+// A reflection model, evaluated at an eye-space position with a unit eye-space normal:
+// in float for a vertex, and on a register of fragment lanes with BatchConstants, the
+// uniform values it needs broadcast to lanes once per fragment batch.
+template <class M>
+concept ReflectionModel =
+    std::constructible_from<typename M::BatchConstants, const ShadingUniforms&> &&
+    requires(const ShadingUniforms& uniforms, const glm::vec3& v,
+             const typename M::BatchConstants& constants, const Vec3Lanes& lanes) {
+  { M::shade(uniforms, v, v) } -> std::same_as<glm::vec3>;
+  { M::shade(constants, lanes, lanes) } -> std::same_as<Vec3Lanes>;
+};
+
+struct EyeSpaceVertex {
+  glm::vec3 position;
+  glm::vec3 normal;  // unit length
+};
+
+// Writes gl_Position and returns the vertex in eye space, with the normal read from
+// attribute `normal_attribute`.
+template <uint32_t N>
+EyeSpaceVertex transform_vertex(const VertexAttributes& in, const ShadingUniforms& u,
+                                VertexOutput<N>& out, uint32_t normal_attribute = 1) {
+  const glm::vec4 position{glm::vec3(in[0]), 1.0f};
+  out.position = u.model_view_projection * position;
+  return {glm::vec3(u.model_view * position),
+          glm::normalize(u.normal_matrix * glm::vec3(in[normal_attribute]))};
+}
+
+template <Sides sides, Qualifier color>
+constexpr auto lit_color_varyings() {
+  if constexpr (sides == Sides::One)
+    return std::array{Varying{"color", 3, color}};
+  else
+    return std::array{Varying{"front_color", 3, color}, Varying{"back_color", 3, color}};
+}
+
+// `normal_attribute` is 1 but for PositionAsNormalShader, which shows what reading the
+// normal from the position attribute does.
+template <ReflectionModel Model, Sides sides, Qualifier color, uint32_t normal_attribute = 1>
+struct PerVertexLighting {
+  using Uniforms = ShadingUniforms;
+  static constexpr auto varyings = lit_color_varyings<sides, color>();
+  static constexpr uint32_t kComponents = total_components(varyings);
+  static constexpr uint32_t kFrontColor = component_offset(varyings, 0);
+
+  static void vertex(const VertexAttributes& in, const Uniforms& u,
+                     VertexOutput<kComponents>& out) {
+    const EyeSpaceVertex eye = transform_vertex(in, u, out, normal_attribute);
+    out.write(kFrontColor, Model::shade(u, eye.position, eye.normal));
+    if constexpr (sides == Sides::Two)
+      out.write(component_offset(varyings, 1), Model::shade(u, eye.position, -eye.normal));
+  }
+  static void fragment(const Fragment<kComponents>& in, const Uniforms&, FragmentOutput& out) {
+    uint32_t offset = kFrontColor;
+    if constexpr (sides == Sides::Two)
+      if (!in.front_facing()) offset = component_offset(varyings, 1);
+    out.color[0] = glm::vec4(in.template read<3>(offset), 1.0f);
+  }
+};
+
+template <ReflectionModel Model, Sides sides>
+struct PerFragmentLighting {
+  using Uniforms = ShadingUniforms;
+  static constexpr std::array varyings{Varying{"eye_position", 3, Qualifier::Smooth},
+                                       Varying{"eye_normal", 3, Qualifier::Smooth}};
+  static constexpr uint32_t kEyePosition = component_offset(varyings, 0);
+  static constexpr uint32_t kEyeNormal = component_offset(varyings, 1);
+
+  static void vertex(const VertexAttributes& in, const Uniforms& u, VertexOutput<6>& out) {
+    const EyeSpaceVertex eye = transform_vertex(in, u, out);
+    out.write(kEyePosition, eye.position);
+    out.write(kEyeNormal, eye.normal);
+  }
+  static void fragment_batch(const FragmentBatch<6>& in, const Uniforms& u, BatchOutput& out) {
+    const typename Model::BatchConstants constants(u);
+    // A whole batch is one triangle, so one face.
+    const bool reverse = sides == Sides::Two && !in.front_facing;
+    for (uint32_t lane = 0; lane < 4 * in.quad_count; lane += kLaneWidth) {
+      const uint32_t reg = lane / kLaneWidth;
+      const Vec3Lanes position = load_vec3_lanes(in, kEyePosition, reg);
+      // Interpolation shortens the unit vertex normals between the vertices.
+      const Vec3Lanes n = normalize(load_vec3_lanes(in, kEyeNormal, reg));
+      store_color(out, 0, reg, Model::shade(constants, position, reverse ? -n : n), 1.0f);
+    }
+  }
+};
+
+}  // namespace shadelab::shaders
