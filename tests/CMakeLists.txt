@@ -2,14 +2,14 @@ find_package(GTest CONFIG REQUIRED)
 include(GoogleTest)
 
 # One executable per area, so ctest runs them in parallel and a failure names its area.
-# shadelab_test(NAME [LABELS label]): tests/NAME.cpp as one executable, its tests labelled
-# NAME unless a label is given. The label "threading" marks the tests the ThreadSanitizer
-# stage runs.
+# shadelab_test(NAME [LABELS label] [LIBS targets...]): tests/NAME.cpp as one executable,
+# its tests labelled NAME unless a label is given. The label "threading" marks the tests
+# the ThreadSanitizer stage runs.
 function(shadelab_test name)
-  cmake_parse_arguments(ARG "" "" "LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "LABELS;LIBS" ${ARGN})
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE shadelab::core shadelab::shaders shadelab::mesh
-                        GTest::gtest_main shadelab_options)
+                        ${ARG_LIBS} GTest::gtest_main shadelab_options)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   # One label per test (a list does not survive gtest_discover_tests' PROPERTIES).
   set(label ${name})
@@ -28,3 +28,17 @@ shadelab_test(test_determinism LABELS threading)
 shadelab_test(test_threading LABELS threading)
 shadelab_test(test_bad_input)
 shadelab_test(test_statistics)
+shadelab_test(test_shaders)
+shadelab_test(test_mesh)
+shadelab_test(test_scene_file LIBS shadelab::scene)
+shadelab_test(test_gallery LIBS shadelab::scene)
+target_compile_definitions(test_gallery PRIVATE
+  SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")
+if(TARGET shadelab)
+  # The command line, run as a program; its image files are read back with OpenImageIO.
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+  shadelab_test(test_cli LIBS shadelab::scene PkgConfig::OIIO)
+  target_compile_definitions(test_cli PRIVATE SHADELAB_COMMAND="$<TARGET_FILE:shadelab>")
+  add_dependencies(test_cli shadelab)
+endif()

@@ -21,23 +21,9 @@ namespace shadelab {
 namespace {
 
 using testing::clip_from_window;
+using testing::error_message;
 using testing::flatten;
 using ::testing::HasSubstr;
-
-// The message of the shadelab::Error that `action` throws; fails the test when it throws
-// nothing or something else.
-std::string error_message(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& error) {
-    return error.what();
-  } catch (const std::exception& other) {
-    ADD_FAILURE() << "threw something other than shadelab::Error: " << other.what();
-    return {};
-  }
-  ADD_FAILURE() << "did not throw";
-  return {};
-}
 
 std::vector<glm::vec4> full_screen_quad() {
   return {{-1, -1, 0, 1}, {1, -1, 0, 1}, {1, 1, 0, 1}, {-1, -1, 0, 1}, {1, 1, 0, 1}, {-1, 1, 0, 1}};

@@ -2,9 +2,12 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <string>
 #include <vector>
 
 #include <glm/vec4.hpp>
+#include <gtest/gtest.h>
 
 #include "shadelab/shadelab.h"
 #include "shadelab/shaders/unlit.h"
@@ -47,6 +50,21 @@ inline DrawStatistics draw_counting(Renderer& renderer, Framebuffer& framebuffer
   shaders::ConstantColorShader::Uniforms uniforms;
   uniforms.color = glm::vec4(color, 0.0f, 0.0f, 1.0f);
   return renderer.draw<shaders::ConstantColorShader>(framebuffer, state, input, uniforms);
+}
+
+// The message of the shadelab::Error that `action` throws; fails the test when it throws
+// nothing or something else.
+inline std::string error_message(const std::function<void()>& action) {
+  try {
+    action();
+  } catch (const Error& error) {
+    return error.what();
+  } catch (const std::exception& other) {
+    ADD_FAILURE() << "threw something other than shadelab::Error: " << other.what();
+    return {};
+  }
+  ADD_FAILURE() << "did not throw";
+  return {};
 }
 
 }  // namespace shadelab::testing

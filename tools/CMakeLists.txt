@@ -1,18 +1,14 @@
-# Command-line programs. Image output uses OpenImageIO through its pkg-config file:
-# Debian 12's OpenImageIOConfig.cmake names /usr/include/opencv4, which only exists with
-# OpenCV installed, and CMake refuses the target without it (../shared/design/LIBRARIES.md).
+# Command-line programs.
+# shadelab: the command line (render, gallery, shaders).
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+add_executable(shadelab shadelab.cpp gallery.cpp)
+target_link_libraries(shadelab PRIVATE shadelab::scene CLI11::CLI11 nlohmann_json::nlohmann_json
+                      shadelab_options)
+target_compile_definitions(shadelab PRIVATE
+  SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")
+
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
-set(SHADELAB_OIIO PkgConfig::OIIO)
-
-add_library(shadelab_image_output STATIC image_output.cpp)
-target_include_directories(shadelab_image_output PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(shadelab_image_output PUBLIC shadelab::core PRIVATE ${SHADELAB_OIIO} shadelab_options)
-
-add_executable(shadelab-demo demo.cpp)
-target_link_libraries(shadelab-demo PRIVATE shadelab::core shadelab::shaders shadelab::mesh
-                      shadelab_image_output shadelab_options)
-
 # llvmpipe_check: renders the same scenes with Mesa's llvmpipe (EGL, surfaceless) and with
 # shadelab and compares them pixel by pixel. A developer's tool, off by default: it needs
 # Mesa's EGL and GL development files (libegl-dev, libgl-dev) and an llvmpipe driver.

@@ -1,0 +1,51 @@
+// Image files through OpenImageIO. Orientation: files are written top row first, as image
+// formats expect, so an image looks like the window (GL's row 0 is the bottom row).
+// Encoding: linear, the stored value clamped to [0, 1] and rounded to 8 bits for PNG, or
+// the float itself for EXR, unless sRGB encoding is asked for (PNG only).
+// Guarantees: a file is written to a temporary name beside it and renamed into place, so a
+// failed write leaves nothing half-written; errors are shadelab::Error naming the file.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "shadelab/pipeline/framebuffer.h"
+#include "shadelab/scene/scene.h"
+
+namespace shadelab::scene {
+
+// Checks, before anything is rendered, that `path` can take an image: its folder exists
+// and its extension names a format OpenImageIO writes (.exr when `float_data`).
+void check_image_path(const std::filesystem::path& path, bool float_data, const char* what);
+
+// A colour attachment as RGBA: 8-bit for .png (and other 8-bit formats), float for .exr.
+// `scale` multiplies the colour first (an overdraw count becomes visible with 1/8).
+void write_color_image(const Framebuffer& framebuffer, const std::filesystem::path& path,
+                       ColorEncoding encoding = ColorEncoding::Linear, float scale = 1.0f,
+                       uint32_t attachment = 0);
+
+// The depth buffer as a one-channel float EXR (channel "Z").
+void write_depth_image(const Framebuffer& framebuffer, const std::filesystem::path& path);
+
+// The primitive-id buffer as a one-channel uint32 EXR (channel "id"); pixels no primitive
+// covered hold kNoPrimitive (0xFFFFFFFF).
+void write_primitive_id_image(const Framebuffer& framebuffer, const std::filesystem::path& path);
+
+// `channels` (1 to 4) float channels of a colour attachment, named `names`, as an EXR.
+void write_float_image(const Framebuffer& framebuffer, const std::filesystem::path& path,
+                       const std::vector<std::string>& names, uint32_t attachment = 0);
+
+// A figure for a contact sheet: an 8-bit image file and its caption.
+struct ContactSheetEntry {
+  std::filesystem::path image;
+  std::string caption;
+};
+
+// Lays the images out in a grid of `columns`, each scaled to `cell` pixels wide, with its
+// caption drawn under it in DejaVu Sans (fonts-dejavu-core), and writes the sheet.
+void write_contact_sheet(const std::vector<ContactSheetEntry>& entries,
+                         const std::filesystem::path& path, uint32_t columns = 4,
+                         uint32_t cell = 256);
+
+}  // namespace shadelab::scene

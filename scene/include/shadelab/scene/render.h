@@ -1,0 +1,55 @@
+// Rendering a Scene: each object is one draw, in the file's order, into one framebuffer
+// (colour, depth, primitive id) cleared to the scene's background. Takes: a Scene, a
+// Renderer, the shader registry. Produces: the framebuffer, the draws' statistics, and
+// the scene's arbitrary output variables on request.
+// Guarantees: the same scene gives the same bits for every thread count and tile size
+// (the pipeline's guarantee); each draw's gl_PrimitiveID counts from 0 as in GL.
+#pragma once
+
+#include <functional>
+#include <string_view>
+#include <vector>
+
+#include "shadelab/mesh/mesh.h"
+#include "shadelab/pipeline/renderer.h"
+#include "shadelab/scene/scene.h"
+#include "shadelab/scene/shader_registry.h"
+
+namespace shadelab::scene {
+
+// The mesh an object's MeshSpec describes (loaded or generated).
+Mesh build_mesh(const MeshSpec& spec);
+
+// The ShadingUniforms of `object` seen through `scene`'s camera and light.
+shaders::ShadingUniforms object_uniforms(const Scene& scene, const SceneObject& object);
+
+// The scene's meshes, built once, in object order; a render can reuse them.
+struct SceneMeshes {
+  std::vector<Mesh> meshes;    // as loaded
+  std::vector<Mesh> unwelded;  // built on first use by a shader that needs them
+};
+SceneMeshes build_meshes(const Scene& scene);
+
+struct RenderResult {
+  Framebuffer framebuffer;    // colour 0, depth, primitive id
+  DrawStatistics statistics;  // summed over the draws
+  std::vector<DrawStatistics> per_object;
+};
+
+// Called with a line of progress per draw ("objects[2] bunny: phong.per-vertex").
+using Progress = std::function<void(std::string_view)>;
+
+// Renders with the scene's shaders; `shader_override` (a registry name) replaces every
+// object's shader, which is how the normal and barycentric outputs are rendered.
+RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& meshes,
+                          const ShaderRegistry& registry = ShaderRegistry::built_in(),
+                          const Progress& progress = {}, std::string_view shader_override = {});
+
+// Renders and writes the scene's outputs: the colour image (`color_path` when given,
+// else the scene's) and every requested output variable. Returns the main render.
+RenderResult render_and_write(const Scene& scene, Renderer& renderer,
+                              const std::filesystem::path* color_path = nullptr,
+                              const ShaderRegistry& registry = ShaderRegistry::built_in(),
+                              const Progress& progress = {});
+
+}  // namespace shadelab::scene

@@ -1,0 +1,111 @@
+// A scene as a scene file describes it (docs/scene-format.md), parsed and validated:
+// objects (a mesh, a model transform, a material, a shader), one camera, one point light,
+// pipeline state, resolution, threads and outputs. Everything here is plain data; the
+// scene file's conventions (glm::lookAt and glm::perspective, cookbook uniform names) are
+// resolved into matrices and ShadingUniforms fields while parsing, so rendering does not
+// re-read any of it.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/mat4x4.hpp>
+#include <glm/vec4.hpp>
+
+#include "shadelab/pipeline/state.h"
+#include "shadelab/shaders/lighting.h"
+
+namespace shadelab::scene {
+
+// Where an object's triangles come from: a mesh file, or a built-in procedural mesh with
+// its parameters (mesh/include/shadelab/mesh/procedural.h).
+struct MeshSpec {
+  enum class Kind { File, Cube, Sphere, Torus, Plane };
+  Kind kind = Kind::Sphere;
+  std::filesystem::path file;  // Kind::File: resolved against the scene file's folder
+  float size = 1.0f;           // cube edge length
+  float radius = 1.0f;         // sphere
+  uint32_t stacks = 32, slices = 32;
+  float major_radius = 1.0f, minor_radius = 0.35f;  // torus
+  uint32_t rings = 48, sides = 24;
+  float width = 1.0f, depth = 1.0f;  // plane
+  uint32_t subdivisions_x = 1, subdivisions_z = 1;
+};
+
+// Which shading model, and how it is evaluated. The registry name of the shader is built
+// from these (shader_registry.h): "phong.per-vertex.two-sided.flat" and so on.
+enum class Evaluation { PerVertex, PerFragment };
+
+struct ShaderSpec {
+  std::string name = "phong";            // a model (diffuse, phong, gooch) or a debug view
+  std::optional<Evaluation> evaluation;  // models that have both: per-fragment when absent
+  bool two_sided = false;
+  bool flat = false;  // per-vertex models: the colour varying is flat
+  shaders::LightingTerms terms;
+  shaders::GoochParameters gooch;
+  shaders::NormalMatrixMode normal_matrix = shaders::NormalMatrixMode::InverseTranspose;
+  // Run-time qualifier overrides by varying name for this object's draw; they win over
+  // the scene's pipeline.qualifiers.
+  std::vector<std::pair<std::string, Qualifier>> qualifiers;
+};
+
+struct SceneObject {
+  std::string name;  // for messages; "objects[i]" when the file gives none
+  MeshSpec mesh;
+  glm::mat4 model{1.0f};
+  shaders::PhongMaterial material;
+  ShaderSpec shader;
+};
+
+struct Camera {
+  glm::mat4 view{1.0f};
+  glm::mat4 projection{1.0f};
+};
+
+// Arbitrary output variables a render can write besides the colour image.
+enum class AovKind {
+  Depth,               // window depth (float), the depth buffer
+  PrimitiveId,         // gl_PrimitiveID of the visible fragment (uint32)
+  Normal,              // eye-space unit normal of the visible fragment (float xyz)
+  Barycentrics,        // perspective-correct barycentrics (float xyz)
+  ScreenBarycentrics,  // screen-space (noperspective) barycentrics (float xyz)
+};
+
+struct AovRequest {
+  AovKind kind;
+  std::filesystem::path path;
+};
+
+// How colours become 8-bit pixels: linear (the stored value, clamped and rounded) unless
+// sRGB encoding is asked for.
+enum class ColorEncoding { Linear, Srgb };
+
+struct Outputs {
+  std::optional<std::filesystem::path> color;
+  ColorEncoding encoding = ColorEncoding::Linear;
+  float scale = 1.0f;  // multiplies the colour before encoding (1/8 shows 8 overdraw layers)
+  std::vector<AovRequest> aovs;
+};
+
+struct Scene {
+  std::string source;   // the scene file, for messages
+  std::string caption;  // what the figure shows (the gallery labels images with it)
+  uint32_t width = 512, height = 512;
+  uint32_t threads = 0;    // 0: one per hardware thread
+  uint32_t tile_size = 0;  // 0: the renderer's default
+  glm::vec4 background{0.0f, 0.0f, 0.0f, 1.0f};
+  Camera camera;
+  shaders::PointLight light;  // position in eye space
+  // The draw state every object shares; depth testing is on unless the file turns it off.
+  PipelineState pipeline;
+  // Run-time qualifier overrides by varying name, applied to every object whose shader
+  // declares a varying of that name.
+  std::vector<std::pair<std::string, Qualifier>> qualifiers;
+  std::vector<SceneObject> objects;
+  Outputs outputs;
+};
+
+}  // namespace shadelab::scene

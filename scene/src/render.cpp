@@ -1,0 +1,192 @@
+// Rendering a scene: meshes built once, one draw per object with its shader from the
+// registry, and the output variables written from the same framebuffer or, for normals
+// and barycentrics, from a second render of the scene with a debugging view.
+#include "shadelab/scene/render.h"
+
+#include "shadelab/mesh/load_mesh.h"
+#include "shadelab/mesh/procedural.h"
+#include "shadelab/pipeline/types.h"
+#include "shadelab/scene/image_io.h"
+
+namespace shadelab::scene {
+
+Mesh build_mesh(const MeshSpec& spec) {
+  switch (spec.kind) {
+    case MeshSpec::Kind::File:
+      return load_mesh(spec.file);
+    case MeshSpec::Kind::Cube:
+      return make_cube(spec.size);
+    case MeshSpec::Kind::Sphere:
+      return make_uv_sphere(spec.radius, spec.stacks, spec.slices);
+    case MeshSpec::Kind::Torus:
+      return make_torus(spec.major_radius, spec.minor_radius, spec.rings, spec.sides);
+    case MeshSpec::Kind::Plane:
+      return make_plane(spec.width, spec.depth, spec.subdivisions_x, spec.subdivisions_z);
+  }
+  throw Error("unknown mesh kind");
+}
+
+shaders::ShadingUniforms object_uniforms(const Scene& scene, const SceneObject& object) {
+  shaders::ShadingUniforms uniforms = shaders::make_shading_uniforms(
+      scene.camera.view * object.model, scene.camera.projection, object.shader.normal_matrix);
+  uniforms.light = scene.light;
+  uniforms.material = object.material;
+  uniforms.terms = object.shader.terms;
+  uniforms.gooch = object.shader.gooch;
+  return uniforms;
+}
+
+SceneMeshes build_meshes(const Scene& scene) {
+  SceneMeshes meshes;
+  meshes.meshes.reserve(scene.objects.size());
+  for (const SceneObject& object : scene.objects) {
+    try {
+      meshes.meshes.push_back(build_mesh(object.mesh));
+    } catch (const Error& error) {
+      // A mesh file's error already names the file; a procedural one names its parameter.
+      throw Error(scene.source + ": " + object.name + ".mesh: " + error.what());
+    }
+  }
+  return meshes;
+}
+
+namespace {
+
+// The scene's and then the object's qualifier overrides that name one of `program`'s
+// varyings (the pipeline applies them in order, so the object's win).
+std::vector<QualifierOverride> qualifier_overrides(const Scene& scene, const SceneObject& object,
+                                                   const ShaderProgram& program) {
+  std::vector<QualifierOverride> overrides;
+  const std::span<const Varying> varyings = program.varyings();
+  for (const auto* list : {&scene.qualifiers, &object.shader.qualifiers})
+    for (const auto& [name, qualifier] : *list)
+      for (uint32_t i = 0; i < varyings.size(); ++i)
+        if (name == varyings[i].name) overrides.push_back({i, qualifier});
+  return overrides;
+}
+
+bool declares(const ShaderProgram& program, const std::string& name) {
+  for (const Varying& varying : program.varyings())
+    if (name == varying.name) return true;
+  return false;
+}
+
+// A qualifier override must name a varying some shader declares: a typo must not be
+// silently ignored.
+void check_qualifier_names(const Scene& scene, const std::vector<const ShaderProgram*>& programs) {
+  for (const auto& [name, qualifier] : scene.qualifiers) {
+    bool declared = false;
+    for (const ShaderProgram* program : programs) declared = declared || declares(*program, name);
+    if (!declared)
+      throw Error(scene.source + ": pipeline.qualifiers." + name +
+                  ": no shader in the scene declares a varying of that name");
+  }
+  for (size_t i = 0; i < programs.size(); ++i)
+    for (const auto& [name, qualifier] : scene.objects[i].shader.qualifiers)
+      if (!declares(*programs[i], name))
+        throw Error(scene.source + ": " + scene.objects[i].name + ".shader.qualifiers." + name +
+                    ": shader " + programs[i]->name() + " declares no varying of that name");
+}
+
+}  // namespace
+
+RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& meshes,
+                          const ShaderRegistry& registry, const Progress& progress,
+                          std::string_view shader_override) {
+  if (meshes.meshes.size() != scene.objects.size())
+    throw Error(scene.source + ": the meshes were built for another scene");
+  // Every name is looked up before anything is drawn, so a bad name costs no render.
+  std::vector<const ShaderProgram*> programs;
+  for (const SceneObject& object : scene.objects) {
+    try {
+      programs.push_back(&registry.get(shader_override.empty() ? registry_name(object.shader)
+                                                               : std::string(shader_override)));
+    } catch (const Error& error) {
+      throw Error(scene.source + ": " + object.name + ".shader: " + error.what());
+    }
+  }
+  if (shader_override.empty()) check_qualifier_names(scene, programs);
+
+  RenderResult result{Framebuffer(scene.width, scene.height,
+                                  {.color_attachments = 1, .depth = true, .primitive_id = true}),
+                      {},
+                      {}};
+  renderer.clear(result.framebuffer,
+                 {.color = scene.background, .depth = 1.0f, .primitive_id = kNoPrimitive});
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    const SceneObject& object = scene.objects[i];
+    const ShaderProgram& program = *programs[i];
+    if (progress) progress(object.name + ": " + program.name());
+    if (program.needs_corner_barycentrics() && meshes.unwelded.empty())
+      for (const Mesh& mesh : meshes.meshes) meshes.unwelded.push_back(unweld(mesh));
+    const Mesh& mesh = program.needs_corner_barycentrics() ? meshes.unwelded[i] : meshes.meshes[i];
+    PipelineState state = scene.pipeline;
+    state.qualifier_overrides = qualifier_overrides(scene, object, program);
+    program.adjust_state(state);
+    const std::vector<VertexAttribute> attributes = mesh.attributes();
+    const DrawStatistics statistics =
+        program.draw(renderer, result.framebuffer, state, indexed_draw(attributes, mesh.indices),
+                     object_uniforms(scene, object));
+    result.per_object.push_back(statistics);
+    result.statistics += statistics;
+  }
+  return result;
+}
+
+RenderResult render_and_write(const Scene& scene, Renderer& renderer,
+                              const std::filesystem::path* color_path,
+                              const ShaderRegistry& registry, const Progress& progress) {
+  const std::filesystem::path* color = color_path;
+  std::filesystem::path scene_color;
+  if (!color && scene.outputs.color) {
+    scene_color = *scene.outputs.color;
+    color = &scene_color;
+  }
+  // Every output is checked before the first is written: a bad one leaves no others.
+  if (color) check_image_path(*color, false, "colour");
+  for (const AovRequest& aov : scene.outputs.aovs)
+    check_image_path(aov.path, true,
+                     aov.kind == AovKind::Depth         ? "depth"
+                     : aov.kind == AovKind::PrimitiveId ? "the primitive id"
+                                                        : "this output variable");
+  SceneMeshes meshes = build_meshes(scene);
+  RenderResult result = render_scene(scene, renderer, meshes, registry, progress);
+  if (color)
+    write_color_image(result.framebuffer, *color, scene.outputs.encoding, scene.outputs.scale);
+  for (const AovRequest& aov : scene.outputs.aovs) {
+    switch (aov.kind) {
+      case AovKind::Depth:
+        write_depth_image(result.framebuffer, aov.path);
+        break;
+      case AovKind::PrimitiveId:
+        write_primitive_id_image(result.framebuffer, aov.path);
+        break;
+      case AovKind::Normal:
+      case AovKind::Barycentrics:
+      case AovKind::ScreenBarycentrics: {
+        const char* view = aov.kind == AovKind::Normal         ? "normal"
+                           : aov.kind == AovKind::Barycentrics ? "barycentric"
+                                                               : "screen-barycentric";
+        if (progress) progress(std::string("output variable: ") + view);
+        Scene view_scene = scene;
+        view_scene.background = glm::vec4(0.0f);  // uncovered pixels hold zeros
+        RenderResult pass = render_scene(view_scene, renderer, meshes, registry, {}, view);
+        if (aov.kind == AovKind::Normal) {
+          // The view encodes n as n / 2 + 1/2 for display; the output holds n itself.
+          glm::vec4* pixels = pass.framebuffer.color_data();
+          for (size_t p = 0; p < pass.framebuffer.pixel_count(); ++p)
+            if (pass.framebuffer.primitive_id_data()[p] != kNoPrimitive)
+              pixels[p] = glm::vec4(glm::vec3(pixels[p]) * 2.0f - 1.0f, pixels[p].a);
+        }
+        write_float_image(pass.framebuffer, aov.path,
+                          aov.kind == AovKind::Normal
+                              ? std::vector<std::string>{"N.x", "N.y", "N.z"}
+                              : std::vector<std::string>{"b0", "b1", "b2"});
+        break;
+      }
+    }
+  }
+  return result;
+}
+
+}  // namespace shadelab::scene

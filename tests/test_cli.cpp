@@ -1,0 +1,212 @@
+// The shadelab command: renders and writes what the scene asks for, the files read back
+// as written (orientation, 8-bit encoding, exact primitive ids), and bad input ends in a
+// one-line error, exit status 1 and no file written.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <OpenImageIO/imagebuf.h>
+
+#include "shadelab/scene/render.h"
+#include "shadelab/scene/scene_file.h"
+
+namespace shadelab {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunResult {
+  int status;
+  std::string output;  // stdout and stderr together
+};
+
+RunResult run(const std::string& arguments) {
+  const std::string command = std::string(SHADELAB_COMMAND) + " " + arguments + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return {-1, "popen failed"};
+  std::string output;
+  std::array<char, 4096> buffer;
+  size_t n;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+class CommandLine : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    folder_ = fs::temp_directory_path() /
+              ("shadelab-cli-" + std::to_string(getpid()) + "-" +
+               ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(folder_);
+    fs::create_directories(folder_);
+  }
+  void TearDown() override { fs::remove_all(folder_); }
+
+  fs::path write(const std::string& name, const std::string& text) {
+    const fs::path path = folder_ / name;
+    std::ofstream(path) << text;
+    return path;
+  }
+  size_t files() const {
+    return size_t(std::distance(fs::directory_iterator(folder_), fs::directory_iterator()));
+  }
+  fs::path folder_;
+};
+
+// A sphere in the upper half of the frame, lit by ambient light only: one colour.
+const char* kUpperSphere = R"({
+  "resolution": [64, 48],
+  "camera": {"eye": [0, 0, 5], "target": [0, 0, 0], "fovy": 40},
+  "lights": [{"La": [0.5, 0.5, 0.5]}],
+  "objects": [{"mesh": {"procedural": "sphere", "radius": 0.5},
+               "transform": {"translate": [0, 0.9, 0]},
+               "material": {"Ka": [0.4, 0.8, 1.0]},
+               "shader": {"name": "phong", "terms": {"diffuse": false, "specular": false}}}]
+})";
+
+TEST_F(CommandLine, RenderWritesAnImageTopRowFirstInLinear8Bit) {
+  const fs::path scene = write("scene.json", kUpperSphere);
+  const fs::path image = folder_ / "out.png";
+  const RunResult result = run("render " + scene.string() + " -o " + image.string());
+  ASSERT_EQ(result.status, 0) << result.output;
+  EXPECT_NE(result.output.find("64x48, 1 draws"), std::string::npos) << result.output;
+
+  OIIO::ImageBuf buffer(image.string());
+  ASSERT_TRUE(buffer.read(0, 0, true, OIIO::TypeDesc::UINT8)) << buffer.geterror();
+  ASSERT_EQ(buffer.spec().width, 64);
+  ASSERT_EQ(buffer.spec().height, 48);
+  // The sphere is in the upper half of the window, so in the image's first rows.
+  std::array<uint8_t, 4> pixel;
+  buffer.get_pixels(OIIO::ROI(32, 33, 12, 13, 0, 1, 0, 4), OIIO::TypeDesc::UINT8, pixel.data());
+  // La * Ka = (0.2, 0.4, 0.5): linear, rounded to 8 bits: 51, 102, 128.
+  EXPECT_EQ(pixel[0], 51);
+  EXPECT_EQ(pixel[1], 102);
+  EXPECT_EQ(pixel[2], 128);
+  EXPECT_EQ(pixel[3], 255);
+  buffer.get_pixels(OIIO::ROI(32, 33, 40, 41, 0, 1, 0, 4), OIIO::TypeDesc::UINT8, pixel.data());
+  EXPECT_EQ(pixel[0], 0);  // the background, near the bottom
+}
+
+TEST_F(CommandLine, AovsHoldTheFramebufferExactly) {
+  const fs::path scene = write("scene.json", kUpperSphere);
+  const RunResult result = run("render " + scene.string() + " -o " + (folder_ / "c.exr").string() +
+                               " --aov depth=" + (folder_ / "d.exr").string() +
+                               " --aov primitive_id=" + (folder_ / "id.exr").string() +
+                               " --aov normal=" + (folder_ / "n.exr").string());
+  ASSERT_EQ(result.status, 0) << result.output;
+
+  // The same scene through the library, to compare with.
+  const scene::Scene parsed = scene::load_scene(scene);
+  Renderer renderer({.threads = 1});
+  scene::SceneMeshes meshes = scene::build_meshes(parsed);
+  const scene::RenderResult reference = scene::render_scene(parsed, renderer, meshes);
+  const Framebuffer& fb = reference.framebuffer;
+
+  OIIO::ImageBuf ids((folder_ / "id.exr").string());
+  ASSERT_TRUE(ids.read(0, 0, true, OIIO::TypeDesc::UINT32)) << ids.geterror();
+  EXPECT_EQ(ids.spec().format, OIIO::TypeDesc::UINT32);
+  OIIO::ImageBuf depth((folder_ / "d.exr").string());
+  ASSERT_TRUE(depth.read(0, 0, true, OIIO::TypeDesc::FLOAT));
+  OIIO::ImageBuf normal((folder_ / "n.exr").string());
+  ASSERT_TRUE(normal.read(0, 0, true, OIIO::TypeDesc::FLOAT));
+  size_t covered = 0;
+  for (uint32_t row = 0; row < fb.height(); ++row)
+    for (uint32_t x = 0; x < fb.width(); ++x) {
+      const uint32_t y = fb.height() - 1 - row;  // image row 0 is window row height - 1
+      uint32_t id;
+      ids.get_pixels(OIIO::ROI(int(x), int(x) + 1, int(row), int(row) + 1, 0, 1, 0, 1),
+                     OIIO::TypeDesc::UINT32, &id);
+      ASSERT_EQ(id, fb.primitive_id(x, y)) << x << "," << y;
+      float z;
+      depth.get_pixels(OIIO::ROI(int(x), int(x) + 1, int(row), int(row) + 1, 0, 1, 0, 1),
+                       OIIO::TypeDesc::FLOAT, &z);
+      ASSERT_EQ(z, fb.depth(x, y));
+      if (id == kNoPrimitive) continue;
+      ++covered;
+      std::array<float, 3> n;
+      normal.get_pixels(OIIO::ROI(int(x), int(x) + 1, int(row), int(row) + 1, 0, 1, 0, 3),
+                        OIIO::TypeDesc::FLOAT, n.data());
+      const double length =
+          std::sqrt(double(n[0]) * n[0] + double(n[1]) * n[1] + double(n[2]) * n[2]);
+      ASSERT_NEAR(length, 1.0, 1e-5);
+      ASSERT_GT(n[2], 0.0f);  // a visible front face of a sphere faces the eye (+z in eye space)
+    }
+  EXPECT_GT(covered, 50u);
+}
+
+TEST_F(CommandLine, BadInputIsOneLineExitOneAndNoFile) {
+  const fs::path good = write("good.json", kUpperSphere);
+  const fs::path bad_mesh = write("bad.obj", "v 0 0 0\nv 1 0 0\nf 1 2 7\n");
+  const fs::path uses_bad_mesh =
+      write("uses_bad_mesh.json", R"({"objects": [{"mesh": {"file": "bad.obj"}}]})");
+  const fs::path truncated = write("truncated.json", R"({"objects": [{"mesh": )");
+  const std::string out = (folder_ / "out.png").string();
+  struct Case {
+    std::string arguments;
+    std::string expected;
+  };
+  const std::vector<Case> cases = {
+      {"render " + (folder_ / "missing.json").string() + " -o " + out,
+       "missing.json: cannot open the scene file"},
+      {"render " + truncated.string() + " -o " + out, "truncated.json: parse error"},
+      {"render " + good.string() + " -o " + out + " --set objects[0].shader.name=toon",
+       "good.json: objects[0].shader: unknown shader \"toon\""},
+      {"render " + good.string() + " -o " + out + " --set lights[0].Ld=[1,2]",
+       "good.json: lights[0].Ld: expected 3 numbers, got 2 values"},
+      {"render " + good.string() + " -o " + out + " --set 'objects[0].material.Kd=[1,\"x\",0]'",
+       "objects[0].material.Kd: expected 3 numbers, element 1 is a string"},
+      {"render " + uses_bad_mesh.string() + " -o " + out, "bad.obj"},
+      {"render " + good.string() + " -o " + (folder_ / "no" / "such" / "out.png").string(),
+       "does not exist"},
+      {"render " + good.string() + " -o " + (folder_ / "out.xyz").string(),
+       "unknown image format \".xyz\""},
+      {"render " + good.string() + " -o " + out + " --aov depth=" + (folder_ / "d.png").string(),
+       "depth is float data: write it as .exr"},
+      {"render " + good.string() + " -o " + out + " --aov albedo=" + (folder_ / "a.exr").string(),
+       "outputs.aovs: unknown output variable \"albedo\""},
+  };
+  for (const Case& c : cases) {
+    const size_t before = files();
+    const RunResult result = run(c.arguments);
+    EXPECT_EQ(result.status, 1) << c.arguments << "\n" << result.output;
+    EXPECT_NE(result.output.find(c.expected), std::string::npos)
+        << c.arguments << "\nexpected: " << c.expected << "\ngot: " << result.output;
+    EXPECT_EQ(std::count(result.output.begin(), result.output.end(), '\n'), 1) << result.output;
+    EXPECT_EQ(files(), before) << c.arguments << ": a file was left behind";
+  }
+}
+
+TEST_F(CommandLine, ShadersListsEveryRegisteredName) {
+  const RunResult result = run("shaders");
+  ASSERT_EQ(result.status, 0);
+  for (const char* name : {"phong.per-vertex.two-sided.flat", "gooch.per-fragment", "overdraw"})
+    EXPECT_NE(result.output.find(std::string(name) + "\n"), std::string::npos) << name;
+}
+
+TEST_F(CommandLine, GalleryWritesEveryFigureAndAContactSheet) {
+  const fs::path scenes = folder_ / "scenes";
+  fs::create_directories(scenes);
+  std::ofstream(scenes / "01-one.json") << R"({"caption": "One", "resolution": [40, 30],
+    "objects": [{"mesh": {"procedural": "cube"}}]})";
+  std::ofstream(scenes / "02-two.json") << R"({"caption": "Two", "resolution": [30, 40],
+    "objects": [{"mesh": {"procedural": "torus"}}]})";
+  const RunResult result =
+      run("gallery --scenes " + scenes.string() + " -o " + (folder_ / "g").string());
+  ASSERT_EQ(result.status, 0) << result.output;
+  EXPECT_TRUE(fs::exists(folder_ / "g" / "01-one.png"));
+  EXPECT_TRUE(fs::exists(folder_ / "g" / "02-two.png"));
+  OIIO::ImageBuf sheet((folder_ / "g" / "contact-sheet.png").string());
+  ASSERT_TRUE(sheet.read());
+  // Two cells of 256 pixels and their margins in one row; the captions below them.
+  EXPECT_EQ(sheet.spec().width, 4 * (256 + 8) + 8);
+}
+
+}  // namespace
+}  // namespace shadelab

@@ -1,0 +1,177 @@
+// shadelab: the command line.
+//   shadelab render SCENE.json -o OUT.png [--set key=value]... [--aov name=file]... [--stats]
+//   shadelab gallery [-o DIR]
+//   shadelab shaders
+// Errors are one line on stderr ("shadelab: FILE: key: problem") and exit status 1;
+// usage errors exit with CLI11's status.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "gallery.h"
+#include "shadelab/scene/render.h"
+#include "shadelab/scene/scene_file.h"
+
+namespace {
+
+using namespace shadelab;
+
+double ms(uint64_t ns) {
+  return double(ns) * 1e-6;
+}
+
+void print_statistics(const DrawStatistics& s) {
+  const auto line = [](const char* name, uint64_t value) {
+    std::printf("  %-28s %llu\n", name, (unsigned long long)value);
+  };
+  line("vertices submitted", s.vertices_submitted);
+  line("primitives submitted", s.primitives_submitted);
+  line("vertex shader invocations", s.vertex_shader_invocations);
+  line("clipping input primitives", s.clipping_input_primitives);
+  line("clipping output primitives", s.clipping_output_primitives);
+  line("clipped primitives", s.clipped_primitives);
+  line("non-finite primitives", s.nonfinite_primitives);
+  line("culled primitives", s.culled_primitives);
+  line("degenerate primitives", s.degenerate_primitives);
+  line("outside-scissor primitives", s.outside_scissor_primitives);
+  line("rasterized primitives", s.rasterized_primitives);
+  line("tiles touched", s.tiles_touched);
+  line("fragment shader invocations", s.fragment_shader_invocations);
+  line("helper invocations", s.helper_invocations);
+  line("early depth rejects", s.early_depth_rejects);
+  line("late depth rejects", s.late_depth_rejects);
+  line("discarded fragments", s.discarded_fragments);
+  line("samples passed", s.samples_passed);
+  std::printf("  %-28s %.3f ms\n", "vertex stage", ms(s.vertex_stage_ns));
+  std::printf("  %-28s %.3f ms\n", "setup and binning", ms(s.setup_and_binning_ns));
+  std::printf("  %-28s %.3f ms\n", "rasterization and fragments", ms(s.raster_and_fragment_ns));
+}
+
+int render(const std::string& scene_path, const std::string& output, std::vector<std::string> sets,
+           const std::vector<std::string>& aovs, int threads, int tile_size, bool stats,
+           bool quiet) {
+  // --aov and --threads are scene fields too: they become overrides, checked like any.
+  for (const std::string& aov : aovs) {
+    const size_t equals = aov.find('=');
+    if (equals == std::string::npos || equals == 0 || equals + 1 == aov.size())
+      throw Error("--aov " + aov + ": expected name=file (e.g. depth=depth.exr)");
+    sets.push_back("outputs.aovs." + aov.substr(0, equals) + "=" +
+                   nlohmann::json(aov.substr(equals + 1)).dump());
+  }
+  if (threads >= 0) sets.push_back("threads=" + std::to_string(threads));
+  if (tile_size >= 0) sets.push_back("tile_size=" + std::to_string(tile_size));
+  const scene::Scene scene = scene::load_scene(scene_path, sets);
+  if (output.empty() && !scene.outputs.color && scene.outputs.aovs.empty())
+    throw Error(scene_path + ": nothing to write: give -o OUT.png or outputs.color");
+
+  Renderer renderer({.threads = scene.threads,
+                     .tile_size = scene.tile_size ? scene.tile_size : kDefaultTileSize});
+  const bool progress = !quiet && isatty(STDERR_FILENO);
+  const std::filesystem::path output_path = output;
+  const auto start = std::chrono::steady_clock::now();
+  const scene::RenderResult result = scene::render_and_write(
+      scene, renderer, output.empty() ? nullptr : &output_path, scene::ShaderRegistry::built_in(),
+      progress ? scene::Progress([](std::string_view line) {
+        std::fprintf(stderr, "  drawing %.*s\n", int(line.size()), line.data());
+      })
+               : scene::Progress());
+  const double total_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  const DrawStatistics& s = result.statistics;
+  const std::string written =
+      output.empty() ? (scene.outputs.color ? scene.outputs.color->string() : "no colour image")
+                     : output;
+  if (!quiet)
+    std::printf(
+        "%s: %ux%u, %zu draws, %llu triangles, %llu vertex invocations, %llu fragments "
+        "(+%llu helpers), %u threads, %.1f ms (draws %.1f: vertex %.1f, setup %.1f, raster and "
+        "fragments %.1f) -> %s\n",
+        scene_path.c_str(), scene.width, scene.height, scene.objects.size(),
+        (unsigned long long)s.primitives_submitted, (unsigned long long)s.vertex_shader_invocations,
+        (unsigned long long)s.fragment_shader_invocations, (unsigned long long)s.helper_invocations,
+        renderer.threads(), total_ms,
+        ms(s.vertex_stage_ns + s.setup_and_binning_ns + s.raster_and_fragment_ns),
+        ms(s.vertex_stage_ns), ms(s.setup_and_binning_ns), ms(s.raster_and_fragment_ns),
+        written.c_str());
+  if (stats) {
+    for (size_t i = 0; i < result.per_object.size(); ++i) {
+      std::printf("%s (%s):\n", scene.objects[i].name.c_str(),
+                  scene::registry_name(scene.objects[i].shader).c_str());
+      print_statistics(result.per_object[i]);
+    }
+    if (result.per_object.size() > 1) {
+      std::printf("all draws:\n");
+      print_statistics(s);
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"shadelab: a GL-exact software rendering pipeline"};
+  app.require_subcommand(1);
+
+  CLI::App* render_command = app.add_subcommand("render", "Render a scene file to images");
+  std::string scene_path, output;
+  std::vector<std::string> sets, aovs;
+  int threads = -1, tile_size = -1;
+  bool stats = false, quiet = false;
+  render_command->add_option("scene", scene_path, "Scene file (JSON, docs/scene-format.md)")
+      ->required();
+  render_command->add_option("-o,--output", output, "Colour image (.png 8-bit, .exr float)");
+  render_command->add_option("--set", sets, "Override a scene field: key.path=value")
+      ->type_name("KEY=VALUE");
+  render_command
+      ->add_option("--aov", aovs,
+                   "Also write an output variable: depth, primitive_id, normal, barycentrics or "
+                   "screen_barycentrics (EXR), e.g. depth=d.exr")
+      ->type_name("NAME=FILE");
+  render_command->add_option("--threads", threads, "Threads (0: one per hardware thread)");
+  render_command->add_option("--tile-size", tile_size, "Tile size in pixels (even, 8 to 1024)");
+  render_command->add_flag("--stats", stats, "Print each draw's pipeline statistics");
+  render_command->add_flag("-q,--quiet", quiet, "No summary line and no progress");
+
+  CLI::App* gallery_command =
+      app.add_subcommand("gallery", "Render every figure of the shading chapter, no input needed");
+  tools::GalleryOptions gallery;
+  gallery.scenes = tools::default_gallery_scenes();
+  gallery.output = "gallery";
+  gallery_command->add_option("-o,--output", gallery.output, "Folder for the images")
+      ->capture_default_str();
+  gallery_command->add_option("--scenes", gallery.scenes, "Folder of scene files")
+      ->capture_default_str();
+  gallery_command->add_option("--threads", gallery.threads, "Threads (0: one per hardware thread)");
+
+  CLI::App* shaders_command =
+      app.add_subcommand("shaders", "List the shaders scene files can name");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*render_command)
+      return render(scene_path, output, sets, aovs, threads, tile_size, stats, quiet);
+    if (*gallery_command) {
+      const auto images = tools::render_gallery(gallery);
+      std::printf("shadelab gallery: wrote %zu figures and %s\n", images.size() - 1,
+                  images.back().string().c_str());
+      return 0;
+    }
+    if (*shaders_command) {
+      for (const std::string& name : scene::ShaderRegistry::built_in().names())
+        std::printf("%s\n", name.c_str());
+      return 0;
+    }
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "shadelab: %s\n", error.what());
+    return 1;
+  }
+  return 0;
+}
