@@ -1,14 +1,20 @@
 // Frame benchmarks of the pipeline core against the reference figures of llvmpipe on this
 // machine type (../shared/design/LIBRARIES.md): 1920x1080, per-fragment Phong,
-//   - an 871k-triangle mesh (the dragon; a UV sphere of the same count until the mesh
-//     loader exists): llvmpipe ~150 ms with 2 threads, ~205 ms with 1;
+//   - the 871k-triangle Stanford dragon (tools/fetch_dragon.sh; skipped with a message
+//     without it), and a UV sphere of the same triangle count: llvmpipe ~150 ms with 2
+//     threads, ~205 ms with 1; Gouraud (per-vertex Phong) on the dragon ~160-170 ms;
 //   - 16 overlapping screen-filling quads drawn far to near, 33M shaded fragments:
 //     llvmpipe ~195 ms with 2 threads, ~360 ms with 1.
 // Each iteration is a whole frame: clear colour and depth, draw, as a GL frame would.
 #include <benchmark/benchmark.h>
 
+#include <filesystem>
+#include <optional>
+
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "shadelab/mesh/assets.h"
+#include "shadelab/mesh/load_mesh.h"
 #include "shadelab/mesh/procedural.h"
 #include "shadelab/shadelab.h"
 #include "shadelab/shaders/phong.h"
@@ -45,16 +51,64 @@ void report(benchmark::State& state, const DrawStatistics& last) {
 }
 
 // The timed loop: whole frames (clear colour and depth, draw), then the last frame's counts.
+template <class S = shaders::PhongPerFragmentShader<>>
 void run_phong_frames(benchmark::State& state, Renderer& renderer, Framebuffer& framebuffer,
                       const PipelineState& pipeline, const DrawInput& input,
                       const shaders::ShadingUniforms& uniforms) {
+  // One untimed frame first: the first frame touches the renderer's scratch memory for the
+  // first time (page faults worth several frames on the dragon), and a benchmark that runs
+  // a frame only once or twice would time that instead of the steady frame rate.
+  renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = 1.0f});
+  renderer.draw<S>(framebuffer, pipeline, input, uniforms);
   DrawStatistics last;
   for (auto _ : state) {
     renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = 1.0f});
-    last = renderer.draw<shaders::PhongPerFragmentShader<>>(framebuffer, pipeline, input, uniforms);
+    last = renderer.draw<S>(framebuffer, pipeline, input, uniforms);
   }
   report(state, last);
 }
+
+// The full dragon, loaded once for all its benchmarks; nothing when it is not fetched.
+const Mesh* dragon() {
+  static const std::optional<Mesh> mesh = []() -> std::optional<Mesh> {
+    const std::optional<std::filesystem::path> path = find_dragon("full");
+    if (!path) return std::nullopt;
+    return load_mesh(*path);
+  }();
+  return mesh ? &*mesh : nullptr;
+}
+
+// Args: threads, evaluation (0: per fragment, 1: per vertex). The camera of
+// ../shared/assets/README.md, which frames the dragon.
+void BM_DragonFrame(benchmark::State& state) {
+  const Mesh* mesh = dragon();
+  if (!mesh) {
+    state.SkipWithError("the dragon is not fetched: run tools/fetch_dragon.sh");
+    return;
+  }
+  const std::vector<VertexAttribute> attributes = mesh->attributes();
+  Renderer renderer({.threads = uint32_t(state.range(0))});
+  Framebuffer framebuffer(kWidth, kHeight);
+  PipelineState pipeline;
+  pipeline.depth.test = true;
+  const glm::mat4 view =
+      glm::lookAt(glm::vec3(0, 0.12f, 0.25f), glm::vec3(0, 0.12f, 0), glm::vec3(0, 1, 0));
+  shaders::ShadingUniforms uniforms = shaders::make_shading_uniforms(
+      view, glm::perspective(glm::radians(45.0f), float(kWidth) / kHeight, 0.01f, 10.0f));
+  uniforms.light.position = view * glm::vec4(0.3f, 0.4f, 0.5f, 1.0f);
+  uniforms.material.shininess = 40.0f;
+  const DrawInput input = indexed_draw(attributes, mesh->indices);
+  if (state.range(1) == 0)
+    run_phong_frames(state, renderer, framebuffer, pipeline, input, uniforms);
+  else
+    run_phong_frames<shaders::PhongPerVertexShader<>>(state, renderer, framebuffer, pipeline, input,
+                                                      uniforms);
+}
+BENCHMARK(BM_DragonFrame)
+    ->ArgNames({"threads", "per_vertex"})
+    ->ArgsProduct({{1, 2}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // Args: triangles, threads, tile size.
 void BM_SphereFrame(benchmark::State& state) {

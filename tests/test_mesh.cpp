@@ -41,8 +41,8 @@
 namespace shadelab {
 namespace {
 
-using ::testing::HasSubstr;
 using testing::error_message;
+using ::testing::HasSubstr;
 using ::testing::Not;
 
 // tests/data/meshes/NAME. __FILE__ is absolute (CMake compiles sources by full path), so

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include <glm/vec4.hpp>
 #include <gtest/gtest.h>
+#include <glm/vec4.hpp>
 
 #include "shadelab/shadelab.h"
 #include "shadelab/shaders/unlit.h"
