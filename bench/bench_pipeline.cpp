@@ -78,7 +78,8 @@ const Mesh* dragon() {
   return mesh ? &*mesh : nullptr;
 }
 
-// Args: threads, evaluation (0: per fragment, 1: per vertex). The camera of
+// Args: threads, evaluation (0: per fragment, 1: per vertex), back-face culling (0: off,
+// 1: on; the dragon is closed and wound counter-clockwise). The camera of
 // ../shared/assets/README.md, which frames the dragon.
 void BM_DragonFrame(benchmark::State& state) {
   const Mesh* mesh = dragon();
@@ -91,6 +92,7 @@ void BM_DragonFrame(benchmark::State& state) {
   Framebuffer framebuffer(kWidth, kHeight);
   PipelineState pipeline;
   pipeline.depth.test = true;
+  pipeline.rasterizer.cull = state.range(2) ? CullMode::Back : CullMode::None;
   const glm::mat4 view =
       glm::lookAt(glm::vec3(0, 0.12f, 0.25f), glm::vec3(0, 0.12f, 0), glm::vec3(0, 1, 0));
   shaders::ShadingUniforms uniforms = shaders::make_shading_uniforms(
@@ -105,8 +107,8 @@ void BM_DragonFrame(benchmark::State& state) {
                                                       uniforms);
 }
 BENCHMARK(BM_DragonFrame)
-    ->ArgNames({"threads", "per_vertex"})
-    ->ArgsProduct({{1, 2}, {0, 1}})
+    ->ArgNames({"threads", "per_vertex", "cull"})
+    ->ArgsProduct({{1, 2}, {0, 1}, {0, 1}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
@@ -174,6 +176,20 @@ BENCHMARK(BM_OverdrawFrame)
     ->Args({2, 32})
     ->Args({2, 64})
     ->Args({2, 256})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// glClear of a 1080p colour and depth buffer (41 MB of stores), which every frame above
+// includes. Arg: threads.
+void BM_ClearFrame(benchmark::State& state) {
+  Renderer renderer({.threads = uint32_t(state.range(0))});
+  Framebuffer framebuffer(kWidth, kHeight);
+  for (auto _ : state) renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = 1.0f});
+}
+BENCHMARK(BM_ClearFrame)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

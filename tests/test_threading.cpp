@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cstring>
+#include <mutex>
 #include <thread>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -39,6 +40,30 @@ TEST(ThreadPool, OneThreadRunsOnTheCallingThreadInOrder) {
     order.push_back(i);
   });
   EXPECT_EQ(order, (std::vector<size_t>{0, 1, 2, 3, 4}));
+}
+
+TEST(ThreadPool, ThreadNumbersNameOneThreadEach) {
+  // A body that takes (i, thread) gets a number in [0, threads); one number always means
+  // one std::thread, and the calling thread is 0, so per-thread storage indexed by it is
+  // never shared.
+  for (uint32_t threads : {1u, 2u, 4u}) {
+    ThreadPool pool(threads);
+    const std::thread::id caller = std::this_thread::get_id();
+    std::vector<std::thread::id> owner(threads);
+    std::vector<std::mutex> owner_mutex(threads);
+    std::atomic<size_t> calls{0};
+    pool.for_each_index(2000, [&](size_t, uint32_t thread) {
+      ASSERT_LT(thread, threads);
+      if (thread == 0) {
+        EXPECT_EQ(std::this_thread::get_id(), caller);
+      }
+      std::lock_guard lock(owner_mutex[thread]);
+      if (owner[thread] == std::thread::id()) owner[thread] = std::this_thread::get_id();
+      EXPECT_EQ(owner[thread], std::this_thread::get_id()) << "thread number " << thread;
+      calls.fetch_add(1, std::memory_order_relaxed);
+    });
+    EXPECT_EQ(calls.load(), 2000u);
+  }
 }
 
 TEST(ThreadPool, ExceptionsPropagateAndThePoolStaysUsable) {

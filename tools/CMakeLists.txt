@@ -18,4 +18,9 @@ if(SHADELAB_BUILD_LLVMPIPE_CHECK)
   pkg_check_modules(GL REQUIRED IMPORTED_TARGET gl)
   add_executable(llvmpipe_check llvmpipe_check.cpp)
   target_link_libraries(llvmpipe_check PRIVATE shadelab::core PkgConfig::EGL PkgConfig::GL shadelab_options)
+  # llvmpipe_bench: times llvmpipe on bench/bench_pipeline.cpp's frames (dragon, sphere,
+  # overdraw), the reference figures shadelab's frame benchmarks are compared with.
+  add_executable(llvmpipe_bench llvmpipe_bench.cpp)
+  target_link_libraries(llvmpipe_bench PRIVATE shadelab::mesh shadelab::shaders PkgConfig::EGL
+                        PkgConfig::GL shadelab_options)
 endif()

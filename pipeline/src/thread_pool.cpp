@@ -7,7 +7,7 @@ namespace shadelab {
 ThreadPool::ThreadPool(uint32_t threads)
     : threads_(threads != 0 ? threads : std::max(1u, std::thread::hardware_concurrency())) {
   workers_.reserve(threads_ - 1);
-  for (uint32_t i = 1; i < threads_; ++i) workers_.emplace_back([this] { worker_main(); });
+  for (uint32_t i = 1; i < threads_; ++i) workers_.emplace_back([this, i] { worker_main(i); });
 }
 
 ThreadPool::~ThreadPool() {
@@ -33,7 +33,7 @@ void ThreadPool::run(size_t count, Invoke invoke, void* context) {
     ++generation_;
   }
   loop_started_.notify_all();
-  work();
+  work(0);
   std::unique_lock lock(mutex_);
   // Every worker joins every loop before it is over, so none can still be reading this
   // loop's state when the next one is set up.
@@ -41,12 +41,12 @@ void ThreadPool::run(size_t count, Invoke invoke, void* context) {
   if (error_) std::rethrow_exception(error_);
 }
 
-void ThreadPool::work() {
+void ThreadPool::work(uint32_t thread) {
   for (;;) {
     const size_t i = next_index_.fetch_add(1, std::memory_order_relaxed);
     if (i >= count_ || failed_.load(std::memory_order_relaxed)) return;
     try {
-      invoke_(context_, i);
+      invoke_(context_, i, thread);
     } catch (...) {
       std::lock_guard lock(mutex_);
       if (!error_) error_ = std::current_exception();
@@ -55,7 +55,7 @@ void ThreadPool::work() {
   }
 }
 
-void ThreadPool::worker_main() {
+void ThreadPool::worker_main(uint32_t thread) {
   uint64_t joined = 0;
   for (;;) {
     {
@@ -64,7 +64,7 @@ void ThreadPool::worker_main() {
       if (stopping_) return;
       joined = generation_;
     }
-    work();
+    work(thread);
     {
       std::lock_guard lock(mutex_);
       --busy_workers_;

@@ -1,6 +1,5 @@
 #include "shadelab/pipeline/vertex_stage.h"
 
-#include <atomic>
 #include <limits>
 #include <sstream>
 #include <variant>
@@ -52,14 +51,14 @@ void mark_indexed(ThreadPool& pool, uint64_t draw_id, std::span<const Index> ind
     max_index = std::max(max_index, largest[task]);
   }
   shaded.vertex_end = count > 0 ? max_index + 1 : 0;
-  shaded.referenced.assign(shaded.vertex_end, 0);
-  // Pass 2: mark. Tasks may mark the same vertex; the stores are relaxed atomics of the
-  // same value, so the race is benign and defined.
-  pool.for_each_index(tasks, [&](size_t task) {
+  shaded.mark_slices = pool.threads();
+  shaded.referenced.assign(size_t(shaded.vertex_end) * shaded.mark_slices, 0);
+  // Pass 2: mark, each thread in its own slice.
+  pool.for_each_index(tasks, [&](size_t task, uint32_t thread) {
     const size_t begin = first + task * kIndicesPerTask;
     const size_t end = std::min(size_t(first) + count, begin + kIndicesPerTask);
-    for (size_t k = begin; k < end; ++k)
-      std::atomic_ref<uint8_t>(shaded.referenced[indices[k]]).store(1, std::memory_order_relaxed);
+    uint8_t* slice = shaded.referenced.data() + size_t(thread) * shaded.vertex_end;
+    for (size_t k = begin; k < end; ++k) slice[indices[k]] = 1;
   });
 }
 
@@ -70,6 +69,7 @@ void mark_referenced_vertices(ThreadPool& pool, uint64_t draw_id, const DrawInpu
   shaded.components = components;
   if (std::holds_alternative<std::monostate>(input.indices)) {
     shaded.vertex_end = input.first + input.count;
+    shaded.mark_slices = 1;
     shaded.referenced.assign(shaded.vertex_end, 0);
     std::fill(shaded.referenced.begin() + input.first, shaded.referenced.end(), uint8_t(1));
   } else if (auto* u16 = std::get_if<std::span<const uint16_t>>(&input.indices)) {

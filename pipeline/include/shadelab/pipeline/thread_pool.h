@@ -32,26 +32,40 @@ class ThreadPool {
 
   // Calls body(i) for every i in [0, count), each exactly once, in any order and on any
   // thread of the pool; indices are handed out one at a time, so uneven work balances.
+  // A body that takes (i, thread) is also told which thread runs it, 0 to threads() - 1
+  // (0 is the calling thread), so it can write to that thread's own storage.
   // Returns when all calls have returned. If a call throws, the remaining indices are
   // skipped and the first exception is rethrown here; the pool stays usable.
   template <class Body>
   void for_each_index(size_t count, Body&& body) {
+    using BodyType = std::remove_reference_t<Body>;
+    constexpr bool kWantsThread = std::is_invocable_v<BodyType&, size_t, uint32_t>;
     if (threads_ == 1 || count <= 1) {
-      for (size_t i = 0; i < count; ++i) body(i);
+      for (size_t i = 0; i < count; ++i) {
+        if constexpr (kWantsThread)
+          body(i, 0u);
+        else
+          body(i);
+      }
       return;
     }
-    using BodyType = std::remove_reference_t<Body>;
     run(
-        count, [](void* context, size_t i) { (*static_cast<BodyType*>(context))(i); },
+        count,
+        [](void* context, size_t i, uint32_t thread) {
+          if constexpr (kWantsThread)
+            (*static_cast<BodyType*>(context))(i, thread);
+          else
+            (*static_cast<BodyType*>(context))(i);
+        },
         const_cast<void*>(static_cast<const void*>(&body)));
   }
 
  private:
-  using Invoke = void (*)(void* context, size_t index);
+  using Invoke = void (*)(void* context, size_t index, uint32_t thread);
 
   void run(size_t count, Invoke invoke, void* context);
-  void work();  // takes indices of the current loop until none is left
-  void worker_main();
+  void work(uint32_t thread);  // takes indices of the current loop until none is left
+  void worker_main(uint32_t thread);
 
   uint32_t threads_;
   std::vector<std::thread> workers_;

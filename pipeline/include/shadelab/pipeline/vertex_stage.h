@@ -23,7 +23,18 @@ struct ShadedVertices {
   uint32_t vertex_end = 0;          // one past the largest vertex id shaded
   std::vector<glm::vec4> position;  // clip-space position, by vertex id
   std::vector<float> varyings;      // by vertex id * components
-  std::vector<uint8_t> referenced;  // by vertex id: 1 when the draw references it
+  // Which vertices the draw references: one slice of vertex_end bytes per thread that
+  // marked, 1 where that thread saw the vertex in the index buffer. Each thread marks its
+  // own slice: indices are in no particular order, and threads storing to one shared array
+  // would fight over its cache lines (the dragon's vertex stage got slower with 2 threads).
+  uint32_t mark_slices = 1;
+  std::vector<uint8_t> referenced;
+
+  bool is_referenced(uint32_t vertex) const {
+    for (uint32_t slice = 0; slice < mark_slices; ++slice)
+      if (referenced[size_t(slice) * vertex_end + vertex]) return true;
+    return false;
+  }
 
   const glm::vec4& position_of(uint32_t vertex) const { return position[vertex]; }
   const float* varyings_of(uint32_t vertex) const {
@@ -53,7 +64,7 @@ uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input,
     const uint32_t stop = std::min(end, begin + kVerticesPerTask);
     uint64_t count = 0;
     for (uint32_t v = begin; v < stop; ++v) {
-      if (!shaded.referenced[v]) continue;
+      if (!shaded.is_referenced(v)) continue;
       VertexOutput<N> out;
       S::vertex(VertexAttributes(input.attributes, v), uniforms, out);
       shaded.position[v] = out.position;
