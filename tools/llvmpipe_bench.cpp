@@ -5,7 +5,7 @@
 // (BM_DragonFrame); the 871,414-triangle UV sphere, culled, per fragment (BM_SphereFrame);
 // 16 screen-filling quads drawn far to near (BM_OverdrawFrame).
 //
-//   LP_NUM_THREADS=1 llvmpipe_bench [--frames N] [--width W --height H] [--float]
+//   LP_NUM_THREADS=1 llvmpipe_bench [--frames N] [--width W --height H] [--float] [-v]
 //   LP_NUM_THREADS=2 llvmpipe_bench ...
 //
 // A frame is glClear (colour and depth), the draw and glFinish, so the whole frame's work
@@ -190,6 +190,7 @@ struct Options {
   int frames = 20;
   int width = 1920, height = 1080;
   bool float_color = false;
+  bool verbose = false;  // print every frame's time, in the order they ran
 };
 
 bool parse_int(const char* text, int min, int max, int& value) {
@@ -207,6 +208,8 @@ std::optional<Options> parse_options(int argc, char** argv) {
     const bool has_value = i + 1 < argc;
     if (arg == "--float") {
       options.float_color = true;
+    } else if (arg == "-v" || arg == "--verbose") {
+      options.verbose = true;
     } else if (arg == "--frames" && has_value &&
                parse_int(argv[i + 1], 1, 100000, options.frames)) {
       ++i;
@@ -218,7 +221,7 @@ std::optional<Options> parse_options(int argc, char** argv) {
       std::fprintf(stderr,
                    "llvmpipe_bench: bad argument '%s'\n"
                    "usage: LP_NUM_THREADS=T llvmpipe_bench [--frames N] [--width W --height H] "
-                   "[--float]\n",
+                   "[--float] [-v]\n",
                    arg.c_str());
       return std::nullopt;
     }
@@ -373,6 +376,11 @@ Result run_case(const Case& c, GLuint program, const Options& options) {
   }
   Result result;
   result.other_cpu_percent = CpuTimes::other_percent(cpu_before, CpuTimes::now());
+  if (options.verbose) {
+    std::printf("  %s frames (ms):", c.name.c_str());
+    for (double t : ms) std::printf(" %.1f", t);
+    std::printf("\n");
+  }
   std::sort(ms.begin(), ms.end());
   const size_t n = ms.size();
   result.median_ms = n % 2 ? ms[n / 2] : 0.5 * (ms[n / 2 - 1] + ms[n / 2]);

@@ -16,17 +16,6 @@ ClipPlanes make_clip_planes(float guard_ndc_left, float guard_ndc_right, float g
   return planes;
 }
 
-static float plane_distance(const glm::vec4& plane, const glm::vec4& p) {
-  return plane.x * p.x + plane.y * p.y + plane.z * p.z + plane.w * p.w;
-}
-
-uint32_t clip_outcode(const ClipPlanes& planes, const glm::vec4& position) {
-  uint32_t code = 0;
-  for (uint32_t i = 0; i < kClipPlaneCount; ++i)
-    if (!(plane_distance(planes.plane[i], position) >= 0.0f)) code |= 1u << i;
-  return code;
-}
-
 // The window-space parameter of `point` on the segment inside -> outside, measured along
 // whichever of x and y the segment spans more of in NDC (Mesa's draw module picks the first
 // that differs in clip space, which fails for an edge vertical on screen whose clip-space

@@ -24,10 +24,6 @@ PrimitiveCounters& PrimitiveCounters::operator+=(const PrimitiveCounters& other)
 
 namespace {
 
-bool is_finite(const glm::vec4& p) {
-  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.w);
-}
-
 void count_setup(SetupResult result, PrimitiveCounters& counters) {
   switch (result) {
     case SetupResult::Rasterize:
@@ -71,24 +67,27 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
         assemble_triangle(state.topology, state.provoking_vertex, primitive);
     std::array<uint32_t, 3> vertex;
     for (int k = 0; k < 3; ++k) vertex[k] = vertex_of_element(tri.element[k]);
-    const glm::vec4& p0 = shaded.position_of(vertex[0]);
-    const glm::vec4& p1 = shaded.position_of(vertex[1]);
-    const glm::vec4& p2 = shaded.position_of(vertex[2]);
-    if (!is_finite(p0) || !is_finite(p1) || !is_finite(p2)) {
+    const uint8_t code0 = shaded.clip_code[vertex[0]];
+    const uint8_t code1 = shaded.clip_code[vertex[1]];
+    const uint8_t code2 = shaded.clip_code[vertex[2]];
+    if ((code0 | code1 | code2) & kNonFiniteVertex) {
       ++counters.nonfinite;
       continue;
     }
     ++counters.clipping_input;
     const float* provoking_varyings = shaded.varyings_of(vertex[tri.provoking]);
 
-    const uint32_t code0 = clip_outcode(state.clip_planes, p0);
-    const uint32_t code1 = clip_outcode(state.clip_planes, p1);
-    const uint32_t code2 = clip_outcode(state.clip_planes, p2);
     if ((code0 | code1 | code2) == 0) {
       ++counters.clipping_output;
-      setup_into(state, {&p0, shaded.varyings_of(vertex[0])}, {&p1, shaded.varyings_of(vertex[1])},
-                 {&p2, shaded.varyings_of(vertex[2])}, provoking_varyings, primitive, bins,
-                 counters);
+      TriangleSetup setup;
+      const SetupResult result = setup_triangle(
+          state.setup,
+          {&shaded.window[vertex[0]], &shaded.window[vertex[1]], &shaded.window[vertex[2]]},
+          {shaded.varyings_of(vertex[0]), shaded.varyings_of(vertex[1]),
+           shaded.varyings_of(vertex[2])},
+          provoking_varyings, primitive, setup, bins.interpolation);
+      count_setup(result, counters);
+      if (result == SetupResult::Rasterize) bins.triangles.push_back(setup);
       continue;
     }
     ++counters.clipped;

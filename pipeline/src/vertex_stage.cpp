@@ -79,7 +79,11 @@ void mark_referenced_vertices(ThreadPool& pool, uint64_t draw_id, const DrawInpu
                  input.count, vertex_count, shaded);
   }
   // Sized, not cleared: only referenced entries are written and read.
-  if (shaded.position.size() < shaded.vertex_end) shaded.position.resize(shaded.vertex_end);
+  if (shaded.position.size() < shaded.vertex_end) {
+    shaded.position.resize(shaded.vertex_end);
+    shaded.clip_code.resize(shaded.vertex_end);
+    shaded.window.resize(shaded.vertex_end);
+  }
   const size_t floats = size_t(shaded.vertex_end) * components;
   if (shaded.varyings.size() < floats) shaded.varyings.resize(floats);
 }

@@ -59,31 +59,48 @@ static EdgeFunction make_edge(int32_t xs, int32_t ys, int32_t xe, int32_t ye) {
   return EdgeFunction{-dy, dx, xs, ys, inclusive ? 0 : 1};
 }
 
+WindowVertex to_window(const SetupState& state, const glm::vec4& p) {
+  WindowVertex out{0, 0, 0.0f, 0.0f, false};
+  // Clipping leaves w > 0 except for the degenerate vertex (0, 0, 0, 0), which passes
+  // every plane at distance 0; its triangle has no area on screen.
+  if (!(p.w > 0.0f)) return out;
+  out.inv_w = 1.0f / p.w;
+  // The viewport transform as llvmpipe computes it: NDC = clip * (1 / w), then one fused
+  // multiply-add, so snapped coordinates agree with it bit for bit.
+  const float xw = std::fma(p.x * out.inv_w, state.viewport_scale_x, state.viewport_offset_x);
+  const float yw = std::fma(p.y * out.inv_w, state.viewport_scale_y, state.viewport_offset_y);
+  out.z = std::fma(p.z * out.inv_w, state.depth_scale, state.depth_offset);
+  // After clipping every vertex is inside the guard band, give or take the clipper's
+  // rounding (the slack); anything else (a w so small that 1/w overflows) cannot be
+  // snapped within the bit budget and is dropped as degenerate.
+  const float limit = kGuardBandPixels + kGuardBandSlackPixels;
+  if (!(std::fabs(xw) <= limit && std::fabs(yw) <= limit && std::isfinite(out.z))) return out;
+  out.x = snap_to_subpixel(xw);
+  out.y = snap_to_subpixel(yw);
+  out.valid = true;
+  return out;
+}
+
 SetupResult setup_triangle(const SetupState& state, const SetupVertex& v0, const SetupVertex& v1,
                            const SetupVertex& v2, const float* provoking_varyings,
                            uint32_t primitive_id, TriangleSetup& out, std::vector<float>& arena) {
-  std::array<const SetupVertex*, 3> vertex{&v0, &v1, &v2};
+  const WindowVertex w0 = to_window(state, *v0.position), w1 = to_window(state, *v1.position),
+                     w2 = to_window(state, *v2.position);
+  return setup_triangle(state, {&w0, &w1, &w2}, {v0.varyings, v1.varyings, v2.varyings},
+                        provoking_varyings, primitive_id, out, arena);
+}
+
+SetupResult setup_triangle(const SetupState& state, std::array<const WindowVertex*, 3> window,
+                           std::array<const float*, 3> varyings, const float* provoking_varyings,
+                           uint32_t primitive_id, TriangleSetup& out, std::vector<float>& arena) {
   std::array<int32_t, 3> fx, fy;
   std::array<float, 3> z, inv_w;
   for (int i = 0; i < 3; ++i) {
-    const glm::vec4& p = *vertex[i]->position;
-    // Clipping leaves w > 0 except for the degenerate vertex (0, 0, 0, 0), which passes
-    // every plane at distance 0; its triangle has no area on screen.
-    if (!(p.w > 0.0f)) return SetupResult::Degenerate;
-    inv_w[i] = 1.0f / p.w;
-    // The viewport transform as llvmpipe computes it: NDC = clip * (1 / w), then one fused
-    // multiply-add, so snapped coordinates agree with it bit for bit.
-    const float xw = std::fma(p.x * inv_w[i], state.viewport_scale_x, state.viewport_offset_x);
-    const float yw = std::fma(p.y * inv_w[i], state.viewport_scale_y, state.viewport_offset_y);
-    z[i] = std::fma(p.z * inv_w[i], state.depth_scale, state.depth_offset);
-    // After clipping every vertex is inside the guard band, give or take the clipper's
-    // rounding (the slack); anything else (a w so small that 1/w overflows) cannot be
-    // snapped within the bit budget and is dropped as degenerate.
-    const float limit = kGuardBandPixels + kGuardBandSlackPixels;
-    if (!(std::fabs(xw) <= limit && std::fabs(yw) <= limit && std::isfinite(z[i])))
-      return SetupResult::Degenerate;
-    fx[i] = snap_to_subpixel(xw);
-    fy[i] = snap_to_subpixel(yw);
+    if (!window[i]->valid) return SetupResult::Degenerate;
+    fx[i] = window[i]->x;
+    fy[i] = window[i]->y;
+    z[i] = window[i]->z;
+    inv_w[i] = window[i]->inv_w;
   }
 
   int64_t twice_area =
@@ -108,7 +125,7 @@ SetupResult setup_triangle(const SetupState& state, const SetupVertex& v0, const
   // Store counter-clockwise: swapping vertices 1 and 2 flips the winding; flat varyings
   // are unaffected because they come from `provoking_varyings`, not from a position.
   if (!counter_clockwise) {
-    std::swap(vertex[1], vertex[2]);
+    std::swap(varyings[1], varyings[2]);
     std::swap(fx[1], fx[2]);
     std::swap(fy[1], fy[2]);
     std::swap(z[1], z[2]);
@@ -149,9 +166,9 @@ SetupResult setup_triangle(const SetupState& state, const SetupVertex& v0, const
   float* f0 = arena.data() + out.varying_offset;
   float* d1 = f0 + n;
   float* d2 = d1 + n;
-  const float* a0 = vertex[0]->varyings;
-  const float* a1 = vertex[1]->varyings;
-  const float* a2 = vertex[2]->varyings;
+  const float* a0 = varyings[0];
+  const float* a1 = varyings[1];
+  const float* a2 = varyings[2];
   for (uint32_t c = 0; c < n; ++c) {
     if (state.qualifier[c] == Qualifier::Flat) {
       f0[c] = provoking_varyings[c];

@@ -38,8 +38,19 @@ struct ClipPlanes {
 ClipPlanes make_clip_planes(float guard_ndc_left, float guard_ndc_right, float guard_ndc_bottom,
                             float guard_ndc_top);
 
-// Bit i set: the vertex is outside plane i.
-uint32_t clip_outcode(const ClipPlanes& planes, const glm::vec4& position);
+// The signed distance of clip position `p` from `plane` (in w units); >= 0 inside.
+inline float plane_distance(const glm::vec4& plane, const glm::vec4& p) {
+  return plane.x * p.x + plane.y * p.y + plane.z * p.z + plane.w * p.w;
+}
+
+// Bit i set: the vertex is outside plane i (or a coordinate is NaN). Inline: the vertex
+// stage computes it for every vertex.
+inline uint32_t clip_outcode(const ClipPlanes& planes, const glm::vec4& position) {
+  uint32_t code = 0;
+  for (uint32_t i = 0; i < kClipPlaneCount; ++i)
+    if (!(plane_distance(planes.plane[i], position) >= 0.0f)) code |= 1u << i;
+  return code;
+}
 
 struct ClipVertex {
   glm::vec4 position;

@@ -137,7 +137,8 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
 
   const auto vertex_start = Clock::now();
   mark_referenced_vertices(pool_, draw_id, input, plan.vertex_count, shader.components, shaded_);
-  stats.vertex_shader_invocations = shade_vertices<S>(pool_, input, uniforms, shaded_);
+  stats.vertex_shader_invocations = shade_vertices<S>(
+      pool_, input, uniforms, {&plan.primitive.clip_planes, &plan.primitive.setup}, shaded_);
   const auto setup_start = Clock::now();
 
   const PrimitiveCounters primitives =

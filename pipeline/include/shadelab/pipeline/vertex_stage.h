@@ -1,20 +1,24 @@
 // The vertex stage.
 // Takes: the draw's vertex attributes and index buffer, the shader's uniforms.
 // Produces: ShadedVertices, each vertex the draw references shaded exactly once
-// (a post-transform cache as large as the draw), with its clip position and varyings.
+// (a post-transform cache as large as the draw), with its clip position and varyings,
+// and, for the primitive stage, its clip code and window position.
 // Guarantees: vertex shader invocations = distinct vertices referenced; an out-of-range
 // index is an error naming the draw, the index position and its value.
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
 #include <glm/vec4.hpp>
 
+#include "shadelab/pipeline/clipping.h"
 #include "shadelab/pipeline/shader.h"
 #include "shadelab/pipeline/thread_pool.h"
 #include "shadelab/pipeline/vertex_input.h"
+#include "shadelab/raster/triangle_setup.h"
 
 namespace shadelab {
 
@@ -23,6 +27,10 @@ struct ShadedVertices {
   uint32_t vertex_end = 0;          // one past the largest vertex id shaded
   std::vector<glm::vec4> position;  // clip-space position, by vertex id
   std::vector<float> varyings;      // by vertex id * components
+  // By vertex id: clip_outcode() of the position, or kNonFiniteVertex; and the window
+  // position, computed when the clip code is 0 (the vertex needs no clipping).
+  std::vector<uint8_t> clip_code;
+  std::vector<WindowVertex> window;
   // Which vertices the draw references: one slice of vertex_end bytes per thread that
   // marked, 1 where that thread saw the vertex in the index buffer. Each thread marks its
   // own slice: indices are in no particular order, and threads storing to one shared array
@@ -42,6 +50,16 @@ struct ShadedVertices {
   }
 };
 
+// The clip code of a vertex with a NaN or infinite clip coordinate.
+inline constexpr uint8_t kNonFiniteVertex = 0x80;
+static_assert(kClipPlaneCount < 8, "clip codes and kNonFiniteVertex share a byte");
+
+// What the vertex stage needs to know of the draw to prepare vertices for setup.
+struct VertexPostTransform {
+  const ClipPlanes* clip_planes;
+  const SetupState* setup;
+};
+
 // Vertices shaded per task: large enough to amortize scheduling, small enough to balance.
 inline constexpr uint32_t kVerticesPerTask = 2048;
 
@@ -51,10 +69,13 @@ inline constexpr uint32_t kVerticesPerTask = 2048;
 void mark_referenced_vertices(ThreadPool& pool, uint64_t draw_id, const DrawInput& input,
                               uint32_t vertex_count, uint32_t components, ShadedVertices& shaded);
 
-// Runs S::vertex on every referenced vertex; returns the number of invocations.
+// Runs S::vertex on every referenced vertex, then classifies its position against the
+// clip planes and, when inside them, transforms it to the window; returns the number of
+// invocations.
 template <class S>
 uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input,
-                        const typename S::Uniforms& uniforms, ShadedVertices& shaded) {
+                        const typename S::Uniforms& uniforms, const VertexPostTransform& post,
+                        ShadedVertices& shaded) {
   constexpr uint32_t N = varying_components_v<S>;
   const uint32_t end = shaded.vertex_end;
   const size_t tasks = (size_t(end) + kVerticesPerTask - 1) / kVerticesPerTask;
@@ -68,6 +89,12 @@ uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input,
       VertexOutput<N> out;
       S::vertex(VertexAttributes(input.attributes, v), uniforms, out);
       shaded.position[v] = out.position;
+      const glm::vec4& p = out.position;
+      const bool finite =
+          std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.w);
+      const uint8_t code = finite ? uint8_t(clip_outcode(*post.clip_planes, p)) : kNonFiniteVertex;
+      shaded.clip_code[v] = code;
+      if (code == 0) shaded.window[v] = to_window(*post.setup, p);
       if constexpr (N > 0)
         std::copy(out.varyings.begin(), out.varyings.end(),
                   shaded.varyings.begin() + size_t(v) * N);

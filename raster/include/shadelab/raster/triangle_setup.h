@@ -76,12 +76,31 @@ struct SetupVertex {
   const float* varyings;
 };
 
+// A vertex after the viewport transform, snapped to the sub-pixel grid. The vertex stage
+// computes it once per vertex for the triangles that need no clipping (a mesh vertex is
+// shared by about six of them); the clipper's new vertices get it at setup. Both go
+// through to_window(), so a vertex snaps to the same point either way.
+struct WindowVertex {
+  int32_t x, y;  // fixed point (raster/fixed_point.h)
+  float z;       // window depth
+  float inv_w;   // 1 / w_clip
+  bool valid;    // false: w <= 0, or too far out to snap (such a triangle is degenerate)
+};
+
+WindowVertex to_window(const SetupState& state, const glm::vec4& clip);
+
 enum class SetupResult : uint8_t { Rasterize, Culled, Degenerate, OutsideScissor };
 
 // Sets up triangle (v0, v1, v2) in its facing order; `provoking` (0-2) names the vertex
 // whose values flat varyings take. On Rasterize, appends 3 * components floats to `arena`.
 SetupResult setup_triangle(const SetupState& state, const SetupVertex& v0, const SetupVertex& v1,
                            const SetupVertex& v2, const float* provoking_varyings,
+                           uint32_t primitive_id, TriangleSetup& out, std::vector<float>& arena);
+
+// The same for vertices already in window space: `window[i]` and `varyings[i]` are
+// vertex i's.
+SetupResult setup_triangle(const SetupState& state, std::array<const WindowVertex*, 3> window,
+                           std::array<const float*, 3> varyings, const float* provoking_varyings,
                            uint32_t primitive_id, TriangleSetup& out, std::vector<float>& arena);
 
 }  // namespace shadelab
