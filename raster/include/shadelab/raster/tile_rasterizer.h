@@ -84,6 +84,11 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
   if (batch.quad_count > 0) stage.shade_batch(tri, interpolation, batch, counters);
 }
 
+// How far ahead rasterize_tile fetches triangle data (in triangles of the tile's row):
+// about one cache miss's worth of small triangles. Measured on the dragon (bench/).
+inline constexpr uint32_t kPrefetchSetupAhead = 8;
+inline constexpr uint32_t kPrefetchVaryingsAhead = 4;
+
 // Rasterizes tile `tile` (pixel rectangle `rect`): every chunk's row for the tile, chunks
 // in order, so triangles reach the fragment stage in primitive order.
 template <class Stage>
@@ -92,6 +97,22 @@ void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBi
   for (const TileBins& bins : chunks) {
     const uint32_t begin = bins.tile_start[tile], end = bins.tile_start[tile + 1];
     for (uint32_t k = begin; k < end; ++k) {
+      // Setup wrote these triangles long before (megabytes ago, out of every cache), and a
+      // small triangle is rasterized in less time than a miss takes: fetch the setup a few
+      // triangles ahead, and the interpolation data of one whose setup has arrived.
+      if (k + kPrefetchSetupAhead < end) {
+        const char* setup =
+            reinterpret_cast<const char*>(&bins.triangles[bins.entries[k + kPrefetchSetupAhead]]);
+        __builtin_prefetch(setup);
+        __builtin_prefetch(setup + sizeof(TriangleSetup) - 1);
+      }
+      if (k + kPrefetchVaryingsAhead < end) {
+        const float* varyings =
+            bins.interpolation.data() +
+            bins.triangles[bins.entries[k + kPrefetchVaryingsAhead]].varying_offset;
+        __builtin_prefetch(varyings);
+        __builtin_prefetch(varyings + 16);
+      }
       const TriangleSetup& tri = bins.triangles[bins.entries[k]];
       rasterize_triangle(tri, bins.interpolation.data() + tri.varying_offset, rect, stage,
                          counters);
