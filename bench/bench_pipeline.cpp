@@ -8,6 +8,8 @@
 // Each iteration is a whole frame: clear colour and depth, draw, as a GL frame would.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <optional>
 
@@ -50,21 +52,34 @@ void report(benchmark::State& state, const DrawStatistics& last) {
   state.counters["raster_frag_ms"] = double(last.raster_and_fragment_ns) / 1e6;
 }
 
+// One frame's draw: its mesh data, state and uniforms, and which Phong evaluation.
+struct Frame {
+  std::vector<float> positions, normals;  // owned geometry (the overdraw quads)
+  std::vector<VertexAttribute> attributes;
+  DrawInput input;
+  PipelineState pipeline;
+  shaders::ShadingUniforms uniforms;
+  bool per_vertex = false;
+};
+
+DrawStatistics draw_frame(Renderer& renderer, Framebuffer& framebuffer, const Frame& frame) {
+  renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = 1.0f});
+  if (frame.per_vertex)
+    return renderer.draw<shaders::PhongPerVertexShader<>>(framebuffer, frame.pipeline, frame.input,
+                                                          frame.uniforms);
+  return renderer.draw<shaders::PhongPerFragmentShader<>>(framebuffer, frame.pipeline, frame.input,
+                                                          frame.uniforms);
+}
+
 // The timed loop: whole frames (clear colour and depth, draw), then the last frame's counts.
-template <class S = shaders::PhongPerFragmentShader<>>
-void run_phong_frames(benchmark::State& state, Renderer& renderer, Framebuffer& framebuffer,
-                      const PipelineState& pipeline, const DrawInput& input,
-                      const shaders::ShadingUniforms& uniforms) {
+void run_frames(benchmark::State& state, Renderer& renderer, const Frame& frame) {
+  Framebuffer framebuffer(kWidth, kHeight);
   // One untimed frame first: the first frame touches the renderer's scratch memory for the
   // first time (page faults worth several frames on the dragon), and a benchmark that runs
   // a frame only once or twice would time that instead of the steady frame rate.
-  renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = 1.0f});
-  renderer.draw<S>(framebuffer, pipeline, input, uniforms);
+  draw_frame(renderer, framebuffer, frame);
   DrawStatistics last;
-  for (auto _ : state) {
-    renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = 1.0f});
-    last = renderer.draw<S>(framebuffer, pipeline, input, uniforms);
-  }
+  for (auto _ : state) last = draw_frame(renderer, framebuffer, frame);
   report(state, last);
 }
 
@@ -78,33 +93,70 @@ const Mesh* dragon() {
   return mesh ? &*mesh : nullptr;
 }
 
-// Args: threads, evaluation (0: per fragment, 1: per vertex), back-face culling (0: off,
-// 1: on; the dragon is closed and wound counter-clockwise). The camera of
-// ../shared/assets/README.md, which frames the dragon.
+// The dragon with the camera of ../shared/assets/README.md, which frames it; back faces
+// culled or not (it is closed and wound counter-clockwise).
+Frame dragon_frame(const Mesh& mesh, bool per_vertex, bool cull) {
+  Frame frame;
+  frame.attributes = mesh.attributes();
+  frame.input = indexed_draw(frame.attributes, mesh.indices);
+  frame.pipeline.depth.test = true;
+  frame.pipeline.rasterizer.cull = cull ? CullMode::Back : CullMode::None;
+  const glm::mat4 view =
+      glm::lookAt(glm::vec3(0, 0.12f, 0.25f), glm::vec3(0, 0.12f, 0), glm::vec3(0, 1, 0));
+  frame.uniforms = shaders::make_shading_uniforms(
+      view, glm::perspective(glm::radians(45.0f), float(kWidth) / kHeight, 0.01f, 10.0f));
+  frame.uniforms.light.position = view * glm::vec4(0.3f, 0.4f, 0.5f, 1.0f);
+  frame.uniforms.material.shininess = 40.0f;
+  frame.per_vertex = per_vertex;
+  return frame;
+}
+
+// The sphere, back faces culled, its diameter about 85 % of the image height.
+Frame sphere_frame(const Mesh& sphere) {
+  Frame frame;
+  frame.attributes = sphere.attributes();
+  frame.input = indexed_draw(frame.attributes, sphere.indices);
+  frame.pipeline.depth.test = true;
+  frame.pipeline.rasterizer.cull = CullMode::Back;
+  frame.uniforms = phong_uniforms(glm::translate(glm::mat4(1.0f), glm::vec3(0, 0, -3.0f)),
+                                  float(kWidth) / kHeight);
+  return frame;
+}
+
+// 16 screen-filling quads, far to near with GL_LESS: every fragment passes the depth test
+// and is shaded, 16 x 1920 x 1080 = 33.2M fragments.
+Frame overdraw_frame() {
+  constexpr int kLayers = 16;
+  Frame frame;
+  for (int layer = 0; layer < kLayers; ++layer) {
+    const float z = 0.9f - 0.1f * float(layer);  // NDC depth, far to near
+    const float corners[6][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, -1}, {1, 1}, {-1, 1}};
+    for (const auto& c : corners) {
+      frame.positions.insert(frame.positions.end(), {c[0], c[1], z});
+      frame.normals.insert(frame.normals.end(), {0.0f, 0.0f, 1.0f});
+    }
+  }
+  frame.attributes = {VertexAttribute{frame.positions, 3}, VertexAttribute{frame.normals, 3}};
+  frame.input.attributes = frame.attributes;
+  frame.input.count = uint32_t(frame.positions.size() / 3);
+  frame.pipeline.depth.test = true;
+  // The model-view-projection matrix is the identity, so positions are clip coordinates
+  // (w = 1); the model-view matrix puts the quads 2 units in front of the eye for lighting.
+  frame.uniforms.light.position = glm::vec4(0.5f, 0.5f, 2.0f, 1.0f);
+  frame.uniforms.model_view = glm::translate(glm::mat4(1.0f), glm::vec3(0, 0, -2.0f));
+  frame.uniforms.material.shininess = 40.0f;
+  return frame;
+}
+
+// Args: threads, evaluation (0: per fragment, 1: per vertex), back-face culling (0, 1).
 void BM_DragonFrame(benchmark::State& state) {
   const Mesh* mesh = dragon();
   if (!mesh) {
     state.SkipWithError("the dragon is not fetched: run tools/fetch_dragon.sh");
     return;
   }
-  const std::vector<VertexAttribute> attributes = mesh->attributes();
   Renderer renderer({.threads = uint32_t(state.range(0))});
-  Framebuffer framebuffer(kWidth, kHeight);
-  PipelineState pipeline;
-  pipeline.depth.test = true;
-  pipeline.rasterizer.cull = state.range(2) ? CullMode::Back : CullMode::None;
-  const glm::mat4 view =
-      glm::lookAt(glm::vec3(0, 0.12f, 0.25f), glm::vec3(0, 0.12f, 0), glm::vec3(0, 1, 0));
-  shaders::ShadingUniforms uniforms = shaders::make_shading_uniforms(
-      view, glm::perspective(glm::radians(45.0f), float(kWidth) / kHeight, 0.01f, 10.0f));
-  uniforms.light.position = view * glm::vec4(0.3f, 0.4f, 0.5f, 1.0f);
-  uniforms.material.shininess = 40.0f;
-  const DrawInput input = indexed_draw(attributes, mesh->indices);
-  if (state.range(1) == 0)
-    run_phong_frames(state, renderer, framebuffer, pipeline, input, uniforms);
-  else
-    run_phong_frames<shaders::PhongPerVertexShader<>>(state, renderer, framebuffer, pipeline, input,
-                                                      uniforms);
+  run_frames(state, renderer, dragon_frame(*mesh, state.range(1) != 0, state.range(2) != 0));
 }
 BENCHMARK(BM_DragonFrame)
     ->ArgNames({"threads", "per_vertex", "cull"})
@@ -115,17 +167,8 @@ BENCHMARK(BM_DragonFrame)
 // Args: triangles, threads, tile size.
 void BM_SphereFrame(benchmark::State& state) {
   const Mesh sphere = make_uv_sphere_with_triangles(1.0f, uint32_t(state.range(0)));
-  const std::vector<VertexAttribute> attributes = sphere.attributes();
   Renderer renderer({.threads = uint32_t(state.range(1)), .tile_size = uint32_t(state.range(2))});
-  Framebuffer framebuffer(kWidth, kHeight);
-  const DrawInput input = indexed_draw(attributes, sphere.indices);
-  PipelineState pipeline;
-  pipeline.depth.test = true;
-  pipeline.rasterizer.cull = CullMode::Back;
-  // The sphere's diameter is about 85 % of the image height, like the framed dragon.
-  const auto uniforms = phong_uniforms(glm::translate(glm::mat4(1.0f), glm::vec3(0, 0, -3.0f)),
-                                       float(kWidth) / kHeight);
-  run_phong_frames(state, renderer, framebuffer, pipeline, input, uniforms);
+  run_frames(state, renderer, sphere_frame(sphere));
 }
 BENCHMARK(BM_SphereFrame)
     ->ArgNames({"triangles", "threads", "tile"})
@@ -138,35 +181,10 @@ BENCHMARK(BM_SphereFrame)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
-// Args: threads, tile size. 16 screen-filling quads, far to near with GL_LESS: every
-// fragment passes the depth test and is shaded, 16 x 1920 x 1080 = 33.2M fragments.
+// Args: threads, tile size.
 void BM_OverdrawFrame(benchmark::State& state) {
-  constexpr int kLayers = 16;
-  std::vector<float> positions, normals;
-  for (int layer = 0; layer < kLayers; ++layer) {
-    const float z = 0.9f - 0.1f * float(layer);  // NDC depth, far to near
-    const float corners[6][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, -1}, {1, 1}, {-1, 1}};
-    for (const auto& c : corners) {
-      positions.insert(positions.end(), {c[0], c[1], z});
-      normals.insert(normals.end(), {0.0f, 0.0f, 1.0f});
-    }
-  }
-  const std::array<VertexAttribute, 2> attributes{VertexAttribute{positions, 3},
-                                                  VertexAttribute{normals, 3}};
   Renderer renderer({.threads = uint32_t(state.range(0)), .tile_size = uint32_t(state.range(1))});
-  Framebuffer framebuffer(kWidth, kHeight);
-  DrawInput input;
-  input.attributes = attributes;
-  input.count = uint32_t(positions.size() / 3);
-  PipelineState pipeline;
-  pipeline.depth.test = true;
-  // The model-view-projection matrix is the identity, so positions are clip coordinates
-  // (w = 1); the model-view matrix puts the quads 2 units in front of the eye for lighting.
-  shaders::ShadingUniforms uniforms;
-  uniforms.light.position = glm::vec4(0.5f, 0.5f, 2.0f, 1.0f);
-  uniforms.model_view = glm::translate(glm::mat4(1.0f), glm::vec3(0, 0, -2.0f));
-  uniforms.material.shininess = 40.0f;
-  run_phong_frames(state, renderer, framebuffer, pipeline, input, uniforms);
+  run_frames(state, renderer, overdraw_frame());
 }
 BENCHMARK(BM_OverdrawFrame)
     ->ArgNames({"threads", "tile"})
@@ -176,6 +194,56 @@ BENCHMARK(BM_OverdrawFrame)
     ->Args({2, 32})
     ->Args({2, 64})
     ->Args({2, 256})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The 1 -> 2 thread speed-up, measured so that the machine's drift cannot bias it: each
+// iteration draws the frame once with a 1-thread and once with a 2-thread renderer, back
+// to back, and the speed-up is the median over iterations of the pair's time ratio. (This
+// shared VM's speed moves by up to 40 % between runs, so two benchmarks run minutes apart
+// give a ratio that says more about the drift than about the pipeline.) The iteration's
+// time is the pair's. Args: the frame (0: sphere, 1: dragon culled, 2: dragon, 3: overdraw),
+// tile size.
+void BM_ThreadScaling(benchmark::State& state) {
+  const Mesh* mesh = dragon();
+  const int kind = int(state.range(0));
+  if ((kind == 1 || kind == 2) && !mesh) {
+    state.SkipWithError("the dragon is not fetched: run tools/fetch_dragon.sh");
+    return;
+  }
+  const Mesh sphere = kind == 0 ? make_uv_sphere_with_triangles(1.0f, 871414) : Mesh{};
+  const Frame frame = kind == 0   ? sphere_frame(sphere)
+                      : kind == 3 ? overdraw_frame()
+                                  : dragon_frame(*mesh, false, kind == 1);
+  const uint32_t tile = uint32_t(state.range(1));
+  Renderer one({.threads = 1, .tile_size = tile}), two({.threads = 2, .tile_size = tile});
+  Framebuffer framebuffer(kWidth, kHeight);
+  draw_frame(one, framebuffer, frame);
+  draw_frame(two, framebuffer, frame);
+  using Clock = std::chrono::steady_clock;
+  std::vector<double> ratios, one_ms, two_ms;
+  for (auto _ : state) {
+    const auto start = Clock::now();
+    draw_frame(one, framebuffer, frame);
+    const auto middle = Clock::now();
+    draw_frame(two, framebuffer, frame);
+    const auto end = Clock::now();
+    one_ms.push_back(std::chrono::duration<double, std::milli>(middle - start).count());
+    two_ms.push_back(std::chrono::duration<double, std::milli>(end - middle).count());
+    ratios.push_back(one_ms.back() / two_ms.back());
+  }
+  const auto median = [](std::vector<double> values) {
+    std::sort(values.begin(), values.end());
+    return values[values.size() / 2];
+  };
+  state.counters["speedup"] = median(ratios);
+  state.counters["1thread_ms"] = median(one_ms);
+  state.counters["2threads_ms"] = median(two_ms);
+}
+BENCHMARK(BM_ThreadScaling)
+    ->ArgNames({"frame", "tile"})
+    ->ArgsProduct({{0, 1, 2, 3}, {128}})
+    ->MinTime(3.0)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -5,8 +5,12 @@
 // (BM_DragonFrame); the 871,414-triangle UV sphere, culled, per fragment (BM_SphereFrame);
 // 16 screen-filling quads drawn far to near (BM_OverdrawFrame).
 //
-//   LP_NUM_THREADS=1 llvmpipe_bench [--frames N] [--width W --height H] [--float] [-v]
+//   LP_NUM_THREADS=1 llvmpipe_bench [--frames N] [--width W --height H] [--float]
+//                                   [--default-malloc] [-v]
 //   LP_NUM_THREADS=2 llvmpipe_bench ...
+//
+// -v prints every timed frame. The columns "CPUs used" and "other CPU" (see Result and
+// CpuTimes) say how many cores llvmpipe kept busy and whether another process took some.
 //
 // A frame is glClear (colour and depth), the draw and glFinish, so the whole frame's work
 // is inside the timing, as in the benchmark's loop. Each case runs 3 untimed frames (the
@@ -22,6 +26,15 @@
 // (dragon at 1920x1080: ~555,857 shaded fragments culled, ~1,111,400 not). The query is
 // kept out of the timed frames because an active occlusion query changes llvmpipe's
 // fragment code (it counts).
+//
+// glibc's allocator is pinned (no mmap, no trimming) unless --default-malloc: llvmpipe
+// allocates its per-draw buffers (shaded vertices, 35+ MB for the dragon; scene bins)
+// afresh every frame, and with glibc's defaults whether they come back as already mapped
+// heap or as fresh pages depends on its adaptive mmap threshold, so a run can spend whole
+// seconds, or all its frames, at up to 3x the frame time in page faults (seen on the
+// per-fragment dragon at 640x360: ~310 ms per frame against ~115 ms, with 5x the faults)
+// and drop to the fast state at a random frame. Pinned, every frame reuses mapped memory,
+// as shadelab's renderer reuses its scratch memory: the timings compare rendering work.
 //
 // Needs the dragon (tools/fetch_dragon.sh); its cases are skipped with a message without it.
 // Exit status: 0 on success, 1 on a GL error or a bad argument, 2 when no llvmpipe context
@@ -39,9 +52,13 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include <malloc.h>
+#include <unistd.h>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -138,6 +155,11 @@ struct Case {
 struct Result {
   double median_ms = 0, min_ms = 0;
   double other_cpu_percent = 0;  // see CpuTimes
+  // This process's CPU time over the wall time of the timed frames: the cores llvmpipe
+  // kept busy. It can exceed LP_NUM_THREADS, which counts rasterizer threads only: vertex
+  // shading, setup and binning run on the calling thread, overlapping the rasterizer
+  // threads whenever a draw's bins fill a scene before glFinish.
+  double cpus_used = 0;
   GLuint64 samples_passed = 0;
   uint64_t covered_pixels = 0;
 };
@@ -178,6 +200,10 @@ struct CpuTimes {
     return t;
   }
 
+  static double cpus_used(const CpuTimes& a, const CpuTimes& b, double wall_seconds) {
+    return double(b.self - a.self) / double(sysconf(_SC_CLK_TCK)) / wall_seconds;
+  }
+
   static double other_percent(const CpuTimes& a, const CpuTimes& b) {
     const double total = double(b.machine_total - a.machine_total);
     if (total <= 0) return 0;
@@ -191,6 +217,7 @@ struct Options {
   int width = 1920, height = 1080;
   bool float_color = false;
   bool verbose = false;  // print every frame's time, in the order they ran
+  bool default_malloc = false;
 };
 
 bool parse_int(const char* text, int min, int max, int& value) {
@@ -210,6 +237,8 @@ std::optional<Options> parse_options(int argc, char** argv) {
       options.float_color = true;
     } else if (arg == "-v" || arg == "--verbose") {
       options.verbose = true;
+    } else if (arg == "--default-malloc") {
+      options.default_malloc = true;
     } else if (arg == "--frames" && has_value &&
                parse_int(argv[i + 1], 1, 100000, options.frames)) {
       ++i;
@@ -221,7 +250,7 @@ std::optional<Options> parse_options(int argc, char** argv) {
       std::fprintf(stderr,
                    "llvmpipe_bench: bad argument '%s'\n"
                    "usage: LP_NUM_THREADS=T llvmpipe_bench [--frames N] [--width W --height H] "
-                   "[--float] [-v]\n",
+                   "[--float] [--default-malloc] [-v]\n",
                    arg.c_str());
       return std::nullopt;
     }
@@ -368,6 +397,7 @@ Result run_case(const Case& c, GLuint program, const Options& options) {
   for (int i = 0; i < 3; ++i) draw_frame(c);
   std::vector<double> ms;
   const CpuTimes cpu_before = CpuTimes::now();
+  const auto timed_start = std::chrono::steady_clock::now();
   for (int i = 0; i < options.frames; ++i) {
     const auto start = std::chrono::steady_clock::now();
     draw_frame(c);
@@ -375,7 +405,11 @@ Result run_case(const Case& c, GLuint program, const Options& options) {
                      .count());
   }
   Result result;
-  result.other_cpu_percent = CpuTimes::other_percent(cpu_before, CpuTimes::now());
+  const CpuTimes cpu_after = CpuTimes::now();
+  result.other_cpu_percent = CpuTimes::other_percent(cpu_before, cpu_after);
+  result.cpus_used = CpuTimes::cpus_used(
+      cpu_before, cpu_after,
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - timed_start).count());
   if (options.verbose) {
     std::printf("  %s frames (ms):", c.name.c_str());
     for (double t : ms) std::printf(" %.1f", t);
@@ -415,6 +449,12 @@ int main(int argc, char** argv) {
   const std::optional<Options> parsed = parse_options(argc, argv);
   if (!parsed) return 1;
   const Options& options = *parsed;
+  // Before Mesa is loaded, so its first allocation already sees the setting (see the top
+  // of the file).
+  if (!options.default_malloc) {
+    mallopt(M_MMAP_MAX, 0);
+    mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+  }
   const std::optional<std::string> renderer = make_context();
   if (!renderer) return 2;
   const char* threads = std::getenv("LP_NUM_THREADS");
@@ -424,6 +464,8 @@ int main(int argc, char** argv) {
   std::printf("framebuffer %dx%d, %s + DEPTH_COMPONENT32F, %d timed frames after 3 warm-up\n",
               options.width, options.height, options.float_color ? "RGBA32F" : "RGBA8",
               options.frames);
+  std::printf("malloc: %s\n",
+              options.default_malloc ? "glibc defaults" : "pinned (no mmap, no trimming)");
 
   GLuint fbo = 0, color = 0, depth = 0;
   glGenFramebuffers(1, &fbo);
@@ -537,14 +579,15 @@ int main(int argc, char** argv) {
   glFinish();
   if (!check_gl("during setup")) return 1;
 
-  std::printf("\n%-28s %10s %10s %14s %12s %10s\n", "case", "median ms", "min ms", "samples passed",
-              "covered px", "other CPU");
+  std::printf("\n%-28s %10s %10s %14s %12s %10s %10s\n", "case", "median ms", "min ms",
+              "samples passed", "covered px", "CPUs used", "other CPU");
   for (const Case& c : cases) {
     const Result r =
         run_case(c, c.evaluation == Evaluation::PerFragment ? per_fragment : per_vertex, options);
-    std::printf("%-28s %10.2f %10.2f %14llu %12llu %9.1f%%\n", c.name.c_str(), r.median_ms,
+    std::printf("%-28s %10.2f %10.2f %14llu %12llu %10.2f %9.1f%%\n", c.name.c_str(), r.median_ms,
                 r.min_ms, static_cast<unsigned long long>(r.samples_passed),
-                static_cast<unsigned long long>(r.covered_pixels), r.other_cpu_percent);
+                static_cast<unsigned long long>(r.covered_pixels), r.cpus_used,
+                r.other_cpu_percent);
     std::fflush(stdout);
   }
   return check_gl("at the end") ? 0 : 1;
