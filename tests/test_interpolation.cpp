@@ -21,12 +21,15 @@
 #include <glm/vec3.hpp>
 
 #include "reference_raster.h"
+#include "reference_window.h"
 #include "shadelab/raster/fixed_point.h"
 #include "test_support.h"
 
 namespace shadelab {
 namespace {
 
+using testing::cross;
+using testing::WindowTriangle;
 using Triangle = std::array<glm::vec4, 3>;  // one value per vertex, in submission order
 
 // Tolerance of interpolated values, relative to the range of the vertex values. Vertices
@@ -209,26 +212,13 @@ class ReferenceTriangle {
     z_ndc_gradient_ = std::hypot(gradient.x, gradient.y);
   }
 
-  // Screen-space barycentrics: b_i = E_i / (2 area), E_i the edge function of the edge
-  // opposite vertex i. Signed areas, so either winding works.
+  // Screen-space barycentrics (reference_window.h).
   std::array<double, 3> barycentrics(double px, double py) const {
-    std::array<double, 3> b;
-    for (int i = 0; i < 3; ++i) {
-      const glm::dvec2 a = window_[(i + 1) % 3], c = window_[(i + 2) % 3];
-      b[i] = cross(c - a, glm::dvec2(px, py) - a) / twice_area_;
-    }
-    return b;
+    return WindowTriangle{window_}.barycentrics(px, py);
   }
-
   // Distance in pixels from (px, py) to the nearest edge; positive inside.
   double edge_distance(double px, double py) const {
-    const std::array<double, 3> b = barycentrics(px, py);
-    double distance = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < 3; ++i) {
-      const glm::dvec2 edge = window_[(i + 2) % 3] - window_[(i + 1) % 3];
-      distance = std::min(distance, b[i] * std::fabs(twice_area_) / std::hypot(edge.x, edge.y));
-    }
-    return distance;
+    return WindowTriangle{window_}.edge_distance(px, py);
   }
 
   // Distance in pixels from (px, py) to the near (z_ndc = -1) or far (z_ndc = 1) plane's
@@ -277,8 +267,6 @@ class ReferenceTriangle {
   const std::array<double, 3>& w() const { return w_; }
 
  private:
-  static double cross(const glm::dvec2& a, const glm::dvec2& b) { return a.x * b.y - a.y * b.x; }
-
   std::array<glm::dvec2, 3> window_;
   std::array<double, 3> w_, z_ndc_, z_window_;
   double twice_area_ = 0;

@@ -28,6 +28,7 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "reference_window.h"
 #include "shadelab/shadelab.h"
 #include "shadelab/shaders/debug_views.h"
 #include "shadelab/shaders/diffuse.h"
@@ -42,6 +43,8 @@ using shaders::GoochParameters;
 using shaders::LightingTerms;
 using shaders::ShadingUniforms;
 using shaders::Sides;
+using testing::cross;
+using testing::WindowTriangle;
 
 constexpr uint32_t kSize = 64;
 const glm::vec4 kClearColor(-1000.0f);
@@ -249,14 +252,9 @@ class ReferenceTriangle {
   const ReferenceVertex& vertex(int i) const { return vertex_[i]; }
   bool counter_clockwise() const { return twice_area_ > 0; }
 
-  // Screen-space barycentrics from the edge functions; signed areas, so either winding.
+  // Screen-space barycentrics (reference_window.h).
   std::array<double, 3> barycentrics(double px, double py) const {
-    std::array<double, 3> b;
-    for (int i = 0; i < 3; ++i) {
-      const glm::dvec2 a = window_[(i + 1) % 3], c = window_[(i + 2) % 3];
-      b[i] = cross(c - a, glm::dvec2(px, py) - a) / twice_area_;
-    }
-    return b;
+    return WindowTriangle{window_}.barycentrics(px, py);
   }
   Weights weights(double px, double py) const {
     Weights w;
@@ -268,13 +266,7 @@ class ReferenceTriangle {
   }
   // Distance in pixels from (px, py) to the nearest edge; positive inside.
   double edge_distance(double px, double py) const {
-    const std::array<double, 3> b = barycentrics(px, py);
-    double distance = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < 3; ++i) {
-      const glm::dvec2 edge = window_[(i + 2) % 3] - window_[(i + 1) % 3];
-      distance = std::min(distance, b[i] * std::fabs(twice_area_) / glm::length(edge));
-    }
-    return distance;
+    return WindowTriangle{window_}.edge_distance(px, py);
   }
   // gl_FragCoord.z: linear in screen space.
   double window_depth(const Weights& w) const { return interpolate(w.screen, window_depth_); }
@@ -287,8 +279,6 @@ class ReferenceTriangle {
   }
 
  private:
-  static double cross(const glm::dvec2& a, const glm::dvec2& b) { return a.x * b.y - a.y * b.x; }
-
   std::array<ReferenceVertex, 3> vertex_;
   std::array<glm::dvec2, 3> window_;
   std::array<double, 3> window_depth_;

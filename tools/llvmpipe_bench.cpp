@@ -40,11 +40,6 @@
 // Exit status: 0 on success, 1 on a GL error or a bad argument, 2 when no llvmpipe context
 // could be made.
 
-#include <EGL/egl.h>
-#include <EGL/eglext.h>
-#define GL_GLEXT_PROTOTYPES 1
-#include <GL/glcorearb.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
@@ -63,6 +58,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include "llvmpipe_context.h"
 #include "shadelab/mesh/assets.h"
 #include "shadelab/mesh/load_mesh.h"
 #include "shadelab/mesh/procedural.h"
@@ -258,48 +254,16 @@ std::optional<Options> parse_options(int argc, char** argv) {
   return options;
 }
 
-// The EGL surfaceless GL 4.5 core context of tools/llvmpipe_check.cpp. Returns the
-// GL_RENDERER string, or nothing after printing why.
+// The llvmpipe context (llvmpipe_context.h). Returns the GL_RENDERER string, or nothing
+// after printing why.
 std::optional<std::string> make_context() {
-  setenv("EGL_PLATFORM", "surfaceless", 0);
-  setenv("GALLIUM_DRIVER", "llvmpipe", 0);
-  setenv("LIBGL_ALWAYS_SOFTWARE", "1", 0);
-  auto fail = [](const char* message) {
-    std::fprintf(stderr, "llvmpipe_bench: %s\n", message);
-    return std::nullopt;
-  };
-  auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
-      eglGetProcAddress("eglGetPlatformDisplayEXT"));
-  if (!get_platform_display) return fail("eglGetPlatformDisplayEXT is missing");
-  const EGLDisplay display =
-      get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
-  if (display == EGL_NO_DISPLAY) return fail("no surfaceless EGL display");
-  EGLint major = 0, minor = 0;
-  if (!eglInitialize(display, &major, &minor)) return fail("eglInitialize failed");
-  if (!eglBindAPI(EGL_OPENGL_API)) return fail("eglBindAPI(EGL_OPENGL_API) failed");
-  const EGLint config_attributes[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
-  EGLConfig config = nullptr;
-  EGLint configs = 0;
-  if (!eglChooseConfig(display, config_attributes, &config, 1, &configs) || configs == 0)
-    config = nullptr;  // EGL_KHR_no_config_context
-  const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION,
-                                       4,
-                                       EGL_CONTEXT_MINOR_VERSION,
-                                       5,
-                                       EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                                       EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
-                                       EGL_NONE};
-  const EGLContext context = eglCreateContext(display, config, EGL_NO_CONTEXT, context_attributes);
-  if (context == EGL_NO_CONTEXT) return fail("eglCreateContext failed");
-  if (!eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context))
-    return fail("eglMakeCurrent failed");
-  const std::string renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
-  // Without llvmpipe (another Gallium driver, or a GPU) the timings would mean nothing.
-  if (renderer.find("llvmpipe") == std::string::npos) {
-    std::fprintf(stderr, "llvmpipe_bench: GL_RENDERER is '%s', not llvmpipe\n", renderer.c_str());
+  shadelab::tools::LlvmpipeContext context;
+  std::string error;
+  if (!shadelab::tools::make_llvmpipe_context(context, error)) {
+    std::fprintf(stderr, "llvmpipe_bench: %s\n", error.c_str());
     return std::nullopt;
   }
-  return renderer;
+  return context.renderer;
 }
 
 GLuint compile(GLenum type, std::initializer_list<const char*> sources) {

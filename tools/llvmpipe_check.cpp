@@ -29,11 +29,6 @@
 // the models reproduce shadelab's and llvmpipe's float arithmetic operation by operation.
 // The llvmpipe model assumes a CPU with FMA (llvmpipe's LLVM code fuses where it can).
 
-#include <EGL/egl.h>
-#include <EGL/eglext.h>
-#define GL_GLEXT_PROTOTYPES 1
-#include <GL/glcorearb.h>
-
 #include <algorithm>
 #include <array>
 #include <cinttypes>
@@ -50,6 +45,7 @@
 
 #include <glm/vec4.hpp>
 
+#include "llvmpipe_context.h"
 #include "shadelab/shadelab.h"
 
 namespace {
@@ -245,38 +241,10 @@ void main() {
 class GlRenderer {
  public:
   bool init(std::string& error) {
-    setenv("EGL_PLATFORM", "surfaceless", 0);
-    setenv("GALLIUM_DRIVER", "llvmpipe", 0);
-    setenv("LIBGL_ALWAYS_SOFTWARE", "1", 0);
-    auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
-        eglGetProcAddress("eglGetPlatformDisplayEXT"));
-    if (!get_platform_display) return fail(error, "eglGetPlatformDisplayEXT is missing");
-    display_ = get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
-    if (display_ == EGL_NO_DISPLAY) return fail(error, "no surfaceless EGL display");
-    EGLint major = 0, minor = 0;
-    if (!eglInitialize(display_, &major, &minor)) return fail(error, "eglInitialize failed");
-    if (!eglBindAPI(EGL_OPENGL_API)) return fail(error, "eglBindAPI(EGL_OPENGL_API) failed");
-    const EGLint config_attributes[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
-    EGLConfig config = nullptr;
-    EGLint configs = 0;
-    if (!eglChooseConfig(display_, config_attributes, &config, 1, &configs) || configs == 0)
-      config = nullptr;  // EGL_KHR_no_config_context
-    const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION,
-                                         4,
-                                         EGL_CONTEXT_MINOR_VERSION,
-                                         5,
-                                         EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                                         EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
-                                         EGL_NONE};
-    context_ = eglCreateContext(display_, config, EGL_NO_CONTEXT, context_attributes);
-    if (context_ == EGL_NO_CONTEXT)
-      return fail(error, fmt("eglCreateContext failed (0x%x)", eglGetError()));
-    if (!eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_))
-      return fail(error, "eglMakeCurrent failed");
-    renderer_ = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
-    version_ = reinterpret_cast<const char*>(glGetString(GL_VERSION));
-    if (renderer_.find("llvmpipe") == std::string::npos)
-      return fail(error, "GL_RENDERER is '" + renderer_ + "', not llvmpipe");
+    shadelab::tools::LlvmpipeContext context;
+    if (!shadelab::tools::make_llvmpipe_context(context, error)) return false;
+    renderer_ = context.renderer;
+    version_ = context.version;
 
     program_ = glCreateProgram();
     for (auto [type, source] : {std::pair{GL_VERTEX_SHADER, kVertexShader},
@@ -392,8 +360,6 @@ class GlRenderer {
     error = message;
     return false;
   }
-  EGLDisplay display_ = EGL_NO_DISPLAY;
-  EGLContext context_ = EGL_NO_CONTEXT;
   std::string renderer_, version_;
   GLuint program_ = 0, fbo_ = 0, depth_ = 0, vao_ = 0, vbo_ = 0;
   std::array<GLuint, 4> textures_{};
