@@ -110,8 +110,6 @@ class FragmentStage {
         pixel[4 * quad + i] = (right && !has_right) || (top && !has_top)
                                   ? origin
                                   : origin + (right ? 1 : 0) + (top ? width_ : 0);
-        in.frag_x[4 * quad + i] = float(x + int32_t(i & 1)) + 0.5f;
-        in.frag_y[4 * quad + i] = float(y + int32_t(i >> 1)) + 0.5f;
       }
     }
 
@@ -142,6 +140,16 @@ class FragmentStage {
       live = depth_test(pixel, depth, live);
       counters.early_depth_rejects += std::popcount(unsigned(batch.coverage & ~live));
       if (live == 0) return;
+    }
+
+    // gl_FragCoord.xy, once the batch is known to have a fragment to shade (on a mesh of
+    // small triangles, most batches behind the front surface end at the early depth test).
+    for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+      const uint32_t source = quad < batch.quad_count ? quad : 0;
+      for (uint32_t i = 0; i < 4; ++i) {
+        in.frag_x[4 * quad + i] = float(batch.quad_x[source] + int32_t(i & 1)) + 0.5f;
+        in.frag_y[4 * quad + i] = float(batch.quad_y[source] + int32_t(i >> 1)) + 0.5f;
+      }
     }
 
     // Perspective-correct weights b_i / w_i, normalized; their sum is the interpolated 1/w.
