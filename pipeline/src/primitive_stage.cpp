@@ -147,7 +147,7 @@ PrimitiveCounters run_primitive_stage(ThreadPool& pool, const PrimitiveStageStat
       process_chunk(
           state, shaded, [indices](uint32_t e) { return indices[e]; }, begin, end, bins, local);
     }
-    local.tiles_touched = bin_triangles(state.grid, bins);
+    local.tiles_touched = bin_triangles(state.grid, state.setup.scissor, bins);
     counters[c] = local;
   });
 

@@ -26,7 +26,8 @@ PixelRect tile_rect(const TileGrid& grid, uint32_t tile, uint32_t framebuffer_wi
 // Whether some sample of `rect` can lie inside every edge: each edge is tested at the
 // rect's pixel centre where it is largest.
 static bool edges_may_cover(const TriangleSetup& tri, const PixelRect& rect) {
-  for (const EdgeFunction& edge : tri.edge) {
+  for (int i = 0; i < 3; ++i) {
+    const EdgeFunction edge = shadelab::edge(tri, i);
     const int64_t px = pixel_center_fixed(edge.a > 0 ? rect.max_x : rect.min_x);
     const int64_t py = pixel_center_fixed(edge.b > 0 ? rect.max_y : rect.min_y);
     if (evaluate_edge(edge, px, py) < edge.min_covered) return false;
@@ -36,35 +37,37 @@ static bool edges_may_cover(const TriangleSetup& tri, const PixelRect& rect) {
 
 // Calls visit(tile) for each tile the triangle may cover.
 template <class Visit>
-static void for_each_tile(const TileGrid& grid, const TriangleSetup& tri, Visit&& visit) {
+static void for_each_tile(const TileGrid& grid, const PixelRect& scissor, const TriangleSetup& tri,
+                          Visit&& visit) {
   const int32_t size = int32_t(grid.tile_size);
-  const int32_t tx0 = tri.min_x / size, tx1 = tri.max_x / size;
-  const int32_t ty0 = tri.min_y / size, ty1 = tri.max_y / size;
+  const PixelRect bounds = pixel_bounds(tri, scissor);
+  const int32_t tx0 = bounds.min_x / size, tx1 = bounds.max_x / size;
+  const int32_t ty0 = bounds.min_y / size, ty1 = bounds.max_y / size;
   if (tx0 == tx1 && ty0 == ty1) {
     visit(uint32_t(ty0) * grid.tiles_x + uint32_t(tx0));
     return;
   }
   for (int32_t ty = ty0; ty <= ty1; ++ty) {
     for (int32_t tx = tx0; tx <= tx1; ++tx) {
-      const PixelRect rect{std::max(tx * size, tri.min_x), std::max(ty * size, tri.min_y),
-                           std::min(tx * size + size - 1, tri.max_x),
-                           std::min(ty * size + size - 1, tri.max_y)};
+      const PixelRect rect{std::max(tx * size, bounds.min_x), std::max(ty * size, bounds.min_y),
+                           std::min(tx * size + size - 1, bounds.max_x),
+                           std::min(ty * size + size - 1, bounds.max_y)};
       if (edges_may_cover(tri, rect)) visit(uint32_t(ty) * grid.tiles_x + uint32_t(tx));
     }
   }
 }
 
-uint64_t bin_triangles(const TileGrid& grid, TileBins& bins) {
+uint64_t bin_triangles(const TileGrid& grid, const PixelRect& scissor, TileBins& bins) {
   const uint32_t tiles = grid.count();
   bins.tile_start.assign(size_t(tiles) + 1, 0);
   // Counting sort: count per tile, prefix sums, then fill in primitive order.
   for (const TriangleSetup& tri : bins.triangles)
-    for_each_tile(grid, tri, [&](uint32_t tile) { ++bins.tile_start[tile + 1]; });
+    for_each_tile(grid, scissor, tri, [&](uint32_t tile) { ++bins.tile_start[tile + 1]; });
   for (uint32_t t = 0; t < tiles; ++t) bins.tile_start[t + 1] += bins.tile_start[t];
   bins.entries.resize(bins.tile_start[tiles]);
   std::vector<uint32_t> cursor(bins.tile_start.begin(), bins.tile_start.end() - 1);
   for (uint32_t i = 0; i < bins.triangles.size(); ++i)
-    for_each_tile(grid, bins.triangles[i],
+    for_each_tile(grid, scissor, bins.triangles[i],
                   [&](uint32_t tile) { bins.entries[cursor[tile]++] = i; });
   return bins.entries.size();
 }

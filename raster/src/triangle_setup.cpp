@@ -43,22 +43,6 @@ SetupState make_setup_state(const PipelineState& state, uint32_t framebuffer_wid
   return setup;
 }
 
-// Floor division for the pixel bounds of negative coordinates.
-static int64_t floor_div(int64_t value, int64_t divisor) {
-  int64_t quotient = value / divisor;
-  if ((value % divisor != 0) && ((value < 0) != (divisor < 0))) --quotient;
-  return quotient;
-}
-
-// Inclusive edges under the tie rule, for an edge of a counter-clockwise triangle (interior
-// on the left of the edge's direction): left edges run downwards (dy < 0); horizontal edges
-// with the interior above run rightwards (dy == 0, dx > 0).
-static EdgeFunction make_edge(int32_t xs, int32_t ys, int32_t xe, int32_t ye) {
-  const int32_t dx = xe - xs, dy = ye - ys;
-  const bool inclusive = dy < 0 || (dy == 0 && dx > 0);
-  return EdgeFunction{-dy, dx, xs, ys, inclusive ? 0 : 1};
-}
-
 WindowVertex to_window(const SetupState& state, const glm::vec4& p) {
   WindowVertex out{0, 0, 0.0f, 0.0f, false};
   // Clipping leaves w > 0 except for the degenerate vertex (0, 0, 0, 0), which passes
@@ -133,30 +117,22 @@ SetupResult setup_triangle(const SetupState& state, std::array<const WindowVerte
     twice_area = -twice_area;
   }
 
-  const int32_t min_fx = std::min({fx[0], fx[1], fx[2]});
-  const int32_t max_fx = std::max({fx[0], fx[1], fx[2]});
-  const int32_t min_fy = std::min({fy[0], fy[1], fy[2]});
-  const int32_t max_fy = std::max({fy[0], fy[1], fy[2]});
-  // Pixels whose centre (x * 256 + 128) lies within the snapped bounds.
-  const int64_t first_x = -floor_div(-(int64_t(min_fx) - kSubpixelHalf), kSubpixelOne);
-  const int64_t last_x = floor_div(int64_t(max_fx) - kSubpixelHalf, kSubpixelOne);
-  const int64_t first_y = -floor_div(-(int64_t(min_fy) - kSubpixelHalf), kSubpixelOne);
-  const int64_t last_y = floor_div(int64_t(max_fy) - kSubpixelHalf, kSubpixelOne);
-  out.min_x = int32_t(std::max<int64_t>(first_x, state.scissor.min_x));
-  out.max_x = int32_t(std::min<int64_t>(last_x, state.scissor.max_x));
-  out.min_y = int32_t(std::max<int64_t>(first_y, state.scissor.min_y));
-  out.max_y = int32_t(std::min<int64_t>(last_y, state.scissor.max_y));
-  if (out.min_x > out.max_x || out.min_y > out.max_y) return SetupResult::OutsideScissor;
-
-  out.edge[0] = make_edge(fx[1], fy[1], fx[2], fy[2]);
-  out.edge[1] = make_edge(fx[2], fy[2], fx[0], fy[0]);
-  out.edge[2] = make_edge(fx[0], fy[0], fx[1], fy[1]);
-  out.twice_area = twice_area;
-  out.inv_twice_area = float(1.0 / double(twice_area));
+  out.x = fx;
+  out.y = fy;
   out.inv_w = inv_w;
   out.z = z;
+  out.inv_twice_area = float(1.0 / double(twice_area));
   out.primitive_id = primitive_id;
-  out.front_facing = front_facing;
+  out.flags = front_facing ? TriangleSetup::kFrontFacing : 0;
+  for (int i = 0; i < 3; ++i) {
+    // The tie rule, for edge i of a counter-clockwise triangle (interior on the left of
+    // the edge's direction): left edges run downwards (dy < 0); horizontal edges with the
+    // interior above run rightwards (dy == 0, dx > 0).
+    const int s = (i + 1) % 3, e = (i + 2) % 3;
+    const int32_t dx = fx[e] - fx[s], dy = fy[e] - fy[s];
+    if (dy < 0 || (dy == 0 && dx > 0)) out.flags |= uint8_t(TriangleSetup::kInclusiveEdge0 << i);
+  }
+  if (pixel_bounds(out, state.scissor).empty()) return SetupResult::OutsideScissor;
 
   // Interpolation data: f0, then d1 = f1 - f0 and d2 = f2 - f0, so that a varying whose
   // three values are equal interpolates to exactly f0 (both differences are zero).

@@ -185,7 +185,7 @@ class FragmentStage {
     in.frag_w = inv_w;
     in.quad_count = batch.quad_count;
     in.primitive_id = tri.primitive_id;
-    in.front_facing = tri.front_facing;
+    in.front_facing = tri.front_facing();
     in.helper_mask = uint16_t(~live & ((1u << lanes) - 1u));
 
     BatchOutput out;

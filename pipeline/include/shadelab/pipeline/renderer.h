@@ -154,8 +154,13 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   // cache line of a row.
   pool_.for_each_index(grid.count(), [&](size_t order) {
     const size_t tile = (order % grid.tiles_y) * grid.tiles_x + order / grid.tiles_y;
-    const PixelRect rect =
+    // The tile's pixels inside the draw's viewport and scissor, which bound every fragment.
+    const PixelRect whole =
         tile_rect(grid, uint32_t(tile), framebuffer.width(), framebuffer.height());
+    const PixelRect& scissor = plan.primitive.setup.scissor;
+    const PixelRect rect{std::max(whole.min_x, scissor.min_x), std::max(whole.min_y, scissor.min_y),
+                         std::min(whole.max_x, scissor.max_x),
+                         std::min(whole.max_y, scissor.max_y)};
     // Counted locally and stored once: neighbouring tiles' counters share cache lines,
     // and updating them in place from two threads would serialize the threads.
     FragmentCounters counters;

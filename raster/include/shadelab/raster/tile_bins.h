@@ -42,8 +42,9 @@ struct TileBins {
   }
 };
 
-// Fills `bins.tile_start` and `bins.entries` from `bins.triangles`. Returns the number of
+// Fills `bins.tile_start` and `bins.entries` from `bins.triangles`, whose pixels lie inside
+// `scissor` (the draw's viewport, scissor and framebuffer). Returns the number of
 // (triangle, tile) pairs binned.
-uint64_t bin_triangles(const TileGrid& grid, TileBins& bins);
+uint64_t bin_triangles(const TileGrid& grid, const PixelRect& scissor, TileBins& bins);
 
 }  // namespace shadelab

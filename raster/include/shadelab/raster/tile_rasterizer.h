@@ -21,8 +21,7 @@ namespace shadelab {
 template <class Stage>
 void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, const PixelRect& tile,
                         const Stage& stage, FragmentCounters& counters) {
-  const PixelRect rect{std::max(tri.min_x, tile.min_x), std::max(tri.min_y, tile.min_y),
-                       std::min(tri.max_x, tile.max_x), std::min(tri.max_y, tile.max_y)};
+  const PixelRect rect = pixel_bounds(tri, tile);
   if (rect.empty()) return;
   const int32_t quad_x0 = rect.min_x & ~1;
   const int32_t quad_y0 = rect.min_y & ~1;
@@ -35,7 +34,7 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
   // extreme at the corners), which decide most quads without testing lanes.
   std::array<int64_t, 3> row_start, min_offset, max_offset, min_covered;
   for (int e = 0; e < 3; ++e) {
-    const EdgeFunction& edge = tri.edge[e];
+    const EdgeFunction edge = shadelab::edge(tri, e);
     row_start[e] = evaluate_edge(edge, pixel_center_fixed(quad_x0), pixel_center_fixed(quad_y0));
     batch.step_x[e] = int64_t(edge.a) * kSubpixelOne;
     batch.step_y[e] = int64_t(edge.b) * kSubpixelOne;
@@ -89,8 +88,8 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
 inline constexpr uint32_t kPrefetchSetupAhead = 8;
 inline constexpr uint32_t kPrefetchVaryingsAhead = 4;
 
-// Rasterizes tile `tile` (pixel rectangle `rect`): every chunk's row for the tile, chunks
-// in order, so triangles reach the fragment stage in primitive order.
+// Rasterizes tile `tile` (pixel rectangle `rect`, inside the draw's scissor): every chunk's row for
+// the tile, chunks in order, so triangles reach the fragment stage in primitive order.
 template <class Stage>
 void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBins> chunks,
                     const Stage& stage, FragmentCounters& counters) {
@@ -100,12 +99,8 @@ void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBi
       // Setup wrote these triangles long before (megabytes ago, out of every cache), and a
       // small triangle is rasterized in less time than a miss takes: fetch the setup a few
       // triangles ahead, and the interpolation data of one whose setup has arrived.
-      if (k + kPrefetchSetupAhead < end) {
-        const char* setup =
-            reinterpret_cast<const char*>(&bins.triangles[bins.entries[k + kPrefetchSetupAhead]]);
-        __builtin_prefetch(setup);
-        __builtin_prefetch(setup + sizeof(TriangleSetup) - 1);
-      }
+      if (k + kPrefetchSetupAhead < end)
+        __builtin_prefetch(&bins.triangles[bins.entries[k + kPrefetchSetupAhead]]);
       if (k + kPrefetchVaryingsAhead < end) {
         const float* varyings =
             bins.interpolation.data() +

@@ -11,6 +11,7 @@
 // `min_covered`; flat varyings hold the provoking vertex's value, bit for bit.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -19,6 +20,7 @@
 
 #include "shadelab/pipeline/shader.h"
 #include "shadelab/pipeline/state.h"
+#include "shadelab/raster/fixed_point.h"
 
 namespace shadelab {
 
@@ -35,17 +37,33 @@ inline int64_t evaluate_edge(const EdgeFunction& e, int64_t px, int64_t py) {
   return int64_t(e.a) * (px - e.x0) + int64_t(e.b) * (py - e.y0);
 }
 
-struct TriangleSetup {
-  std::array<EdgeFunction, 3> edge;  // edge[i] is opposite vertex i
-  int64_t twice_area;                // > 0, in fixed units squared
-  float inv_twice_area;
-  std::array<float, 3> inv_w;          // 1 / w_clip of each vertex
-  std::array<float, 3> z;              // window depth of each vertex
-  int32_t min_x, min_y, max_x, max_y;  // inclusive pixel bounds, inside the draw's scissor
-  uint32_t primitive_id;               // gl_PrimitiveID of the original primitive
-  uint32_t varying_offset;             // this triangle's f0, d1, d2 blocks in the arena
-  bool front_facing;
+// A set-up triangle: one 64-byte cache line, because setup writes one per triangle and
+// every tile it touches reads it back (on the dragon, 871k of them, each a pixel or two:
+// the rasterizer's time goes to bringing these lines in). Everything else is derived from
+// the snapped vertices where it is used: edge functions (edge()) and pixel bounds
+// (pixel_bounds()).
+struct alignas(64) TriangleSetup {
+  std::array<int32_t, 3> x, y;  // snapped window vertices, fixed point, counter-clockwise
+  std::array<float, 3> inv_w;   // 1 / w_clip of each vertex
+  std::array<float, 3> z;       // window depth of each vertex
+  float inv_twice_area;         // 1 / (twice the area in fixed units squared)
+  uint32_t primitive_id;        // gl_PrimitiveID of the original primitive
+  uint32_t varying_offset;      // this triangle's f0, d1, d2 blocks in the arena
+  uint8_t flags;                // kFrontFacing, and kInclusiveEdge0 << i for edge i
+
+  static constexpr uint8_t kFrontFacing = 1u << 3;
+  static constexpr uint8_t kInclusiveEdge0 = 1u;
+
+  bool front_facing() const { return flags & kFrontFacing; }
 };
+static_assert(sizeof(TriangleSetup) == 64, "a set-up triangle is one cache line");
+
+// Edge i, opposite vertex i: from vertex i + 1 to vertex i + 2.
+inline EdgeFunction edge(const TriangleSetup& tri, int i) {
+  const int s = (i + 1) % 3, e = (i + 2) % 3;
+  return EdgeFunction{tri.y[s] - tri.y[e], tri.x[e] - tri.x[s], tri.x[s], tri.y[s],
+                      (tri.flags & (TriangleSetup::kInclusiveEdge0 << i)) ? 0 : 1};
+}
 
 // The window rectangle a draw may touch: viewport, scissor and framebuffer intersected.
 struct PixelRect {
@@ -65,6 +83,21 @@ struct SetupState {
   // Interpolation mode per component after the draw's overrides.
   std::array<Qualifier, kMaxVaryingComponents> qualifier;
 };
+
+// The pixels whose centres lie within the snapped vertices' bounds, inside `clip`.
+inline PixelRect pixel_bounds(const TriangleSetup& tri, const PixelRect& clip) {
+  const int32_t min_fx = std::min({tri.x[0], tri.x[1], tri.x[2]});
+  const int32_t max_fx = std::max({tri.x[0], tri.x[1], tri.x[2]});
+  const int32_t min_fy = std::min({tri.y[0], tri.y[1], tri.y[2]});
+  const int32_t max_fy = std::max({tri.y[0], tri.y[1], tri.y[2]});
+  // Pixel x's centre is x * 256 + 128: the first centre at or after min is
+  // ceil((min - 128) / 256), the last at or before max is floor((max - 128) / 256);
+  // arithmetic shifts floor, also for the guard band's negative coordinates.
+  return PixelRect{std::max(-((kSubpixelHalf - min_fx) >> kSubpixelBits), clip.min_x),
+                   std::max(-((kSubpixelHalf - min_fy) >> kSubpixelBits), clip.min_y),
+                   std::min((max_fx - kSubpixelHalf) >> kSubpixelBits, clip.max_x),
+                   std::min((max_fy - kSubpixelHalf) >> kSubpixelBits, clip.max_y)};
+}
 
 SetupState make_setup_state(const PipelineState& state, uint32_t framebuffer_width,
                             uint32_t framebuffer_height, uint32_t components,
