@@ -267,16 +267,10 @@ std::optional<std::string> make_context() {
 }
 
 GLuint compile(GLenum type, std::initializer_list<const char*> sources) {
-  const GLuint shader = glCreateShader(type);
-  const std::vector<const char*> parts(sources);
-  glShaderSource(shader, GLsizei(parts.size()), parts.data(), nullptr);
-  glCompileShader(shader);
-  GLint ok = 0;
-  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[2048];
-    glGetShaderInfoLog(shader, sizeof log, nullptr, log);
-    std::fprintf(stderr, "llvmpipe_bench: shader compile: %s\n", log);
+  std::string error;
+  const GLuint shader = shadelab::tools::compile_shader(type, sources, error);
+  if (!shader) {
+    std::fprintf(stderr, "llvmpipe_bench: %s\n", error.c_str());
     std::exit(1);
   }
   return shader;

@@ -249,16 +249,8 @@ class GlRenderer {
     program_ = glCreateProgram();
     for (auto [type, source] : {std::pair{GL_VERTEX_SHADER, kVertexShader},
                                 std::pair{GL_FRAGMENT_SHADER, kFragmentShader}}) {
-      const GLuint shader = glCreateShader(type);
-      glShaderSource(shader, 1, &source, nullptr);
-      glCompileShader(shader);
-      GLint ok = 0;
-      glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-      if (!ok) {
-        char log[2048];
-        glGetShaderInfoLog(shader, sizeof log, nullptr, log);
-        return fail(error, std::string("shader compile: ") + log);
-      }
+      const GLuint shader = shadelab::tools::compile_shader(type, {source}, error);
+      if (!shader) return false;
       glAttachShader(program_, shader);
     }
     glLinkProgram(program_);

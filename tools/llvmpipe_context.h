@@ -9,7 +9,9 @@
 #include <GL/glcorearb.h>
 
 #include <cstdlib>
+#include <initializer_list>
 #include <string>
+#include <vector>
 
 namespace shadelab::tools {
 
@@ -62,6 +64,24 @@ inline bool make_llvmpipe_context(LlvmpipeContext& context, std::string& error) 
   if (context.renderer.find("llvmpipe") == std::string::npos)
     return fail("GL_RENDERER is '" + context.renderer + "', not llvmpipe");
   return true;
+}
+
+// Compiles a shader from `sources`, concatenated. Returns 0 with `error` holding the
+// compiler's log when it does not compile.
+inline GLuint compile_shader(GLenum type, std::initializer_list<const char*> sources,
+                             std::string& error) {
+  const GLuint shader = glCreateShader(type);
+  const std::vector<const char*> parts(sources);
+  glShaderSource(shader, GLsizei(parts.size()), parts.data(), nullptr);
+  glCompileShader(shader);
+  GLint ok = 0;
+  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+  if (ok) return shader;
+  char log[2048];
+  glGetShaderInfoLog(shader, sizeof log, nullptr, log);
+  error = std::string("shader compile: ") + log;
+  glDeleteShader(shader);
+  return 0;
 }
 
 }  // namespace shadelab::tools
