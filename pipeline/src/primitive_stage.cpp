@@ -41,12 +41,13 @@ void count_setup(SetupResult result, PrimitiveCounters& counters) {
   }
 }
 
-void setup_into(const PrimitiveStageState& state, const SetupVertex& a, const SetupVertex& b,
-                const SetupVertex& c, const float* provoking_varyings, uint32_t primitive_id,
-                TileBins& bins, PrimitiveCounters& counters) {
+// Sets up one triangle (vertices in window space) and keeps it when it makes fragments.
+void setup_into(const PrimitiveStageState& state, std::array<const WindowVertex*, 3> window,
+                std::array<const float*, 3> varyings, const float* provoking_varyings,
+                uint32_t primitive_id, TileBins& bins, PrimitiveCounters& counters) {
   TriangleSetup tri;
-  const SetupResult result = setup_triangle(state.setup, a, b, c, provoking_varyings, primitive_id,
-                                            tri, bins.interpolation);
+  const SetupResult result = setup_triangle(state.setup, window, varyings, provoking_varyings,
+                                            primitive_id, tri, bins.interpolation);
   count_setup(result, counters);
   if (result == SetupResult::Rasterize) bins.triangles.push_back(tri);
 }
@@ -79,15 +80,11 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
 
     if ((code0 | code1 | code2) == 0) {
       ++counters.clipping_output;
-      TriangleSetup setup;
-      const SetupResult result = setup_triangle(
-          state.setup,
-          {&shaded.window[vertex[0]], &shaded.window[vertex[1]], &shaded.window[vertex[2]]},
-          {shaded.varyings_of(vertex[0]), shaded.varyings_of(vertex[1]),
-           shaded.varyings_of(vertex[2])},
-          provoking_varyings, primitive, setup, bins.interpolation);
-      count_setup(result, counters);
-      if (result == SetupResult::Rasterize) bins.triangles.push_back(setup);
+      setup_into(state,
+                 {&shaded.window[vertex[0]], &shaded.window[vertex[1]], &shaded.window[vertex[2]]},
+                 {shaded.varyings_of(vertex[0]), shaded.varyings_of(vertex[1]),
+                  shaded.varyings_of(vertex[2])},
+                 provoking_varyings, primitive, bins, counters);
       continue;
     }
     ++counters.clipped;
@@ -104,8 +101,13 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
       const ClipVertex& v0 = polygon.vertex[0];
       const ClipVertex& v1 = polygon.vertex[k];
       const ClipVertex& v2 = polygon.vertex[k + 1];
-      setup_into(state, {&v0.position, v0.varyings.data()}, {&v1.position, v1.varyings.data()},
-                 {&v2.position, v2.varyings.data()}, provoking_varyings, primitive, bins, counters);
+      // The clipper's vertices snap through the same to_window() as the vertex stage's.
+      const WindowVertex w0 = to_window(state.setup, v0.position),
+                         w1 = to_window(state.setup, v1.position),
+                         w2 = to_window(state.setup, v2.position);
+      setup_into(state, {&w0, &w1, &w2},
+                 {v0.varyings.data(), v1.varyings.data(), v2.varyings.data()}, provoking_varyings,
+                 primitive, bins, counters);
     }
   }
 }

@@ -65,15 +65,6 @@ WindowVertex to_window(const SetupState& state, const glm::vec4& p) {
   return out;
 }
 
-SetupResult setup_triangle(const SetupState& state, const SetupVertex& v0, const SetupVertex& v1,
-                           const SetupVertex& v2, const float* provoking_varyings,
-                           uint32_t primitive_id, TriangleSetup& out, std::vector<float>& arena) {
-  const WindowVertex w0 = to_window(state, *v0.position), w1 = to_window(state, *v1.position),
-                     w2 = to_window(state, *v2.position);
-  return setup_triangle(state, {&w0, &w1, &w2}, {v0.varyings, v1.varyings, v2.varyings},
-                        provoking_varyings, primitive_id, out, arena);
-}
-
 SetupResult setup_triangle(const SetupState& state, std::array<const WindowVertex*, 3> window,
                            std::array<const float*, 3> varyings, const float* provoking_varyings,
                            uint32_t primitive_id, TriangleSetup& out, std::vector<float>& arena) {

@@ -1,14 +1,16 @@
 // Triangle setup: the hand-off from the geometry front end to the tile rasterizer.
-// Takes: one (possibly clipped) triangle's clip-space vertices and varyings, its primitive
-// id and provoking vertex, and the draw's viewport, depth range and culling state.
-// Produces: a TriangleSetup (exact integer edge functions over the snapped vertices,
-// facing, pixel bounds, depth and 1/w per vertex) plus the varyings' interpolation data
-// in an arena, or the reason the triangle makes no fragments.
+// Takes: one (possibly clipped) triangle's vertices in window space (to_window(): the
+// viewport transform and snapping) and varyings, its primitive id and provoking vertex's
+// values, and the draw's scissor and culling state.
+// Produces: a TriangleSetup (the snapped vertices, facing, the tie rule per edge, depth and
+// 1/w per vertex; edge functions and pixel bounds derived from them by edge() and
+// pixel_bounds()) plus the varyings' interpolation data in an arena, or the reason the
+// triangle makes no fragments.
 // Guarantees: vertices snapped to 8 sub-pixel bits (raster/fixed_point.h); the triangle is
 // stored counter-clockwise (positive area) with edge i opposite vertex i, so E_i / area2
 // is vertex i's screen-space barycentric; the tie rule of GL_RULES.md (left edges and
-// horizontal edges with the interior above are inclusive) is folded into each edge's
-// `min_covered`; flat varyings hold the provoking vertex's value, bit for bit.
+// horizontal edges with the interior above are inclusive) is each edge's `min_covered`;
+// flat varyings hold the provoking vertex's value, bit for bit.
 #pragma once
 
 #include <algorithm>
@@ -103,15 +105,9 @@ SetupState make_setup_state(const PipelineState& state, uint32_t framebuffer_wid
                             uint32_t framebuffer_height, uint32_t components,
                             const Qualifier* component_qualifiers);
 
-// A vertex as setup sees it: clip position and varyings, wherever they live.
-struct SetupVertex {
-  const glm::vec4* position;
-  const float* varyings;
-};
-
 // A vertex after the viewport transform, snapped to the sub-pixel grid. The vertex stage
 // computes it once per vertex for the triangles that need no clipping (a mesh vertex is
-// shared by about six of them); the clipper's new vertices get it at setup. Both go
+// shared by about six of them); the clipper's new vertices get it before setup. Both go
 // through to_window(), so a vertex snaps to the same point either way.
 struct WindowVertex {
   int32_t x, y;  // fixed point (raster/fixed_point.h)
@@ -124,14 +120,9 @@ WindowVertex to_window(const SetupState& state, const glm::vec4& clip);
 
 enum class SetupResult : uint8_t { Rasterize, Culled, Degenerate, OutsideScissor };
 
-// Sets up triangle (v0, v1, v2) in its facing order; `provoking` (0-2) names the vertex
-// whose values flat varyings take. On Rasterize, appends 3 * components floats to `arena`.
-SetupResult setup_triangle(const SetupState& state, const SetupVertex& v0, const SetupVertex& v1,
-                           const SetupVertex& v2, const float* provoking_varyings,
-                           uint32_t primitive_id, TriangleSetup& out, std::vector<float>& arena);
-
-// The same for vertices already in window space: `window[i]` and `varyings[i]` are
-// vertex i's.
+// Sets up triangle (window[0], window[1], window[2]) in its facing order, `varyings[i]`
+// being vertex i's; flat varyings take `provoking_varyings`. On Rasterize, appends
+// 3 * components floats to `arena`.
 SetupResult setup_triangle(const SetupState& state, std::array<const WindowVertex*, 3> window,
                            std::array<const float*, 3> varyings, const float* provoking_varyings,
                            uint32_t primitive_id, TriangleSetup& out, std::vector<float>& arena);
