@@ -666,6 +666,33 @@ TEST(FragmentOps, PrimitiveIdAttachmentHoldsEachPixelsPrimitive) {
   }
 }
 
+TEST(FragmentOps, DrawIdAttachmentNamesTheDrawThatWroteEachPixel) {
+  // Three draws into one 8x4 framebuffer with the depth test on: a far rectangle over the
+  // whole of it, a near one over the left half, and one behind both (it writes nothing).
+  // Each pixel holds the renderer's number of the draw that won it, as DrawStatistics
+  // reports it.
+  const uint32_t width = 8, height = 4;
+  Renderer renderer({.threads = 2, .tile_size = 8});
+  Framebuffer framebuffer(width, height, {.color_attachments = 1, .depth = true, .draw_id = true});
+  ASSERT_TRUE(framebuffer.has_draw_id());
+  EXPECT_EQ(framebuffer.draw_id(3, 2), kNoDraw);
+  renderer.clear(framebuffer, {.draw_id = 77u});
+  EXPECT_EQ(framebuffer.draw_id(3, 2), 77u);
+  PipelineState state;
+  state.depth.test = true;
+  const DrawStatistics far = draw_constant(
+      renderer, framebuffer, window_rect(0, 0, 8, 4, 0.5, width, height), state, kRed);
+  const DrawStatistics near = draw_constant(
+      renderer, framebuffer, window_rect(0, 0, 4, 4, 0.25, width, height), state, kBlue);
+  const DrawStatistics hidden = draw_constant(
+      renderer, framebuffer, window_rect(0, 0, 8, 4, 0.75, width, height), state, kRed);
+  EXPECT_EQ(near.draw_id, far.draw_id + 1);
+  EXPECT_EQ(hidden.draw_id, far.draw_id + 2);
+  for (uint32_t y = 0; y < height; ++y)
+    for (uint32_t x = 0; x < width; ++x)
+      EXPECT_EQ(framebuffer.draw_id(x, y), x < 4 ? near.draw_id : far.draw_id) << x << "," << y;
+}
+
 TEST(FragmentOps, ShaderOutputsGoToTheirOwnAttachments) {
   Renderer renderer({.threads = 1});
   const glm::vec4 untouched(0.5f, 0.5f, 0.5f, 0.5f);

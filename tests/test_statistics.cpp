@@ -640,16 +640,20 @@ TEST(Statistics, StatisticsAddUpAcrossDraws) {
                                &DrawStatistics::vertex_stage_ns,
                                &DrawStatistics::setup_and_binning_ns,
                                &DrawStatistics::raster_and_fragment_ns};
-  static_assert(sizeof(DrawStatistics) == std::size(kFields) * sizeof(uint64_t),
+  // ... and draw_id, which names a draw rather than counting: a sum keeps the left side's.
+  static_assert(sizeof(DrawStatistics) == (std::size(kFields) + 1) * sizeof(uint64_t),
                 "a counter was added: list it here");
   DrawStatistics a, b;
   for (size_t i = 0; i < std::size(kFields); ++i) {
     a.*kFields[i] = 1000 + i;
     b.*kFields[i] = 7 * i + 1;
   }
+  a.draw_id = 5;
+  b.draw_id = 9;
   a += b;
   for (size_t i = 0; i < std::size(kFields); ++i)
     EXPECT_EQ(a.*kFields[i], 1000 + i + 7 * i + 1) << "field " << i;
+  EXPECT_EQ(a.draw_id, 5u);
 }
 
 }  // namespace

@@ -26,6 +26,7 @@ Framebuffer::Framebuffer(uint32_t width, uint32_t height, FramebufferLayout layo
   for (auto& attachment : color_) attachment.assign(pixels, glm::vec4(0.0f));
   if (layout.depth) depth_.assign(pixels, 1.0f);
   if (layout.primitive_id) primitive_id_.assign(pixels, kNoPrimitive);
+  if (layout.draw_id) draw_id_.assign(pixels, kNoDraw);
 }
 
 void Framebuffer::clear_color(glm::vec4 value, uint32_t attachment) {
@@ -39,6 +40,10 @@ void Framebuffer::clear_depth(float value) {
 
 void Framebuffer::clear_primitive_id(uint32_t value) {
   std::fill(primitive_id_.begin(), primitive_id_.end(), value);
+}
+
+void Framebuffer::clear_draw_id(uint32_t value) {
+  std::fill(draw_id_.begin(), draw_id_.end(), value);
 }
 
 }  // namespace shadelab

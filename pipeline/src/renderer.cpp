@@ -120,6 +120,9 @@ void Renderer::clear(Framebuffer& framebuffer, const ClearValues& values) {
     if (values.primitive_id && framebuffer.has_primitive_id())
       std::fill(framebuffer.primitive_id_data() + begin, framebuffer.primitive_id_data() + end,
                 *values.primitive_id);
+    if (values.draw_id && framebuffer.has_draw_id())
+      std::fill(framebuffer.draw_id_data() + begin, framebuffer.draw_id_data() + end,
+                *values.draw_id);
   });
 }
 
@@ -182,6 +185,7 @@ DrawPlan Renderer::plan_draw(uint64_t draw_id, const Framebuffer& framebuffer,
           ? 0
           : std::min(shader.color_outputs, framebuffer.layout().color_attachments);
   fragment.write_primitive_id = framebuffer.has_primitive_id();
+  fragment.draw_id = uint32_t(draw_id);
   for (uint32_t c = 0; c < shader.components; ++c) {
     switch (qualifier[c]) {
       case Qualifier::Smooth:

@@ -38,6 +38,7 @@ struct FragmentState {
   ColorMask color_mask;
   uint32_t color_attachments = 0;  // outputs written: min(shader outputs, attachments)
   bool write_primitive_id = false;
+  uint32_t draw_id = 0;          // written where the framebuffer has a draw-id attachment
   bool any_perspective = false;  // some component is smooth: compute perspective weights
   std::array<InterpolationMode, kMaxVaryingComponents> mode{};
 };
@@ -90,6 +91,7 @@ class FragmentStage {
     for (uint32_t k = 0; k < state.color_attachments; ++k) color_[k] = framebuffer.color_data(k);
     depth_ = framebuffer.has_depth() ? framebuffer.depth_data() : nullptr;
     primitive_id_ = state.write_primitive_id ? framebuffer.primitive_id_data() : nullptr;
+    draw_id_ = framebuffer.has_draw_id() ? framebuffer.draw_id_data() : nullptr;
   }
 
   void shade_batch(const TriangleSetup& tri, const float* interpolation, const QuadBatch& batch,
@@ -234,6 +236,10 @@ class FragmentStage {
       for (uint32_t lane = 0; lane < lanes; ++lane)
         if (live & (1u << lane)) primitive_id_[pixel[lane]] = tri.primitive_id;
     }
+    if (draw_id_) {
+      for (uint32_t lane = 0; lane < lanes; ++lane)
+        if (live & (1u << lane)) draw_id_[pixel[lane]] = state_.draw_id;
+    }
   }
 
  private:
@@ -319,6 +325,7 @@ class FragmentStage {
   std::array<glm::vec4*, kMaxColorAttachments> color_{};
   float* depth_ = nullptr;
   uint32_t* primitive_id_ = nullptr;
+  uint32_t* draw_id_ = nullptr;
 };
 
 }  // namespace shadelab

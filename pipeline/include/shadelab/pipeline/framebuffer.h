@@ -22,6 +22,8 @@ inline constexpr uint32_t kMaxColorAttachments = 4;
 
 // Cleared value of the primitive-id attachment: "no primitive covers this pixel".
 inline constexpr uint32_t kNoPrimitive = 0xFFFFFFFFu;
+// Cleared value of the draw-id attachment: "no draw wrote this pixel".
+inline constexpr uint32_t kNoDraw = 0xFFFFFFFFu;
 
 // Attachments start on a cache line (64 bytes), so that a tile whose width is a multiple
 // of 16 pixels owns whole cache lines of every row it covers: two threads shading
@@ -48,6 +50,9 @@ struct FramebufferLayout {
   uint32_t color_attachments = 1;  // 0 to kMaxColorAttachments
   bool depth = true;
   bool primitive_id = false;
+  // The draw that wrote each pixel (DrawStatistics::draw_id, low 32 bits): with the
+  // primitive id it names the fragment that won the pixel when a frame has several draws.
+  bool draw_id = false;
 };
 
 class Framebuffer {
@@ -64,6 +69,7 @@ class Framebuffer {
   bool has_color(uint32_t attachment) const { return attachment < color_.size(); }
   bool has_depth() const { return !depth_.empty(); }
   bool has_primitive_id() const { return !primitive_id_.empty(); }
+  bool has_draw_id() const { return !draw_id_.empty(); }
 
   // Window coordinates: (0, 0) is the bottom-left pixel.
   glm::vec4 color(uint32_t x, uint32_t y, uint32_t attachment = 0) const {
@@ -71,6 +77,7 @@ class Framebuffer {
   }
   float depth(uint32_t x, uint32_t y) const { return depth_[index(x, y)]; }
   uint32_t primitive_id(uint32_t x, uint32_t y) const { return primitive_id_[index(x, y)]; }
+  uint32_t draw_id(uint32_t x, uint32_t y) const { return draw_id_[index(x, y)]; }
 
   glm::vec4* color_data(uint32_t attachment = 0) { return color_.at(attachment).data(); }
   const glm::vec4* color_data(uint32_t attachment = 0) const {
@@ -80,10 +87,13 @@ class Framebuffer {
   const float* depth_data() const { return depth_.data(); }
   uint32_t* primitive_id_data() { return primitive_id_.data(); }
   const uint32_t* primitive_id_data() const { return primitive_id_.data(); }
+  uint32_t* draw_id_data() { return draw_id_.data(); }
+  const uint32_t* draw_id_data() const { return draw_id_.data(); }
 
   void clear_color(glm::vec4 value, uint32_t attachment = 0);
   void clear_depth(float value = 1.0f);
   void clear_primitive_id(uint32_t value = kNoPrimitive);
+  void clear_draw_id(uint32_t value = kNoDraw);
 
  private:
   uint32_t width_;
@@ -92,6 +102,7 @@ class Framebuffer {
   std::vector<AttachmentStorage<glm::vec4>> color_;
   AttachmentStorage<float> depth_;
   AttachmentStorage<uint32_t> primitive_id_;
+  AttachmentStorage<uint32_t> draw_id_;
 };
 
 }  // namespace shadelab

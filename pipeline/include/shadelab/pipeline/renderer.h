@@ -46,6 +46,7 @@ struct ClearValues {
   std::optional<glm::vec4> color{};  // every colour attachment
   std::optional<float> depth{};
   std::optional<uint32_t> primitive_id{};
+  std::optional<uint32_t> draw_id{};
 };
 
 struct RendererOptions {
@@ -94,6 +95,8 @@ class Renderer {
 
   uint32_t threads() const { return pool_.threads(); }
   uint32_t tile_size() const { return tile_size_; }
+  // The renderer's threads, for work that should share them (the cross-check's ray cast).
+  ThreadPool& thread_pool() { return pool_; }
 
   // Draws with shader S. Throws shadelab::Error, naming the draw, for invalid input;
   // exceptions a shader throws propagate, with the renderer still usable.
@@ -133,6 +136,7 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   const DrawPlan plan = plan_draw(draw_id, framebuffer, state, input, shader);
 
   DrawStatistics stats;
+  stats.draw_id = draw_id;
   stats.vertices_submitted = input.count;
 
   const auto vertex_start = Clock::now();

@@ -8,6 +8,10 @@
 namespace shadelab {
 
 struct DrawStatistics {
+  // The renderer's number for the draw (0 for its first), as error messages name it and
+  // as the draw-id attachment stores it. Summing statistics keeps the left side's.
+  uint64_t draw_id = 0;
+
   // GL_ARB_pipeline_statistics_query
   uint64_t vertices_submitted = 0;           // GL_VERTICES_SUBMITTED_ARB
   uint64_t primitives_submitted = 0;         // GL_PRIMITIVES_SUBMITTED_ARB
