@@ -1,9 +1,9 @@
 # Command-line programs.
-# shadelab: the command line (render, gallery, shaders).
+# shadelab: the command line (render, crosscheck, gallery, shaders).
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 add_executable(shadelab shadelab.cpp gallery.cpp)
-target_link_libraries(shadelab PRIVATE shadelab::scene CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(shadelab PRIVATE shadelab::scene shadelab::crosscheck CLI11::CLI11 nlohmann_json::nlohmann_json
                       shadelab_options)
 target_compile_definitions(shadelab PRIVATE
   SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")

@@ -7,7 +7,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libglm-dev libxsimd-dev libopenimageio-dev
-  libassimp-dev nlohmann-json3-dev libcli11-dev fonts-dejavu-core
+  libassimp-dev nlohmann-json3-dev libcli11-dev fonts-dejavu-core libembree-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

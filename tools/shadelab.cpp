@@ -1,9 +1,10 @@
 // shadelab: the command line.
 //   shadelab render SCENE.json -o OUT.png [--set key=value]... [--aov name=file]... [--stats]
+//   shadelab crosscheck SCENE.json [--tolerance REL] [--heatmap OUT.png] [--json OUT.json]
 //   shadelab gallery [-o DIR]
 //   shadelab shaders
 // Errors are one line on stderr ("shadelab: FILE: key: problem") and exit status 1;
-// usage errors exit with CLI11's status.
+// usage errors exit with CLI11's status; a cross-check that fails exits with status 2.
 #include <unistd.h>
 
 #include <chrono>
@@ -16,6 +17,8 @@
 #include <nlohmann/json.hpp>
 
 #include "gallery.h"
+#include "shadelab/crosscheck/scene_crosscheck.h"
+#include "shadelab/scene/image_io.h"
 #include "shadelab/scene/render.h"
 #include "shadelab/scene/scene_file.h"
 
@@ -114,6 +117,59 @@ int render(const std::string& scene_path, const std::string& output, std::vector
   return 0;
 }
 
+// Exit status of a cross-check that ran and found disagreements the rules do not explain.
+constexpr int kCrosscheckFailed = 2;
+
+struct CrosscheckOptions {
+  std::string scene_path;
+  std::vector<std::string> sets;
+  crosscheck::Tolerance tolerance;
+  std::string heatmap, json;
+  int threads = -1;
+  bool quiet = false;
+};
+
+int crosscheck_command(CrosscheckOptions options) {
+  if (!(options.tolerance.relative >= 0) || !(options.tolerance.absolute >= 0))
+    throw Error("--tolerance and --absolute-tolerance must be numbers >= 0");
+  if (options.threads >= 0) options.sets.push_back("threads=" + std::to_string(options.threads));
+  const scene::Scene scene = scene::load_scene(options.scene_path, options.sets);
+  // Outputs are checked before the work, as render does.
+  if (!options.heatmap.empty()) scene::check_image_path(options.heatmap, false, "the heat map");
+  if (!options.json.empty()) {
+    const std::filesystem::path folder = std::filesystem::path(options.json).parent_path();
+    if (!folder.empty() && !std::filesystem::is_directory(folder))
+      throw Error(options.json + ": the report's folder " + folder.string() + " does not exist");
+  }
+  Renderer renderer({.threads = scene.threads,
+                     .tile_size = scene.tile_size ? scene.tile_size : kDefaultTileSize});
+  scene::SceneMeshes meshes = scene::build_meshes(scene);
+  const bool progress = !options.quiet && isatty(STDERR_FILENO);
+  const crosscheck::SceneCrosscheck result = crosscheck::crosscheck_scene(
+      scene, renderer, meshes, options.tolerance,
+      progress ? scene::Progress([](std::string_view line) {
+        std::fprintf(stderr, "  %.*s\n", int(line.size()), line.data());
+      })
+               : scene::Progress());
+  if (!options.heatmap.empty())
+    scene::write_color_image(crosscheck::heat_map(result.comparison), options.heatmap);
+  if (!options.json.empty()) {
+    const std::string text = crosscheck::report_json(scene, result, options.tolerance).dump(2);
+    const std::string temporary = options.json + ".tmp";
+    std::FILE* file = std::fopen(temporary.c_str(), "wb");
+    if (!file) throw Error(options.json + ": cannot write the report");
+    const bool written = std::fwrite(text.data(), 1, text.size(), file) == text.size() &&
+                         std::fputc('\n', file) != EOF;
+    if (std::fclose(file) != 0 || !written) {
+      std::remove(temporary.c_str());
+      throw Error(options.json + ": cannot write the report");
+    }
+    std::filesystem::rename(temporary, options.json);
+  }
+  if (!options.quiet) std::fputs(crosscheck::report_text(scene, result).c_str(), stdout);
+  return result.comparison.report.passed() ? 0 : kCrosscheckFailed;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -140,6 +196,26 @@ int main(int argc, char** argv) {
   render_command->add_flag("--stats", stats, "Print each draw's pipeline statistics");
   render_command->add_flag("-q,--quiet", quiet, "No summary line and no progress");
 
+  CLI::App* crosscheck_command_line = app.add_subcommand(
+      "crosscheck", "Rasterize a scene and ray cast it with Embree, and compare the two");
+  CrosscheckOptions check;
+  crosscheck_command_line->add_option("scene", check.scene_path, "Scene file (JSON)")->required();
+  crosscheck_command_line
+      ->add_option("--tolerance", check.tolerance.relative,
+                   "Relative colour tolerance on pixels of the same primitive")
+      ->capture_default_str();
+  crosscheck_command_line
+      ->add_option("--absolute-tolerance", check.tolerance.absolute, "Absolute colour tolerance")
+      ->capture_default_str();
+  crosscheck_command_line->add_option("--heatmap", check.heatmap,
+                                      "Heat map of the differences (PNG)");
+  crosscheck_command_line->add_option("--json", check.json, "Report (JSON)");
+  crosscheck_command_line->add_option("--set", check.sets, "Override a scene field: key.path=value")
+      ->type_name("KEY=VALUE");
+  crosscheck_command_line->add_option("--threads", check.threads,
+                                      "Threads (0: one per hardware thread)");
+  crosscheck_command_line->add_flag("-q,--quiet", check.quiet, "No summary and no progress");
+
   CLI::App* gallery_command =
       app.add_subcommand("gallery", "Render every figure of the shading chapter, no input needed");
   tools::GalleryOptions gallery;
@@ -158,6 +234,7 @@ int main(int argc, char** argv) {
   try {
     if (*render_command)
       return render(scene_path, output, sets, aovs, threads, tile_size, stats, quiet);
+    if (*crosscheck_command_line) return crosscheck_command(check);
     if (*gallery_command) {
       const auto images = tools::render_gallery(gallery);
       std::printf("shadelab gallery: wrote %zu figures and %s\n", images.size() - 1,

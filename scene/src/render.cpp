@@ -90,12 +90,24 @@ void check_qualifier_names(const Scene& scene, const std::vector<const ShaderPro
 
 }  // namespace
 
-RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& meshes,
-                          const ShaderRegistry& registry, const Progress& progress,
-                          std::string_view shader_override) {
-  if (meshes.meshes.size() != scene.objects.size())
-    throw Error(scene.source + ": the meshes were built for another scene");
-  // Every name is looked up before anything is drawn, so a bad name costs no render.
+PipelineState object_state(const Scene& scene, const SceneObject& object,
+                           const ShaderProgram& program) {
+  PipelineState state = scene.pipeline;
+  state.qualifier_overrides = qualifier_overrides(scene, object, program);
+  program.adjust_state(state);
+  return state;
+}
+
+const Mesh& object_mesh(SceneMeshes& meshes, size_t index, const ShaderProgram& program) {
+  if (!program.needs_corner_barycentrics()) return meshes.meshes.at(index);
+  if (meshes.unwelded.empty())
+    for (const Mesh& mesh : meshes.meshes) meshes.unwelded.push_back(unweld(mesh));
+  return meshes.unwelded.at(index);
+}
+
+std::vector<const ShaderProgram*> object_programs(const Scene& scene,
+                                                  const ShaderRegistry& registry,
+                                                  std::string_view shader_override) {
   std::vector<const ShaderProgram*> programs;
   for (const SceneObject& object : scene.objects) {
     try {
@@ -106,27 +118,35 @@ RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& m
     }
   }
   if (shader_override.empty()) check_qualifier_names(scene, programs);
+  return programs;
+}
 
-  RenderResult result{Framebuffer(scene.width, scene.height,
-                                  {.color_attachments = 1, .depth = true, .primitive_id = true}),
-                      {},
-                      {}};
-  renderer.clear(result.framebuffer,
-                 {.color = scene.background, .depth = 1.0f, .primitive_id = kNoPrimitive});
+RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& meshes,
+                          const ShaderRegistry& registry, const Progress& progress,
+                          std::string_view shader_override) {
+  if (meshes.meshes.size() != scene.objects.size())
+    throw Error(scene.source + ": the meshes were built for another scene");
+  // Every name is looked up before anything is drawn, so a bad name costs no render.
+  const std::vector<const ShaderProgram*> programs =
+      object_programs(scene, registry, shader_override);
+
+  RenderResult result{
+      Framebuffer(scene.width, scene.height,
+                  {.color_attachments = 1, .depth = true, .primitive_id = true, .draw_id = true}),
+      {},
+      {}};
+  renderer.clear(
+      result.framebuffer,
+      {.color = scene.background, .depth = 1.0f, .primitive_id = kNoPrimitive, .draw_id = kNoDraw});
   for (size_t i = 0; i < scene.objects.size(); ++i) {
     const SceneObject& object = scene.objects[i];
     const ShaderProgram& program = *programs[i];
     if (progress) progress(object.name + ": " + program.name());
-    if (program.needs_corner_barycentrics() && meshes.unwelded.empty())
-      for (const Mesh& mesh : meshes.meshes) meshes.unwelded.push_back(unweld(mesh));
-    const Mesh& mesh = program.needs_corner_barycentrics() ? meshes.unwelded[i] : meshes.meshes[i];
-    PipelineState state = scene.pipeline;
-    state.qualifier_overrides = qualifier_overrides(scene, object, program);
-    program.adjust_state(state);
+    const Mesh& mesh = object_mesh(meshes, i, program);
     const std::vector<VertexAttribute> attributes = mesh.attributes();
     const DrawStatistics statistics =
-        program.draw(renderer, result.framebuffer, state, indexed_draw(attributes, mesh.indices),
-                     object_uniforms(scene, object));
+        program.draw(renderer, result.framebuffer, object_state(scene, object, program),
+                     indexed_draw(attributes, mesh.indices), object_uniforms(scene, object));
     result.per_object.push_back(statistics);
     result.statistics += statistics;
   }

@@ -1,51 +1,18 @@
-// The built-in shaders by name: every model in each of its variants, and the debugging
-// views. Adding a shader to shaders_cpp/ means adding its line here.
+// The built-in shaders by name (the list is built_in_shaders.h), and the registry's lookups.
 #include "shadelab/scene/shader_registry.h"
 
+#include <algorithm>
+
 #include "shadelab/pipeline/types.h"
-#include "shadelab/shaders/debug_views.h"
-#include "shadelab/shaders/diffuse.h"
-#include "shadelab/shaders/gooch.h"
-#include "shadelab/shaders/phong.h"
 
 namespace shadelab::scene {
 namespace {
 
-using shaders::Sides;
-
-template <class S>
-void add(ShaderRegistry& registry, std::string name, ProgramTraits traits = {}) {
-  registry.add(std::make_unique<ShaderProgramFor<S>>(std::move(name), traits));
-}
-
-// MODEL.per-vertex[.two-sided][.flat] and MODEL.per-fragment[.two-sided].
-template <template <Sides, Qualifier> class PerVertex, template <Sides> class PerFragment>
-void add_model(ShaderRegistry& registry, const std::string& model) {
-  add<PerVertex<Sides::One, Qualifier::Smooth>>(registry, model + ".per-vertex");
-  add<PerVertex<Sides::One, Qualifier::Flat>>(registry, model + ".per-vertex.flat");
-  add<PerVertex<Sides::Two, Qualifier::Smooth>>(registry, model + ".per-vertex.two-sided");
-  add<PerVertex<Sides::Two, Qualifier::Flat>>(registry, model + ".per-vertex.two-sided.flat");
-  add<PerFragment<Sides::One>>(registry, model + ".per-fragment");
-  add<PerFragment<Sides::Two>>(registry, model + ".per-fragment.two-sided");
-}
-
-constexpr std::array<const char*, 3> kModels{"diffuse", "phong", "gooch"};
-
 ShaderRegistry make_built_in() {
   ShaderRegistry registry;
-  add_model<shaders::DiffusePerVertexShader, shaders::DiffusePerFragmentShader>(registry,
-                                                                                "diffuse");
-  add_model<shaders::PhongPerVertexShader, shaders::PhongPerFragmentShader>(registry, "phong");
-  add_model<shaders::GoochPerVertexShader, shaders::GoochPerFragmentShader>(registry, "gooch");
-  add<shaders::NormalColorShader>(registry, "normal");
-  add<shaders::PositionAsNormalShader>(registry, "position-as-normal");
-  add<shaders::BarycentricShader<Qualifier::Smooth>>(registry, "barycentric",
-                                                     {.corner_barycentrics = true});
-  add<shaders::BarycentricShader<Qualifier::NoPerspective>>(registry, "screen-barycentric",
-                                                            {.corner_barycentrics = true});
-  add<shaders::PrimitiveIdShader>(registry, "primitive-id");
-  add<shaders::DepthShader>(registry, "depth");
-  add<shaders::OverdrawShader>(registry, "overdraw", {.additive_blending = true});
+  for_each_built_in_shader([&]<class S>(std::string name, ProgramTraits traits) {
+    registry.add(std::make_unique<ShaderProgramFor<S>>(std::move(name), traits));
+  });
   return registry;
 }
 
@@ -83,7 +50,8 @@ std::vector<std::string> ShaderRegistry::names() const {
 
 std::string registry_name(const ShaderSpec& shader) {
   std::string name = shader.name;
-  const bool model = std::find(kModels.begin(), kModels.end(), shader.name) != kModels.end();
+  const bool model = std::find(kLightingModels.begin(), kLightingModels.end(), shader.name) !=
+                     kLightingModels.end();
   if (shader.evaluation)
     name += *shader.evaluation == Evaluation::PerVertex ? ".per-vertex" : ".per-fragment";
   else if (model)

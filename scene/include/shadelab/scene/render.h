@@ -30,8 +30,24 @@ struct SceneMeshes {
 };
 SceneMeshes build_meshes(const Scene& scene);
 
+// The draw state of `object` drawn with `program`: the scene's pipeline state, the
+// qualifier overrides (the scene's, then the object's) that name one of the program's
+// varyings, and the state the program asks for.
+PipelineState object_state(const Scene& scene, const SceneObject& object,
+                           const ShaderProgram& program);
+
+// The mesh object `index` is drawn with by `program`: as loaded, or unwelded (built for
+// every object on first use) when the program reads per-corner barycentrics.
+const Mesh& object_mesh(SceneMeshes& meshes, size_t index, const ShaderProgram& program);
+
+// The programs of the scene's objects, every name looked up (and every qualifier override
+// checked) before anything is drawn; `shader_override` replaces every object's shader.
+std::vector<const ShaderProgram*> object_programs(const Scene& scene,
+                                                  const ShaderRegistry& registry,
+                                                  std::string_view shader_override = {});
+
 struct RenderResult {
-  Framebuffer framebuffer;    // colour 0, depth, primitive id
+  Framebuffer framebuffer;    // colour 0, depth, primitive id, draw id
   DrawStatistics statistics;  // summed over the draws
   std::vector<DrawStatistics> per_object;
 };

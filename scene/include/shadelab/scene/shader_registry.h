@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "shadelab/pipeline/renderer.h"
+#include "shadelab/scene/built_in_shaders.h"
 #include "shadelab/scene/scene.h"
 #include "shadelab/shaders/lighting.h"
 
@@ -33,12 +34,6 @@ class ShaderProgram {
                               const shaders::ShadingUniforms& uniforms) const = 0;
 };
 
-// What a shader needs besides its type.
-struct ProgramTraits {
-  bool corner_barycentrics = false;
-  bool additive_blending = false;  // and no depth test: every fragment counts
-};
-
 template <Shader S>
 requires std::same_as<typename S::Uniforms, shaders::ShadingUniforms>
 class ShaderProgramFor final : public ShaderProgram {
@@ -49,13 +44,7 @@ class ShaderProgramFor final : public ShaderProgram {
   const std::string& name() const override { return name_; }
   std::span<const Varying> varyings() const override { return S::varyings; }
   bool needs_corner_barycentrics() const override { return traits_.corner_barycentrics; }
-  void adjust_state(PipelineState& state) const override {
-    if (!traits_.additive_blending) return;
-    state.depth.test = false;
-    state.blend.enabled = true;
-    state.blend.src_rgb = state.blend.dst_rgb = BlendFactor::One;
-    state.blend.src_alpha = state.blend.dst_alpha = BlendFactor::One;
-  }
+  void adjust_state(PipelineState& state) const override { apply_traits(traits_, state); }
   DrawStatistics draw(Renderer& renderer, Framebuffer& framebuffer, const PipelineState& state,
                       const DrawInput& input,
                       const shaders::ShadingUniforms& uniforms) const override {

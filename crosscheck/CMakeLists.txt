@@ -1,0 +1,12 @@
+# shadelab::crosscheck: the Embree ray-cast mode that renders a draw a second, independent
+# way, the comparison of the two frames, and the scene-level cross-check. Embree stays
+# private (its headers are not in the public ones), and the core does not depend on this.
+find_package(embree 3 CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+add_library(shadelab_crosscheck src/ray_cast.cpp src/compare.cpp src/scene_crosscheck.cpp)
+add_library(shadelab::crosscheck ALIAS shadelab_crosscheck)
+target_include_directories(shadelab_crosscheck PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(shadelab_crosscheck
+  PUBLIC shadelab::core shadelab::scene nlohmann_json::nlohmann_json
+  PRIVATE embree shadelab_options)

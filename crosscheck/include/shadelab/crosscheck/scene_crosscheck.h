@@ -1,0 +1,68 @@
+// Cross-checking a scene: every object rasterized (scene::render_scene) and ray cast with the
+// same shader, state and uniforms into a second framebuffer, then the two compared.
+// Takes: a Scene, a Renderer (whose threads the ray cast shares), the tolerances.
+// Produces: both frames, the cast draws' geometry and statistics, the comparison, and the
+// report as JSON.
+// Guarantees: works on every scene the renderer accepts; the rays are cast through the
+// scene camera's inverse projection, computed in double precision.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "shadelab/crosscheck/compare.h"
+#include "shadelab/crosscheck/ray_cast.h"
+#include "shadelab/scene/render.h"
+#include "shadelab/shaders/lighting.h"
+
+namespace shadelab::crosscheck {
+
+// A built-in shader behind a virtual ray-cast draw, as scene::ShaderProgram is for raster
+// draws; the ray cast itself is instantiated for the shader type.
+class RayCastProgram {
+ public:
+  virtual ~RayCastProgram() = default;
+  virtual RayCastStatistics draw(RayCaster& caster, RayCastTarget& target,
+                                 const PipelineState& state, const DrawInput& input,
+                                 const shaders::ShadingUniforms& uniforms,
+                                 const RayCastDrawSettings& settings,
+                                 DrawGeometry* geometry) const = 0;
+};
+
+// The ray-cast program of a built-in shader by its registry name; throws shadelab::Error
+// for a name it does not know.
+const RayCastProgram& ray_cast_program(std::string_view name);
+
+struct ObjectCast {
+  std::string object;  // the object's name
+  std::string shader;  // its registry name
+  uint32_t draw_id = 0;
+  RayCastStatistics statistics;
+};
+
+struct SceneCrosscheck {
+  scene::RenderResult raster;
+  RayCastTarget ray;
+  std::vector<DrawGeometry> geometry;  // one per object
+  std::vector<ObjectCast> objects;
+  RayCastStatistics ray_statistics;  // summed over the objects
+  Comparison comparison;
+  double raster_ms = 0, ray_ms = 0, compare_ms = 0;
+};
+
+SceneCrosscheck crosscheck_scene(const scene::Scene& scene, Renderer& renderer,
+                                 scene::SceneMeshes& meshes, const Tolerance& tolerance,
+                                 const scene::Progress& progress = {});
+
+// The report (docs/crosscheck.md describes its fields).
+nlohmann::json report_json(const scene::Scene& scene, const SceneCrosscheck& result,
+                           const Tolerance& tolerance);
+
+// One paragraph for a terminal: the counts, the error figures, the verdict.
+std::string report_text(const scene::Scene& scene, const SceneCrosscheck& result);
+
+}  // namespace shadelab::crosscheck

@@ -1,0 +1,611 @@
+// The ray cast's Embree side: the device and its errors, the draw's scene, and the rays.
+#include "shadelab/crosscheck/ray_cast.h"
+
+#include <embree3/rtcore.h>
+#include <xmmintrin.h>
+
+#include <mutex>
+#include <sstream>
+#include <string>
+
+#include "shadelab/pipeline/primitive_assembly.h"
+#include "shadelab/pipeline/renderer.h"
+#include "shadelab/pipeline/types.h"
+#include "shadelab/raster/fixed_point.h"
+
+namespace shadelab::crosscheck {
+namespace {
+
+template <class... Parts>
+[[noreturn]] void fail(uint64_t draw, const Parts&... parts) {
+  std::ostringstream message;
+  message << "ray cast draw " << draw << ": ";
+  (message << ... << parts);
+  throw Error(message.str());
+}
+
+// What the filter function reads: the draw's culling and facing rules (geometry user data)
+// and, through the intersect context, where the block's hits go.
+struct FilterRules {
+  bool every_hit = false;
+  bool cull_front = false, cull_back = false;
+  bool clockwise_front = false;
+  bool ccw_positive = true;  // sign of Ng . dir for a triangle counter-clockwise on screen
+};
+
+struct BlockContext {
+  RTCIntersectContext embree;  // first, so Embree's context pointer is this struct's
+  std::vector<RayHit>* hits;
+  uint64_t culled = 0;
+};
+
+bool front_facing(const FilterRules& rules, double ng_dot_dir) {
+  const bool ccw = (ng_dot_dir > 0) == rules.ccw_positive;
+  return ccw != rules.clockwise_front;
+}
+
+// Emulates culling (Embree never culls) and, in every-hit mode, records each surface and
+// rejects it so the traversal goes on to the next.
+void filter_hits(const RTCFilterFunctionNArguments* args) {
+  const FilterRules& rules = *static_cast<const FilterRules*>(args->geometryUserPtr);
+  auto* context = reinterpret_cast<BlockContext*>(args->context);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    const double dot =
+        double(RTCHitN_Ng_x(args->hit, args->N, i)) * RTCRayN_dir_x(args->ray, args->N, i) +
+        double(RTCHitN_Ng_y(args->hit, args->N, i)) * RTCRayN_dir_y(args->ray, args->N, i) +
+        double(RTCHitN_Ng_z(args->hit, args->N, i)) * RTCRayN_dir_z(args->ray, args->N, i);
+    const bool front = front_facing(rules, dot);
+    if (front ? rules.cull_front : rules.cull_back) {
+      args->valid[i] = 0;
+      ++context->culled;
+      continue;
+    }
+    if (rules.every_hit) {
+      // During the filter call the ray's tfar holds this hit's distance.
+      context->hits->push_back({RTCRayN_id(args->ray, args->N, i),
+                                RTCHitN_primID(args->hit, args->N, i),
+                                RTCHitN_u(args->hit, args->N, i), RTCHitN_v(args->hit, args->N, i),
+                                RTCRayN_tfar(args->ray, args->N, i), front});
+      args->valid[i] = 0;
+    }
+  }
+}
+
+// Embree asks for flush-to-zero and denormals-are-zero in every thread that traces. Only
+// the tracing runs with them: the shading that follows must compute as the rasterizer's.
+class FlushDenormals {
+ public:
+  FlushDenormals() : saved_(_mm_getcsr()) { _mm_setcsr(saved_ | 0x8040u); }  // FTZ | DAZ
+  ~FlushDenormals() { _mm_setcsr(saved_); }
+  FlushDenormals(const FlushDenormals&) = delete;
+  FlushDenormals& operator=(const FlushDenormals&) = delete;
+
+ private:
+  unsigned saved_;
+};
+
+glm::dvec3 project(const glm::dvec4& p) {
+  return glm::dvec3(p) / p.w;
+}
+
+}  // namespace
+
+class EmbreeScene {
+ public:
+  EmbreeScene(uint32_t threads, const std::string& extra_config) {
+    std::string config = "threads=" + std::to_string(threads);
+    if (!extra_config.empty()) config += "," + extra_config;
+    device_ = rtcNewDevice(config.c_str());
+    if (!device_)
+      throw Error("Embree: cannot create a device with configuration \"" + config +
+                  "\": " + describe(rtcGetDeviceError(nullptr)));
+    rtcSetDeviceErrorFunction(device_, &EmbreeScene::on_error, this);
+  }
+  ~EmbreeScene() {
+    release();
+    rtcReleaseDevice(device_);
+  }
+  EmbreeScene(const EmbreeScene&) = delete;
+  EmbreeScene& operator=(const EmbreeScene&) = delete;
+
+  RTCDevice device() const { return device_; }
+  RTCScene scene = nullptr;
+  FilterRules rules;
+
+  void release() {
+    if (scene) rtcReleaseScene(scene);
+    scene = nullptr;
+  }
+
+  // Throws the first error Embree reported since the last check, naming `what`.
+  void check(uint64_t draw, const char* what) {
+    std::string message;
+    {
+      std::lock_guard lock(mutex_);
+      message.swap(error_);
+    }
+    if (!message.empty()) fail(draw, "Embree: ", what, ": ", message);
+  }
+
+ private:
+  static const char* describe(RTCError code) {
+    switch (code) {
+      case RTC_ERROR_NONE:
+        return "no error";
+      case RTC_ERROR_INVALID_ARGUMENT:
+        return "invalid argument";
+      case RTC_ERROR_INVALID_OPERATION:
+        return "invalid operation";
+      case RTC_ERROR_OUT_OF_MEMORY:
+        return "out of memory";
+      case RTC_ERROR_UNSUPPORTED_CPU:
+        return "unsupported CPU";
+      case RTC_ERROR_CANCELLED:
+        return "cancelled";
+      case RTC_ERROR_UNKNOWN:
+        break;
+    }
+    return "unknown error";
+  }
+  // Embree's error callback runs inside Embree: it records, and the next check() throws.
+  static void on_error(void* self, RTCError code, const char* text) {
+    auto* scene = static_cast<EmbreeScene*>(self);
+    std::lock_guard lock(scene->mutex_);
+    if (scene->error_.empty())
+      scene->error_ = std::string(describe(code)) + (text ? std::string(" (") + text + ")" : "");
+  }
+
+  RTCDevice device_ = nullptr;
+  std::mutex mutex_;
+  std::string error_;
+};
+
+RayCastStatistics& RayCastStatistics::operator+=(const RayCastStatistics& other) {
+  primitives += other.primitives;
+  nonfinite_primitives += other.nonfinite_primitives;
+  culled_hits += other.culled_hits;
+  rays += other.rays;
+  hits += other.hits;
+  fragment_shader_invocations += other.fragment_shader_invocations;
+  helper_invocations += other.helper_invocations;
+  samples_passed += other.samples_passed;
+  vertex_ns += other.vertex_ns;
+  build_ns += other.build_ns;
+  trace_ns += other.trace_ns;
+  shade_ns += other.shade_ns;
+  return *this;
+}
+
+double sample_shift_pixels(uint32_t size) {
+  const float largest = float(size);
+  return 0.5 / kSubpixelOne + double(std::nextafter(largest, 2 * largest) - largest);
+}
+
+bool depth_test_passes(CompareFunc func, float incoming, float stored) {
+  switch (func) {
+    case CompareFunc::Never:
+      return false;
+    case CompareFunc::Less:
+      return incoming < stored;
+    case CompareFunc::Equal:
+      return incoming == stored;
+    case CompareFunc::LessEqual:
+      return incoming <= stored;
+    case CompareFunc::Greater:
+      return incoming > stored;
+    case CompareFunc::NotEqual:
+      return incoming != stored;
+    case CompareFunc::GreaterEqual:
+      return incoming >= stored;
+    case CompareFunc::Always:
+      return true;
+  }
+  return false;
+}
+
+RayCaster::RayCaster(ThreadPool& pool, const RayCasterOptions& options)
+    : pool_(pool), embree_(std::make_unique<EmbreeScene>(pool.threads(), options.embree_config)) {}
+
+RayCaster::~RayCaster() = default;
+
+void RayCaster::release_scene() {
+  embree_->release();
+}
+
+PreparedDraw RayCaster::prepare(const Framebuffer& framebuffer, const PipelineState& state,
+                                const DrawInput& input, std::span<const Varying> varyings,
+                                uint32_t components, bool discards, bool writes_depth,
+                                const RayCastDrawSettings& settings) {
+  PreparedDraw draw;
+  draw.draw_number = draws_++;
+  const uint64_t number = draw.draw_number;
+  draw.components = components;
+  draw.inverse_projection = settings.inverse_projection;
+  draw.draw_id = settings.draw_id;
+
+  // Vertex input, checked as the rasterizer checks it (the messages name the same things).
+  uint32_t vertex_count = input.attributes.empty() ? kMaxAttributelessVertices : UINT32_MAX;
+  for (size_t i = 0; i < input.attributes.size(); ++i) {
+    const VertexAttribute& attribute = input.attributes[i];
+    if (attribute.components < 1 || attribute.components > 4)
+      fail(number, "attribute ", i, " has ", attribute.components, " components");
+    vertex_count =
+        std::min<uint32_t>(vertex_count, uint32_t(attribute.data.size() / attribute.components));
+  }
+  const auto* indices16 = std::get_if<std::span<const uint16_t>>(&input.indices);
+  const auto* indices32 = std::get_if<std::span<const uint32_t>>(&input.indices);
+  const size_t index_count = indices16   ? indices16->size()
+                             : indices32 ? indices32->size()
+                                         : size_t(UINT32_MAX);
+  if (uint64_t(input.first) + input.count > index_count)
+    fail(number, "indices ", input.first, " to ", uint64_t(input.first) + input.count,
+         " are drawn but the index buffer holds ", index_count);
+  auto vertex_of = [&](uint32_t element) -> uint32_t {
+    const uint64_t position = uint64_t(input.first) + element;
+    const uint64_t vertex = indices16   ? (*indices16)[position]
+                            : indices32 ? (*indices32)[position]
+                                        : position;
+    if (vertex >= vertex_count)
+      fail(number, "element ", element, " names vertex ", vertex, " but the attributes hold ",
+           vertex_count, " vertices");
+    return uint32_t(vertex);
+  };
+
+  const uint32_t primitives = primitive_count(state.topology, input.count);
+  draw.triangles.resize(primitives);
+  draw.provoking.resize(primitives);
+  uint32_t vertex_end = 0;
+  for (uint32_t p = 0; p < primitives; ++p) {
+    const AssembledTriangle triangle = assemble_triangle(state.topology, state.provoking_vertex, p);
+    for (int i = 0; i < 3; ++i) {
+      draw.triangles[p][i] = vertex_of(triangle.element[i]);
+      vertex_end = std::max(vertex_end, draw.triangles[p][i] + 1);
+    }
+    draw.provoking[p] = uint8_t(triangle.provoking);
+  }
+  std::vector<uint8_t> referenced(vertex_end, 0);
+  for (const auto& triangle : draw.triangles)
+    for (uint32_t v : triangle) referenced[v] = 1;
+  for (uint32_t v = 0; v < vertex_end; ++v)
+    if (referenced[v]) draw.vertex_ids.push_back(v);
+  draw.clip.assign(vertex_end, glm::dvec4(0.0));
+  draw.varyings.assign(size_t(vertex_end) * components, 0.0f);
+
+  // Qualifiers as declared, then the draw's overrides.
+  uint32_t component = 0;
+  std::vector<uint32_t> first_component;
+  for (const Varying& varying : varyings) {
+    first_component.push_back(component);
+    for (uint32_t c = 0; c < varying.components; ++c)
+      draw.qualifier[component++] = varying.qualifier;
+  }
+  for (const QualifierOverride& change : state.qualifier_overrides) {
+    if (change.varying >= varyings.size())
+      fail(number, "qualifier override names varying ", change.varying, " but the shader declares ",
+           varyings.size(), " varyings");
+    for (uint32_t c = 0; c < varyings[change.varying].components; ++c)
+      draw.qualifier[first_component[change.varying] + c] = change.qualifier;
+  }
+
+  // Viewport (0 x 0: the framebuffer), depth range, and the pixels the draw may write.
+  Viewport viewport = state.viewport;
+  if (viewport.width == 0 && viewport.height == 0) {
+    viewport.width = int32_t(framebuffer.width());
+    viewport.height = int32_t(framebuffer.height());
+  }
+  if (viewport.width < 1 || viewport.height < 1)
+    fail(number, "viewport size ", viewport.width, "x", viewport.height, " is not positive");
+  draw.scale_x = viewport.width / 2.0;
+  draw.scale_y = viewport.height / 2.0;
+  draw.offset_x = viewport.x + viewport.width / 2.0;
+  draw.offset_y = viewport.y + viewport.height / 2.0;
+  const float depth_near = std::clamp(state.depth_range.near_value, 0.0f, 1.0f);
+  const float depth_far = std::clamp(state.depth_range.far_value, 0.0f, 1.0f);
+  if (!std::isfinite(depth_near) || !std::isfinite(depth_far))
+    fail(number, "depth range (", state.depth_range.near_value, ", ", state.depth_range.far_value,
+         ") is not finite");
+  draw.depth_near = depth_near;
+  draw.depth_far = depth_far;
+  draw.depth_min = std::min(depth_near, depth_far);
+  draw.depth_max = std::max(depth_near, depth_far);
+  PixelRect& rect = draw.rect;
+  rect = {
+      std::max(viewport.x, 0), std::max(viewport.y, 0),
+      int32_t(std::min<int64_t>(int64_t(viewport.x) + viewport.width, framebuffer.width()) - 1),
+      int32_t(std::min<int64_t>(int64_t(viewport.y) + viewport.height, framebuffer.height()) - 1)};
+  if (state.scissor) {
+    const ScissorRect& s = *state.scissor;
+    rect.min_x = std::max(rect.min_x, s.x);
+    rect.min_y = std::max(rect.min_y, s.y);
+    rect.max_x = int32_t(std::min<int64_t>(rect.max_x, int64_t(s.x) + s.width - 1));
+    rect.max_y = int32_t(std::min<int64_t>(rect.max_y, int64_t(s.y) + s.height - 1));
+  }
+
+  // Culling, facing and the per-fragment operations.
+  const CullMode cull = state.rasterizer.cull;
+  draw.cull_front = cull == CullMode::Front || cull == CullMode::FrontAndBack;
+  draw.cull_back = cull == CullMode::Back || cull == CullMode::FrontAndBack;
+  draw.clockwise_front = state.rasterizer.front_face == FrontFace::Clockwise;
+  draw.depth_test = state.depth.test && framebuffer.has_depth();
+  draw.depth_write = draw.depth_test && state.depth.write;
+  draw.depth_func = state.depth.func;
+  draw.blend = state.blend;
+  draw.color_mask = state.color_mask;
+  draw.write_color = framebuffer.has_color(0) && !state.color_mask.none();
+  const bool nearest_wins =
+      draw.depth_test && draw.depth_write &&
+      (draw.depth_func == CompareFunc::Less || draw.depth_func == CompareFunc::LessEqual) &&
+      !state.blend.enabled && !discards && !writes_depth;
+  draw.every_hit = !nearest_wins;
+  draw.probe_layers = state.blend.enabled;
+  draw.sample_shift = sample_shift_pixels(std::max(framebuffer.width(), framebuffer.height()));
+  return draw;
+}
+
+void RayCaster::build(const PreparedDraw& draw, RayCastStatistics& stats) {
+  const uint64_t number = draw.draw_number;
+  const glm::dmat4& m = draw.inverse_projection;
+  const size_t vertex_end = draw.clip.size();
+  ray_space_w_.assign(vertex_end, 1.0);
+  std::vector<glm::dvec3> position(vertex_end, glm::dvec3(0.0));
+  std::vector<uint8_t> finite(vertex_end, 0);
+  for (uint32_t v : draw.vertex_ids) {
+    const glm::dvec4& c = draw.clip[v];
+    finite[v] =
+        std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.z) && std::isfinite(c.w);
+    if (!finite[v]) continue;
+    const glm::dvec4 q = m * c;
+    ray_space_w_[v] = q.w;
+    position[v] = glm::dvec3(q) / q.w;
+  }
+
+  // Outside one clip plane at all three vertices: the rasterizer's trivial reject, which
+  // no fragment survives, whatever the inverse projection makes of it.
+  auto outside_one_plane = [&](const std::array<uint32_t, 3>& t) {
+    for (int plane = 0; plane < 6; ++plane) {
+      bool all = true;
+      for (uint32_t v : t) {
+        const glm::dvec4& c = draw.clip[v];
+        const double coordinate = plane < 2 ? c.x : plane < 4 ? c.y : c.z;
+        all = all && (plane % 2 == 0 ? coordinate > c.w : coordinate < -c.w);
+      }
+      if (all) return true;
+    }
+    return false;
+  };
+
+  embree_->release();
+  RTCDevice device = embree_->device();
+  RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  embree_->check(number, "rtcNewGeometry");
+  // One vertex past the draw's: the degenerate triangle every dropped primitive becomes,
+  // so that primID stays gl_PrimitiveID. Embree's buffers are padded as it requires.
+  const uint32_t unused_vertex = uint32_t(vertex_end);
+  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
+      geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), vertex_end + 1));
+  auto* indices = static_cast<uint32_t*>(
+      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                              3 * sizeof(uint32_t), std::max<size_t>(1, draw.triangles.size())));
+  if (!vertices || !indices) {
+    rtcReleaseGeometry(geometry);
+    embree_->check(number, "rtcSetNewGeometryBuffer");
+    fail(number, "Embree: cannot allocate the geometry's buffers");
+  }
+  for (size_t v = 0; v <= vertex_end; ++v) {
+    const glm::dvec3 p = v < vertex_end ? position[v] : glm::dvec3(0.0);
+    vertices[3 * v + 0] = float(p.x);
+    vertices[3 * v + 1] = float(p.y);
+    vertices[3 * v + 2] = float(p.z);
+  }
+  indices[0] = indices[1] = indices[2] = unused_vertex;
+  for (size_t t = 0; t < draw.triangles.size(); ++t) {
+    const std::array<uint32_t, 3>& corner = draw.triangles[t];
+    bool dropped = false;
+    if (!finite[corner[0]] || !finite[corner[1]] || !finite[corner[2]]) {
+      ++stats.nonfinite_primitives;
+      dropped = true;
+    } else if (outside_one_plane(corner)) {
+      dropped = true;
+    } else {
+      for (int i = 0; i < 3; ++i) {
+        const double w = ray_space_w_[corner[i]];
+        if (!(w > 0) || !std::isfinite(position[corner[i]].x) ||
+            !std::isfinite(position[corner[i]].y) || !std::isfinite(position[corner[i]].z)) {
+          rtcReleaseGeometry(geometry);
+          fail(number, "primitive ", t, ": vertex ", corner[i], " maps to w = ", w,
+               " through the inverse projection, so the ray cast cannot place ",
+               "it; pass the inverse of the projection the vertex shader applies");
+        }
+      }
+    }
+    for (int i = 0; i < 3; ++i) indices[3 * t + i] = dropped ? unused_vertex : corner[i];
+  }
+
+  // The facing reference: a triangle counter-clockwise in NDC, mapped like the vertices,
+  // gives the sign of Ng . dir that means counter-clockwise on screen.
+  FilterRules& rules = embree_->rules;
+  rules = {draw.every_hit, draw.cull_front, draw.cull_back, draw.clockwise_front, true};
+  bool calibrated = false;
+  for (double z : {0.0, -0.5, 0.5, -0.9, 0.9}) {
+    const glm::dvec4 r0 = m * glm::dvec4(-0.5, -0.5, z, 1), r1 = m * glm::dvec4(0.5, -0.5, z, 1),
+                     r2 = m * glm::dvec4(0.0, 0.5, z, 1);
+    if (!(r0.w > 0 && r1.w > 0 && r2.w > 0)) continue;
+    const glm::dvec3 p0 = project(r0), p1 = project(r1), p2 = project(r2);
+    const glm::dvec3 normal = glm::cross(p1 - p0, p2 - p0);
+    const glm::dvec4 near = m * glm::dvec4(0, 0, -1, 1), far = m * glm::dvec4(0, 0, 1, 1);
+    if (!(near.w > 0 && far.w > 0)) break;
+    const double dot = glm::dot(normal, project(far) - project(near));
+    if (dot == 0 || !std::isfinite(dot)) continue;
+    rules.ccw_positive = dot > 0;
+    calibrated = true;
+    break;
+  }
+  if (!calibrated) {
+    rtcReleaseGeometry(geometry);
+    fail(number, "the inverse projection maps the view volume's centre line to w <= 0; ",
+         "pass the inverse of the projection the vertex shader applies");
+  }
+  if (draw.every_hit || draw.cull_front || draw.cull_back) {
+    rtcSetGeometryUserData(geometry, &rules);
+    rtcSetGeometryIntersectFilterFunction(geometry, &filter_hits);
+  }
+  rtcCommitGeometry(geometry);
+  embree_->scene = rtcNewScene(device);
+  // Robust: watertight along shared edges and at shared vertices, as the rasterizer is.
+  rtcSetSceneFlags(embree_->scene, RTC_SCENE_FLAG_ROBUST);
+  rtcAttachGeometry(embree_->scene, geometry);
+  rtcReleaseGeometry(geometry);
+  rtcCommitScene(embree_->scene);
+  embree_->check(number, "building the scene");
+}
+
+namespace {
+
+// The hits of `stream`, sorted by ray and then primitive, each (ray, primitive) once: Embree
+// may report a primitive twice on one ray, from two BVH leaves.
+void sort_hits(std::vector<RayHit>& hits) {
+  std::sort(hits.begin(), hits.end(), [](const RayHit& a, const RayHit& b) {
+    return a.ray != b.ray ? a.ray < b.ray : a.primitive < b.primitive;
+  });
+  hits.erase(std::unique(hits.begin(), hits.end(),
+                         [](const RayHit& a, const RayHit& b) {
+                           return a.ray == b.ray && a.primitive == b.primitive;
+                         }),
+             hits.end());
+}
+
+}  // namespace
+
+void RayCaster::trace_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
+                            std::vector<RayHit>& hits,
+                            std::array<uint8_t, kRayBlockSize * kRayBlockSize>& layer_edge,
+                            uint64_t& culled) const {
+  constexpr uint32_t kRays = kRayBlockSize * kRayBlockSize;
+  std::array<RTCRayHit, kRays> stream;
+  const glm::dmat4& m = draw.inverse_projection;
+  const PixelRect& rect = draw.rect;
+  // Traces one ray per pixel of the block, at the pixel centre moved by (dx, dy), into
+  // `out`; returns the number of rays.
+  // The near and far points are affine in NDC x and y before the division by w.
+  const glm::dvec4 near_base = m * glm::dvec4(0, 0, -1, 1), far_base = m * glm::dvec4(0, 0, 1, 1);
+  const glm::dvec4 per_x = m[0], per_y = m[1];
+  auto trace = [&](double dx, double dy, std::vector<RayHit>& out) {
+    uint32_t count = 0;
+    for (uint32_t quad = 0; quad < kRays / 4; ++quad) {
+      for (uint32_t lane = 0; lane < 4; ++lane) {
+        const int32_t x = x0 + int32_t(2 * (quad % (kRayBlockSize / 2)) + (lane & 1));
+        const int32_t y = y0 + int32_t(2 * (quad / (kRayBlockSize / 2)) + (lane >> 1));
+        if (x < rect.min_x || x > rect.max_x || y < rect.min_y || y > rect.max_y) continue;
+        // The pixel centre in NDC, unprojected at the near (z = -1) and far (z = +1) planes.
+        const double ndc_x = (x + 0.5 + dx - draw.offset_x) / draw.scale_x;
+        const double ndc_y = (y + 0.5 + dy - draw.offset_y) / draw.scale_y;
+        const glm::dvec4 offset = ndc_x * per_x + ndc_y * per_y;
+        const glm::dvec4 near = near_base + offset, far = far_base + offset;
+        if (!(near.w > 0 && far.w > 0))
+          fail(draw.draw_number, "the inverse projection maps pixel (", x, ", ", y,
+               ")'s near or far point to w <= 0");
+        const glm::dvec3 origin = project(near);
+        const glm::dvec3 direction = project(far) - origin;
+        RTCRayHit& r = stream[count++];
+        r.ray.org_x = float(origin.x);
+        r.ray.org_y = float(origin.y);
+        r.ray.org_z = float(origin.z);
+        r.ray.dir_x = float(direction.x);
+        r.ray.dir_y = float(direction.y);
+        r.ray.dir_z = float(direction.z);
+        r.ray.tnear = 0.0f;
+        r.ray.tfar = 1.0f;  // the far plane
+        r.ray.time = 0.0f;
+        r.ray.mask = 0xFFFFFFFFu;
+        r.ray.id = 4 * quad + lane;
+        r.ray.flags = 0;
+        r.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        r.hit.primID = RTC_INVALID_GEOMETRY_ID;
+      }
+    }
+    if (count == 0) return count;
+    BlockContext context;
+    rtcInitIntersectContext(&context.embree);
+    context.embree.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    context.hits = &out;
+    {
+      const FlushDenormals flush;
+      rtcIntersect1M(embree_->scene, &context.embree, stream.data(), count, sizeof(RTCRayHit));
+    }
+    culled += context.culled;
+    if (!draw.every_hit) {
+      for (uint32_t i = 0; i < count; ++i) {
+        const RTCRayHit& r = stream[i];
+        if (r.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+        const double dot = double(r.hit.Ng_x) * r.ray.dir_x + double(r.hit.Ng_y) * r.ray.dir_y +
+                           double(r.hit.Ng_z) * r.ray.dir_z;
+        out.push_back({r.ray.id, r.hit.primID, r.hit.u, r.hit.v, r.ray.tfar,
+                       front_facing(embree_->rules, dot)});
+      }
+    }
+    sort_hits(out);
+    return count;
+  };
+  if (trace(0, 0, hits) == 0 || !draw.probe_layers) return;
+
+  // A line within d of the centre leaves at least one corner of the square of half-width d
+  // on its other side, so four diagonal neighbours find every edge that close.
+  std::vector<RayHit> probe;
+  for (const auto& [dx, dy] :
+       {std::pair{1, 1}, std::pair{1, -1}, std::pair{-1, 1}, std::pair{-1, -1}}) {
+    probe.clear();
+    trace(dx / double(kSubpixelOne), dy / double(kSubpixelOne), probe);
+    // Both lists are sorted by ray, then primitive: compare each ray's primitives.
+    size_t a = 0, b = 0;
+    for (uint32_t ray = 0; ray < kRays; ++ray) {
+      const size_t a_end = std::find_if(hits.begin() + a, hits.end(),
+                                        [&](const RayHit& hit) { return hit.ray != ray; }) -
+                           hits.begin();
+      const size_t b_end = std::find_if(probe.begin() + b, probe.end(),
+                                        [&](const RayHit& hit) { return hit.ray != ray; }) -
+                           probe.begin();
+      const bool same =
+          a_end - a == b_end - b &&
+          std::equal(hits.begin() + a, hits.begin() + a_end, probe.begin() + b,
+                     [](const RayHit& x, const RayHit& y) { return x.primitive == y.primitive; });
+      if (!same) layer_edge[ray] = 1;
+      a = a_end;
+      b = b_end;
+    }
+  }
+}
+
+glm::dvec3 RayCaster::hit_barycentrics(const PreparedDraw& draw, const RayHit& hit) const {
+  const std::array<uint32_t, 3>& corner = draw.triangles[hit.primitive];
+  // Embree's barycentrics are those of the triangle in ray space; divided by each vertex's
+  // ray-space w they become clip-space (perspective-correct) weights. With the inverse of
+  // the shader's own projection every w is 1 and this changes nothing.
+  const double mu[3] = {1.0 - double(hit.u) - double(hit.v), double(hit.u), double(hit.v)};
+  glm::dvec3 lambda;
+  for (int i = 0; i < 3; ++i) lambda[i] = mu[i] / ray_space_w_[corner[i]];
+  return lambda / (lambda[0] + lambda[1] + lambda[2]);
+}
+
+glm::dvec3 RayCaster::plane_barycentrics(const PreparedDraw& draw, uint32_t triangle, double x,
+                                         double y) {
+  // The vertices in homogeneous window coordinates (X, Y, W); the pixel centre p = (px, py, 1)
+  // is sum_i l_i V_i with l_i = det(p, V_j, V_k) / det(V_0, V_1, V_2), the clip-space
+  // barycentrics scaled by 1 / w (Cramer's rule).
+  const std::array<uint32_t, 3>& corner = draw.triangles[triangle];
+  std::array<glm::dvec3, 3> vertex;
+  for (int i = 0; i < 3; ++i) {
+    const glm::dvec4& c = draw.clip[corner[i]];
+    vertex[i] = glm::dvec3(draw.scale_x * c.x + draw.offset_x * c.w,
+                           draw.scale_y * c.y + draw.offset_y * c.w, c.w);
+  }
+  const glm::dvec3 p(x, y, 1.0);
+  const glm::dvec3 l(glm::dot(p, glm::cross(vertex[1], vertex[2])),
+                     glm::dot(p, glm::cross(vertex[2], vertex[0])),
+                     glm::dot(p, glm::cross(vertex[0], vertex[1])));
+  const double sum = l[0] + l[1] + l[2];
+  if (sum == 0 || !std::isfinite(sum)) return glm::dvec3(1.0 / 3.0);
+  return l / sum;
+}
+
+}  // namespace shadelab::crosscheck
