@@ -31,6 +31,10 @@ shadelab_test(test_statistics)
 shadelab_test(test_shaders)
 shadelab_test(test_mesh)
 shadelab_test(test_scene_file LIBS shadelab::scene)
+shadelab_test(test_raycast LIBS shadelab::crosscheck)
+shadelab_test(test_crosscheck LIBS shadelab::crosscheck)
+target_compile_definitions(test_crosscheck PRIVATE
+  SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")
 shadelab_test(test_gallery LIBS shadelab::scene)
 target_compile_definitions(test_gallery PRIVATE
   SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")
@@ -38,7 +42,8 @@ if(TARGET shadelab)
   # The command line, run as a program; its image files are read back with OpenImageIO.
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
-  shadelab_test(test_cli LIBS shadelab::scene PkgConfig::OIIO)
-  target_compile_definitions(test_cli PRIVATE SHADELAB_COMMAND="$<TARGET_FILE:shadelab>")
+  shadelab_test(test_cli LIBS shadelab::scene shadelab::crosscheck PkgConfig::OIIO)
+  target_compile_definitions(test_cli PRIVATE SHADELAB_COMMAND="$<TARGET_FILE:shadelab>"
+    SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")
   add_dependencies(test_cli shadelab)
 endif()

@@ -12,6 +12,7 @@
 #include <string>
 
 #include <OpenImageIO/imagebuf.h>
+#include <nlohmann/json.hpp>
 
 #include "shadelab/scene/render.h"
 #include "shadelab/scene/scene_file.h"
@@ -180,6 +181,69 @@ TEST_F(CommandLine, BadInputIsOneLineExitOneAndNoFile) {
         << c.arguments << "\nexpected: " << c.expected << "\ngot: " << result.output;
     EXPECT_EQ(std::count(result.output.begin(), result.output.end(), '\n'), 1) << result.output;
     EXPECT_EQ(files(), before) << c.arguments << ": a file was left behind";
+  }
+}
+
+TEST_F(CommandLine, CrosscheckPassesAndWritesItsReportAndHeatMap) {
+  // The sphere, lit with a highlight: every pixel one of the classes, and the report's
+  // counts add up to the image.
+  const fs::path scene = write("scene.json", kUpperSphere);
+  const fs::path report = folder_ / "report.json", heat = folder_ / "heat.png";
+  const RunResult result =
+      run("crosscheck " + scene.string() + " --set objects[0].shader.terms.specular=true" +
+          " --set objects[0].shader.terms.diffuse=true --json " + report.string() + " --heatmap " +
+          heat.string());
+  ASSERT_EQ(result.status, 0) << result.output;
+  EXPECT_NE(result.output.find("PASSED"), std::string::npos) << result.output;
+  std::ifstream in(report);
+  const nlohmann::json json = nlohmann::json::parse(in);
+  EXPECT_TRUE(json["passed"].get<bool>());
+  uint64_t total = 0;
+  for (const auto& [name, count] : json["pixels"].items()) total += count.get<uint64_t>();
+  EXPECT_EQ(total, 64u * 48u);
+  EXPECT_GT(json["compared_pixels"].get<uint64_t>(), 100u);
+  OIIO::ImageBuf image(heat.string());
+  ASSERT_TRUE(image.read()) << image.geterror();
+  EXPECT_EQ(image.spec().width, 64);
+  EXPECT_EQ(image.spec().height, 48);
+}
+
+TEST_F(CommandLine, CrosscheckThatFailsExitsWithTwo) {
+  // Without any tolerance for float error, the cube's Phong highlight differs in a few
+  // pixels by more than snapping explains.
+  const fs::path scene = fs::path(SHADELAB_GALLERY_SCENES) / "13-cube-per-fragment-highlight.json";
+  const fs::path report = folder_ / "report.json";
+  const RunResult result = run("crosscheck " + scene.string() +
+                               " --tolerance 0 --absolute-tolerance 0 --json " + report.string());
+  EXPECT_EQ(result.status, 2) << result.output;
+  EXPECT_NE(result.output.find("FAILED"), std::string::npos) << result.output;
+  std::ifstream in(report);
+  const nlohmann::json json = nlohmann::json::parse(in);
+  EXPECT_FALSE(json["passed"].get<bool>());
+  EXPECT_GT(json["pixels"]["shading_differs"].get<uint64_t>(), 0u);
+  EXPECT_EQ(json["first_failure"]["class"], "shading_differs");
+}
+
+TEST_F(CommandLine, CrosscheckBadInputIsOneLineAndExitOne) {
+  const fs::path good = write("good.json", kUpperSphere);
+  struct Case {
+    std::string arguments;
+    std::string expected;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"crosscheck " + (folder_ / "missing.json").string(),
+            "missing.json: cannot open the scene file"},
+           {"crosscheck " + good.string() + " --tolerance -1", "must be numbers >= 0"},
+           {"crosscheck " + good.string() + " --heatmap " + (folder_ / "no" / "h.png").string(),
+            "does not exist"},
+           {"crosscheck " + good.string() + " --json " + (folder_ / "no" / "r.json").string(),
+            "does not exist"},
+       }) {
+    const RunResult result = run(c.arguments);
+    EXPECT_EQ(result.status, 1) << c.arguments << "\n" << result.output;
+    EXPECT_NE(result.output.find(c.expected), std::string::npos)
+        << c.arguments << "\nexpected: " << c.expected << "\ngot: " << result.output;
+    EXPECT_EQ(std::count(result.output.begin(), result.output.end(), '\n'), 1) << result.output;
   }
 }
 

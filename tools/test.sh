@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Every test: installs what is missing, then builds and runs the suite three ways:
+# Every test: installs what is missing, fetches the Stanford dragon (tools/fetch_dragon.sh),
+# then builds and runs the suite three ways:
 #   1. Release (the build people use),
 #   2. AddressSanitizer + UndefinedBehaviorSanitizer, the whole suite,
 #   3. ThreadSanitizer, the threading tests (label "threading").
@@ -7,6 +8,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs="$(nproc)"
+# The dragon's tests (the cross-check on its 48k-triangle level, the loader on every level)
+# skip without it; npm's registry is reachable wherever npm is, so fetch it when possible.
+./tools/fetch_dragon.sh || echo "test: the dragon could not be fetched; its tests will skip"
 for preset in release asan tsan; do
   echo "== $preset =="
   ./tools/build.sh "$preset"

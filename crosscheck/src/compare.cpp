@@ -172,6 +172,7 @@ Comparison compare_frames(const Framebuffer& raster, const RayCastTarget& ray_ta
   result.classes.assign(raster.pixel_count(), PixelClass::Background);
   result.difference.assign(raster.pixel_count(), 0.0f);
   double sum_difference = 0, sum_squares = 0;
+  bool has_worst = false;
   report.identical = true;
 
   for (uint32_t y = 0; y < raster.height(); ++y) {
@@ -205,7 +206,14 @@ Comparison compare_frames(const Framebuffer& raster, const RayCastTarget& ray_ta
         sum_difference += largest;
         report.max_difference = std::max(report.max_difference, largest);
         result.difference[i] = float(ratio);
-        if (ratio > report.worst_ratio || report.compared_pixels == 1) {
+        pixel_class = ratio <= 1.0               ? PixelClass::Agree
+                      : ray_target.layer_edge[i] ? PixelClass::LayerNearEdge
+                                                 : PixelClass::ShadingDiffers;
+        // The worst pixel is the worst the tolerance must explain: a layer edge explains
+        // its own difference.
+        if (pixel_class != PixelClass::LayerNearEdge &&
+            (ratio > report.worst_ratio || !has_worst)) {
+          has_worst = true;
           report.worst_ratio = ratio;
           report.worst = {x,
                           y,
@@ -219,9 +227,6 @@ Comparison compare_frames(const Framebuffer& raster, const RayCastTarget& ray_ta
                           ray.depth_data()[i],
                           float(sensitivity)};
         }
-        pixel_class = ratio <= 1.0               ? PixelClass::Agree
-                      : ray_target.layer_edge[i] ? PixelClass::LayerNearEdge
-                                                 : PixelClass::ShadingDiffers;
       } else if (raster_covers && ray_covers) {
         const DrawGeometry& raster_geometry =
             index.draw(raster_draw, raster_primitive, x, y, "rasterized");

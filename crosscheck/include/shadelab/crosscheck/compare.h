@@ -76,8 +76,10 @@ struct ComparisonReport {
   double mean_difference = 0;  // mean of the per-pixel largest channel difference
   double psnr_db = 0;          // over RGB, peak 1; infinite when identical
   bool identical = false;      // every compared pixel bit-identical
-  WorstPixel worst;            // the compared pixel with the largest difference / tolerance
-  double worst_ratio = 0;      // its difference / tolerance (> 1: it fails)
+  // The compared pixel with the largest difference / tolerance, LayerNearEdge pixels aside,
+  // and that ratio (> 1: it fails).
+  WorstPixel worst;
+  double worst_ratio = 0;
   // Where the first bug-class pixel (interior, or shading) is, for a message.
   bool has_failure_example = false;
   uint32_t failure_x = 0, failure_y = 0;

@@ -299,8 +299,8 @@ RayCastStatistics RayCaster::draw(RayCastTarget& target, const PipelineState& st
   const uint64_t busy = std::max<uint64_t>(1, stats.trace_ns + stats.shade_ns);
   stats.trace_ns = uint64_t(double(wall) * double(stats.trace_ns) / double(busy));
   stats.shade_ns = wall - stats.trace_ns;
-  stats.rays = uint64_t(std::max(0, rect.max_x - rect.min_x + 1)) *
-               uint64_t(std::max(0, rect.max_y - rect.min_y + 1));
+  if (!block_stats.empty())
+    stats.rays = uint64_t(rect.max_x - rect.min_x + 1) * uint64_t(rect.max_y - rect.min_y + 1);
 
   if (geometry) {
     geometry->draw_id = settings.draw_id;

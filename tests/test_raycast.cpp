@@ -1,0 +1,506 @@
+// The ray-cast mode and the comparison, checked against values computed here: the ray cast's
+// coverage, barycentrics and depth against a double-precision evaluation on the 2D
+// projected triangle (a different derivation from the library's homogeneous one), culling
+// and facing against hand counts, the every-hit mode's blending and depth functions
+// against GL's formulas, and the comparison's classes, distances and error figures on
+// hand-made frames.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <vector>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "shadelab/crosscheck/compare.h"
+#include "shadelab/crosscheck/ray_cast.h"
+#include "shadelab/shadelab.h"
+#include "test_support.h"
+
+namespace shadelab::crosscheck {
+namespace {
+
+using testing::clip_from_window;
+using testing::error_message;
+using testing::flatten;
+
+// Colour = (smooth, noperspective, flat, 1) of one scalar varying declared three times.
+struct ThreeQualifierShader {
+  struct Uniforms {};
+  static constexpr std::array varyings{Varying{"smooth", 1, Qualifier::Smooth},
+                                       Varying{"linear", 1, Qualifier::NoPerspective},
+                                       Varying{"flat", 1, Qualifier::Flat}};
+  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<3>& out) {
+    out.position = in[0];
+    const float value = in[1].x;
+    out.varyings = {value, value, value};
+  }
+  static void fragment(const Fragment<3>& in, const Uniforms&, FragmentOutput& out) {
+    out.color[0] = glm::vec4(in.varying(0), in.varying(1), in.varying(2), 1.0f);
+  }
+};
+
+// Red = gl_FrontFacing; green = 1.
+struct FacingShader {
+  struct Uniforms {};
+  static constexpr std::array<Varying, 0> varyings{};
+  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<0>& out) {
+    out.position = in[0];
+  }
+  static void fragment(const Fragment<0>& in, const Uniforms&, FragmentOutput& out) {
+    out.color[0] = glm::vec4(in.front_facing() ? 1.0f : 0.0f, 1.0f, 0.0f, 1.0f);
+  }
+};
+
+struct Draw {
+  std::vector<float> positions, values;
+  std::vector<VertexAttribute> attributes;
+  DrawInput input;
+};
+
+Draw make_draw(const std::vector<glm::vec4>& clip, const std::vector<float>& values = {}) {
+  Draw draw;
+  draw.positions = flatten(clip);
+  draw.values = values.empty() ? std::vector<float>(clip.size(), 0.0f) : values;
+  draw.attributes = {{draw.positions, 4}, {draw.values, 1}};
+  draw.input.attributes = draw.attributes;
+  draw.input.count = uint32_t(clip.size());
+  return draw;
+}
+
+// 2D screen-space barycentrics of window point p in the projected triangle, from signed
+// areas in double.
+std::array<double, 3> screen_barycentrics(const std::array<glm::dvec2, 3>& v, glm::dvec2 p) {
+  auto area = [](glm::dvec2 a, glm::dvec2 b, glm::dvec2 c) {
+    return (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
+  };
+  const double total = area(v[0], v[1], v[2]);
+  return {area(p, v[1], v[2]) / total, area(v[0], p, v[2]) / total, area(v[0], v[1], p) / total};
+}
+
+TEST(RayCast, BarycentricsAndDepthMatchTheProjectedTriangleInDouble) {
+  // One triangle with w from 0.5 to 3, cast twice: through the identity (ray space = NDC,
+  // where Embree's barycentrics are screen-space and the w correction makes them
+  // perspective-correct) and through the inverse of a real projection (eye space).
+  const uint32_t width = 96, height = 80;
+  const std::array<glm::dvec2, 3> window{{{6.3, 4.7}, {90.2, 20.1}, {30.6, 75.4}}};
+  const std::array<double, 3> w{0.5, 3.0, 1.25}, z{0.2, 0.9, 0.55};
+  const std::vector<float> values{1.0f, 5.0f, -2.0f};
+  std::vector<glm::vec4> clip;
+  for (int i = 0; i < 3; ++i)
+    clip.push_back(clip_from_window(window[i].x, window[i].y, z[i], w[i], width, height));
+  const Draw draw = make_draw(clip, values);
+
+  for (const bool through_projection : {false, true}) {
+    SCOPED_TRACE(through_projection ? "through a projection" : "through the identity");
+    // With a projection P the vertex shader's clip positions are P e for eye points e; the
+    // test keeps the same clip positions and hands the ray cast P's inverse.
+    const glm::dmat4 projection =
+        through_projection ? glm::dmat4(glm::perspective(glm::radians(50.0), 1.2, 0.5, 20.0))
+                           : glm::dmat4(1.0);
+    ThreadPool pool(2);
+    RayCaster caster(pool);
+    RayCastTarget target(width, height);
+    PipelineState state;
+    state.depth.test = true;  // GL writes depth only with the test on
+    const RayCastStatistics stats = caster.draw<ThreeQualifierShader>(
+        target, state, draw.input, {}, {glm::inverse(projection), 0});
+    EXPECT_EQ(stats.primitives, 1u);
+    EXPECT_EQ(stats.rays, uint64_t(width) * height);
+    uint64_t covered = 0, hits = 0;
+    for (uint32_t y = 0; y < height; ++y) {
+      for (uint32_t x = 0; x < width; ++x) {
+        const glm::dvec2 p(x + 0.5, y + 0.5);
+        const std::array<double, 3> b = screen_barycentrics(window, p);
+        const double inside = std::min({b[0], b[1], b[2]});
+        const bool hit = target.framebuffer.primitive_id(x, y) == 0;
+        hits += hit ? 1 : 0;
+        // Pixels within 1e-6 of an edge may go either way; no such pixel here decides.
+        if (std::abs(inside) < 1e-6) continue;
+        ASSERT_EQ(hit, inside > 0) << x << "," << y;
+        if (!hit) continue;
+        ++covered;
+        double sum = 0;
+        for (int i = 0; i < 3; ++i) sum += b[i] / w[i];
+        double smooth = 0, linear = 0, depth_ndc_times_w = 0, one_over_w = 0;
+        for (int i = 0; i < 3; ++i) {
+          const double perspective = b[i] / w[i] / sum;
+          smooth += perspective * values[i];
+          linear += b[i] * values[i];
+          one_over_w += b[i] / w[i];
+          depth_ndc_times_w += perspective * (2 * z[i] - 1) * w[i];
+        }
+        const double depth = 0.5 * depth_ndc_times_w * one_over_w + 0.5;
+        const glm::vec4 color = target.framebuffer.color(x, y);
+        EXPECT_NEAR(color.r, smooth, 2e-6 * std::max(1.0, std::abs(smooth))) << x << "," << y;
+        EXPECT_NEAR(color.g, linear, 2e-6 * std::max(1.0, std::abs(linear))) << x << "," << y;
+        EXPECT_EQ(color.b, values[2]) << "flat: the last vertex, bit for bit";
+        EXPECT_NEAR(target.framebuffer.depth(x, y), depth, 1e-6) << x << "," << y;
+      }
+    }
+    EXPECT_GT(covered, 2000u);
+    EXPECT_EQ(stats.fragment_shader_invocations, hits);
+  }
+}
+
+TEST(RayCast, CullingAndFacingFollowTheWindingOnScreen) {
+  // Left half: a counter-clockwise rectangle; right half: a clockwise one. Their edges lie
+  // on pixel boundaries, so every pixel centre is decided and the counts are exact.
+  const uint32_t width = 64, height = 32;
+  auto rect = [&](double x0, double x1, bool clockwise) {
+    const glm::vec4 a = clip_from_window(x0, 0, 0.5, 1, width, height),
+                    b = clip_from_window(x1, 0, 0.5, 1, width, height),
+                    c = clip_from_window(x1, height, 0.5, 1, width, height),
+                    d = clip_from_window(x0, height, 0.5, 1, width, height);
+    return clockwise ? std::vector<glm::vec4>{a, c, b, a, d, c}
+                     : std::vector<glm::vec4>{a, b, c, a, c, d};
+  };
+  std::vector<glm::vec4> clip = rect(0, 32, false);
+  const std::vector<glm::vec4> right = rect(32, 64, true);
+  clip.insert(clip.end(), right.begin(), right.end());
+  const Draw draw = make_draw(clip);
+  ThreadPool pool(1);
+  RayCaster caster(pool);
+  struct Case {
+    CullMode cull;
+    FrontFace front;
+    uint64_t left_front, left_back, right_front, right_back;
+  };
+  const uint64_t half = 32 * 32;
+  for (const Case c : {Case{CullMode::None, FrontFace::CounterClockwise, half, 0, 0, half},
+                       Case{CullMode::Back, FrontFace::CounterClockwise, half, 0, 0, 0},
+                       Case{CullMode::Front, FrontFace::CounterClockwise, 0, 0, 0, half},
+                       Case{CullMode::Back, FrontFace::Clockwise, 0, 0, half, 0},
+                       Case{CullMode::FrontAndBack, FrontFace::CounterClockwise, 0, 0, 0, 0}}) {
+    PipelineState state;
+    state.rasterizer.cull = c.cull;
+    state.rasterizer.front_face = c.front;
+    RayCastTarget target(width, height);
+    caster.draw<FacingShader>(target, state, draw.input, {}, {});
+    uint64_t counts[2][2] = {};  // [right half][front facing]
+    for (uint32_t y = 0; y < height; ++y)
+      for (uint32_t x = 0; x < width; ++x) {
+        const glm::vec4 color = target.framebuffer.color(x, y);
+        if (color.g == 1.0f) ++counts[x >= 32][color.r == 1.0f];
+      }
+    EXPECT_EQ(counts[0][1], c.left_front) << int(c.cull) << " " << int(c.front);
+    EXPECT_EQ(counts[0][0], c.left_back) << int(c.cull) << " " << int(c.front);
+    EXPECT_EQ(counts[1][1], c.right_front) << int(c.cull) << " " << int(c.front);
+    EXPECT_EQ(counts[1][0], c.right_back) << int(c.cull) << " " << int(c.front);
+  }
+}
+
+TEST(RayCast, EveryHitModeAppliesDepthFunctionsAndBlendingInPrimitiveOrder) {
+  // Three screen-filling triangles with red values 1, 2, 4 at window depths 0.5, 0.25,
+  // 0.75, drawn in that order over a buffer cleared to depth 0.6 and colour 0. (One triangle
+  // per layer: a quad's diagonal through pixel centres would be hit by both of its
+  // triangles, the tie GL's rule decides and Embree's watertight test does not.)
+  const uint32_t width = 16, height = 16;
+  const std::array<float, 3> red{1.0f, 2.0f, 4.0f}, depth{0.5f, 0.25f, 0.75f};
+  std::vector<glm::vec4> clip;
+  std::vector<float> values;
+  for (int layer = 0; layer < 3; ++layer) {
+    for (const glm::dvec2 corner :
+         {glm::dvec2(0, 0), glm::dvec2(2 * width, 0), glm::dvec2(0, 2 * height)}) {
+      clip.push_back(clip_from_window(corner.x, corner.y, depth[layer], 1, width, height));
+      values.push_back(red[layer]);
+    }
+  }
+  const Draw draw = make_draw(clip, values);
+  struct Case {
+    const char* what;
+    bool test, blend;
+    CompareFunc func;
+    float expected_red, expected_depth;
+  };
+  for (const Case c : {
+           // Without the depth test the last quad wins and depth is not written.
+           Case{"no test", false, false, CompareFunc::Less, 4.0f, 0.6f},
+           // Additive blending, no test: every layer adds.
+           Case{"additive", false, true, CompareFunc::Less, 7.0f, 0.6f},
+           // GREATER against 0.6: only the 0.75 quad passes.
+           Case{"greater", true, false, CompareFunc::Greater, 4.0f, 0.75f},
+           // LESS with blending: 0.5 passes (writes 0.5), then 0.25 passes and adds; 0.75
+           // fails against 0.25.
+           Case{"less, blending", true, true, CompareFunc::Less, 3.0f, 0.25f},
+           // ALWAYS, no blending: the last one, and its depth.
+           Case{"always", true, false, CompareFunc::Always, 4.0f, 0.75f},
+       }) {
+    SCOPED_TRACE(c.what);
+    PipelineState state;
+    state.depth.test = c.test;
+    state.depth.func = c.func;
+    state.blend.enabled = c.blend;
+    state.blend.src_rgb = state.blend.dst_rgb = BlendFactor::One;
+    ThreadPool pool(2);
+    RayCaster caster(pool);
+    RayCastTarget target(width, height);
+    target.framebuffer.clear_color(glm::vec4(0.0f));
+    target.framebuffer.clear_depth(0.6f);
+    const RayCastStatistics stats =
+        caster.draw<ThreeQualifierShader>(target, state, draw.input, {}, {});
+    EXPECT_TRUE(stats.every_hit);
+    for (uint32_t y = 0; y < height; ++y)
+      for (uint32_t x = 0; x < width; ++x) {
+        ASSERT_EQ(target.framebuffer.color(x, y).r, c.expected_red) << x << "," << y;
+        ASSERT_EQ(target.framebuffer.depth(x, y), c.expected_depth) << x << "," << y;
+      }
+  }
+}
+
+TEST(RayCast, NearestHitModeIsChosenOnlyWhenOnlyTheNearestCanShow) {
+  const Draw draw =
+      make_draw({clip_from_window(0, 0, 0.5, 1, 8, 8), clip_from_window(8, 0, 0.5, 1, 8, 8),
+                 clip_from_window(0, 8, 0.5, 1, 8, 8)});
+  ThreadPool pool(1);
+  RayCaster caster(pool);
+  auto every_hit = [&](PipelineState state) {
+    RayCastTarget target(8, 8);
+    return caster.draw<FacingShader>(target, state, draw.input, {}, {}).every_hit;
+  };
+  PipelineState state;
+  state.depth.test = true;
+  EXPECT_FALSE(every_hit(state));
+  state.depth.func = CompareFunc::LessEqual;
+  EXPECT_FALSE(every_hit(state));
+  state.depth.func = CompareFunc::GreaterEqual;
+  EXPECT_TRUE(every_hit(state));
+  state.depth.func = CompareFunc::Less;
+  state.depth.write = false;
+  EXPECT_TRUE(every_hit(state));
+  state.depth.write = true;
+  state.blend.enabled = true;
+  EXPECT_TRUE(every_hit(state));
+}
+
+TEST(RayCast, ImagesAreBitIdenticalForEveryThreadCount) {
+  // A fan of 40 thin triangles around a centre, with perspective.
+  const uint32_t width = 123, height = 77;
+  std::vector<glm::vec4> clip;
+  std::vector<float> values;
+  for (int i = 0; i < 40; ++i) {
+    const double a0 = i * 2 * std::numbers::pi / 40, a1 = (i + 1) * 2 * std::numbers::pi / 40;
+    clip.push_back(clip_from_window(61.3, 38.2, 0.3, 1.0, width, height));
+    clip.push_back(clip_from_window(61.3 + 70 * std::cos(a0), 38.2 + 50 * std::sin(a0), 0.6,
+                                    0.5 + i * 0.05, width, height));
+    clip.push_back(clip_from_window(61.3 + 70 * std::cos(a1), 38.2 + 50 * std::sin(a1), 0.6,
+                                    0.5 + (i + 1) * 0.05, width, height));
+    values.insert(values.end(), {0.0f, float(i), float(i + 1)});
+  }
+  const Draw draw = make_draw(clip, values);
+  std::vector<glm::vec4> reference;
+  for (const uint32_t threads : {1u, 2u, 4u}) {
+    ThreadPool pool(threads);
+    RayCaster caster(pool);
+    RayCastTarget target(width, height);
+    caster.draw<ThreeQualifierShader>(target, PipelineState{}, draw.input, {}, {});
+    const std::vector<glm::vec4> pixels(target.framebuffer.color_data(),
+                                        target.framebuffer.color_data() + width * height);
+    if (reference.empty())
+      reference = pixels;
+    else
+      EXPECT_TRUE(pixels == reference) << threads << " threads";
+  }
+}
+
+TEST(RayCast, BadInputIsAClearError) {
+  ThreadPool pool(1);
+  // A device Embree refuses.
+  EXPECT_NE(error_message([&] {
+              RayCaster caster(pool, {.embree_config = "threads=abc"});
+            }).find("Embree: cannot create a device"),
+            std::string::npos);
+
+  RayCaster caster(pool);
+  RayCastTarget target(8, 8);
+  // An index past the vertices.
+  {
+    const Draw draw =
+        make_draw({glm::vec4(0, 0, 0, 1), glm::vec4(1, 0, 0, 1), glm::vec4(0, 1, 0, 1)});
+    const std::vector<uint32_t> indices{0, 1, 7};
+    const DrawInput input = indexed_draw(draw.attributes, indices);
+    const std::string message = error_message(
+        [&] { caster.draw<ThreeQualifierShader>(target, PipelineState{}, input, {}, {}); });
+    EXPECT_NE(message.find("element 2 names vertex 7"), std::string::npos) << message;
+  }
+  // A NaN vertex drops its triangle, counted, and the other triangle is still cast.
+  {
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const Draw draw =
+        make_draw({glm::vec4(-1, -1, 0, 1), glm::vec4(1, -1, 0, 1), glm::vec4(nan, 1, 0, 1),
+                   glm::vec4(-1, -1, 0, 1), glm::vec4(3, -1, 0, 1), glm::vec4(-1, 3, 0, 1)});
+    const RayCastStatistics stats =
+        caster.draw<ThreeQualifierShader>(target, PipelineState{}, draw.input, {}, {});
+    EXPECT_EQ(stats.nonfinite_primitives, 1u);
+    EXPECT_EQ(stats.fragment_shader_invocations, 64u);  // the second covers all 8 x 8
+  }
+  // An inverse projection that puts a visible vertex behind w = 0.
+  {
+    const Draw draw = make_draw(
+        {glm::vec4(-0.5, -0.5, 0, 1), glm::vec4(0.5, -0.5, 0, 1), glm::vec4(0, 0.5, 0, 1)});
+    glm::dmat4 flip(1.0);
+    flip[3][3] = -1.0;  // w -> -w
+    const std::string message = error_message([&] {
+      caster.draw<ThreeQualifierShader>(target, PipelineState{}, draw.input, {}, {flip, 0});
+    });
+    EXPECT_NE(message.find("primitive 0"), std::string::npos) << message;
+    EXPECT_NE(message.find("inverse projection"), std::string::npos) << message;
+  }
+  // An empty draw casts nothing.
+  {
+    Draw draw = make_draw({});
+    const RayCastStatistics stats =
+        caster.draw<ThreeQualifierShader>(target, PipelineState{}, draw.input, {}, {});
+    EXPECT_EQ(stats.rays, 0u);
+    EXPECT_EQ(stats.primitives, 0u);
+  }
+}
+
+// ---- The comparison on hand-made frames ----
+
+// A geometry of triangles given in window coordinates (w = 1, z from depth) on a
+// width x height viewport, draw id 0.
+DrawGeometry window_geometry(const std::vector<std::array<glm::dvec3, 3>>& triangles,
+                             uint32_t width, uint32_t height) {
+  DrawGeometry geometry;
+  geometry.scale_x = width / 2.0;
+  geometry.scale_y = height / 2.0;
+  geometry.offset_x = width / 2.0;
+  geometry.offset_y = height / 2.0;
+  geometry.sample_shift = sample_shift_pixels(std::max(width, height));
+  for (const auto& triangle : triangles) {
+    std::array<uint32_t, 3> ids;
+    for (int i = 0; i < 3; ++i) {
+      ids[i] = uint32_t(geometry.clip.size());
+      geometry.clip.push_back(glm::dvec4((triangle[i].x - geometry.offset_x) / geometry.scale_x,
+                                         (triangle[i].y - geometry.offset_y) / geometry.scale_y,
+                                         2 * triangle[i].z - 1, 1.0));
+    }
+    geometry.triangles.push_back(ids);
+  }
+  return geometry;
+}
+
+struct HandFrames {
+  Framebuffer raster;
+  RayCastTarget ray;
+  HandFrames(uint32_t width, uint32_t height)
+      : raster(width, height,
+               {.color_attachments = 1, .depth = true, .primitive_id = true, .draw_id = true}),
+        ray(width, height) {}
+  void set(bool raster_side, uint32_t x, uint32_t y, uint32_t primitive, glm::vec4 color) {
+    Framebuffer& framebuffer = raster_side ? raster : ray.framebuffer;
+    const size_t i = framebuffer.index(x, y);
+    framebuffer.primitive_id_data()[i] = primitive;
+    framebuffer.draw_id_data()[i] = 0;
+    framebuffer.color_data()[i] = color;
+  }
+};
+
+TEST(Compare, ClassifiesEachPixelAndMeasuresTheErrors) {
+  // Triangle 0: (0,0), (8,0), (0,8), whose hypotenuse x + y = 8 passes through the centres
+  // of the pixels with x + y = 7. Triangle 1: a second one far to the right, and deeper.
+  const uint32_t width = 16, height = 8;
+  const std::vector<DrawGeometry> geometry{window_geometry(
+      {{{{0, 0, 0.5}, {8, 0, 0.5}, {0, 8, 0.5}}}, {{{9, 0, 0.7}, {16, 0, 0.7}, {16, 8, 0.7}}}},
+      width, height)};
+  HandFrames frames(width, height);
+  const glm::vec4 grey(0.5f, 0.5f, 0.5f, 1.0f);
+  frames.set(true, 1, 1, 0, grey);  // agree, identical
+  frames.set(false, 1, 1, 0, grey);
+  frames.set(true, 2, 1, 0, grey);  // agree within tolerance: 1e-5 relative
+  frames.set(false, 2, 1, 0, grey * glm::vec4(1.00001f, 1, 1, 1));
+  frames.set(true, 3, 1, 0, grey);  // shading differs: 0.1 in red
+  frames.set(false, 3, 1, 0, grey + glm::vec4(0.1f, 0, 0, 0));
+  frames.set(false, 3, 4, 0, grey);  // ray only, on the hypotenuse: near edge
+  frames.set(true, 1, 2, 0, grey);   // raster only, interior
+  frames.set(true, 2, 2, 0, grey);   // other primitive, interior of triangle 0
+  frames.set(false, 2, 2, 1, grey);
+  frames.set(true, 4, 3, 0, grey);  // other primitive, on the hypotenuse
+  frames.set(false, 4, 3, 1, grey);
+
+  const Comparison comparison = compare_frames(frames.raster, frames.ray, geometry, Tolerance{});
+  const ComparisonReport& report = comparison.report;
+  EXPECT_EQ(report.count(PixelClass::Agree), 2u);
+  EXPECT_EQ(report.count(PixelClass::ShadingDiffers), 1u);
+  EXPECT_EQ(report.count(PixelClass::OneMethodNearEdge), 1u);
+  EXPECT_EQ(report.count(PixelClass::OneMethodInterior), 1u);
+  EXPECT_EQ(report.count(PixelClass::OtherPrimitiveInterior), 1u);
+  EXPECT_EQ(report.count(PixelClass::OtherPrimitiveNearEdge), 1u);
+  EXPECT_EQ(report.count(PixelClass::Background), width * height - 7u);
+  EXPECT_FALSE(report.passed());
+  EXPECT_EQ(comparison.classes[frames.raster.index(3, 1)], PixelClass::ShadingDiffers);
+  // The first failing pixel in row order: (3, 1).
+  EXPECT_TRUE(report.has_failure_example);
+  EXPECT_EQ(report.failure_x, 3u);
+  EXPECT_EQ(report.failure_y, 1u);
+  // Over the three same-primitive pixels: differences 0, 0.5 * 1e-5 (in float), 0.1.
+  const double small = double(0.5f * 1.00001f) - 0.5;
+  const double large = double(0.5f + 0.1f) - 0.5;
+  EXPECT_EQ(report.compared_pixels, 3u);
+  EXPECT_DOUBLE_EQ(report.max_difference, large);
+  EXPECT_DOUBLE_EQ(report.mean_difference, (small + large) / 3);
+  EXPECT_NEAR(report.psnr_db, 10 * std::log10(9.0 / (small * small + large * large)), 1e-9);
+  EXPECT_EQ(report.worst.x, 3u);
+  EXPECT_EQ(report.worst.y, 1u);
+  EXPECT_FALSE(report.identical);
+}
+
+TEST(Compare, NearMeansWithinOneSubpixelUnitOfAnEdge) {
+  // Pixel (1, 0)'s centre is (1.5, 0.5). Triangle 0's left edge is the vertical line
+  // x = 1.5 + 0.9 / 256 (the centre is outside by 0.9 units: near); triangle 1's is at
+  // 1.5 + 1.1 / 256 (outside by 1.1 units: not near).
+  const uint32_t width = 4, height = 4;
+  const double inside = 1.5 + 0.9 / 256, outside = 1.5 + 1.1 / 256;
+  const std::vector<DrawGeometry> geometry{
+      window_geometry({{{{inside, -4, 0.5}, {4, -4, 0.5}, {inside, 8, 0.5}}},
+                       {{{outside, -4, 0.5}, {4, -4, 0.5}, {outside, 8, 0.5}}}},
+                      width, height)};
+  for (const uint32_t primitive : {0u, 1u}) {
+    HandFrames frames(width, height);
+    frames.set(true, 1, 0, primitive, glm::vec4(1.0f));
+    const Comparison comparison = compare_frames(frames.raster, frames.ray, geometry, Tolerance{});
+    EXPECT_EQ(comparison.classes[frames.raster.index(1, 0)],
+              primitive == 0 ? PixelClass::OneMethodNearEdge : PixelClass::OneMethodInterior);
+  }
+}
+
+TEST(Compare, OverlappingSurfacesAtTheSameDepthAreATieNotABug) {
+  // Two large triangles covering pixel (2, 2), at depths 0.5 and 0.5 + d.
+  const uint32_t width = 8, height = 8;
+  for (const double d : {1e-8, 1e-4}) {
+    const std::vector<DrawGeometry> geometry{
+        window_geometry({{{{-8, -8, 0.5}, {16, -8, 0.5}, {-8, 16, 0.5}}},
+                         {{{-8, -8, 0.5 + d}, {16, -8, 0.5 + d}, {-8, 16, 0.5 + d}}}},
+                        width, height)};
+    HandFrames frames(width, height);
+    frames.set(true, 2, 2, 0, glm::vec4(1.0f));
+    frames.set(false, 2, 2, 1, glm::vec4(1.0f));
+    const Comparison comparison = compare_frames(frames.raster, frames.ray, geometry, Tolerance{});
+    EXPECT_EQ(comparison.classes[frames.raster.index(2, 2)],
+              d < 1e-6 ? PixelClass::OtherPrimitiveDepthTie : PixelClass::OtherPrimitiveInterior)
+        << d;
+  }
+}
+
+TEST(Compare, MismatchedFramesAreAClearError) {
+  const std::vector<DrawGeometry> geometry{window_geometry({}, 8, 8)};
+  HandFrames small(8, 8), large(8, 9);
+  std::string message =
+      error_message([&] { compare_frames(small.raster, large.ray, geometry, Tolerance{}); });
+  EXPECT_NE(message.find("8x8"), std::string::npos) << message;
+  EXPECT_NE(message.find("8x9"), std::string::npos) << message;
+  // A pixel naming a primitive no cast draw has.
+  small.set(true, 1, 1, 5, glm::vec4(1.0f));
+  message = error_message([&] { compare_frames(small.raster, small.ray, geometry, Tolerance{}); });
+  EXPECT_NE(message.find("primitive 5"), std::string::npos) << message;
+  // A raster framebuffer without a draw-id attachment.
+  Framebuffer plain(8, 8, {.color_attachments = 1, .depth = true, .primitive_id = true});
+  message = error_message([&] { compare_frames(plain, small.ray, geometry, Tolerance{}); });
+  EXPECT_NE(message.find("draw-id"), std::string::npos) << message;
+}
+
+}  // namespace
+}  // namespace shadelab::crosscheck
