@@ -3,3 +3,9 @@ find_package(benchmark CONFIG REQUIRED)
 add_executable(bench_pipeline bench_pipeline.cpp)
 target_link_libraries(bench_pipeline PRIVATE shadelab::core shadelab::shaders shadelab::mesh
                       benchmark::benchmark shadelab_options)
+
+# The ray-cast mode against Embree's own stream rate, which it calls directly for that.
+find_package(embree 3 CONFIG REQUIRED)
+add_executable(bench_crosscheck bench_crosscheck.cpp)
+target_link_libraries(bench_crosscheck PRIVATE shadelab::crosscheck shadelab::shaders
+                      shadelab::mesh benchmark::benchmark embree shadelab_options)

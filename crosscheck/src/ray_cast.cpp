@@ -490,6 +490,7 @@ void RayCaster::trace_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
   // The near and far points are affine in NDC x and y before the division by w.
   const glm::dvec4 near_base = m * glm::dvec4(0, 0, -1, 1), far_base = m * glm::dvec4(0, 0, 1, 1);
   const glm::dvec4 per_x = m[0], per_y = m[1];
+  const double inverse_scale_x = 1.0 / draw.scale_x, inverse_scale_y = 1.0 / draw.scale_y;
   auto trace = [&](double dx, double dy, std::vector<RayHit>& out) {
     uint32_t count = 0;
     for (uint32_t quad = 0; quad < kRays / 4; ++quad) {
@@ -498,15 +499,15 @@ void RayCaster::trace_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
         const int32_t y = y0 + int32_t(2 * (quad / (kRayBlockSize / 2)) + (lane >> 1));
         if (x < rect.min_x || x > rect.max_x || y < rect.min_y || y > rect.max_y) continue;
         // The pixel centre in NDC, unprojected at the near (z = -1) and far (z = +1) planes.
-        const double ndc_x = (x + 0.5 + dx - draw.offset_x) / draw.scale_x;
-        const double ndc_y = (y + 0.5 + dy - draw.offset_y) / draw.scale_y;
+        const double ndc_x = (x + 0.5 + dx - draw.offset_x) * inverse_scale_x;
+        const double ndc_y = (y + 0.5 + dy - draw.offset_y) * inverse_scale_y;
         const glm::dvec4 offset = ndc_x * per_x + ndc_y * per_y;
         const glm::dvec4 near = near_base + offset, far = far_base + offset;
         if (!(near.w > 0 && far.w > 0))
           fail(draw.draw_number, "the inverse projection maps pixel (", x, ", ", y,
                ")'s near or far point to w <= 0");
-        const glm::dvec3 origin = project(near);
-        const glm::dvec3 direction = project(far) - origin;
+        const glm::dvec3 origin = glm::dvec3(near) * (1.0 / near.w);
+        const glm::dvec3 direction = glm::dvec3(far) * (1.0 / far.w) - origin;
         RTCRayHit& r = stream[count++];
         r.ray.org_x = float(origin.x);
         r.ray.org_y = float(origin.y);
@@ -535,6 +536,8 @@ void RayCaster::trace_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
     }
     culled += context.culled;
     if (!draw.every_hit) {
+      // At most one hit per ray, in ray order already.
+      out.reserve(count);
       for (uint32_t i = 0; i < count; ++i) {
         const RTCRayHit& r = stream[i];
         if (r.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
@@ -543,8 +546,9 @@ void RayCaster::trace_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
         out.push_back({r.ray.id, r.hit.primID, r.hit.u, r.hit.v, r.ray.tfar,
                        front_facing(embree_->rules, dot)});
       }
+    } else {
+      sort_hits(out);
     }
-    sort_hits(out);
     return count;
   };
   if (trace(0, 0, hits) == 0 || !draw.probe_layers) return;

@@ -255,52 +255,56 @@ RayCastStatistics RayCaster::draw(RayCastTarget& target, const PipelineState& st
   const auto trace_start = Clock::now();
   stats.build_ns = uint64_t((trace_start - build_start).count());
 
+  // Two passes over the blocks: every ray is traced first, then every block is shaded, so
+  // the traversal keeps the BVH in cache and its time is its own.
   const PixelRect& rect = draw.rect;
   std::vector<RayCastStatistics> block_stats;
+  std::vector<std::vector<RayHit>> block_hits;
+  int32_t bx0 = 0, by0 = 0, blocks_x = 0, blocks_y = 0;
+  auto block_origin = [&](size_t block) {
+    return std::pair{(bx0 + int32_t(block % size_t(blocks_x))) * int32_t(kRayBlockSize),
+                     (by0 + int32_t(block / size_t(blocks_x))) * int32_t(kRayBlockSize)};
+  };
+  auto trace_end = trace_start;
   if (!rect.empty() && stats.primitives > stats.nonfinite_primitives) {
-    const int32_t bx0 = rect.min_x / int32_t(kRayBlockSize);
-    const int32_t by0 = rect.min_y / int32_t(kRayBlockSize);
-    const int32_t blocks_x = rect.max_x / int32_t(kRayBlockSize) - bx0 + 1;
-    const int32_t blocks_y = rect.max_y / int32_t(kRayBlockSize) - by0 + 1;
+    bx0 = rect.min_x / int32_t(kRayBlockSize);
+    by0 = rect.min_y / int32_t(kRayBlockSize);
+    blocks_x = rect.max_x / int32_t(kRayBlockSize) - bx0 + 1;
+    blocks_y = rect.max_y / int32_t(kRayBlockSize) - by0 + 1;
     block_stats.resize(size_t(blocks_x) * blocks_y);
+    block_hits.resize(block_stats.size());
     try {
       pool_.for_each_index(block_stats.size(), [&](size_t block) {
-        const int32_t x0 = (bx0 + int32_t(block % blocks_x)) * int32_t(kRayBlockSize);
-        const int32_t y0 = (by0 + int32_t(block / blocks_x)) * int32_t(kRayBlockSize);
-        RayCastStatistics& local = block_stats[block];
-        std::vector<RayHit> hits;
+        const auto [x0, y0] = block_origin(block);
         std::array<uint8_t, kRayBlockSize * kRayBlockSize> layer_edge{};
-        const auto start = Clock::now();
-        trace_block(draw, x0, y0, hits, layer_edge, local.culled_hits);
-        const auto traced = Clock::now();
-        local.hits = hits.size();
-        if (draw.probe_layers) {
-          for (uint32_t ray = 0; ray < layer_edge.size(); ++ray) {
-            const uint32_t quad = ray / 4, lane = ray % 4;
-            const int32_t x = x0 + int32_t(2 * (quad % (kRayBlockSize / 2)) + (lane & 1));
-            const int32_t y = y0 + int32_t(2 * (quad / (kRayBlockSize / 2)) + (lane >> 1));
-            if (layer_edge[ray])
-              target.layer_edge[target.framebuffer.index(uint32_t(x), uint32_t(y))] = 1;
-          }
+        trace_block(draw, x0, y0, block_hits[block], layer_edge, block_stats[block].culled_hits);
+        block_stats[block].hits = block_hits[block].size();
+        if (!draw.probe_layers) return;
+        for (uint32_t ray = 0; ray < layer_edge.size(); ++ray) {
+          const uint32_t quad = ray / 4, lane = ray % 4;
+          const int32_t x = x0 + int32_t(2 * (quad % (kRayBlockSize / 2)) + (lane & 1));
+          const int32_t y = y0 + int32_t(2 * (quad / (kRayBlockSize / 2)) + (lane >> 1));
+          if (layer_edge[ray])
+            target.layer_edge[target.framebuffer.index(uint32_t(x), uint32_t(y))] = 1;
         }
-        shade_block<S>(draw, x0, y0, hits, uniforms, target, local);
-        local.trace_ns = uint64_t((traced - start).count());
-        local.shade_ns = uint64_t((Clock::now() - traced).count());
       });
     } catch (...) {
       release_scene();
       throw;
     }
-  }
-  release_scene();
-  for (const RayCastStatistics& local : block_stats) stats += local;
-  // Per-block times are thread time; the draw's are wall time, split in their proportion.
-  const uint64_t wall = uint64_t((Clock::now() - trace_start).count());
-  const uint64_t busy = std::max<uint64_t>(1, stats.trace_ns + stats.shade_ns);
-  stats.trace_ns = uint64_t(double(wall) * double(stats.trace_ns) / double(busy));
-  stats.shade_ns = wall - stats.trace_ns;
-  if (!block_stats.empty())
+    trace_end = Clock::now();
+    release_scene();
+    pool_.for_each_index(block_stats.size(), [&](size_t block) {
+      const auto [x0, y0] = block_origin(block);
+      shade_block<S>(draw, x0, y0, block_hits[block], uniforms, target, block_stats[block]);
+    });
     stats.rays = uint64_t(rect.max_x - rect.min_x + 1) * uint64_t(rect.max_y - rect.min_y + 1);
+  } else {
+    release_scene();
+  }
+  for (const RayCastStatistics& local : block_stats) stats += local;
+  stats.trace_ns = uint64_t((trace_end - trace_start).count());
+  stats.shade_ns = uint64_t((Clock::now() - trace_end).count());
 
   if (geometry) {
     geometry->draw_id = settings.draw_id;
@@ -387,7 +391,7 @@ void RayCaster::shade_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
       in.helper_mask = uint16_t(~live);
       std::array<float, 4> depth{};
       for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
-        const uint32_t sample = lane % 4, shift = lane / 4;
+        const uint32_t sample = lane % 4;
         const glm::dvec3& l = lambda[lane];
         const glm::dvec4& c0 = draw.clip[corner[0]];
         const glm::dvec4& c1 = draw.clip[corner[1]];
