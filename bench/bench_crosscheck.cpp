@@ -14,7 +14,6 @@
 //   - BM_RayCastVsRaster: the ray-cast draw against the rasterizer's draw of the same frame.
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
-#include <xmmintrin.h>
 
 #include <algorithm>
 #include <array>
@@ -27,6 +26,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "shadelab/crosscheck/flush_denormals.h"
 #include "shadelab/crosscheck/ray_cast.h"
 #include "shadelab/mesh/assets.h"
 #include "shadelab/mesh/load_mesh.h"
@@ -91,20 +91,6 @@ DragonFrame dragon_frame(const Mesh& mesh, bool cull_back) {
 crosscheck::RayCastDrawSettings ray_cast_settings(const DragonFrame& frame) {
   return {.inverse_projection = glm::inverse(glm::dmat4(frame.projection)), .draw_id = 0};
 }
-
-// Embree asks for flush-to-zero and denormals-are-zero in every thread that traces. Restored
-// afterwards, because the pool's calling thread is the benchmark's, and the benchmarks that
-// follow shade on it with IEEE arithmetic.
-class FlushDenormals {
- public:
-  FlushDenormals() : saved_(_mm_getcsr()) { _mm_setcsr(saved_ | 0x8040u); }  // FTZ | DAZ
-  ~FlushDenormals() { _mm_setcsr(saved_); }
-  FlushDenormals(const FlushDenormals&) = delete;
-  FlushDenormals& operator=(const FlushDenormals&) = delete;
-
- private:
-  unsigned saved_;
-};
 
 // The reference's Embree scene: the mesh's triangles in eye space (model-view applied in
 // double, the positions the ray cast recovers from the clip positions), robust as the ray
@@ -223,7 +209,7 @@ uint64_t trace_streams(ThreadPool& pool, RTCScene scene, const PrimaryRays& rays
     rtcInitIntersectContext(&context);
     context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     {
-      const FlushDenormals flush;
+      const crosscheck::FlushDenormals flush;
       rtcIntersect1M(scene, &context, stream.data(), count, sizeof(RTCRayHit));
     }
     block_hits[block] =

@@ -18,21 +18,10 @@ namespace shadelab {
 namespace {
 
 using testing::clip_from_window;
+using testing::FacingShader;
 using testing::flatten;
 
 // ---- Shaders used only here ----
-
-// Red = gl_FrontFacing.
-struct FacingShader {
-  struct Uniforms {};
-  static constexpr std::array<Varying, 0> varyings{};
-  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<0>& out) {
-    out.position = in[0];
-  }
-  static void fragment(const Fragment<0>& in, const Uniforms&, FragmentOutput& out) {
-    out.color[0] = glm::vec4(in.front_facing() ? 1.0f : 0.0f, 0.0f, 0.0f, 1.0f);
-  }
-};
 
 // Two colour outputs; it also fills output 2, which the pipeline must ignore because the
 // shader declares only two.

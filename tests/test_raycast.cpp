@@ -24,6 +24,7 @@ namespace {
 
 using testing::clip_from_window;
 using testing::error_message;
+using testing::FacingShader;
 using testing::flatten;
 
 // Colour = (smooth, noperspective, flat, 1) of one scalar varying declared three times.
@@ -39,18 +40,6 @@ struct ThreeQualifierShader {
   }
   static void fragment(const Fragment<3>& in, const Uniforms&, FragmentOutput& out) {
     out.color[0] = glm::vec4(in.varying(0), in.varying(1), in.varying(2), 1.0f);
-  }
-};
-
-// Red = gl_FrontFacing; green = 1.
-struct FacingShader {
-  struct Uniforms {};
-  static constexpr std::array<Varying, 0> varyings{};
-  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<0>& out) {
-    out.position = in[0];
-  }
-  static void fragment(const Fragment<0>& in, const Uniforms&, FragmentOutput& out) {
-    out.color[0] = glm::vec4(in.front_facing() ? 1.0f : 0.0f, 1.0f, 0.0f, 1.0f);
   }
 };
 
@@ -182,8 +171,8 @@ TEST(RayCast, CullingAndFacingFollowTheWindingOnScreen) {
     uint64_t counts[2][2] = {};  // [right half][front facing]
     for (uint32_t y = 0; y < height; ++y)
       for (uint32_t x = 0; x < width; ++x) {
-        const glm::vec4 color = target.framebuffer.color(x, y);
-        if (color.g == 1.0f) ++counts[x >= 32][color.r == 1.0f];
+        if (target.framebuffer.primitive_id(x, y) != kNoPrimitive)
+          ++counts[x >= 32][target.framebuffer.color(x, y).r == 1.0f];
       }
     EXPECT_EQ(counts[0][1], c.left_front) << int(c.cull) << " " << int(c.front);
     EXPECT_EQ(counts[0][0], c.left_back) << int(c.cull) << " " << int(c.front);
@@ -365,18 +354,16 @@ TEST(RayCast, BadInputIsAClearError) {
 DrawGeometry window_geometry(const std::vector<std::array<glm::dvec3, 3>>& triangles,
                              uint32_t width, uint32_t height) {
   DrawGeometry geometry;
-  geometry.scale_x = width / 2.0;
-  geometry.scale_y = height / 2.0;
-  geometry.offset_x = width / 2.0;
-  geometry.offset_y = height / 2.0;
+  geometry.window = {width / 2.0, height / 2.0, width / 2.0, height / 2.0};
   geometry.sample_shift = sample_shift_pixels(std::max(width, height));
   for (const auto& triangle : triangles) {
     std::array<uint32_t, 3> ids;
     for (int i = 0; i < 3; ++i) {
       ids[i] = uint32_t(geometry.clip.size());
-      geometry.clip.push_back(glm::dvec4((triangle[i].x - geometry.offset_x) / geometry.scale_x,
-                                         (triangle[i].y - geometry.offset_y) / geometry.scale_y,
-                                         2 * triangle[i].z - 1, 1.0));
+      geometry.clip.push_back(
+          glm::dvec4((triangle[i].x - geometry.window.offset_x) / geometry.window.scale_x,
+                     (triangle[i].y - geometry.window.offset_y) / geometry.window.scale_y,
+                     2 * triangle[i].z - 1, 1.0));
     }
     geometry.triangles.push_back(ids);
   }

@@ -1,6 +1,7 @@
 // Helpers shared by the tests: draw a list of triangles with one call, read pixels back.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -33,6 +34,18 @@ inline glm::vec4 clip_from_window(double x, double y, double z, double w, uint32
   const double z_ndc = 2.0 * z - 1.0;
   return glm::vec4(float(x_ndc * w), float(y_ndc * w), float(z_ndc * w), float(w));
 }
+
+// Red = gl_FrontFacing; the vertex shader passes attribute 0 through as the clip position.
+struct FacingShader {
+  struct Uniforms {};
+  static constexpr std::array<Varying, 0> varyings{};
+  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<0>& out) {
+    out.position = in[0];
+  }
+  static void fragment(const Fragment<0>& in, const Uniforms&, FragmentOutput& out) {
+    out.color[0] = glm::vec4(in.front_facing() ? 1.0f : 0.0f, 0.0f, 0.0f, 1.0f);
+  }
+};
 
 // Draws `positions` (clip space) with ConstantColorShader and additive blending of
 // `color`, so each pixel's red channel counts how many triangles covered it.

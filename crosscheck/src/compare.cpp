@@ -61,27 +61,20 @@ class GeometryIndex {
   std::map<uint32_t, const DrawGeometry*> by_id_;
 };
 
+WindowTriangle window_triangle(const DrawGeometry& draw, uint32_t primitive) {
+  const std::array<uint32_t, 3>& corner = draw.triangles[primitive];
+  return WindowTriangle(draw.window,
+                        {draw.clip[corner[0]], draw.clip[corner[1]], draw.clip[corner[2]]});
+}
+
 // The signed distance in pixels from the pixel centre to the boundary of the part of the
 // triangle the view volume keeps: positive inside, negative outside, the smallest over its
-// three edges and the lines where the near and far planes cut its plane. Exact for any w:
-// with V_i the vertices in homogeneous window coordinates, the pixel p = sum l_i V_i has
-// l_i = (V_j x V_k) . p / det V, all l_i >= 0 exactly inside, and each constraint is a
-// line in the window.
+// three edges and the lines where the near and far planes cut its plane (window_geometry.h:
+// each constraint l . p >= 0 is a line in the window, for any w).
 double boundary_distance(const DrawGeometry& draw, uint32_t primitive, uint32_t x, uint32_t y) {
-  const std::array<uint32_t, 3>& corner = draw.triangles[primitive];
-  std::array<glm::dvec3, 3> vertex;
-  std::array<glm::dvec4, 3> clip;
-  for (int i = 0; i < 3; ++i) {
-    clip[i] = draw.clip[corner[i]];
-    vertex[i] = glm::dvec3(draw.scale_x * clip[i].x + draw.offset_x * clip[i].w,
-                           draw.scale_y * clip[i].y + draw.offset_y * clip[i].w, clip[i].w);
-  }
-  const std::array<glm::dvec3, 3> line{glm::cross(vertex[1], vertex[2]),
-                                       glm::cross(vertex[2], vertex[0]),
-                                       glm::cross(vertex[0], vertex[1])};
-  const double det = glm::dot(vertex[0], line[0]);
-  if (det == 0 || !std::isfinite(det)) return 0.0;  // no area: every pixel is on its edge
-  const double orientation = det > 0 ? 1.0 : -1.0;
+  const WindowTriangle triangle = window_triangle(draw, primitive);
+  if (triangle.det == 0 || !std::isfinite(triangle.det)) return 0.0;  // no area: all edge
+  const double orientation = triangle.det > 0 ? 1.0 : -1.0;
   const glm::dvec3 p(x + 0.5, y + 0.5, 1.0);
   double nearest = std::numeric_limits<double>::infinity();
   auto constrain = [&](const glm::dvec3& l) {
@@ -89,11 +82,12 @@ double boundary_distance(const DrawGeometry& draw, uint32_t primitive, uint32_t 
     if (length == 0 || !std::isfinite(length)) return;
     nearest = std::min(nearest, orientation * glm::dot(l, p) / length);
   };
-  for (const glm::dvec3& l : line) constrain(l);
   glm::dvec3 near_plane(0.0), far_plane(0.0);
   for (int i = 0; i < 3; ++i) {
-    near_plane += (clip[i].w + clip[i].z) * line[i];  // z >= -w
-    far_plane += (clip[i].w - clip[i].z) * line[i];   // z <= w
+    constrain(triangle.line[i]);
+    const glm::dvec4& c = draw.clip[draw.triangles[primitive][i]];
+    near_plane += (c.w + c.z) * triangle.line[i];  // z >= -w
+    far_plane += (c.w - c.z) * triangle.line[i];   // z <= w
   }
   constrain(near_plane);
   constrain(far_plane);
@@ -102,21 +96,12 @@ double boundary_distance(const DrawGeometry& draw, uint32_t primitive, uint32_t 
 
 // The window depth of the triangle's plane at window position (x, y), exactly.
 double plane_depth(const DrawGeometry& draw, uint32_t primitive, double x, double y) {
-  const std::array<uint32_t, 3>& corner = draw.triangles[primitive];
-  std::array<glm::dvec3, 3> vertex;
-  for (int i = 0; i < 3; ++i) {
-    const glm::dvec4& c = draw.clip[corner[i]];
-    vertex[i] = glm::dvec3(draw.scale_x * c.x + draw.offset_x * c.w,
-                           draw.scale_y * c.y + draw.offset_y * c.w, c.w);
-  }
-  const glm::dvec3 p(x, y, 1.0);
-  const glm::dvec3 l(glm::dot(p, glm::cross(vertex[1], vertex[2])),
-                     glm::dot(p, glm::cross(vertex[2], vertex[0])),
-                     glm::dot(p, glm::cross(vertex[0], vertex[1])));
+  const glm::dvec3 l = window_triangle(draw, primitive).barycentrics(x, y);
   double z = 0, w = 0;
   for (int i = 0; i < 3; ++i) {
-    z += l[i] * draw.clip[corner[i]].z;
-    w += l[i] * draw.clip[corner[i]].w;
+    const glm::dvec4& c = draw.clip[draw.triangles[primitive][i]];
+    z += l[i] * c.z;
+    w += l[i] * c.w;
   }
   return (draw.depth_far - draw.depth_near) / 2 * (z / w) + (draw.depth_near + draw.depth_far) / 2;
 }

@@ -2,12 +2,12 @@
 #include "shadelab/crosscheck/ray_cast.h"
 
 #include <embree3/rtcore.h>
-#include <xmmintrin.h>
 
 #include <mutex>
 #include <sstream>
 #include <string>
 
+#include "shadelab/crosscheck/flush_denormals.h"
 #include "shadelab/pipeline/primitive_assembly.h"
 #include "shadelab/pipeline/renderer.h"
 #include "shadelab/pipeline/types.h"
@@ -71,19 +71,6 @@ void filter_hits(const RTCFilterFunctionNArguments* args) {
     }
   }
 }
-
-// Embree asks for flush-to-zero and denormals-are-zero in every thread that traces. Only
-// the tracing runs with them: the shading that follows must compute as the rasterizer's.
-class FlushDenormals {
- public:
-  FlushDenormals() : saved_(_mm_getcsr()) { _mm_setcsr(saved_ | 0x8040u); }  // FTZ | DAZ
-  ~FlushDenormals() { _mm_setcsr(saved_); }
-  FlushDenormals(const FlushDenormals&) = delete;
-  FlushDenormals& operator=(const FlushDenormals&) = delete;
-
- private:
-  unsigned saved_;
-};
 
 glm::dvec3 project(const glm::dvec4& p) {
   return glm::dvec3(p) / p.w;
@@ -296,10 +283,8 @@ PreparedDraw RayCaster::prepare(const Framebuffer& framebuffer, const PipelineSt
   }
   if (viewport.width < 1 || viewport.height < 1)
     fail(number, "viewport size ", viewport.width, "x", viewport.height, " is not positive");
-  draw.scale_x = viewport.width / 2.0;
-  draw.scale_y = viewport.height / 2.0;
-  draw.offset_x = viewport.x + viewport.width / 2.0;
-  draw.offset_y = viewport.y + viewport.height / 2.0;
+  draw.window = {viewport.width / 2.0, viewport.height / 2.0, viewport.x + viewport.width / 2.0,
+                 viewport.y + viewport.height / 2.0};
   const float depth_near = std::clamp(state.depth_range.near_value, 0.0f, 1.0f);
   const float depth_far = std::clamp(state.depth_range.far_value, 0.0f, 1.0f);
   if (!std::isfinite(depth_near) || !std::isfinite(depth_far))
@@ -490,7 +475,8 @@ void RayCaster::trace_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
   // The near and far points are affine in NDC x and y before the division by w.
   const glm::dvec4 near_base = m * glm::dvec4(0, 0, -1, 1), far_base = m * glm::dvec4(0, 0, 1, 1);
   const glm::dvec4 per_x = m[0], per_y = m[1];
-  const double inverse_scale_x = 1.0 / draw.scale_x, inverse_scale_y = 1.0 / draw.scale_y;
+  const double inverse_scale_x = 1.0 / draw.window.scale_x,
+               inverse_scale_y = 1.0 / draw.window.scale_y;
   auto trace = [&](double dx, double dy, std::vector<RayHit>& out) {
     uint32_t count = 0;
     for (uint32_t quad = 0; quad < kRays / 4; ++quad) {
@@ -499,8 +485,8 @@ void RayCaster::trace_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
         const int32_t y = y0 + int32_t(2 * (quad / (kRayBlockSize / 2)) + (lane >> 1));
         if (x < rect.min_x || x > rect.max_x || y < rect.min_y || y > rect.max_y) continue;
         // The pixel centre in NDC, unprojected at the near (z = -1) and far (z = +1) planes.
-        const double ndc_x = (x + 0.5 + dx - draw.offset_x) * inverse_scale_x;
-        const double ndc_y = (y + 0.5 + dy - draw.offset_y) * inverse_scale_y;
+        const double ndc_x = (x + 0.5 + dx - draw.window.offset_x) * inverse_scale_x;
+        const double ndc_y = (y + 0.5 + dy - draw.window.offset_y) * inverse_scale_y;
         const glm::dvec4 offset = ndc_x * per_x + ndc_y * per_y;
         const glm::dvec4 near = near_base + offset, far = far_base + offset;
         if (!(near.w > 0 && far.w > 0))
@@ -593,23 +579,10 @@ glm::dvec3 RayCaster::hit_barycentrics(const PreparedDraw& draw, const RayHit& h
 
 glm::dvec3 RayCaster::plane_barycentrics(const PreparedDraw& draw, uint32_t triangle, double x,
                                          double y) {
-  // The vertices in homogeneous window coordinates (X, Y, W); the pixel centre p = (px, py, 1)
-  // is sum_i l_i V_i with l_i = det(p, V_j, V_k) / det(V_0, V_1, V_2), the clip-space
-  // barycentrics scaled by 1 / w (Cramer's rule).
   const std::array<uint32_t, 3>& corner = draw.triangles[triangle];
-  std::array<glm::dvec3, 3> vertex;
-  for (int i = 0; i < 3; ++i) {
-    const glm::dvec4& c = draw.clip[corner[i]];
-    vertex[i] = glm::dvec3(draw.scale_x * c.x + draw.offset_x * c.w,
-                           draw.scale_y * c.y + draw.offset_y * c.w, c.w);
-  }
-  const glm::dvec3 p(x, y, 1.0);
-  const glm::dvec3 l(glm::dot(p, glm::cross(vertex[1], vertex[2])),
-                     glm::dot(p, glm::cross(vertex[2], vertex[0])),
-                     glm::dot(p, glm::cross(vertex[0], vertex[1])));
-  const double sum = l[0] + l[1] + l[2];
-  if (sum == 0 || !std::isfinite(sum)) return glm::dvec3(1.0 / 3.0);
-  return l / sum;
+  return WindowTriangle(draw.window,
+                        {draw.clip[corner[0]], draw.clip[corner[1]], draw.clip[corner[2]]})
+      .barycentrics(x, y);
 }
 
 }  // namespace shadelab::crosscheck

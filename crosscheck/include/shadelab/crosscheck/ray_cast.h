@@ -41,6 +41,7 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "shadelab/crosscheck/window_geometry.h"
 #include "shadelab/pipeline/fragment_stage.h"
 #include "shadelab/pipeline/framebuffer.h"
 #include "shadelab/pipeline/shader.h"
@@ -98,8 +99,7 @@ struct DrawGeometry {
   uint32_t draw_id = 0;
   std::vector<glm::dvec4> clip;                    // clip position by vertex id
   std::vector<std::array<uint32_t, 3>> triangles;  // vertex ids by primitive id, winding order
-  // Window transform: x_window = offset_x + scale_x * x_ndc, y likewise; depth range.
-  double scale_x = 1, scale_y = 1, offset_x = 0, offset_y = 0;
+  WindowTransform window;
   double depth_near = 0, depth_far = 1;
   double sample_shift = 0;  // sample_shift_pixels() of the framebuffer
 };
@@ -140,7 +140,7 @@ struct PreparedDraw {
   std::vector<std::array<uint32_t, 3>> triangles;
   std::vector<uint8_t> provoking;  // which corner of each triangle: 0, 1 or 2
   glm::dmat4 inverse_projection{1.0};
-  double scale_x = 1, scale_y = 1, offset_x = 0, offset_y = 0;  // viewport
+  WindowTransform window;  // the viewport
   double depth_near = 0, depth_far = 1;
   float depth_min = 0, depth_max = 1;
   PixelRect rect{0, 0, -1, -1};  // viewport, scissor and framebuffer intersected
@@ -310,10 +310,7 @@ RayCastStatistics RayCaster::draw(RayCastTarget& target, const PipelineState& st
     geometry->draw_id = settings.draw_id;
     geometry->clip = std::move(draw.clip);
     geometry->triangles = std::move(draw.triangles);
-    geometry->scale_x = draw.scale_x;
-    geometry->scale_y = draw.scale_y;
-    geometry->offset_x = draw.offset_x;
-    geometry->offset_y = draw.offset_y;
+    geometry->window = draw.window;
     geometry->depth_near = draw.depth_near;
     geometry->depth_far = draw.depth_far;
     geometry->sample_shift = draw.sample_shift;
