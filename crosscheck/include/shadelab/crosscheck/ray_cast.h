@@ -382,8 +382,8 @@ void RayCaster::shade_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
 
       FragmentBatch<N> in;
       in.quad_count = kBatchQuads;
-      in.primitive_id = primitive;
-      in.front_facing = front_facing;
+      in.primitive_id.fill(primitive);
+      in.front_facing_mask = front_facing ? 0xFFFFu : 0u;
       // The displaced quads' lanes are helpers: shaded for their values, never counted.
       in.helper_mask = uint16_t(~live);
       std::array<float, 4> depth{};

@@ -1,7 +1,7 @@
-// The fragment stage: a batch of 2x2 quads of one triangle at a time.
-// Takes: a set-up triangle, its interpolation data, a batch of its 2x2 quads with their
-// coverage and exact edge values at every sample (from raster/tile_rasterizer.h), the draw's
-// fragment state. Produces: the batch's fragments shaded and, where they survive, written to the
+// The fragment stage: a batch of 2x2 quads at a time, each quad of one triangle.
+// Takes: a batch of 2x2 quads with, for each, its set-up triangle and interpolation data,
+// its coverage and its exact edge values (from raster/tile_rasterizer.h), the draw's fragment
+// state. Produces: the batch's fragments shaded and, where they survive, written to the
 // framebuffer: colour (blended, masked), depth, primitive id.
 // Guarantees: barycentrics come from the exact edge values; smooth varyings are
 // perspective-correct, noperspective linear in window space, flat the provoking value bit
@@ -62,16 +62,28 @@ struct FragmentCounters {
   }
 };
 
-// What the rasterizer hands over: up to kBatchQuads quads of one triangle, each with its
-// origin (even x, y), which lanes are covered, and each edge function's exact value at
-// the quad's lane 0; a lane's value adds the edge's per-pixel steps (`step_x`, `step_y`)
-// for its offset in the quad. Quads past quad_count repeat quad 0.
+// What the rasterizer hands over: up to kBatchQuads quads at different pixels, each with
+// its triangle and that triangle's interpolation data, its origin (even x, y), which lanes
+// are covered, and each edge function's exact value at the quad's lane 0; a lane's value
+// adds its triangle's per-pixel steps (`step_x`, `step_y`) for its offset in the quad.
+// Quads past quad_count repeat quad 0.
 struct QuadBatch {
   uint32_t quad_count = 0;
+  std::array<const TriangleSetup*, kBatchQuads> triangle{};
+  std::array<const float*, kBatchQuads> interpolation{};
   std::array<int32_t, kBatchQuads> quad_x{}, quad_y{};
   uint16_t coverage = 0;                                   // bit l: lane l covered
   std::array<std::array<int64_t, kBatchQuads>, 3> edge{};  // edge[e][quad], at lane 0
-  std::array<int64_t, 3> step_x{}, step_y{};               // edge e's change per pixel in x, y
+  // edge e's change per pixel in x and y, for each quad's triangle
+  std::array<std::array<int64_t, kBatchQuads>, 3> step_x{}, step_y{};
+
+  // Whether a quad at (x, y) would share pixels with one of the batch's: the batch must be
+  // shaded first, so that each pixel sees its fragments in primitive order.
+  bool holds_quad_at(int32_t x, int32_t y) const {
+    for (uint32_t quad = 0; quad < quad_count; ++quad)
+      if (quad_x[quad] == x && quad_y[quad] == y) return true;
+    return false;
+  }
 };
 
 glm::vec4 blend_colors(const BlendState& blend, const glm::vec4& source,
@@ -94,9 +106,16 @@ class FragmentStage {
     draw_id_ = framebuffer.has_draw_id() ? framebuffer.draw_id_data() : nullptr;
   }
 
-  void shade_batch(const TriangleSetup& tri, const float* interpolation, const QuadBatch& batch,
-                   FragmentCounters& counters) const {
+  void shade_batch(const QuadBatch& batch, FragmentCounters& counters) const {
     const uint32_t lanes = 4 * batch.quad_count;
+    // Each lane's triangle: padding quads repeat quad 0.
+    std::array<const TriangleSetup*, kBatchQuads> tri;
+    std::array<const float*, kBatchQuads> interpolation;
+    for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+      const uint32_t source = quad < batch.quad_count ? quad : 0;
+      tri[quad] = batch.triangle[source];
+      interpolation[quad] = batch.interpolation[source];
+    }
     // Each lane's pixel index and window position; padding quads repeat quad 0. A quad's
     // origin is always inside the framebuffer; a lane past its right or top edge (odd
     // sizes) is never covered and takes the origin's index, so every index can be read.
@@ -120,20 +139,34 @@ class FragmentStage {
     alignas(64) std::array<std::array<int64_t, kBatchLanes>, 3> edge;
     for (int e = 0; e < 3; ++e) {
       for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
-        const int64_t origin = batch.edge[e][quad < batch.quad_count ? quad : 0];
+        const uint32_t source = quad < batch.quad_count ? quad : 0;
+        const int64_t origin = batch.edge[e][source];
+        const int64_t step_x = batch.step_x[e][source], step_y = batch.step_y[e][source];
         edge[e][4 * quad + 0] = origin;
-        edge[e][4 * quad + 1] = origin + batch.step_x[e];
-        edge[e][4 * quad + 2] = origin + batch.step_y[e];
-        edge[e][4 * quad + 3] = origin + batch.step_x[e] + batch.step_y[e];
+        edge[e][4 * quad + 1] = origin + step_x;
+        edge[e][4 * quad + 2] = origin + step_y;
+        edge[e][4 * quad + 3] = origin + step_x + step_y;
       }
+    }
+    // Each lane's triangle constants, so that what follows runs over all lanes at once.
+    alignas(64) LaneArray inv_twice_area, z0, z1, z2, inv_w0, inv_w1, inv_w2;
+    for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
+      const TriangleSetup& t = *tri[lane / 4];
+      inv_twice_area[lane] = t.inv_twice_area;
+      z0[lane] = t.z[0];
+      z1[lane] = t.z[1];
+      z2[lane] = t.z[2];
+      inv_w0[lane] = t.inv_w[0];
+      inv_w1[lane] = t.inv_w[1];
+      inv_w2[lane] = t.inv_w[2];
     }
     alignas(64) LaneArray b0, b1, b2, depth;
     for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
-      b0[lane] = float(edge[0][lane]) * tri.inv_twice_area;
-      b1[lane] = float(edge[1][lane]) * tri.inv_twice_area;
-      b2[lane] = float(edge[2][lane]) * tri.inv_twice_area;
+      b0[lane] = float(edge[0][lane]) * inv_twice_area[lane];
+      b1[lane] = float(edge[1][lane]) * inv_twice_area[lane];
+      b2[lane] = float(edge[2][lane]) * inv_twice_area[lane];
       const float z =
-          tri.z[0] + b1[lane] * (tri.z[1] - tri.z[0]) + b2[lane] * (tri.z[2] - tri.z[0]);
+          z0[lane] + b1[lane] * (z1[lane] - z0[lane]) + b2[lane] * (z2[lane] - z0[lane]);
       depth[lane] = std::min(std::max(z, state_.depth_min), state_.depth_max);
     }
 
@@ -157,9 +190,9 @@ class FragmentStage {
     // Perspective-correct weights b_i / w_i, normalized; their sum is the interpolated 1/w.
     alignas(64) LaneArray p1, p2, inv_w;
     for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
-      const float q0 = b0[lane] * tri.inv_w[0];
-      const float q1 = b1[lane] * tri.inv_w[1];
-      const float q2 = b2[lane] * tri.inv_w[2];
+      const float q0 = b0[lane] * inv_w0[lane];
+      const float q1 = b1[lane] * inv_w1[lane];
+      const float q2 = b2[lane] * inv_w2[lane];
       inv_w[lane] = q0 + q1 + q2;
       const float normalize = 1.0f / inv_w[lane];
       p1[lane] = q1 * normalize;
@@ -167,27 +200,37 @@ class FragmentStage {
     }
 
     if constexpr (N > 0) {
-      const float* f0 = interpolation;
-      const float* d1 = f0 + N;
-      const float* d2 = d1 + N;
+      // Per component: each lane's f0, d1 = f1 - f0 and d2 = f2 - f0 from its triangle.
       for (uint32_t c = 0; c < N; ++c) {
         LaneArray& out = in.varyings[c];
+        alignas(64) LaneArray f0, d1, d2;
+        for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+          const float* data = interpolation[quad];
+          for (uint32_t i = 0; i < 4; ++i) {
+            f0[4 * quad + i] = data[c];
+            d1[4 * quad + i] = data[N + c];
+            d2[4 * quad + i] = data[2 * N + c];
+          }
+        }
         const InterpolationMode mode = state_.mode[c];
         if (mode == InterpolationMode::Flat) {
-          out.fill(f0[c]);
+          out = f0;
           continue;
         }
         const LaneArray& w1 = mode == InterpolationMode::Smooth ? p1 : b1;
         const LaneArray& w2 = mode == InterpolationMode::Smooth ? p2 : b2;
         for (uint32_t lane = 0; lane < kBatchLanes; ++lane)
-          out[lane] = f0[c] + w1[lane] * d1[c] + w2[lane] * d2[c];
+          out[lane] = f0[lane] + w1[lane] * d1[lane] + w2[lane] * d2[lane];
       }
     }
     in.frag_z = depth;
     in.frag_w = inv_w;
     in.quad_count = batch.quad_count;
-    in.primitive_id = tri.primitive_id;
-    in.front_facing = tri.front_facing();
+    in.front_facing_mask = 0;
+    for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+      in.primitive_id[quad] = tri[quad]->primitive_id;
+      if (tri[quad]->front_facing()) in.front_facing_mask |= uint16_t(0xFu << (4 * quad));
+    }
     in.helper_mask = uint16_t(~live & ((1u << lanes) - 1u));
 
     BatchOutput out;
@@ -234,7 +277,7 @@ class FragmentStage {
     write_colors(pixel, out, live);
     if (primitive_id_) {
       for (uint32_t lane = 0; lane < lanes; ++lane)
-        if (live & (1u << lane)) primitive_id_[pixel[lane]] = tri.primitive_id;
+        if (live & (1u << lane)) primitive_id_[pixel[lane]] = tri[lane / 4]->primitive_id;
     }
     if (draw_id_) {
       for (uint32_t lane = 0; lane < lanes; ++lane)

@@ -94,14 +94,16 @@ struct VertexOutput {
   }
 };
 
-// Fragments are shaded in batches of up to kBatchQuads 2x2 quads of one triangle, laid
-// out for SIMD: every value is an array over the batch's lanes, lane 4 q + i being lane i
-// of quad q. Within a quad (window coordinates, y up) lane 0 is (x, y), lane 1 is
-// (x + 1, y), lane 2 is (x, y + 1), lane 3 is (x + 1, y + 1), with x and y even.
-// Helper lanes (uncovered, outside the viewport, or rejected by early depth) are shaded
-// like the others so derivatives exist, and are never written; lanes past
-// 4 * quad_count hold copies of lane 0 and are neither counted nor written.
-// 4 quads = 16 lanes: one AVX-512 register, or two AVX2 ones, per value.
+// Fragments are shaded in batches of up to kBatchQuads 2x2 quads of one draw, laid out
+// for SIMD: every value is an array over the batch's lanes, lane 4 q + i being lane i of
+// quad q. Each quad belongs to one triangle; a batch gathers the quads of consecutive
+// triangles (a mesh's small triangles cover a quad or two each, and a batch of one quad
+// would shade twelve padding lanes), and its quads always cover different pixels. Within a quad
+// (window coordinates, y up) lane 0 is (x, y), lane 1 is (x + 1, y), lane 2 is (x, y + 1), lane 3
+// is (x + 1, y + 1), with x and y even. Helper lanes (uncovered, outside the viewport, or rejected
+// by early depth) are shaded like the others so derivatives exist, and are never written; lanes
+// past 4 * quad_count hold copies of lane 0 and are neither counted nor written. 4 quads = 16
+// lanes: one AVX-512 register, or two AVX2 ones, per value.
 inline constexpr uint32_t kBatchQuads = 4;
 inline constexpr uint32_t kBatchLanes = 4 * kBatchQuads;
 
@@ -115,10 +117,13 @@ struct FragmentBatch {
   alignas(64) LaneArray frag_y;
   alignas(64) LaneArray frag_z;
   alignas(64) LaneArray frag_w;
-  uint32_t quad_count;    // 1 to kBatchQuads
-  uint32_t primitive_id;  // gl_PrimitiveID
-  bool front_facing;      // gl_FrontFacing
-  uint16_t helper_mask;   // bit l set: lane l is a helper invocation
+  uint32_t quad_count;                             // 1 to kBatchQuads
+  std::array<uint32_t, kBatchQuads> primitive_id;  // gl_PrimitiveID of each quad's triangle
+  uint16_t front_facing_mask;  // bit l set: lane l's triangle is front-facing (gl_FrontFacing)
+  uint16_t helper_mask;        // bit l set: lane l is a helper invocation
+
+  bool front_facing(uint32_t lane) const { return (front_facing_mask >> lane) & 1u; }
+  uint32_t primitive_id_of(uint32_t lane) const { return primitive_id[lane / 4]; }
 };
 
 // Fine derivatives within each lane's quad (GL_ARB_derivative_control's dFdxFine and
@@ -165,8 +170,8 @@ class Fragment {
     return glm::vec4(batch_.frag_x[lane_], batch_.frag_y[lane_], batch_.frag_z[lane_],
                      batch_.frag_w[lane_]);
   }
-  bool front_facing() const { return batch_.front_facing; }
-  uint32_t primitive_id() const { return batch_.primitive_id; }
+  bool front_facing() const { return batch_.front_facing(lane_); }
+  uint32_t primitive_id() const { return batch_.primitive_id_of(lane_); }
   bool helper_invocation() const { return (batch_.helper_mask >> lane_) & 1u; }
   // The lane within its quad: 0 to 3.
   uint32_t lane() const { return lane_ & 3u; }

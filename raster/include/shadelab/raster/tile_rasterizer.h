@@ -2,7 +2,8 @@
 // Takes: the binned chunks (raster/tile_bins.h) and a fragment stage.
 // Produces: for every triangle in the tile, the 2x2 quads (x, y even) that have a covered
 // sample, with their coverage and exact edge values, handed to the fragment stage in
-// batches of up to kBatchQuads.
+// batches of up to kBatchQuads; a batch gathers the quads of consecutive triangles until it
+// is full or the next quad lies on pixels it already holds.
 // Guarantees: a sample is covered when every edge function at its centre is >= the edge's
 // min_covered (the tie rule): exact integers, so a sample on an edge shared by two
 // triangles is covered by exactly one; only samples inside the triangle's bounds (which
@@ -18,28 +19,27 @@
 
 namespace shadelab {
 
+// Adds the triangle's quads to `batch`, shading the batch whenever it is full or the next
+// quad lies on pixels it holds (so every pixel sees its fragments in primitive order).
 template <class Stage>
 void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, const PixelRect& tile,
-                        const Stage& stage, FragmentCounters& counters) {
+                        const Stage& stage, QuadBatch& batch, FragmentCounters& counters) {
   const PixelRect rect = pixel_bounds(tri, tile);
   if (rect.empty()) return;
   const int32_t quad_x0 = rect.min_x & ~1;
   const int32_t quad_y0 = rect.min_y & ~1;
 
-  // Quads with a covered sample gather into a batch, shaded when full and at the end: the
-  // quads of one triangle never overlap, so batching keeps the result of primitive order.
-  QuadBatch batch;
   // Edge values at lane 0 of the first quad; per-pixel steps; and, per edge, the offsets
   // from lane 0 to the quad's smallest and largest lane value (a linear function is
   // extreme at the corners), which decide most quads without testing lanes.
-  std::array<int64_t, 3> row_start, min_offset, max_offset, min_covered;
+  std::array<int64_t, 3> row_start, step_x, step_y, min_offset, max_offset, min_covered;
   for (int e = 0; e < 3; ++e) {
     const EdgeFunction edge = shadelab::edge(tri, e);
     row_start[e] = evaluate_edge(edge, pixel_center_fixed(quad_x0), pixel_center_fixed(quad_y0));
-    batch.step_x[e] = int64_t(edge.a) * kSubpixelOne;
-    batch.step_y[e] = int64_t(edge.b) * kSubpixelOne;
-    min_offset[e] = std::min<int64_t>(batch.step_x[e], 0) + std::min<int64_t>(batch.step_y[e], 0);
-    max_offset[e] = std::max<int64_t>(batch.step_x[e], 0) + std::max<int64_t>(batch.step_y[e], 0);
+    step_x[e] = int64_t(edge.a) * kSubpixelOne;
+    step_y[e] = int64_t(edge.b) * kSubpixelOne;
+    min_offset[e] = std::min<int64_t>(step_x[e], 0) + std::min<int64_t>(step_y[e], 0);
+    max_offset[e] = std::max<int64_t>(step_x[e], 0) + std::max<int64_t>(step_y[e], 0);
     min_covered[e] = edge.min_covered;
   }
 
@@ -48,8 +48,8 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
     if (y < rect.min_y) rows &= 0b1100;
     if (y + 1 > rect.max_y) rows &= 0b0011;
     std::array<int64_t, 3> value = row_start;
-    for (int32_t x = quad_x0; x <= rect.max_x; x += 2, value[0] += 2 * batch.step_x[0],
-                 value[1] += 2 * batch.step_x[1], value[2] += 2 * batch.step_x[2]) {
+    for (int32_t x = quad_x0; x <= rect.max_x;
+         x += 2, value[0] += 2 * step_x[0], value[1] += 2 * step_x[1], value[2] += 2 * step_x[2]) {
       uint8_t inside = rows;
       if (x < rect.min_x) inside &= 0b1010;
       if (x + 1 > rect.max_x) inside &= 0b0101;
@@ -60,27 +60,36 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
           break;
         }
         if (value[e] + min_offset[e] >= min_covered[e]) continue;  // all four lanes inside
-        const int64_t lane_value[4] = {value[e], value[e] + batch.step_x[e],
-                                       value[e] + batch.step_y[e],
-                                       value[e] + batch.step_x[e] + batch.step_y[e]};
+        const int64_t lane_value[4] = {value[e], value[e] + step_x[e], value[e] + step_y[e],
+                                       value[e] + step_x[e] + step_y[e]};
         for (int lane = 0; lane < 4; ++lane)
           if (lane_value[lane] < min_covered[e]) inside &= uint8_t(~(1u << lane));
       }
       if (outside || !inside) continue;
+      if (batch.holds_quad_at(x, y)) {
+        stage.shade_batch(batch, counters);
+        batch.quad_count = 0;
+        batch.coverage = 0;
+      }
       const uint32_t quad = batch.quad_count++;
+      batch.triangle[quad] = &tri;
+      batch.interpolation[quad] = interpolation;
       batch.quad_x[quad] = x;
       batch.quad_y[quad] = y;
       batch.coverage |= uint16_t(inside << (4 * quad));
-      for (int e = 0; e < 3; ++e) batch.edge[e][quad] = value[e];
+      for (int e = 0; e < 3; ++e) {
+        batch.edge[e][quad] = value[e];
+        batch.step_x[e][quad] = step_x[e];
+        batch.step_y[e][quad] = step_y[e];
+      }
       if (batch.quad_count == kBatchQuads) {
-        stage.shade_batch(tri, interpolation, batch, counters);
+        stage.shade_batch(batch, counters);
         batch.quad_count = 0;
         batch.coverage = 0;
       }
     }
-    for (int e = 0; e < 3; ++e) row_start[e] += 2 * batch.step_y[e];
+    for (int e = 0; e < 3; ++e) row_start[e] += 2 * step_y[e];
   }
-  if (batch.quad_count > 0) stage.shade_batch(tri, interpolation, batch, counters);
 }
 
 // How far ahead rasterize_tile fetches triangle data (in triangles of the tile's row):
@@ -93,6 +102,7 @@ inline constexpr uint32_t kPrefetchVaryingsAhead = 4;
 template <class Stage>
 void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBins> chunks,
                     const Stage& stage, FragmentCounters& counters) {
+  QuadBatch batch;
   for (const TileBins& bins : chunks) {
     const uint32_t begin = bins.tile_start[tile], end = bins.tile_start[tile + 1];
     for (uint32_t k = begin; k < end; ++k) {
@@ -109,10 +119,11 @@ void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBi
         __builtin_prefetch(varyings + 16);
       }
       const TriangleSetup& tri = bins.triangles[bins.entries[k]];
-      rasterize_triangle(tri, bins.interpolation.data() + tri.varying_offset, rect, stage,
+      rasterize_triangle(tri, bins.interpolation.data() + tri.varying_offset, rect, stage, batch,
                          counters);
     }
   }
+  if (batch.quad_count > 0) stage.shade_batch(batch, counters);
 }
 
 }  // namespace shadelab

@@ -101,14 +101,17 @@ struct PerFragmentLighting {
   }
   static void fragment_batch(const FragmentBatch<6>& in, const Uniforms& u, BatchOutput& out) {
     const typename Model::BatchConstants constants(u);
-    // A whole batch is one triangle, so one face.
-    const bool reverse = sides == Sides::Two && !in.front_facing;
+    // Two-sided: back faces see the normal reversed (each quad has its triangle's face).
+    alignas(64) LaneArray facing;
+    for (uint32_t lane = 0; lane < kBatchLanes; ++lane)
+      facing[lane] = sides == Sides::Two && !in.front_facing(lane) ? -1.0f : 1.0f;
     for (uint32_t lane = 0; lane < 4 * in.quad_count; lane += kLaneWidth) {
       const uint32_t reg = lane / kLaneWidth;
       const Vec3Lanes position = load_vec3_lanes(in, kEyePosition, reg);
       // Interpolation shortens the unit vertex normals between the vertices.
       const Vec3Lanes n = normalize(load_vec3_lanes(in, kEyeNormal, reg));
-      store_color(out, 0, reg, Model::shade(constants, position, reverse ? -n : n), 1.0f);
+      store_color(out, 0, reg, Model::shade(constants, position, n * load_lanes(facing, reg)),
+                  1.0f);
     }
   }
 };
