@@ -7,6 +7,7 @@ add_library(shadelab_core
   src/primitive_stage.cpp
   src/renderer.cpp
   src/thread_pool.cpp
+  src/trace.cpp
   src/types.cpp
   src/vertex_stage.cpp)
 add_library(shadelab::core ALIAS shadelab_core)

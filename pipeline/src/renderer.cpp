@@ -5,6 +5,7 @@
 #include <sstream>
 #include <variant>
 
+#include "shadelab/pipeline/primitive_assembly.h"
 #include "shadelab/raster/fixed_point.h"
 
 namespace shadelab {
@@ -201,6 +202,52 @@ DrawPlan Renderer::plan_draw(uint64_t draw_id, const Framebuffer& framebuffer,
     }
   }
   return plan;
+}
+
+void Renderer::complete_trace(uint64_t draw_id, const PipelineState& state, const DrawInput& input,
+                              std::vector<std::vector<FragmentTrace>>& tile_traces,
+                              DrawTrace& trace) const {
+  std::vector<FragmentTrace>& out = trace.fragments;
+  const size_t first = out.size();
+  for (std::vector<FragmentTrace>& tile : tile_traces)
+    for (FragmentTrace& fragment : tile) out.push_back(std::move(fragment));
+  // Primitive order, then pixel; a tile keeps the order of a primitive's clipped pieces,
+  // and a pixel lies in one tile, so the order is the same for every tile size.
+  std::stable_sort(out.begin() + std::ptrdiff_t(first), out.end(),
+                   [](const FragmentTrace& a, const FragmentTrace& b) {
+                     if (a.primitive_id != b.primitive_id) return a.primitive_id < b.primitive_id;
+                     return a.y != b.y ? a.y < b.y : a.x < b.x;
+                   });
+  const auto* indices16 = std::get_if<std::span<const uint16_t>>(&input.indices);
+  const auto* indices32 = std::get_if<std::span<const uint32_t>>(&input.indices);
+  for (size_t i = first; i < out.size(); ++i) {
+    FragmentTrace& fragment = out[i];
+    fragment.draw_id = draw_id;
+    fragment.convention = state.provoking_vertex;
+    const AssembledTriangle triangle =
+        assemble_triangle(state.topology, state.provoking_vertex, fragment.primitive_id);
+    fragment.provoking = triangle.provoking;
+    for (int k = 0; k < 3; ++k) {
+      const uint64_t position = uint64_t(input.first) + triangle.element[k];
+      fragment.vertex_index[k] = indices16   ? (*indices16)[position]
+                                 : indices32 ? (*indices32)[position]
+                                             : uint32_t(position);
+    }
+    // A set-up vertex is one of the primitive's when it snapped to the same point; the
+    // clipper's new vertices lie elsewhere (on the clip planes).
+    fragment.clipped = false;
+    for (int v = 0; v < 3; ++v) {
+      fragment.setup_vertex[v] = -1;
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t id = fragment.vertex_index[k];
+        if (shaded_.clip_code[id] != 0) continue;
+        const WindowVertex& window = shaded_.window[id];
+        if (window.x == fragment.fixed_x[v] && window.y == fragment.fixed_y[v])
+          fragment.setup_vertex[v] = k;
+      }
+      if (fragment.setup_vertex[v] < 0) fragment.clipped = true;
+    }
+  }
 }
 
 DrawStatistics& DrawStatistics::operator+=(const DrawStatistics& other) {

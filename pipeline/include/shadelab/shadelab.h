@@ -7,5 +7,6 @@
 #include "shadelab/pipeline/shader.h"
 #include "shadelab/pipeline/state.h"
 #include "shadelab/pipeline/statistics.h"
+#include "shadelab/pipeline/trace.h"
 #include "shadelab/pipeline/types.h"
 #include "shadelab/pipeline/vertex_input.h"

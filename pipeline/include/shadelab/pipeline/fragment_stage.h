@@ -20,6 +20,7 @@
 #include "shadelab/pipeline/framebuffer.h"
 #include "shadelab/pipeline/shader.h"
 #include "shadelab/pipeline/state.h"
+#include "shadelab/pipeline/trace.h"
 #include "shadelab/raster/triangle_setup.h"
 
 namespace shadelab {
@@ -38,8 +39,9 @@ struct FragmentState {
   ColorMask color_mask;
   uint32_t color_attachments = 0;  // outputs written: min(shader outputs, attachments)
   bool write_primitive_id = false;
-  uint32_t draw_id = 0;          // written where the framebuffer has a draw-id attachment
-  bool any_perspective = false;  // some component is smooth: compute perspective weights
+  uint32_t draw_id = 0;                 // written where the framebuffer has a draw-id attachment
+  bool any_perspective = false;         // some component is smooth: compute perspective weights
+  const TraceRequest* trace = nullptr;  // the pixels to trace, when the draw traces
   std::array<InterpolationMode, kMaxVaryingComponents> mode{};
 };
 
@@ -106,7 +108,9 @@ class FragmentStage {
     draw_id_ = framebuffer.has_draw_id() ? framebuffer.draw_id_data() : nullptr;
   }
 
-  void shade_batch(const QuadBatch& batch, FragmentCounters& counters) const {
+  // `trace`: where this tile's fragment traces go, when the draw traces.
+  void shade_batch(const QuadBatch& batch, FragmentCounters& counters,
+                   std::vector<FragmentTrace>* trace = nullptr) const {
     const uint32_t lanes = 4 * batch.quad_count;
     // Each lane's triangle: padding quads repeat quad 0.
     std::array<const TriangleSetup*, kBatchQuads> tri;
@@ -170,11 +174,37 @@ class FragmentStage {
       depth[lane] = std::min(std::max(z, state_.depth_min), state_.depth_max);
     }
 
+    // Tracing: the lanes on traced pixels, and what the depth buffer held there before.
+    TraceRecord record;
+    if (trace) [[unlikely]] {
+      record.sink = trace;
+      for (uint32_t lane = 0; lane < lanes; ++lane) {
+        const int32_t x = batch.quad_x[lane / 4] + int32_t(lane & 1);
+        const int32_t y = batch.quad_y[lane / 4] + int32_t((lane >> 1) & 1u);
+        if (uint32_t(x) < width_ && uint32_t(y) < height_ && state_.trace->contains(x, y))
+          record.lanes |= uint16_t(1u << lane);
+        record.stored_depth[lane] = depth_ ? depth_[pixel[lane]] : 0.0f;
+      }
+      record.batch = &batch;
+      record.tri = &tri;
+      record.interpolation = &interpolation;
+      record.edge = &edge;
+      record.b0 = &b0;
+      record.b1 = &b1;
+      record.b2 = &b2;
+      record.depth = &depth;
+      record.pixel = &pixel;
+    }
+
     uint16_t live = batch.coverage;
     if (state_.early_depth) {
       live = depth_test(pixel, depth, live);
       counters.early_depth_rejects += std::popcount(unsigned(batch.coverage & ~live));
-      if (live == 0) return;
+      record.early_passed = live;
+      if (live == 0) {
+        if (record.lanes) write_trace(record);
+        return;
+      }
     }
 
     // gl_FragCoord.xy, once the batch is known to have a fragment to shade (on a mesh of
@@ -189,6 +219,9 @@ class FragmentStage {
 
     // Perspective-correct weights b_i / w_i, normalized; their sum is the interpolated 1/w.
     alignas(64) LaneArray p1, p2, inv_w;
+    record.p1 = &p1;
+    record.p2 = &p2;
+    record.inv_w = &inv_w;
     for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
       const float q0 = b0[lane] * inv_w0[lane];
       const float q1 = b1[lane] * inv_w1[lane];
@@ -234,6 +267,9 @@ class FragmentStage {
     in.helper_mask = uint16_t(~live & ((1u << lanes) - 1u));
 
     BatchOutput out;
+    record.in = &in;
+    record.out = &out;
+    record.shaded = live;
     if constexpr (PerBatchShader<S>) {
       S::fragment_batch(in, uniforms_, out);
     } else {
@@ -263,6 +299,7 @@ class FragmentStage {
       counters.discarded += std::popcount(unsigned(discarded));
       live &= uint16_t(~discarded);
     }
+    record.discarded = uint16_t(record.shaded & ~live);
     if (!state_.early_depth && state_.depth_test) {
       if constexpr (shader_writes_depth<S>()) {
         for (uint32_t lane = 0; lane < lanes; ++lane)
@@ -270,10 +307,15 @@ class FragmentStage {
       }
       const uint16_t passed = depth_test(pixel, depth, live);
       counters.late_depth_rejects += std::popcount(unsigned(live & ~passed));
+      record.late_tested = live;
       live = passed;
     }
     counters.samples_passed += std::popcount(unsigned(live));
-    if (live == 0) return;
+    record.written = live;
+    if (live == 0) {
+      if (record.lanes) write_trace(record);
+      return;
+    }
     write_colors(pixel, out, live);
     if (primitive_id_) {
       for (uint32_t lane = 0; lane < lanes; ++lane)
@@ -283,9 +325,100 @@ class FragmentStage {
       for (uint32_t lane = 0; lane < lanes; ++lane)
         if (live & (1u << lane)) draw_id_[pixel[lane]] = state_.draw_id;
     }
+    if (record.lanes) [[unlikely]]
+      write_trace(record);
   }
 
  private:
+  // What a traced batch got as far as it went: pointers to the batch's arrays (null for
+  // what it did not reach) and the lane masks of each step.
+  struct TraceRecord {
+    std::vector<FragmentTrace>* sink = nullptr;
+    uint16_t lanes = 0;  // lanes on traced pixels
+    alignas(64) LaneArray stored_depth;
+    const QuadBatch* batch = nullptr;
+    const std::array<const TriangleSetup*, kBatchQuads>* tri = nullptr;
+    const std::array<const float*, kBatchQuads>* interpolation = nullptr;
+    const std::array<std::array<int64_t, kBatchLanes>, 3>* edge = nullptr;
+    const LaneArray *b0 = nullptr, *b1 = nullptr, *b2 = nullptr, *depth = nullptr;
+    const LaneArray *p1 = nullptr, *p2 = nullptr, *inv_w = nullptr;
+    const std::array<uint32_t, kBatchLanes>* pixel = nullptr;
+    const FragmentBatch<N>* in = nullptr;
+    const BatchOutput* out = nullptr;
+    uint16_t early_passed = 0xFFFFu;  // covered lanes the early depth test passed
+    uint16_t shaded = 0;              // lanes shaded as fragments (not helpers)
+    uint16_t discarded = 0;
+    uint16_t late_tested = 0;  // lanes the late depth test saw
+    uint16_t written = 0;
+  };
+
+  // Appends the traced lanes' records: every covered lane, and the helper lanes of quads
+  // that were shaded (the other lanes of a batch's quads are not invocations).
+  void write_trace(const TraceRecord& r) const {
+    const QuadBatch& batch = *r.batch;
+    for (uint32_t lane = 0; lane < 4 * batch.quad_count; ++lane) {
+      const uint16_t bit = uint16_t(1u << lane);
+      if (!(r.lanes & bit)) continue;
+      const uint32_t quad = lane / 4;
+      const bool covered = batch.coverage & bit;
+      const bool quad_shaded = r.in && ((r.shaded >> (4 * quad)) & 0xFu);
+      if (!covered && !quad_shaded) continue;
+      const TriangleSetup& t = *(*r.tri)[quad];
+      FragmentTrace f;
+      f.draw_id = state_.draw_id;
+      f.primitive_id = t.primitive_id;
+      f.x = batch.quad_x[quad] + int32_t(lane & 1);
+      f.y = batch.quad_y[quad] + int32_t((lane >> 1) & 1u);
+      f.covered = covered;
+      f.shaded = quad_shaded;
+      f.helper = quad_shaded && !(r.shaded & bit);
+      f.fixed_x = t.x;
+      f.fixed_y = t.y;
+      f.window_z = t.z;
+      f.inv_w = t.inv_w;
+      f.front_facing = t.front_facing();
+      for (int e = 0; e < 3; ++e) {
+        f.edge[e] = (*r.edge)[e][lane];
+        f.edge_inclusive[e] = t.flags & (TriangleSetup::kInclusiveEdge0 << e);
+      }
+      f.twice_area = int64_t(t.x[1] - t.x[0]) * (t.y[2] - t.y[0]) -
+                     int64_t(t.x[2] - t.x[0]) * (t.y[1] - t.y[0]);
+      f.screen_barycentric = {(*r.b0)[lane], (*r.b1)[lane], (*r.b2)[lane]};
+      const float* data = (*r.interpolation)[quad];
+      for (uint32_t c = 0; c < N; ++c)
+        f.qualifier.push_back(state_.mode[c] == InterpolationMode::Smooth ? Qualifier::Smooth
+                              : state_.mode[c] == InterpolationMode::NoPerspective
+                                  ? Qualifier::NoPerspective
+                                  : Qualifier::Flat);
+      for (uint32_t v = 0; v < 3; ++v)
+        for (uint32_t c = 0; c < N; ++c)
+          f.vertex_varyings.push_back(v == 0 ? data[c] : data[c] + data[v * N + c]);
+      if (r.p1) {
+        const float p1 = (*r.p1)[lane], p2 = (*r.p2)[lane];
+        f.perspective_barycentric = {1.0f - p1 - p2, p1, p2};
+        f.frag_w = (*r.inv_w)[lane];
+      }
+      if (r.in && quad_shaded)
+        for (uint32_t c = 0; c < N; ++c) f.varyings.push_back(r.in->varyings[c][lane]);
+      f.depth = (*r.depth)[lane];
+      f.stored_depth = r.stored_depth[lane];
+      if (covered && state_.depth_test) {
+        if (state_.early_depth)
+          f.depth_test =
+              (r.early_passed & bit) ? DepthTestResult::Passed : DepthTestResult::FailedEarly;
+        else if (r.late_tested & bit)
+          f.depth_test = (r.written & bit) ? DepthTestResult::Passed : DepthTestResult::FailedLate;
+      }
+      f.discarded = r.discarded & bit;
+      if (r.out && quad_shaded)
+        f.shader_color = glm::vec4(r.out->color[0][0][lane], r.out->color[0][1][lane],
+                                   r.out->color[0][2][lane], r.out->color[0][3][lane]);
+      f.written = r.written & bit;
+      if (f.written && state_.color_attachments > 0) f.written_color = color_[0][(*r.pixel)[lane]];
+      r.sink->push_back(std::move(f));
+    }
+  }
+
   // Tests the lanes of `mask` against the depth buffer; writes the passing depths when the
   // depth mask allows. Returns the passing lanes. The comparison runs over all lanes at
   // once (every lane's pixel index can be read; see shade_batch).

@@ -99,10 +99,12 @@ class Renderer {
   ThreadPool& thread_pool() { return pool_; }
 
   // Draws with shader S. Throws shadelab::Error, naming the draw, for invalid input;
-  // exceptions a shader throws propagate, with the renderer still usable.
+  // exceptions a shader throws propagate, with the renderer still usable. With `trace`,
+  // records every fragment generated on trace->request's pixels into trace->fragments
+  // (pipeline/trace.h); without, the draw does no tracing work at all.
   template <Shader S>
   DrawStatistics draw(Framebuffer& framebuffer, const PipelineState& state, const DrawInput& input,
-                      const typename S::Uniforms& uniforms);
+                      const typename S::Uniforms& uniforms, DrawTrace* trace = nullptr);
 
   // glClear on the renderer's threads (a 1080p colour + depth clear is 40 MB of stores).
   void clear(Framebuffer& framebuffer, const ClearValues& values);
@@ -111,6 +113,10 @@ class Renderer {
   // Validates a draw and decides its per-draw state.
   DrawPlan plan_draw(uint64_t draw_id, const Framebuffer& framebuffer, const PipelineState& state,
                      const DrawInput& input, const ShaderInterface& shader) const;
+  // Orders a traced draw's records and adds what only the draw knows: the vertices each
+  // primitive came from, the provoking one, and which set-up vertices the clipper made.
+  void complete_trace(uint64_t draw_id, const PipelineState& state, const DrawInput& input,
+                      std::vector<std::vector<FragmentTrace>>& tile_traces, DrawTrace& trace) const;
 
   using Clock = std::chrono::steady_clock;
   static uint64_t elapsed_ns(Clock::time_point from, Clock::time_point to) {
@@ -129,11 +135,17 @@ class Renderer {
 
 template <Shader S>
 DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& state,
-                              const DrawInput& input, const typename S::Uniforms& uniforms) {
+                              const DrawInput& input, const typename S::Uniforms& uniforms,
+                              DrawTrace* trace) {
   std::lock_guard lock(mutex_);
   const uint64_t draw_id = next_draw_id_++;
   const ShaderInterface shader = describe_shader<S>();
-  const DrawPlan plan = plan_draw(draw_id, framebuffer, state, input, shader);
+  DrawPlan plan = plan_draw(draw_id, framebuffer, state, input, shader);
+  std::vector<std::vector<FragmentTrace>> tile_traces;
+  if (trace) {
+    plan.fragment.trace = &trace->request;
+    tile_traces.resize(plan.primitive.grid.count());
+  }
 
   DrawStatistics stats;
   stats.draw_id = draw_id;
@@ -168,10 +180,12 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
     // Counted locally and stored once: neighbouring tiles' counters share cache lines,
     // and updating them in place from two threads would serialize the threads.
     FragmentCounters counters;
-    rasterize_tile(uint32_t(tile), rect, chunks, stage, counters);
+    rasterize_tile(uint32_t(tile), rect, chunks, stage, counters,
+                   trace ? &tile_traces[tile] : nullptr);
     tile_counters_[tile] = counters;
   });
   const auto raster_end = Clock::now();
+  if (trace) complete_trace(draw_id, state, input, tile_traces, *trace);
 
   FragmentCounters fragments;
   for (const FragmentCounters& tile : tile_counters_) fragments += tile;

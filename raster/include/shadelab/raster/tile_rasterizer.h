@@ -23,7 +23,8 @@ namespace shadelab {
 // quad lies on pixels it holds (so every pixel sees its fragments in primitive order).
 template <class Stage>
 void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, const PixelRect& tile,
-                        const Stage& stage, QuadBatch& batch, FragmentCounters& counters) {
+                        const Stage& stage, QuadBatch& batch, FragmentCounters& counters,
+                        std::vector<FragmentTrace>* trace) {
   const PixelRect rect = pixel_bounds(tri, tile);
   if (rect.empty()) return;
   const int32_t quad_x0 = rect.min_x & ~1;
@@ -67,7 +68,7 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
       }
       if (outside || !inside) continue;
       if (batch.holds_quad_at(x, y)) {
-        stage.shade_batch(batch, counters);
+        stage.shade_batch(batch, counters, trace);
         batch.quad_count = 0;
         batch.coverage = 0;
       }
@@ -83,7 +84,7 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
         batch.step_y[e][quad] = step_y[e];
       }
       if (batch.quad_count == kBatchQuads) {
-        stage.shade_batch(batch, counters);
+        stage.shade_batch(batch, counters, trace);
         batch.quad_count = 0;
         batch.coverage = 0;
       }
@@ -98,10 +99,12 @@ inline constexpr uint32_t kPrefetchSetupAhead = 8;
 inline constexpr uint32_t kPrefetchVaryingsAhead = 4;
 
 // Rasterizes tile `tile` (pixel rectangle `rect`, inside the draw's scissor): every chunk's row for
-// the tile, chunks in order, so triangles reach the fragment stage in primitive order.
+// the tile, chunks in order, so triangles reach the fragment stage in primitive order. `trace`
+// collects the tile's fragment traces when the draw traces.
 template <class Stage>
 void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBins> chunks,
-                    const Stage& stage, FragmentCounters& counters) {
+                    const Stage& stage, FragmentCounters& counters,
+                    std::vector<FragmentTrace>* trace = nullptr) {
   QuadBatch batch;
   for (const TileBins& bins : chunks) {
     const uint32_t begin = bins.tile_start[tile], end = bins.tile_start[tile + 1];
@@ -120,10 +123,10 @@ void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBi
       }
       const TriangleSetup& tri = bins.triangles[bins.entries[k]];
       rasterize_triangle(tri, bins.interpolation.data() + tri.varying_offset, rect, stage, batch,
-                         counters);
+                         counters, trace);
     }
   }
-  if (batch.quad_count > 0) stage.shade_batch(batch, counters);
+  if (batch.quad_count > 0) stage.shade_batch(batch, counters, trace);
 }
 
 }  // namespace shadelab
