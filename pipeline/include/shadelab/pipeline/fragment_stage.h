@@ -111,6 +111,21 @@ class FragmentStage {
   // `trace`: where this tile's fragment traces go, when the draw traces.
   void shade_batch(const QuadBatch& batch, FragmentCounters& counters,
                    std::vector<FragmentTrace>* trace = nullptr) const {
+    // A large triangle fills whole batches by itself: its constants are then the same in
+    // every lane, and read as scalars (compiled separately: broadcasts, no gathers).
+    bool one_triangle = true;
+    for (uint32_t quad = 1; quad < batch.quad_count; ++quad)
+      one_triangle = one_triangle && batch.triangle[quad] == batch.triangle[0];
+    if (one_triangle)
+      shade<true>(batch, counters, trace);
+    else
+      shade<false>(batch, counters, trace);
+  }
+
+ private:
+  template <bool kOneTriangle>
+  void shade(const QuadBatch& batch, FragmentCounters& counters,
+             std::vector<FragmentTrace>* trace) const {
     const uint32_t lanes = 4 * batch.quad_count;
     // Each lane's triangle: padding quads repeat quad 0.
     std::array<const TriangleSetup*, kBatchQuads> tri;
@@ -154,23 +169,35 @@ class FragmentStage {
     }
     // Each lane's triangle constants, so that what follows runs over all lanes at once.
     alignas(64) LaneArray inv_twice_area, z0, z1, z2, inv_w0, inv_w1, inv_w2;
-    for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
-      const TriangleSetup& t = *tri[lane / 4];
-      inv_twice_area[lane] = t.inv_twice_area;
-      z0[lane] = t.z[0];
-      z1[lane] = t.z[1];
-      z2[lane] = t.z[2];
-      inv_w0[lane] = t.inv_w[0];
-      inv_w1[lane] = t.inv_w[1];
-      inv_w2[lane] = t.inv_w[2];
+    const TriangleSetup& first = *tri[0];
+    // Lane `lane`'s value of a triangle constant: its own, or the one triangle's.
+    const auto constant = [](const LaneArray& per_lane, float shared, uint32_t lane) {
+      if constexpr (kOneTriangle)
+        return shared;
+      else
+        return per_lane[lane];
+    };
+    for (uint32_t quad = 0; quad < kBatchQuads && !kOneTriangle; ++quad) {
+      const TriangleSetup& t = *tri[quad];
+      for (uint32_t i = 4 * quad; i < 4 * quad + 4; ++i) {
+        inv_twice_area[i] = t.inv_twice_area;
+        z0[i] = t.z[0];
+        z1[i] = t.z[1];
+        z2[i] = t.z[2];
+        inv_w0[i] = t.inv_w[0];
+        inv_w1[i] = t.inv_w[1];
+        inv_w2[i] = t.inv_w[2];
+      }
     }
     alignas(64) LaneArray b0, b1, b2, depth;
     for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
-      b0[lane] = float(edge[0][lane]) * inv_twice_area[lane];
-      b1[lane] = float(edge[1][lane]) * inv_twice_area[lane];
-      b2[lane] = float(edge[2][lane]) * inv_twice_area[lane];
-      const float z =
-          z0[lane] + b1[lane] * (z1[lane] - z0[lane]) + b2[lane] * (z2[lane] - z0[lane]);
+      const float inv_area = constant(inv_twice_area, first.inv_twice_area, lane);
+      b0[lane] = float(edge[0][lane]) * inv_area;
+      b1[lane] = float(edge[1][lane]) * inv_area;
+      b2[lane] = float(edge[2][lane]) * inv_area;
+      const float za = constant(z0, first.z[0], lane), zb = constant(z1, first.z[1], lane),
+                  zc = constant(z2, first.z[2], lane);
+      const float z = za + b1[lane] * (zb - za) + b2[lane] * (zc - za);
       depth[lane] = std::min(std::max(z, state_.depth_min), state_.depth_max);
     }
 
@@ -223,9 +250,9 @@ class FragmentStage {
     record.p2 = &p2;
     record.inv_w = &inv_w;
     for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
-      const float q0 = b0[lane] * inv_w0[lane];
-      const float q1 = b1[lane] * inv_w1[lane];
-      const float q2 = b2[lane] * inv_w2[lane];
+      const float q0 = b0[lane] * constant(inv_w0, first.inv_w[0], lane);
+      const float q1 = b1[lane] * constant(inv_w1, first.inv_w[1], lane);
+      const float q2 = b2[lane] * constant(inv_w2, first.inv_w[2], lane);
       inv_w[lane] = q0 + q1 + q2;
       const float normalize = 1.0f / inv_w[lane];
       p1[lane] = q1 * normalize;
@@ -233,8 +260,28 @@ class FragmentStage {
     }
 
     if constexpr (N > 0) {
-      // Per component: each lane's f0, d1 = f1 - f0 and d2 = f2 - f0 from its triangle.
-      for (uint32_t c = 0; c < N; ++c) {
+      if constexpr (kOneTriangle) {
+        const float* f0 = interpolation[0];
+        const float* d1 = f0 + N;
+        const float* d2 = d1 + N;
+        for (uint32_t c = 0; c < N; ++c) {
+          LaneArray& out = in.varyings[c];
+          const InterpolationMode mode = state_.mode[c];
+          if (mode == InterpolationMode::Flat) {
+            out.fill(f0[c]);
+            continue;
+          }
+          const LaneArray& w1 = mode == InterpolationMode::Smooth ? p1 : b1;
+          const LaneArray& w2 = mode == InterpolationMode::Smooth ? p2 : b2;
+          // Read once: `out` could alias the arena as far as the compiler knows.
+          const float base = f0[c], step1 = d1[c], step2 = d2[c];
+          for (uint32_t lane = 0; lane < kBatchLanes; ++lane)
+            out[lane] = base + w1[lane] * step1 + w2[lane] * step2;
+        }
+      }
+      // Otherwise per component: each lane's f0, d1 = f1 - f0 and d2 = f2 - f0 from its
+      // triangle.
+      for (uint32_t c = 0; c < N && !kOneTriangle; ++c) {
         LaneArray& out = in.varyings[c];
         alignas(64) LaneArray f0, d1, d2;
         for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
@@ -329,7 +376,6 @@ class FragmentStage {
       write_trace(record);
   }
 
- private:
   // What a traced batch got as far as it went: pointers to the batch's arrays (null for
   // what it did not reach) and the lane masks of each step.
   struct TraceRecord {
@@ -354,7 +400,8 @@ class FragmentStage {
 
   // Appends the traced lanes' records: every covered lane, and the helper lanes of quads
   // that were shaded (the other lanes of a batch's quads are not invocations).
-  void write_trace(const TraceRecord& r) const {
+  // Out of line and cold: a draw without a trace must not pay for this code in its loop.
+  [[gnu::noinline, gnu::cold]] void write_trace(const TraceRecord& r) const {
     const QuadBatch& batch = *r.batch;
     for (uint32_t lane = 0; lane < 4 * batch.quad_count; ++lane) {
       const uint16_t bit = uint16_t(1u << lane);
