@@ -164,6 +164,45 @@ BENCHMARK(BM_DragonFrame)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// What tracing costs: the dragon frame (2 threads, per-fragment Phong) drawn without a
+// trace (arg 0), with one traced pixel at the image centre (1), and with a 32x32 traced
+// rectangle there (2). Without a trace the fragment stage tests one pointer per batch.
+void BM_TracedDragonFrame(benchmark::State& state) {
+  const Mesh* mesh = dragon();
+  if (!mesh) {
+    state.SkipWithError("the dragon is not fetched: run tools/fetch_dragon.sh");
+    return;
+  }
+  Renderer renderer({.threads = 2});
+  const Frame frame = dragon_frame(*mesh, false, false);
+  Framebuffer framebuffer(kWidth, kHeight);
+  const int32_t half = state.range(0) == 2 ? 16 : state.range(0) == 1 ? 1 : 0;
+  const int32_t cx = int32_t(kWidth / 2), cy = int32_t(kHeight / 2);
+  auto draw = [&] {
+    renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = 1.0f});
+    if (half == 0)
+      return std::pair{renderer.draw<shaders::PhongPerFragmentShader<>>(
+                           framebuffer, frame.pipeline, frame.input, frame.uniforms),
+                       size_t(0)};
+    DrawTrace trace{{{cx - half + 1, cy - half + 1, cx + half, cy + half}}, {}};
+    const DrawStatistics stats = renderer.draw<shaders::PhongPerFragmentShader<>>(
+        framebuffer, frame.pipeline, frame.input, frame.uniforms, &trace);
+    return std::pair{stats, trace.fragments.size()};
+  };
+  draw();
+  std::pair<DrawStatistics, size_t> last;
+  for (auto _ : state) last = draw();
+  report(state, last.first);
+  state.counters["traced_fragments"] = double(last.second);
+}
+BENCHMARK(BM_TracedDragonFrame)
+    ->ArgName("trace")
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 // Args: triangles, threads, tile size.
 void BM_SphereFrame(benchmark::State& state) {
   const Mesh sphere = make_uv_sphere_with_triangles(1.0f, uint32_t(state.range(0)));
