@@ -3,7 +3,8 @@
 # private (its headers are not in the public ones), and the core does not depend on this.
 find_package(embree 3 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
-add_library(shadelab_crosscheck src/ray_cast.cpp src/compare.cpp src/scene_crosscheck.cpp)
+add_library(shadelab_crosscheck src/ray_cast.cpp src/compare.cpp src/scene_crosscheck.cpp
+            src/probe.cpp)
 add_library(shadelab::crosscheck ALIAS shadelab_crosscheck)
 target_include_directories(shadelab_crosscheck PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -247,6 +247,70 @@ TEST_F(CommandLine, CrosscheckBadInputIsOneLineAndExitOne) {
   }
 }
 
+TEST_F(CommandLine, ProbeShowsThePixelHistoryAsTextAndJson) {
+  // The sphere covers the image centre: (32, 24) in image coordinates is window (32, 23).
+  const fs::path scene = write("scene.json", kUpperSphere);
+  const RunResult text = run("probe " + scene.string() + " --pixel 32,8");
+  ASSERT_EQ(text.status, 0) << text.output;
+  EXPECT_NE(text.output.find("image pixel (32, 8) = window (32, 39)"), std::string::npos)
+      << text.output;
+  EXPECT_NE(text.output.find("ray cast: primitive"), std::string::npos) << text.output;
+  const RunResult json_run = run("probe " + scene.string() + " --pixel 32,8 --json");
+  ASSERT_EQ(json_run.status, 0) << json_run.output;
+  const nlohmann::json json = nlohmann::json::parse(json_run.output);
+  EXPECT_EQ(json["pixel"]["window"][1].get<int>(), 39);
+  ASSERT_EQ(json["draws"].size(), 1u);
+  const nlohmann::json& draw = json["draws"][0];
+  ASSERT_GE(draw["fragments"].size(), 1u);
+  // The written fragment: its exact barycentrics' numerators sum to the denominator, and
+  // its primitive is the one the ray cast hit and the framebuffer holds.
+  const nlohmann::json* written = nullptr;
+  for (const nlohmann::json& f : draw["fragments"])
+    if (f["written"].get<bool>()) written = &f;
+  ASSERT_NE(written, nullptr);
+  int64_t sum = 0;
+  for (const nlohmann::json& ratio : (*written)["screen_barycentrics"]["exact"]) {
+    sum += ratio[0].get<int64_t>();
+    EXPECT_EQ(ratio[1].get<int64_t>(), (*written)["twice_area"].get<int64_t>());
+  }
+  EXPECT_EQ(sum, (*written)["twice_area"].get<int64_t>());
+  EXPECT_EQ((*written)["primitive_id"], json["final"]["primitive_id"]);
+  ASSERT_GE(draw["ray_cast"].size(), 1u);
+  EXPECT_EQ(draw["ray_cast"][0]["primitive_id"], json["final"]["primitive_id"]);
+  EXPECT_EQ((*written)["varyings"].size(), 6u);  // eye_position and eye_normal, x y z each
+  // --varying keeps the named one.
+  const RunResult only =
+      run("probe " + scene.string() + " --pixel 32,8 --json --varying eye_normal");
+  ASSERT_EQ(only.status, 0) << only.output;
+  const nlohmann::json filtered = nlohmann::json::parse(only.output);
+  for (const nlohmann::json& f : filtered["draws"][0]["fragments"])
+    EXPECT_EQ(f["varyings"].size(), 3u);
+}
+
+TEST_F(CommandLine, ProbeBadInputAndEmptyPixels) {
+  const fs::path scene = write("scene.json", kUpperSphere);
+  struct Case {
+    std::string arguments;
+    std::string expected;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"--pixel 64,0", "pixel (64, 0) is outside the 64x48 image"},
+           {"--pixel 3", "--pixel 3: expected X,Y"},
+           {"--pixel 1,2,3", "expected X,Y"},
+           {"--pixel 32,8 --varying albedo", "--varying albedo: no shader in the scene declares"},
+       }) {
+    const RunResult result = run("probe " + scene.string() + " " + c.arguments);
+    EXPECT_EQ(result.status, 1) << c.arguments << "\n" << result.output;
+    EXPECT_NE(result.output.find(c.expected), std::string::npos)
+        << c.arguments << "\nexpected: " << c.expected << "\ngot: " << result.output;
+  }
+  // A background pixel is no error: the history says nothing was drawn there.
+  const RunResult empty = run("probe " + scene.string() + " --pixel 0,47");
+  EXPECT_EQ(empty.status, 0) << empty.output;
+  EXPECT_NE(empty.output.find("no draw generated a fragment at this pixel"), std::string::npos)
+      << empty.output;
+}
+
 TEST_F(CommandLine, ShadersListsEveryRegisteredName) {
   const RunResult result = run("shaders");
   ASSERT_EQ(result.status, 0);

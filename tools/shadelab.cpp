@@ -1,6 +1,7 @@
 // shadelab: the command line.
 //   shadelab render SCENE.json -o OUT.png [--set key=value]... [--aov name=file]... [--stats]
 //   shadelab crosscheck SCENE.json [--tolerance REL] [--heatmap OUT.png] [--json OUT.json]
+//   shadelab probe SCENE.json --pixel X,Y [--json] [--varying NAME]...
 //   shadelab gallery [-o DIR]
 //   shadelab shaders
 // Errors are one line on stderr ("shadelab: FILE: key: problem") and exit status 1;
@@ -17,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "gallery.h"
+#include "shadelab/crosscheck/probe.h"
 #include "shadelab/crosscheck/scene_crosscheck.h"
 #include "shadelab/scene/image_io.h"
 #include "shadelab/scene/render.h"
@@ -170,6 +172,57 @@ int crosscheck_command(CrosscheckOptions options) {
   return result.comparison.report.passed() ? 0 : kCrosscheckFailed;
 }
 
+struct ProbeOptions {
+  std::string scene_path;
+  std::string pixel;  // "X,Y", image coordinates
+  std::vector<std::string> sets, varyings;
+  bool json = false;
+};
+
+int probe_command(const ProbeOptions& options) {
+  unsigned x = 0, y = 0;
+  char rest = 0;
+  if (std::sscanf(options.pixel.c_str(), "%u,%u%c", &x, &y, &rest) != 2)
+    throw Error("--pixel " + options.pixel + ": expected X,Y (image coordinates, e.g. 120,80)");
+  const scene::Scene scene = scene::load_scene(options.scene_path, options.sets);
+  Renderer renderer({.threads = scene.threads,
+                     .tile_size = scene.tile_size ? scene.tile_size : kDefaultTileSize});
+  scene::SceneMeshes meshes = scene::build_meshes(scene);
+  crosscheck::ProbeResult probe = crosscheck::probe_scene(scene, renderer, meshes, x, y);
+  nlohmann::json json = crosscheck::probe_json(scene, probe);
+  if (!options.varyings.empty()) {
+    // Only the named varyings (a name covers its components: "eye_normal" -> .x, .y, .z).
+    auto named = [&](const std::string& component) {
+      for (const std::string& name : options.varyings)
+        if (component == name || component.rfind(name + ".", 0) == 0) return true;
+      return false;
+    };
+    for (const std::string& name : options.varyings) {
+      bool declared = false;
+      for (const auto& components : probe.component_names)
+        for (const std::string& component : components)
+          declared = declared || component == name || component.rfind(name + ".", 0) == 0;
+      if (!declared)
+        throw Error(options.scene_path + ": --varying " + name +
+                    ": no shader in the scene declares a varying of that name");
+    }
+    for (nlohmann::json& draw : json["draws"])
+      for (nlohmann::json& fragment : draw["fragments"]) {
+        nlohmann::json kept = nlohmann::json::array();
+        for (const nlohmann::json& varying : fragment["varyings"])
+          if (named(varying["name"].get<std::string>())) kept.push_back(varying);
+        fragment["varyings"] = kept;
+      }
+  }
+  if (options.json) {
+    std::printf("%s\n", json.dump(2).c_str());
+  } else {
+    // The text is made from the same JSON, filtered or not.
+    std::fputs(crosscheck::probe_text(scene, probe, json).c_str(), stdout);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -216,6 +269,20 @@ int main(int argc, char** argv) {
                                       "Threads (0: one per hardware thread)");
   crosscheck_command_line->add_flag("-q,--quiet", check.quiet, "No summary and no progress");
 
+  CLI::App* probe_command_line = app.add_subcommand(
+      "probe", "The history of one pixel: every fragment, exactly, and what the ray cast sees");
+  ProbeOptions probe;
+  probe_command_line->add_option("scene", probe.scene_path, "Scene file (JSON)")->required();
+  probe_command_line
+      ->add_option("--pixel", probe.pixel, "Image coordinates: x right, y down, origin top-left")
+      ->type_name("X,Y")
+      ->required();
+  probe_command_line->add_flag("--json", probe.json, "Print the history as JSON (docs/probe.md)");
+  probe_command_line->add_option("--varying", probe.varyings, "Show only this varying")
+      ->type_name("NAME");
+  probe_command_line->add_option("--set", probe.sets, "Override a scene field: key.path=value")
+      ->type_name("KEY=VALUE");
+
   CLI::App* gallery_command =
       app.add_subcommand("gallery", "Render every figure of the shading chapter, no input needed");
   tools::GalleryOptions gallery;
@@ -235,6 +302,7 @@ int main(int argc, char** argv) {
     if (*render_command)
       return render(scene_path, output, sets, aovs, threads, tile_size, stats, quiet);
     if (*crosscheck_command_line) return crosscheck_command(check);
+    if (*probe_command_line) return probe_command(probe);
     if (*gallery_command) {
       const auto images = tools::render_gallery(gallery);
       std::printf("shadelab gallery: wrote %zu figures and %s\n", images.size() - 1,

@@ -59,7 +59,7 @@ const RayCastProgram& ray_cast_program(std::string_view name) {
 
 SceneCrosscheck crosscheck_scene(const scene::Scene& scene, Renderer& renderer,
                                  scene::SceneMeshes& meshes, const Tolerance& tolerance,
-                                 const scene::Progress& progress) {
+                                 const scene::Progress& progress, const TraceRequest* trace) {
   const scene::ShaderRegistry& registry = scene::ShaderRegistry::built_in();
   const std::vector<const scene::ShaderProgram*> programs = scene::object_programs(scene, registry);
   std::vector<const RayCastProgram*> casts;
@@ -67,15 +67,16 @@ SceneCrosscheck crosscheck_scene(const scene::Scene& scene, Renderer& renderer,
     casts.push_back(&ray_cast_program(program->name()));
 
   auto start = std::chrono::steady_clock::now();
-  SceneCrosscheck result{scene::render_scene(scene, renderer, meshes, registry, progress),
-                         RayCastTarget(scene.width, scene.height),
-                         {},
-                         {},
-                         {},
-                         {},
-                         0,
-                         0,
-                         0};
+  SceneCrosscheck result{
+      scene::render_scene(scene, renderer, meshes, registry, progress, {}, trace),
+      RayCastTarget(scene.width, scene.height),
+      {},
+      {},
+      {},
+      {},
+      0,
+      0,
+      0};
   result.raster_ms = elapsed_ms(start);
 
   start = std::chrono::steady_clock::now();
@@ -93,11 +94,13 @@ SceneCrosscheck crosscheck_scene(const scene::Scene& scene, Renderer& renderer,
     const Mesh& mesh = scene::object_mesh(meshes, i, *programs[i]);
     const std::vector<VertexAttribute> attributes = mesh.attributes();
     const uint32_t draw_id = uint32_t(result.raster.per_object[i].draw_id);
+    std::vector<PixelHit> hits;
     const RayCastStatistics statistics = casts[i]->draw(
         caster, result.ray, scene::object_state(scene, object, *programs[i]),
         indexed_draw(attributes, mesh.indices), scene::object_uniforms(scene, object),
-        {inverse_projection, draw_id}, &result.geometry[i]);
-    result.objects.push_back({object.name, programs[i]->name(), draw_id, statistics});
+        {inverse_projection, draw_id, trace, &hits}, &result.geometry[i]);
+    result.objects.push_back(
+        {object.name, programs[i]->name(), draw_id, statistics, std::move(hits)});
     result.ray_statistics += statistics;
   }
   result.ray_ms = elapsed_ms(start);

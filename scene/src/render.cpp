@@ -123,7 +123,7 @@ std::vector<const ShaderProgram*> object_programs(const Scene& scene,
 
 RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& meshes,
                           const ShaderRegistry& registry, const Progress& progress,
-                          std::string_view shader_override) {
+                          std::string_view shader_override, const TraceRequest* trace) {
   if (meshes.meshes.size() != scene.objects.size())
     throw Error(scene.source + ": the meshes were built for another scene");
   // Every name is looked up before anything is drawn, so a bad name costs no render.
@@ -133,6 +133,7 @@ RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& m
   RenderResult result{
       Framebuffer(scene.width, scene.height,
                   {.color_attachments = 1, .depth = true, .primitive_id = true, .draw_id = true}),
+      {},
       {},
       {}};
   renderer.clear(
@@ -144,9 +145,11 @@ RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& m
     if (progress) progress(object.name + ": " + program.name());
     const Mesh& mesh = object_mesh(meshes, i, program);
     const std::vector<VertexAttribute> attributes = mesh.attributes();
-    const DrawStatistics statistics =
-        program.draw(renderer, result.framebuffer, object_state(scene, object, program),
-                     indexed_draw(attributes, mesh.indices), object_uniforms(scene, object));
+    DrawTrace* draw_trace = nullptr;
+    if (trace) draw_trace = &result.traces.emplace_back(DrawTrace{*trace, {}});
+    const DrawStatistics statistics = program.draw(
+        renderer, result.framebuffer, object_state(scene, object, program),
+        indexed_draw(attributes, mesh.indices), object_uniforms(scene, object), draw_trace);
     result.per_object.push_back(statistics);
     result.statistics += statistics;
   }

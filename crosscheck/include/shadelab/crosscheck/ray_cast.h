@@ -47,6 +47,7 @@
 #include "shadelab/pipeline/shader.h"
 #include "shadelab/pipeline/state.h"
 #include "shadelab/pipeline/thread_pool.h"
+#include "shadelab/pipeline/trace.h"
 #include "shadelab/pipeline/vertex_input.h"
 
 namespace shadelab::crosscheck {
@@ -55,6 +56,15 @@ namespace shadelab::crosscheck {
 // ../shared/design/LIBRARIES.md measured Embree's coherent rate with; blocks start at
 // multiples of 16, so they hold whole 2x2 quads aligned as the rasterizer's are.
 inline constexpr uint32_t kRayBlockSize = 16;
+
+// A surface a ray found at a recorded pixel (RayCastDrawSettings::hits).
+struct PixelHit {
+  int32_t x = 0, y = 0;  // window pixel
+  uint32_t primitive = 0;
+  float u = 0, v = 0, t = 0;  // Embree's: hit = (1 - u - v) p0 + u p1 + v p2 at ray parameter t
+  bool front_facing = false;
+  glm::dvec3 barycentric{0.0};  // perspective-correct, of the assembled vertices
+};
 
 struct RayCastDrawSettings {
   // Maps the vertex shader's clip space back to the space rays are cast in: the inverse
@@ -66,6 +76,9 @@ struct RayCastDrawSettings {
   // Written to the draw-id attachment: the raster draw's DrawStatistics::draw_id, so the
   // two framebuffers name the same draws.
   uint32_t draw_id = 0;
+  // When set, every surface the rays through these pixels found goes to `hits`.
+  const TraceRequest* record_hits_at = nullptr;
+  std::vector<PixelHit>* hits = nullptr;
 };
 
 // The per-pixel data the ray cast writes besides a framebuffer.
@@ -293,6 +306,19 @@ RayCastStatistics RayCaster::draw(RayCastTarget& target, const PipelineState& st
       throw;
     }
     trace_end = Clock::now();
+    if (settings.hits && settings.record_hits_at) {
+      for (size_t block = 0; block < block_hits.size(); ++block) {
+        const auto [x0, y0] = block_origin(block);
+        for (const RayHit& hit : block_hits[block]) {
+          const uint32_t quad = hit.ray / 4, lane = hit.ray % 4;
+          const int32_t x = x0 + int32_t(2 * (quad % (kRayBlockSize / 2)) + (lane & 1));
+          const int32_t y = y0 + int32_t(2 * (quad / (kRayBlockSize / 2)) + (lane >> 1));
+          if (settings.record_hits_at->contains(x, y))
+            settings.hits->push_back({x, y, hit.primitive, hit.u, hit.v, hit.t, hit.front_facing,
+                                      hit_barycentrics(draw, hit)});
+        }
+      }
+    }
     release_scene();
     pool_.for_each_index(block_stats.size(), [&](size_t block) {
       const auto [x0, y0] = block_origin(block);

@@ -42,6 +42,7 @@ struct ObjectCast {
   std::string shader;  // its registry name
   uint32_t draw_id = 0;
   RayCastStatistics statistics;
+  std::vector<PixelHit> hits;  // at the traced pixels, when the cross-check traced
 };
 
 struct SceneCrosscheck {
@@ -54,9 +55,12 @@ struct SceneCrosscheck {
   double raster_ms = 0, ray_ms = 0, compare_ms = 0;
 };
 
+// `trace`: also trace these pixels: the rasterizer's fragments (raster.traces) and the
+// surfaces the rays found there (ObjectCast::hits).
 SceneCrosscheck crosscheck_scene(const scene::Scene& scene, Renderer& renderer,
                                  scene::SceneMeshes& meshes, const Tolerance& tolerance,
-                                 const scene::Progress& progress = {});
+                                 const scene::Progress& progress = {},
+                                 const TraceRequest* trace = nullptr);
 
 // The report (docs/crosscheck.md describes its fields).
 nlohmann::json report_json(const scene::Scene& scene, const SceneCrosscheck& result,

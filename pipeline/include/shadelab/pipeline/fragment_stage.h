@@ -443,6 +443,7 @@ class FragmentStage {
       if (r.p1) {
         const float p1 = (*r.p1)[lane], p2 = (*r.p2)[lane];
         f.perspective_barycentric = {1.0f - p1 - p2, p1, p2};
+        f.interpolated = true;
         f.frag_w = (*r.inv_w)[lane];
       }
       if (r.in && quad_shaded)

@@ -50,6 +50,7 @@ struct RenderResult {
   Framebuffer framebuffer;    // colour 0, depth, primitive id, draw id
   DrawStatistics statistics;  // summed over the draws
   std::vector<DrawStatistics> per_object;
+  std::vector<DrawTrace> traces;  // per object, when the render traced pixels
 };
 
 // Called with a line of progress per draw ("objects[2] bunny: phong.per-vertex").
@@ -57,9 +58,11 @@ using Progress = std::function<void(std::string_view)>;
 
 // Renders with the scene's shaders; `shader_override` (a registry name) replaces every
 // object's shader, which is how the normal and barycentric outputs are rendered.
+// `trace`: trace these pixels in every draw (RenderResult::traces).
 RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& meshes,
                           const ShaderRegistry& registry = ShaderRegistry::built_in(),
-                          const Progress& progress = {}, std::string_view shader_override = {});
+                          const Progress& progress = {}, std::string_view shader_override = {},
+                          const TraceRequest* trace = nullptr);
 
 // Renders and writes the scene's outputs: the colour image (`color_path` when given,
 // else the scene's) and every requested output variable. Returns the main render.

@@ -29,9 +29,10 @@ class ShaderProgram {
   // Draw state the shader needs: the overdraw counter adds every fragment, so it blends
   // additively with the depth test off.
   virtual void adjust_state(PipelineState& state) const = 0;
+  // `trace`: record the fragments on trace->request's pixels (pipeline/trace.h), or null.
   virtual DrawStatistics draw(Renderer& renderer, Framebuffer& framebuffer,
                               const PipelineState& state, const DrawInput& input,
-                              const shaders::ShadingUniforms& uniforms) const = 0;
+                              const shaders::ShadingUniforms& uniforms, DrawTrace* trace) const = 0;
 };
 
 template <Shader S>
@@ -46,9 +47,9 @@ class ShaderProgramFor final : public ShaderProgram {
   bool needs_corner_barycentrics() const override { return traits_.corner_barycentrics; }
   void adjust_state(PipelineState& state) const override { apply_traits(traits_, state); }
   DrawStatistics draw(Renderer& renderer, Framebuffer& framebuffer, const PipelineState& state,
-                      const DrawInput& input,
-                      const shaders::ShadingUniforms& uniforms) const override {
-    return renderer.draw<S>(framebuffer, state, input, uniforms);
+                      const DrawInput& input, const shaders::ShadingUniforms& uniforms,
+                      DrawTrace* trace) const override {
+    return renderer.draw<S>(framebuffer, state, input, uniforms, trace);
   }
 
  private:
