@@ -26,22 +26,7 @@ using testing::clip_from_window;
 using testing::error_message;
 using testing::FacingShader;
 using testing::flatten;
-
-// Colour = (smooth, noperspective, flat, 1) of one scalar varying declared three times.
-struct ThreeQualifierShader {
-  struct Uniforms {};
-  static constexpr std::array varyings{Varying{"smooth", 1, Qualifier::Smooth},
-                                       Varying{"linear", 1, Qualifier::NoPerspective},
-                                       Varying{"flat", 1, Qualifier::Flat}};
-  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<3>& out) {
-    out.position = in[0];
-    const float value = in[1].x;
-    out.varyings = {value, value, value};
-  }
-  static void fragment(const Fragment<3>& in, const Uniforms&, FragmentOutput& out) {
-    out.color[0] = glm::vec4(in.varying(0), in.varying(1), in.varying(2), 1.0f);
-  }
-};
+using testing::ThreeQualifierShader;
 
 struct Draw {
   std::vector<float> positions, values;

@@ -35,6 +35,22 @@ inline glm::vec4 clip_from_window(double x, double y, double z, double w, uint32
   return glm::vec4(float(x_ndc * w), float(y_ndc * w), float(z_ndc * w), float(w));
 }
 
+// Colour = (smooth, noperspective, flat, 1) of attribute 1's x, one varying of each
+// qualifier; attribute 0 is the clip position.
+struct ThreeQualifierShader {
+  struct Uniforms {};
+  static constexpr std::array varyings{Varying{"smooth", 1, Qualifier::Smooth},
+                                       Varying{"linear", 1, Qualifier::NoPerspective},
+                                       Varying{"flat", 1, Qualifier::Flat}};
+  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<3>& out) {
+    out.position = in[0];
+    out.varyings = {in[1].x, in[1].x, in[1].x};
+  }
+  static void fragment(const Fragment<3>& in, const Uniforms&, FragmentOutput& out) {
+    out.color[0] = glm::vec4(in.varying(0), in.varying(1), in.varying(2), 1.0f);
+  }
+};
+
 // Red = gl_FrontFacing; the vertex shader passes attribute 0 through as the clip position.
 struct FacingShader {
   struct Uniforms {};

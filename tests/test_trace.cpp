@@ -18,21 +18,7 @@ namespace {
 
 using testing::clip_from_window;
 using testing::flatten;
-
-// Varyings: a smooth scalar, a noperspective one and a flat one, all from attribute 1.
-struct TracedShader {
-  struct Uniforms {};
-  static constexpr std::array varyings{Varying{"smooth", 1, Qualifier::Smooth},
-                                       Varying{"linear", 1, Qualifier::NoPerspective},
-                                       Varying{"flat", 1, Qualifier::Flat}};
-  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<3>& out) {
-    out.position = in[0];
-    out.varyings = {in[1].x, in[1].x, in[1].x};
-  }
-  static void fragment(const Fragment<3>& in, const Uniforms&, FragmentOutput& out) {
-    out.color[0] = glm::vec4(in.varying(0), in.varying(1), in.varying(2), 1.0f);
-  }
-};
+using testing::ThreeQualifierShader;
 
 struct Draw {
   std::vector<float> positions, values;
@@ -66,7 +52,7 @@ TEST(Trace, SharedEdgeThroughAPixelCentreShowsTheTieRule) {
   Renderer renderer({.threads = 1});
   Framebuffer framebuffer(width, height);
   DrawTrace trace = trace_pixel(4, 3);
-  renderer.draw<TracedShader>(framebuffer, PipelineState{}, draw.input, {}, &trace);
+  renderer.draw<ThreeQualifierShader>(framebuffer, PipelineState{}, draw.input, {}, &trace);
   const FragmentTrace* winner = nullptr;
   const FragmentTrace* loser = nullptr;
   for (const FragmentTrace& f : trace.fragments) {
@@ -112,7 +98,7 @@ TEST(Trace, EdgeValuesAndBarycentricsAreExact) {
   Renderer renderer({.threads = 2, .tile_size = 8});
   Framebuffer framebuffer(width, height);
   DrawTrace trace{{{0, 0, 15, 15}}, {}};
-  renderer.draw<TracedShader>(framebuffer, PipelineState{}, draw.input, {}, &trace);
+  renderer.draw<ThreeQualifierShader>(framebuffer, PipelineState{}, draw.input, {}, &trace);
   ASSERT_GT(trace.fragments.size(), 40u);
   for (const FragmentTrace& f : trace.fragments) {
     SCOPED_TRACE(std::to_string(f.x) + "," + std::to_string(f.y));
@@ -163,7 +149,7 @@ TEST(Trace, HelperLaneOfAPartlyCoveredQuad) {
   Renderer renderer({.threads = 1});
   Framebuffer framebuffer(width, height);
   DrawTrace trace{{{2, 2, 3, 3}}, {}};
-  renderer.draw<TracedShader>(framebuffer, PipelineState{}, draw.input, {}, &trace);
+  renderer.draw<ThreeQualifierShader>(framebuffer, PipelineState{}, draw.input, {}, &trace);
   ASSERT_EQ(trace.fragments.size(), 4u);
   for (const FragmentTrace& f : trace.fragments) {
     const bool covered = f.x + 0.5 + f.y + 0.5 < 5.8;
@@ -195,9 +181,9 @@ TEST(Trace, DepthTestFailureShowsTheStoredDepth) {
   state.depth.test = true;
   Renderer renderer({.threads = 2});
   Framebuffer framebuffer(width, height);
-  renderer.draw<TracedShader>(framebuffer, state, near.input, {});
+  renderer.draw<ThreeQualifierShader>(framebuffer, state, near.input, {});
   DrawTrace trace = trace_pixel(5, 6);
-  renderer.draw<TracedShader>(framebuffer, state, far.input, {}, &trace);
+  renderer.draw<ThreeQualifierShader>(framebuffer, state, far.input, {}, &trace);
   ASSERT_EQ(trace.fragments.size(), 1u);
   const FragmentTrace& f = trace.fragments[0];
   EXPECT_TRUE(f.covered);
@@ -224,7 +210,7 @@ TEST(Trace, NearPlaneClippingShowsTheNewVerticesValues) {
   Renderer renderer({.threads = 1});
   Framebuffer framebuffer(width, height);
   DrawTrace trace{{{0, 0, 31, 31}}, {}};
-  renderer.draw<TracedShader>(framebuffer, state, draw.input, {}, &trace);
+  renderer.draw<ThreeQualifierShader>(framebuffer, state, draw.input, {}, &trace);
   // The new vertices, on edges 0-2 and 1-2 at t where z + w = 0.
   auto lerp_value = [&](int from) {
     const glm::dvec4 a = clip[size_t(from)], b = clip[2];
@@ -278,7 +264,7 @@ TEST(Trace, RecordsAreTheSameForEveryThreadCountAndTileSize) {
     Renderer renderer(options);
     Framebuffer framebuffer(width, height);
     DrawTrace trace{{{5, 5, 30, 22}}, {}};
-    renderer.draw<TracedShader>(framebuffer, PipelineState{}, draw.input, {}, &trace);
+    renderer.draw<ThreeQualifierShader>(framebuffer, PipelineState{}, draw.input, {}, &trace);
     if (reference.empty()) {
       reference = trace.fragments;
       ASSERT_GT(reference.size(), 100u);
