@@ -19,13 +19,12 @@
 #include <array>
 #include <chrono>
 #include <filesystem>
-#include <map>
-#include <optional>
 #include <string>
 #include <vector>
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "dragon_frame.h"
 #include "shadelab/crosscheck/flush_denormals.h"
 #include "shadelab/crosscheck/ray_cast.h"
 #include "shadelab/mesh/assets.h"
@@ -51,15 +50,8 @@ const ClearValues kClearAll{
 
 using Phong = shaders::PhongPerFragmentShader<>;
 
-// The dragon at `level`, loaded once for all its benchmarks; nothing when it is not fetched.
 const Mesh* dragon(const std::string& level) {
-  static std::map<std::string, std::optional<Mesh>> loaded;
-  const auto [entry, first_time] = loaded.try_emplace(level);
-  if (first_time) {
-    if (const std::optional<std::filesystem::path> path = find_dragon(level))
-      entry->second = load_mesh(*path);
-  }
-  return entry->second ? &*entry->second : nullptr;
+  return bench::dragon_mesh(level);
 }
 
 // The dragon's draw with bench_pipeline.cpp's camera, which frames it; depth test on with
@@ -78,12 +70,9 @@ DragonFrame dragon_frame(const Mesh& mesh, bool cull_back) {
   frame.input = indexed_draw(frame.attributes, mesh.indices);
   frame.pipeline.depth.test = true;
   frame.pipeline.rasterizer.cull = cull_back ? CullMode::Back : CullMode::None;
-  const glm::mat4 view =
-      glm::lookAt(glm::vec3(0, 0.12f, 0.25f), glm::vec3(0, 0.12f, 0), glm::vec3(0, 1, 0));
-  frame.projection = glm::perspective(glm::radians(45.0f), float(kWidth) / kHeight, 0.01f, 10.0f);
-  frame.uniforms = shaders::make_shading_uniforms(view, frame.projection);
-  frame.uniforms.light.position = view * glm::vec4(0.3f, 0.4f, 0.5f, 1.0f);
-  frame.uniforms.material.shininess = 40.0f;
+  const bench::DragonCamera camera = bench::dragon_camera(float(kWidth) / kHeight);
+  frame.projection = camera.projection;
+  frame.uniforms = camera.uniforms;
   return frame;
 }
 

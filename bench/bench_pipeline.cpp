@@ -15,6 +15,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "dragon_frame.h"
 #include "shadelab/mesh/assets.h"
 #include "shadelab/mesh/load_mesh.h"
 #include "shadelab/mesh/procedural.h"
@@ -85,12 +86,7 @@ void run_frames(benchmark::State& state, Renderer& renderer, const Frame& frame)
 
 // The full dragon, loaded once for all its benchmarks; nothing when it is not fetched.
 const Mesh* dragon() {
-  static const std::optional<Mesh> mesh = []() -> std::optional<Mesh> {
-    const std::optional<std::filesystem::path> path = find_dragon("full");
-    if (!path) return std::nullopt;
-    return load_mesh(*path);
-  }();
-  return mesh ? &*mesh : nullptr;
+  return bench::dragon_mesh("full");
 }
 
 // The dragon with the camera of ../shared/assets/README.md, which frames it; back faces
@@ -101,12 +97,7 @@ Frame dragon_frame(const Mesh& mesh, bool per_vertex, bool cull) {
   frame.input = indexed_draw(frame.attributes, mesh.indices);
   frame.pipeline.depth.test = true;
   frame.pipeline.rasterizer.cull = cull ? CullMode::Back : CullMode::None;
-  const glm::mat4 view =
-      glm::lookAt(glm::vec3(0, 0.12f, 0.25f), glm::vec3(0, 0.12f, 0), glm::vec3(0, 1, 0));
-  frame.uniforms = shaders::make_shading_uniforms(
-      view, glm::perspective(glm::radians(45.0f), float(kWidth) / kHeight, 0.01f, 10.0f));
-  frame.uniforms.light.position = view * glm::vec4(0.3f, 0.4f, 0.5f, 1.0f);
-  frame.uniforms.material.shininess = 40.0f;
+  frame.uniforms = bench::dragon_camera(float(kWidth) / kHeight).uniforms;
   frame.per_vertex = per_vertex;
   return frame;
 }

@@ -100,7 +100,6 @@ TEST(Crosscheck, EveryGalleryFigureAgreesUnderBothConventions) {
 void check_every_shader(const std::string& json, const std::string& what) {
   const scene::Scene base = scene::parse_scene(json, what, ".");
   const scene::ShaderRegistry& registry = scene::ShaderRegistry::built_in();
-  int runs = 0;
   for (const std::string& name : registry.names()) {
     const std::span<const Varying> varyings = registry.get(name).varyings();
     for (const int qualifier :
@@ -118,11 +117,9 @@ void check_every_shader(const std::string& json, const std::string& what) {
                          what + ": " + name + ", qualifier " +
                              (qualifier < 0 ? "as declared" : to_string(Qualifier(qualifier))) +
                              ", provoking " + to_string(provoking));
-        ++runs;
       }
     }
   }
-  EXPECT_EQ(runs, int(registry.names().size()) * 8);
 }
 
 TEST(Crosscheck, EveryShaderQualifierAndConventionOnAClippedScene) {

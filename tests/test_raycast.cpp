@@ -26,23 +26,8 @@ using testing::clip_from_window;
 using testing::error_message;
 using testing::FacingShader;
 using testing::flatten;
+using testing::ScalarDraw;
 using testing::ThreeQualifierShader;
-
-struct Draw {
-  std::vector<float> positions, values;
-  std::vector<VertexAttribute> attributes;
-  DrawInput input;
-};
-
-Draw make_draw(const std::vector<glm::vec4>& clip, const std::vector<float>& values = {}) {
-  Draw draw;
-  draw.positions = flatten(clip);
-  draw.values = values.empty() ? std::vector<float>(clip.size(), 0.0f) : values;
-  draw.attributes = {{draw.positions, 4}, {draw.values, 1}};
-  draw.input.attributes = draw.attributes;
-  draw.input.count = uint32_t(clip.size());
-  return draw;
-}
 
 // 2D screen-space barycentrics of window point p in the projected triangle, from signed
 // areas in double.
@@ -65,7 +50,7 @@ TEST(RayCast, BarycentricsAndDepthMatchTheProjectedTriangleInDouble) {
   std::vector<glm::vec4> clip;
   for (int i = 0; i < 3; ++i)
     clip.push_back(clip_from_window(window[i].x, window[i].y, z[i], w[i], width, height));
-  const Draw draw = make_draw(clip, values);
+  const ScalarDraw draw(clip, values);
 
   for (const bool through_projection : {false, true}) {
     SCOPED_TRACE(through_projection ? "through a projection" : "through the identity");
@@ -134,7 +119,7 @@ TEST(RayCast, CullingAndFacingFollowTheWindingOnScreen) {
   std::vector<glm::vec4> clip = rect(0, 32, false);
   const std::vector<glm::vec4> right = rect(32, 64, true);
   clip.insert(clip.end(), right.begin(), right.end());
-  const Draw draw = make_draw(clip);
+  const ScalarDraw draw(clip);
   ThreadPool pool(1);
   RayCaster caster(pool);
   struct Case {
@@ -182,7 +167,7 @@ TEST(RayCast, EveryHitModeAppliesDepthFunctionsAndBlendingInPrimitiveOrder) {
       values.push_back(red[layer]);
     }
   }
-  const Draw draw = make_draw(clip, values);
+  const ScalarDraw draw(clip, values);
   struct Case {
     const char* what;
     bool test, blend;
@@ -225,9 +210,8 @@ TEST(RayCast, EveryHitModeAppliesDepthFunctionsAndBlendingInPrimitiveOrder) {
 }
 
 TEST(RayCast, NearestHitModeIsChosenOnlyWhenOnlyTheNearestCanShow) {
-  const Draw draw =
-      make_draw({clip_from_window(0, 0, 0.5, 1, 8, 8), clip_from_window(8, 0, 0.5, 1, 8, 8),
-                 clip_from_window(0, 8, 0.5, 1, 8, 8)});
+  const ScalarDraw draw({clip_from_window(0, 0, 0.5, 1, 8, 8), clip_from_window(8, 0, 0.5, 1, 8, 8),
+                         clip_from_window(0, 8, 0.5, 1, 8, 8)});
   ThreadPool pool(1);
   RayCaster caster(pool);
   auto every_hit = [&](PipelineState state) {
@@ -263,7 +247,7 @@ TEST(RayCast, ImagesAreBitIdenticalForEveryThreadCount) {
                                     0.5 + (i + 1) * 0.05, width, height));
     values.insert(values.end(), {0.0f, float(i), float(i + 1)});
   }
-  const Draw draw = make_draw(clip, values);
+  const ScalarDraw draw(clip, values);
   std::vector<glm::vec4> reference;
   for (const uint32_t threads : {1u, 2u, 4u}) {
     ThreadPool pool(threads);
@@ -291,8 +275,7 @@ TEST(RayCast, BadInputIsAClearError) {
   RayCastTarget target(8, 8);
   // An index past the vertices.
   {
-    const Draw draw =
-        make_draw({glm::vec4(0, 0, 0, 1), glm::vec4(1, 0, 0, 1), glm::vec4(0, 1, 0, 1)});
+    const ScalarDraw draw({glm::vec4(0, 0, 0, 1), glm::vec4(1, 0, 0, 1), glm::vec4(0, 1, 0, 1)});
     const std::vector<uint32_t> indices{0, 1, 7};
     const DrawInput input = indexed_draw(draw.attributes, indices);
     const std::string message = error_message(
@@ -302,9 +285,9 @@ TEST(RayCast, BadInputIsAClearError) {
   // A NaN vertex drops its triangle, counted, and the other triangle is still cast.
   {
     const float nan = std::numeric_limits<float>::quiet_NaN();
-    const Draw draw =
-        make_draw({glm::vec4(-1, -1, 0, 1), glm::vec4(1, -1, 0, 1), glm::vec4(nan, 1, 0, 1),
-                   glm::vec4(-1, -1, 0, 1), glm::vec4(3, -1, 0, 1), glm::vec4(-1, 3, 0, 1)});
+    const ScalarDraw draw({glm::vec4(-1, -1, 0, 1), glm::vec4(1, -1, 0, 1), glm::vec4(nan, 1, 0, 1),
+                           glm::vec4(-1, -1, 0, 1), glm::vec4(3, -1, 0, 1),
+                           glm::vec4(-1, 3, 0, 1)});
     const RayCastStatistics stats =
         caster.draw<ThreeQualifierShader>(target, PipelineState{}, draw.input, {}, {});
     EXPECT_EQ(stats.nonfinite_primitives, 1u);
@@ -312,7 +295,7 @@ TEST(RayCast, BadInputIsAClearError) {
   }
   // An inverse projection that puts a visible vertex behind w = 0.
   {
-    const Draw draw = make_draw(
+    const ScalarDraw draw(
         {glm::vec4(-0.5, -0.5, 0, 1), glm::vec4(0.5, -0.5, 0, 1), glm::vec4(0, 0.5, 0, 1)});
     glm::dmat4 flip(1.0);
     flip[3][3] = -1.0;  // w -> -w
@@ -324,7 +307,7 @@ TEST(RayCast, BadInputIsAClearError) {
   }
   // An empty draw casts nothing.
   {
-    Draw draw = make_draw({});
+    ScalarDraw draw({});
     const RayCastStatistics stats =
         caster.draw<ThreeQualifierShader>(target, PipelineState{}, draw.input, {}, {});
     EXPECT_EQ(stats.rays, 0u);

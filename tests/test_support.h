@@ -35,6 +35,25 @@ inline glm::vec4 clip_from_window(double x, double y, double z, double w, uint32
   return glm::vec4(float(x_ndc * w), float(y_ndc * w), float(z_ndc * w), float(w));
 }
 
+// A non-indexed draw of clip positions (attribute 0) with one scalar per vertex
+// (attribute 1, zero unless given). It owns the data its DrawInput points into.
+struct ScalarDraw {
+  std::vector<float> positions, values;
+  std::vector<VertexAttribute> attributes;
+  DrawInput input;
+
+  explicit ScalarDraw(const std::vector<glm::vec4>& clip,
+                      const std::vector<float>& vertex_values = {})
+      : positions(flatten(clip)),
+        values(vertex_values.empty() ? std::vector<float>(clip.size(), 0.0f) : vertex_values) {
+    attributes = {{positions, 4}, {values, 1}};
+    input.attributes = attributes;
+    input.count = uint32_t(clip.size());
+  }
+  ScalarDraw(const ScalarDraw&) = delete;
+  ScalarDraw& operator=(const ScalarDraw&) = delete;
+};
+
 // Colour = (smooth, noperspective, flat, 1) of attribute 1's x, one varying of each
 // qualifier; attribute 0 is the clip position.
 struct ThreeQualifierShader {

@@ -18,19 +18,8 @@ namespace {
 
 using testing::clip_from_window;
 using testing::flatten;
+using testing::ScalarDraw;
 using testing::ThreeQualifierShader;
-
-struct Draw {
-  std::vector<float> positions, values;
-  std::vector<VertexAttribute> attributes;
-  DrawInput input;
-  Draw(const std::vector<glm::vec4>& clip, const std::vector<float>& vertex_values)
-      : positions(flatten(clip)), values(vertex_values) {
-    attributes = {{positions, 4}, {values, 1}};
-    input.attributes = attributes;
-    input.count = uint32_t(clip.size());
-  }
-};
 
 DrawTrace trace_pixel(int32_t x, int32_t y) {
   return DrawTrace{{{x, y, x, y}}, {}};
@@ -46,9 +35,10 @@ TEST(Trace, SharedEdgeThroughAPixelCentreShowsTheTieRule) {
   // column 4. A left edge is inclusive: the right triangle (whose left edge it is) wins.
   const uint32_t width = 8, height = 8;
   auto at = [&](double x, double y) { return clip_from_window(x, y, 0.5, 1.0, width, height); };
-  const Draw draw({at(0.5, 0.5), at(4.5, 0.5), at(4.5, 7.5),   // left: shared edge on its right
-                   at(4.5, 0.5), at(7.5, 0.5), at(4.5, 7.5)},  // right: shared edge on its left
-                  {1, 2, 3, 4, 5, 6});
+  const ScalarDraw draw(
+      {at(0.5, 0.5), at(4.5, 0.5), at(4.5, 7.5),   // left: shared edge on its right
+       at(4.5, 0.5), at(7.5, 0.5), at(4.5, 7.5)},  // right: shared edge on its left
+      {1, 2, 3, 4, 5, 6});
   Renderer renderer({.threads = 1});
   Framebuffer framebuffer(width, height);
   DrawTrace trace = trace_pixel(4, 3);
@@ -94,7 +84,7 @@ TEST(Trace, EdgeValuesAndBarycentricsAreExact) {
   std::vector<glm::vec4> clip;
   for (int i = 0; i < 3; ++i)
     clip.push_back(clip_from_window(window[i].x, window[i].y, 0.3, w[i], width, height));
-  const Draw draw(clip, {10, 20, 40});
+  const ScalarDraw draw(clip, {10, 20, 40});
   Renderer renderer({.threads = 2, .tile_size = 8});
   Framebuffer framebuffer(width, height);
   DrawTrace trace{{{0, 0, 15, 15}}, {}};
@@ -145,7 +135,7 @@ TEST(Trace, HelperLaneOfAPartlyCoveredQuad) {
   // the triangle's plane.
   const uint32_t width = 8, height = 8;
   auto at = [&](double x, double y) { return clip_from_window(x, y, 0.5, 1.0, width, height); };
-  const Draw draw({at(0.0, 0.0), at(5.8, 0.0), at(0.0, 5.8)}, {0.0f, 5.8f, 11.6f});
+  const ScalarDraw draw({at(0.0, 0.0), at(5.8, 0.0), at(0.0, 5.8)}, {0.0f, 5.8f, 11.6f});
   Renderer renderer({.threads = 1});
   Framebuffer framebuffer(width, height);
   DrawTrace trace{{{2, 2, 3, 3}}, {}};
@@ -176,7 +166,7 @@ TEST(Trace, DepthTestFailureShowsTheStoredDepth) {
       clip.push_back(clip_from_window(x, y, z, 1.0, width, height));
     return clip;
   };
-  const Draw near(quad(0.25), {1, 1, 1, 1, 1, 1}), far(quad(0.75), {2, 2, 2, 2, 2, 2});
+  const ScalarDraw near(quad(0.25), {1, 1, 1, 1, 1, 1}), far(quad(0.75), {2, 2, 2, 2, 2, 2});
   PipelineState state;
   state.depth.test = true;
   Renderer renderer({.threads = 2});
@@ -204,7 +194,7 @@ TEST(Trace, NearPlaneClippingShowsTheNewVerticesValues) {
   const std::array<float, 3> values{2, 4, 10};
   std::vector<glm::vec4> positions;
   for (const glm::dvec4& c : clip) positions.push_back(glm::vec4(c));
-  const Draw draw(positions, {values[0], values[1], values[2]});
+  const ScalarDraw draw(positions, {values[0], values[1], values[2]});
   PipelineState state;
   state.provoking_vertex = ProvokingVertex::First;  // flat = vertex 0's value, 2
   Renderer renderer({.threads = 1});
@@ -257,7 +247,7 @@ TEST(Trace, RecordsAreTheSameForEveryThreadCountAndTileSize) {
       values.push_back(float(i));
     }
   }
-  const Draw draw(clip, values);
+  const ScalarDraw draw(clip, values);
   std::vector<FragmentTrace> reference;
   for (const RendererOptions options :
        {RendererOptions{1, 8}, RendererOptions{2, 16}, RendererOptions{4, 128}}) {

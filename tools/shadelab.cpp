@@ -156,17 +156,8 @@ int crosscheck_command(CrosscheckOptions options) {
   if (!options.heatmap.empty())
     scene::write_color_image(crosscheck::heat_map(result.comparison), options.heatmap);
   if (!options.json.empty()) {
-    const std::string text = crosscheck::report_json(scene, result, options.tolerance).dump(2);
-    const std::string temporary = options.json + ".tmp";
-    std::FILE* file = std::fopen(temporary.c_str(), "wb");
-    if (!file) throw Error(options.json + ": cannot write the report");
-    const bool written = std::fwrite(text.data(), 1, text.size(), file) == text.size() &&
-                         std::fputc('\n', file) != EOF;
-    if (std::fclose(file) != 0 || !written) {
-      std::remove(temporary.c_str());
-      throw Error(options.json + ": cannot write the report");
-    }
-    std::filesystem::rename(temporary, options.json);
+    scene::write_text_file(
+        options.json, crosscheck::report_json(scene, result, options.tolerance).dump(2) + "\n");
   }
   if (!options.quiet) std::fputs(crosscheck::report_text(scene, result).c_str(), stdout);
   return result.comparison.report.passed() ? 0 : kCrosscheckFailed;

@@ -207,7 +207,6 @@ PreparedDraw RayCaster::prepare(const Framebuffer& framebuffer, const PipelineSt
   PreparedDraw draw;
   draw.draw_number = draws_++;
   const uint64_t number = draw.draw_number;
-  draw.components = components;
   draw.inverse_projection = settings.inverse_projection;
   draw.draw_id = settings.draw_id;
 
@@ -479,37 +478,34 @@ void RayCaster::trace_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
                inverse_scale_y = 1.0 / draw.window.scale_y;
   auto trace = [&](double dx, double dy, std::vector<RayHit>& out) {
     uint32_t count = 0;
-    for (uint32_t quad = 0; quad < kRays / 4; ++quad) {
-      for (uint32_t lane = 0; lane < 4; ++lane) {
-        const int32_t x = x0 + int32_t(2 * (quad % (kRayBlockSize / 2)) + (lane & 1));
-        const int32_t y = y0 + int32_t(2 * (quad / (kRayBlockSize / 2)) + (lane >> 1));
-        if (x < rect.min_x || x > rect.max_x || y < rect.min_y || y > rect.max_y) continue;
-        // The pixel centre in NDC, unprojected at the near (z = -1) and far (z = +1) planes.
-        const double ndc_x = (x + 0.5 + dx - draw.window.offset_x) * inverse_scale_x;
-        const double ndc_y = (y + 0.5 + dy - draw.window.offset_y) * inverse_scale_y;
-        const glm::dvec4 offset = ndc_x * per_x + ndc_y * per_y;
-        const glm::dvec4 near = near_base + offset, far = far_base + offset;
-        if (!(near.w > 0 && far.w > 0))
-          fail(draw.draw_number, "the inverse projection maps pixel (", x, ", ", y,
-               ")'s near or far point to w <= 0");
-        const glm::dvec3 origin = glm::dvec3(near) * (1.0 / near.w);
-        const glm::dvec3 direction = glm::dvec3(far) * (1.0 / far.w) - origin;
-        RTCRayHit& r = stream[count++];
-        r.ray.org_x = float(origin.x);
-        r.ray.org_y = float(origin.y);
-        r.ray.org_z = float(origin.z);
-        r.ray.dir_x = float(direction.x);
-        r.ray.dir_y = float(direction.y);
-        r.ray.dir_z = float(direction.z);
-        r.ray.tnear = 0.0f;
-        r.ray.tfar = 1.0f;  // the far plane
-        r.ray.time = 0.0f;
-        r.ray.mask = 0xFFFFFFFFu;
-        r.ray.id = 4 * quad + lane;
-        r.ray.flags = 0;
-        r.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        r.hit.primID = RTC_INVALID_GEOMETRY_ID;
-      }
+    for (uint32_t ray = 0; ray < kRays; ++ray) {
+      const auto [x, y] = block_ray_pixel(x0, y0, ray);
+      if (x < rect.min_x || x > rect.max_x || y < rect.min_y || y > rect.max_y) continue;
+      // The pixel centre in NDC, unprojected at the near (z = -1) and far (z = +1) planes.
+      const double ndc_x = (x + 0.5 + dx - draw.window.offset_x) * inverse_scale_x;
+      const double ndc_y = (y + 0.5 + dy - draw.window.offset_y) * inverse_scale_y;
+      const glm::dvec4 offset = ndc_x * per_x + ndc_y * per_y;
+      const glm::dvec4 near = near_base + offset, far = far_base + offset;
+      if (!(near.w > 0 && far.w > 0))
+        fail(draw.draw_number, "the inverse projection maps pixel (", x, ", ", y,
+             ")'s near or far point to w <= 0");
+      const glm::dvec3 origin = glm::dvec3(near) * (1.0 / near.w);
+      const glm::dvec3 direction = glm::dvec3(far) * (1.0 / far.w) - origin;
+      RTCRayHit& r = stream[count++];
+      r.ray.org_x = float(origin.x);
+      r.ray.org_y = float(origin.y);
+      r.ray.org_z = float(origin.z);
+      r.ray.dir_x = float(direction.x);
+      r.ray.dir_y = float(direction.y);
+      r.ray.dir_z = float(direction.z);
+      r.ray.tnear = 0.0f;
+      r.ray.tfar = 1.0f;  // the far plane
+      r.ray.time = 0.0f;
+      r.ray.mask = 0xFFFFFFFFu;
+      r.ray.id = ray;
+      r.ray.flags = 0;
+      r.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      r.hit.primID = RTC_INVALID_GEOMETRY_ID;
     }
     if (count == 0) return count;
     BlockContext context;

@@ -4,6 +4,7 @@
 #include "shadelab/scene/image_io.h"
 
 #include <atomic>
+#include <fstream>
 #include <system_error>
 
 #include <unistd.h>
@@ -32,9 +33,10 @@ OIIO::ImageBuf image_from_rows(const Framebuffer& framebuffer, const void* pixel
   return image;
 }
 
-// Writes `image` as `path` in `format`, through a temporary file beside it.
-void write_atomically(OIIO::ImageBuf& image, const std::filesystem::path& path,
-                      OIIO::TypeDesc format) {
+// Writes `path` through a temporary file beside it, renamed into place: `write` writes the
+// temporary and returns what went wrong, or nothing. `what` names the file in messages.
+template <class Write>
+void write_through_temporary(const std::filesystem::path& path, const char* what, Write&& write) {
   static std::atomic<uint64_t> counter{0};
   const std::filesystem::path folder = path.has_parent_path() ? path.parent_path() : ".";
   if (!std::filesystem::is_directory(folder))
@@ -43,20 +45,26 @@ void write_atomically(OIIO::ImageBuf& image, const std::filesystem::path& path,
   const std::filesystem::path temporary =
       folder / (path.stem().string() + ".partial-" + std::to_string(getpid()) + "-" +
                 std::to_string(counter++) + path.extension().string());
-  image.set_write_format(format);
-  if (!image.write(temporary.string())) {
+  const std::string problem = write(temporary);
+  std::error_code error;
+  if (problem.empty()) std::filesystem::rename(temporary, path, error);
+  if (!problem.empty() || error) {
     std::error_code ignored;
     std::filesystem::remove(temporary, ignored);
+    fail(path, std::string("cannot write the ") + what + ": " +
+                   (problem.empty() ? error.message() : problem));
+  }
+}
+
+// Writes `image` as `path` in `format`.
+void write_atomically(OIIO::ImageBuf& image, const std::filesystem::path& path,
+                      OIIO::TypeDesc format) {
+  image.set_write_format(format);
+  write_through_temporary(path, "image", [&](const std::filesystem::path& temporary) {
+    if (image.write(temporary.string())) return std::string();
     std::string problem = image.geterror();
-    if (problem.empty()) problem = OIIO::geterror();
-    fail(path, "cannot write the image: " + problem);
-  }
-  std::error_code error;
-  std::filesystem::rename(temporary, path, error);
-  if (error) {
-    std::filesystem::remove(temporary, error);
-    fail(path, "cannot write the image: " + error.message());
-  }
+    return problem.empty() ? OIIO::geterror() : problem;
+  });
 }
 
 bool is_exr(const std::filesystem::path& path) {
@@ -178,6 +186,15 @@ void write_contact_sheet(const std::vector<ContactSheetEntry>& entries,
       fail(path, "cannot draw the caption: " + sheet.geterror());
   }
   write_atomically(sheet, path, OIIO::TypeDesc::UINT8);
+}
+
+void write_text_file(const std::filesystem::path& path, const std::string& text) {
+  write_through_temporary(path, "file", [&](const std::filesystem::path& temporary) {
+    std::ofstream out(temporary, std::ios::binary);
+    out << text;
+    out.close();
+    return out ? std::string() : std::string("the write failed");
+  });
 }
 
 }  // namespace shadelab::scene

@@ -35,6 +35,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <glm/mat4x4.hpp>
@@ -56,6 +57,14 @@ namespace shadelab::crosscheck {
 // ../shared/design/LIBRARIES.md measured Embree's coherent rate with; blocks start at
 // multiples of 16, so they hold whole 2x2 quads aligned as the rasterizer's are.
 inline constexpr uint32_t kRayBlockSize = 16;
+
+// The pixel of ray `ray` (4 * quad + lane, quads row by row, lanes as in a FragmentBatch)
+// of the block whose lower-left pixel is (x0, y0).
+constexpr std::pair<int32_t, int32_t> block_ray_pixel(int32_t x0, int32_t y0, uint32_t ray) {
+  const uint32_t quad = ray / 4, lane = ray % 4;
+  return {x0 + int32_t(2 * (quad % (kRayBlockSize / 2)) + (lane & 1)),
+          y0 + int32_t(2 * (quad / (kRayBlockSize / 2)) + (lane >> 1))};
+}
 
 // A surface a ray found at a recorded pixel (RayCastDrawSettings::hits).
 struct PixelHit {
@@ -145,7 +154,6 @@ struct RayHit {
 // shading need, independent of the shader type.
 struct PreparedDraw {
   uint64_t draw_number = 0;  // for messages
-  uint32_t components = 0;
   std::array<Qualifier, kMaxVaryingComponents> qualifier{};
   std::vector<uint32_t> vertex_ids;  // referenced vertex ids, ascending
   std::vector<glm::dvec4> clip;      // by vertex id (valid where referenced)
@@ -294,11 +302,9 @@ RayCastStatistics RayCaster::draw(RayCastTarget& target, const PipelineState& st
         block_stats[block].hits = block_hits[block].size();
         if (!draw.probe_layers) return;
         for (uint32_t ray = 0; ray < layer_edge.size(); ++ray) {
-          const uint32_t quad = ray / 4, lane = ray % 4;
-          const int32_t x = x0 + int32_t(2 * (quad % (kRayBlockSize / 2)) + (lane & 1));
-          const int32_t y = y0 + int32_t(2 * (quad / (kRayBlockSize / 2)) + (lane >> 1));
-          if (layer_edge[ray])
-            target.layer_edge[target.framebuffer.index(uint32_t(x), uint32_t(y))] = 1;
+          if (!layer_edge[ray]) continue;
+          const auto [x, y] = block_ray_pixel(x0, y0, ray);
+          target.layer_edge[target.framebuffer.index(uint32_t(x), uint32_t(y))] = 1;
         }
       });
     } catch (...) {
@@ -310,9 +316,7 @@ RayCastStatistics RayCaster::draw(RayCastTarget& target, const PipelineState& st
       for (size_t block = 0; block < block_hits.size(); ++block) {
         const auto [x0, y0] = block_origin(block);
         for (const RayHit& hit : block_hits[block]) {
-          const uint32_t quad = hit.ray / 4, lane = hit.ray % 4;
-          const int32_t x = x0 + int32_t(2 * (quad % (kRayBlockSize / 2)) + (lane & 1));
-          const int32_t y = y0 + int32_t(2 * (quad / (kRayBlockSize / 2)) + (lane >> 1));
+          const auto [x, y] = block_ray_pixel(x0, y0, hit.ray);
           if (settings.record_hits_at->contains(x, y))
             settings.hits->push_back({x, y, hit.primitive, hit.u, hit.v, hit.t, hit.front_facing,
                                       hit_barycentrics(draw, hit)});
@@ -364,6 +368,7 @@ void RayCaster::shade_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
     bool discarded;
   };
   std::vector<Shaded> fragments;
+  std::vector<uint32_t> primitives;  // of the quad at hand
   size_t next = 0;
   for (uint32_t quad = 0; quad < kQuadsPerRow * kQuadsPerRow; ++quad) {
     const int32_t qx = x0 + int32_t(2 * (quad % kQuadsPerRow));
@@ -374,7 +379,7 @@ void RayCaster::shade_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
     while (end < hits.size() && hits[end].ray < first_ray + 4) ++end;
     if (end == next) continue;
     // Each distinct primitive among them, in primitive order, shades the quad once.
-    std::vector<uint32_t> primitives;
+    primitives.clear();
     for (size_t h = next; h < end; ++h) primitives.push_back(hits[h].primitive);
     std::sort(primitives.begin(), primitives.end());
     primitives.erase(std::unique(primitives.begin(), primitives.end()), primitives.end());

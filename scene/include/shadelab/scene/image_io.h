@@ -36,6 +36,10 @@ void write_primitive_id_image(const Framebuffer& framebuffer, const std::filesys
 void write_float_image(const Framebuffer& framebuffer, const std::filesystem::path& path,
                        const std::vector<std::string>& names, uint32_t attachment = 0);
 
+// A text file (a report), written like the images: to a temporary beside it, renamed into
+// place. Throws shadelab::Error naming the file.
+void write_text_file(const std::filesystem::path& path, const std::string& text);
+
 // A figure for a contact sheet: an 8-bit image file and its caption.
 struct ContactSheetEntry {
   std::filesystem::path image;
