@@ -39,10 +39,12 @@ target_compile_definitions(test_crosscheck PRIVATE
 shadelab_test(test_gallery LIBS shadelab::scene)
 target_compile_definitions(test_gallery PRIVATE
   SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")
+# Image files are read back with OpenImageIO.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+shadelab_test(test_output_variables LIBS shadelab::scene PkgConfig::OIIO)
 if(TARGET shadelab)
-  # The command line, run as a program; its image files are read back with OpenImageIO.
-  find_package(PkgConfig REQUIRED)
-  pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+  # The command line, run as a program.
   shadelab_test(test_cli LIBS shadelab::scene shadelab::crosscheck PkgConfig::OIIO)
   target_compile_definitions(test_cli PRIVATE SHADELAB_COMMAND="$<TARGET_FILE:shadelab>"
     SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")

@@ -142,6 +142,36 @@ TEST_F(CommandLine, AovsHoldTheFramebufferExactly) {
   EXPECT_GT(covered, 50u);
 }
 
+TEST_F(CommandLine, InterpolationErrorOutputPrintsTheFramesMaximum) {
+  const fs::path scene = write("scene.json", kUpperSphere);
+  const fs::path errors = folder_ / "err.exr";
+  const RunResult result =
+      run("render " + scene.string() + " -o " + (folder_ / "c.png").string() +
+          " --aov interpolation_error=" + errors.string());
+  ASSERT_EQ(result.status, 0) << result.output;
+  // Every shaded fragment is measured: as many as the render's fragment invocations.
+  const size_t fragments = result.output.find(" fragments (+");
+  ASSERT_NE(fragments, std::string::npos) << result.output;
+  const size_t number = result.output.rfind(", ", fragments) + 2;
+  const std::string count = result.output.substr(number, fragments - number);
+  EXPECT_NE(result.output.find("interpolation error over " + count + " fragments: largest "),
+            std::string::npos)
+      << result.output;
+  OIIO::ImageBuf image(errors.string());
+  ASSERT_TRUE(image.read(0, 0, true, OIIO::TypeDesc::FLOAT)) << image.geterror();
+  ASSERT_EQ(image.spec().nchannels, 2);
+  EXPECT_EQ(image.spec().channelnames, (std::vector<std::string>{"error", "ulps"}));
+  // The sphere's per-fragment lighting interpolates eye-space positions and normals; the
+  // float path is off by a few ulps somewhere, and the largest of them is in the file.
+  float largest_ulps = 0;
+  for (int y = 0; y < image.spec().height; ++y)
+    for (int x = 0; x < image.spec().width; ++x)
+      largest_ulps = std::max(largest_ulps, image.getchannel(x, y, 0, 1));
+  EXPECT_GT(largest_ulps, 0.0f);
+  const std::string most = "most ulps " + std::to_string(int64_t(largest_ulps)) + " (";
+  EXPECT_NE(result.output.find(most), std::string::npos) << result.output;
+}
+
 TEST_F(CommandLine, BadInputIsOneLineExitOneAndNoFile) {
   const fs::path good = write("good.json", kUpperSphere);
   const fs::path bad_mesh = write("bad.obj", "v 0 0 0\nv 1 0 0\nf 1 2 7\n");

@@ -105,6 +105,18 @@ int render(const std::string& scene_path, const std::string& output, std::vector
         ms(s.vertex_stage_ns + s.setup_and_binning_ns + s.raster_and_fragment_ns),
         ms(s.vertex_stage_ns), ms(s.setup_and_binning_ns), ms(s.raster_and_fragment_ns),
         written.c_str());
+  if (result.interpolation_error && !quiet) {
+    const scene::InterpolationError& error = *result.interpolation_error;
+    const auto where = [&](const scene::InterpolationErrorAt& at) {
+      return scene.objects[at.object].name + " primitive " + std::to_string(at.primitive_id) +
+             ", " + at.component + ", pixel (" + std::to_string(at.x) + ", " +
+             std::to_string(int32_t(scene.height) - 1 - at.y) + ")";
+    };
+    std::printf("interpolation error over %llu fragments: largest %.3g (%s); most ulps %lld (%s)\n",
+                (unsigned long long)error.fragments, error.largest_error.error,
+                where(error.largest_error).c_str(), (long long)error.largest_ulps.ulps,
+                where(error.largest_ulps).c_str());
+  }
   if (stats) {
     for (size_t i = 0; i < result.per_object.size(); ++i) {
       std::printf("%s (%s):\n", scene.objects[i].name.c_str(),

@@ -121,14 +121,8 @@ ProbeResult probe_scene(const scene::Scene& scene, Renderer& renderer, scene::Sc
   const TraceRequest request{{window_x, window_y, window_x, window_y}};
   std::vector<std::vector<std::string>> component_names;
   for (const scene::ShaderProgram* program :
-       scene::object_programs(scene, scene::ShaderRegistry::built_in())) {
-    std::vector<std::string> names;
-    for (const Varying& varying : program->varyings())
-      for (uint32_t c = 0; c < varying.components; ++c)
-        names.push_back(std::string(varying.name) +
-                        (varying.components > 1 ? std::string(".") + "xyzw"[c] : ""));
-    component_names.push_back(names);
-  }
+       scene::object_programs(scene, scene::ShaderRegistry::built_in()))
+    component_names.push_back(varying_component_names(program->varyings()));
   return ProbeResult{image_x,
                      image_y,
                      window_x,

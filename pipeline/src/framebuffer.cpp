@@ -27,6 +27,11 @@ Framebuffer::Framebuffer(uint32_t width, uint32_t height, FramebufferLayout layo
   if (layout.depth) depth_.assign(pixels, 1.0f);
   if (layout.primitive_id) primitive_id_.assign(pixels, kNoPrimitive);
   if (layout.draw_id) draw_id_.assign(pixels, kNoDraw);
+  if (layout.overdraw) overdraw_.assign(pixels, 0);
+  if (layout.quad_masks) {
+    quad_coverage_.assign(pixels, 0);
+    helper_mask_.assign(pixels, 0);
+  }
 }
 
 void Framebuffer::clear_color(glm::vec4 value, uint32_t attachment) {
@@ -44,6 +49,12 @@ void Framebuffer::clear_primitive_id(uint32_t value) {
 
 void Framebuffer::clear_draw_id(uint32_t value) {
   std::fill(draw_id_.begin(), draw_id_.end(), value);
+}
+
+void Framebuffer::clear_fragment_counts() {
+  std::fill(overdraw_.begin(), overdraw_.end(), 0u);
+  std::fill(quad_coverage_.begin(), quad_coverage_.end(), uint8_t(0));
+  std::fill(helper_mask_.begin(), helper_mask_.end(), uint8_t(0));
 }
 
 }  // namespace shadelab

@@ -124,6 +124,14 @@ void Renderer::clear(Framebuffer& framebuffer, const ClearValues& values) {
     if (values.draw_id && framebuffer.has_draw_id())
       std::fill(framebuffer.draw_id_data() + begin, framebuffer.draw_id_data() + end,
                 *values.draw_id);
+    if (values.fragment_counts && framebuffer.has_overdraw())
+      std::fill(framebuffer.overdraw_data() + begin, framebuffer.overdraw_data() + end, 0u);
+    if (values.fragment_counts && framebuffer.has_quad_masks()) {
+      std::fill(framebuffer.quad_coverage_data() + begin, framebuffer.quad_coverage_data() + end,
+                uint8_t(0));
+      std::fill(framebuffer.helper_mask_data() + begin, framebuffer.helper_mask_data() + end,
+                uint8_t(0));
+    }
   });
 }
 

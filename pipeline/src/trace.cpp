@@ -20,6 +20,15 @@ const char* to_string(DepthTestResult result) {
   return "unknown";
 }
 
+std::vector<std::string> varying_component_names(std::span<const Varying> varyings) {
+  std::vector<std::string> names;
+  for (const Varying& varying : varyings)
+    for (uint32_t c = 0; c < varying.components; ++c)
+      names.push_back(std::string(varying.name) +
+                      (varying.components > 1 ? std::string(".") + "xyzw"[c] : ""));
+  return names;
+}
+
 int64_t ulp_distance(float a, float b) {
   if (std::isnan(a) || std::isnan(b)) return std::numeric_limits<int64_t>::max();
   // Floats ordered as integers: negative ones mirrored below zero, so +0 and -0 coincide.

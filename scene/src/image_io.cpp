@@ -22,15 +22,21 @@ namespace {
 }
 
 // `pixels` points at window row 0 (the bottom); the ImageBuf gets the top row first.
-OIIO::ImageBuf image_from_rows(const Framebuffer& framebuffer, const void* pixels,
+OIIO::ImageBuf image_from_rows(uint32_t width_pixels, uint32_t height_pixels, const void* pixels,
                                OIIO::TypeDesc type, int channels, size_t pixel_bytes) {
-  const int width = int(framebuffer.width()), height = int(framebuffer.height());
+  const int width = int(width_pixels), height = int(height_pixels);
   OIIO::ImageBuf image(OIIO::ImageSpec(width, height, channels, type));
   const auto* top_row =
       static_cast<const std::byte*>(pixels) + pixel_bytes * size_t(width) * size_t(height - 1);
   const OIIO::stride_t row_stride = -OIIO::stride_t(pixel_bytes * size_t(width));
   image.set_pixels(image.roi(), type, top_row, OIIO::stride_t(pixel_bytes), row_stride);
   return image;
+}
+
+OIIO::ImageBuf image_from_rows(const Framebuffer& framebuffer, const void* pixels,
+                               OIIO::TypeDesc type, int channels, size_t pixel_bytes) {
+  return image_from_rows(framebuffer.width(), framebuffer.height(), pixels, type, channels,
+                         pixel_bytes);
 }
 
 // Writes `path` through a temporary file beside it, renamed into place: `write` writes the
@@ -123,10 +129,28 @@ void write_depth_image(const Framebuffer& framebuffer, const std::filesystem::pa
 void write_primitive_id_image(const Framebuffer& framebuffer, const std::filesystem::path& path) {
   check_image_path(path, true, "the primitive id");
   if (!framebuffer.has_primitive_id()) fail(path, "the framebuffer has no primitive-id buffer");
-  OIIO::ImageBuf image = image_from_rows(framebuffer, framebuffer.primitive_id_data(),
-                                         OIIO::TypeDesc::UINT32, 1, sizeof(uint32_t));
-  image.specmod().channelnames = {"id"};
+  write_uint_image(framebuffer.width(), framebuffer.height(), framebuffer.primitive_id_data(),
+                   "id", path);
+}
+
+void write_uint_image(uint32_t width, uint32_t height, const uint32_t* values,
+                      const std::string& channel, const std::filesystem::path& path) {
+  check_image_path(path, true, "this output");
+  OIIO::ImageBuf image =
+      image_from_rows(width, height, values, OIIO::TypeDesc::UINT32, 1, sizeof(uint32_t));
+  image.specmod().channelnames = {channel};
   write_atomically(image, path, OIIO::TypeDesc::UINT32);
+}
+
+void write_float_image(uint32_t width, uint32_t height, const float* values,
+                       const std::vector<std::string>& names, const std::filesystem::path& path) {
+  check_image_path(path, true, "this output");
+  if (names.empty() || names.size() > 4) fail(path, "1 to 4 channels");
+  const int channels = int(names.size());
+  OIIO::ImageBuf image = image_from_rows(width, height, values, OIIO::TypeDesc::FLOAT, channels,
+                                         sizeof(float) * names.size());
+  image.specmod().channelnames = names;
+  write_atomically(image, path, OIIO::TypeDesc::FLOAT);
 }
 
 void write_float_image(const Framebuffer& framebuffer, const std::filesystem::path& path,

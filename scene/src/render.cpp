@@ -1,12 +1,16 @@
 // Rendering a scene: meshes built once, one draw per object with its shader from the
-// registry, and the output variables written from the same framebuffer or, for normals
-// and barycentrics, from a second render of the scene with a debugging view.
+// registry, and the output variables written from the same framebuffer or, for what only
+// a shader sees (normals, barycentrics, the provoking vertex, 1/w), from a second render
+// of the scene with a debugging view; the interpolation error traces the whole frame.
 #include "shadelab/scene/render.h"
+
+#include <algorithm>
 
 #include "shadelab/mesh/load_mesh.h"
 #include "shadelab/mesh/procedural.h"
 #include "shadelab/pipeline/types.h"
 #include "shadelab/scene/image_io.h"
+#include "shadelab/shaders/debug_views.h"
 
 namespace shadelab::scene {
 
@@ -88,6 +92,35 @@ void check_qualifier_names(const Scene& scene, const std::vector<const ShaderPro
                     ": shader " + programs[i]->name() + " declares no varying of that name");
 }
 
+bool wants_output(const Scene& scene, AovKind kind) {
+  return std::ranges::any_of(scene.outputs.aovs,
+                             [kind](const AovRequest& aov) { return aov.kind == kind; });
+}
+
+// The scene drawn with debugging view `view` over a background of zeros, for an output
+// variable a shader computes.
+RenderResult render_view(const Scene& scene, Renderer& renderer, SceneMeshes& meshes,
+                         const ShaderRegistry& registry, const Progress& progress,
+                         const char* view) {
+  if (progress) progress(std::string("output variable: ") + view);
+  Scene view_scene = scene;
+  view_scene.background = glm::vec4(0.0f);
+  return render_scene(view_scene, renderer, meshes, registry, {}, view);
+}
+
+// Per-pixel uint8 masks widened to the uint32 channel an EXR holds.
+std::vector<uint32_t> widen(const uint8_t* masks, size_t count) {
+  return std::vector<uint32_t>(masks, masks + count);
+}
+
+void check_vertex_ids_exact(const Scene& scene, const SceneMeshes& meshes) {
+  for (size_t i = 0; i < meshes.meshes.size(); ++i)
+    if (meshes.meshes[i].vertex_count() > shaders::ProvokingVertexShader::kExactVertexIds)
+      throw Error(scene.source + ": " + scene.objects[i].name + ": " +
+                  std::to_string(meshes.meshes[i].vertex_count()) +
+                  " vertices; outputs.aovs.provoking_vertex is exact up to 2^24 (16777216)");
+}
+
 }  // namespace
 
 PipelineState object_state(const Scene& scene, const SceneObject& object,
@@ -132,13 +165,22 @@ RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& m
 
   RenderResult result{
       Framebuffer(scene.width, scene.height,
-                  {.color_attachments = 1, .depth = true, .primitive_id = true, .draw_id = true}),
+                  {.color_attachments = 1,
+                   .depth = true,
+                   .primitive_id = true,
+                   .draw_id = true,
+                   .overdraw = wants_output(scene, AovKind::Overdraw),
+                   .quad_masks = wants_output(scene, AovKind::QuadCoverage) ||
+                                 wants_output(scene, AovKind::HelperMask)}),
+      {},
       {},
       {},
       {}};
-  renderer.clear(
-      result.framebuffer,
-      {.color = scene.background, .depth = 1.0f, .primitive_id = kNoPrimitive, .draw_id = kNoDraw});
+  renderer.clear(result.framebuffer, {.color = scene.background,
+                                      .depth = 1.0f,
+                                      .primitive_id = kNoPrimitive,
+                                      .draw_id = kNoDraw,
+                                      .fragment_counts = true});
   for (size_t i = 0; i < scene.objects.size(); ++i) {
     const SceneObject& object = scene.objects[i];
     const ShaderProgram& program = *programs[i];
@@ -152,6 +194,56 @@ RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& m
         indexed_draw(attributes, mesh.indices), object_uniforms(scene, object), draw_trace);
     result.per_object.push_back(statistics);
     result.statistics += statistics;
+  }
+  return result;
+}
+
+InterpolationError measure_interpolation_error(const Scene& scene, Renderer& renderer,
+                                               SceneMeshes& meshes, const ShaderRegistry& registry,
+                                               const Progress& progress) {
+  std::vector<std::vector<std::string>> component_names;
+  for (const ShaderProgram* program : object_programs(scene, registry))
+    component_names.push_back(varying_component_names(program->varyings()));
+  InterpolationError result;
+  result.width = scene.width;
+  result.height = scene.height;
+  const size_t pixels = size_t(scene.width) * scene.height;
+  result.max_error.assign(pixels, 0.0f);
+  result.max_ulps.assign(pixels, 0.0f);
+  // A traced fragment takes a few hundred bytes; bands of 2^16 pixels keep a band's traces
+  // near 100 MB at a few fragments per pixel, helpers included.
+  constexpr uint32_t kTracedPixelsPerBand = 1u << 16;
+  const uint32_t rows = std::clamp(kTracedPixelsPerBand / scene.width, 1u, scene.height);
+  for (uint32_t first_row = 0; first_row < scene.height; first_row += rows) {
+    const uint32_t last_row = std::min(scene.height, first_row + rows) - 1;
+    if (progress)
+      progress("interpolation error: rows " + std::to_string(first_row) + " to " +
+               std::to_string(last_row));
+    const TraceRequest band{
+        {0, int32_t(first_row), int32_t(scene.width) - 1, int32_t(last_row)}};
+    const RenderResult render = render_scene(scene, renderer, meshes, registry, {}, {}, &band);
+    for (size_t object = 0; object < render.traces.size(); ++object) {
+      for (const FragmentTrace& fragment : render.traces[object].fragments) {
+        if (fragment.helper || fragment.varyings.empty()) continue;
+        ++result.fragments;
+        const ExactReference reference = exact_reference(fragment);
+        const size_t pixel = size_t(fragment.y) * scene.width + size_t(fragment.x);
+        for (size_t c = 0; c < reference.error.size(); ++c) {
+          const double error = reference.error[c];
+          const int64_t ulps = reference.error_ulps[c];
+          result.max_error[pixel] = std::max(result.max_error[pixel], float(error));
+          result.max_ulps[pixel] = std::max(result.max_ulps[pixel], float(ulps));
+          const auto here = [&] {
+            return InterpolationErrorAt{error,      ulps,   fragment.x,
+                                        fragment.y, object, fragment.primitive_id,
+                                        component_names[object][c]};
+          };
+          // Strictly larger: the first fragment in draw and primitive order keeps a tie.
+          if (error > result.largest_error.error) result.largest_error = here();
+          if (ulps > result.largest_ulps.ulps) result.largest_ulps = here();
+        }
+      }
+    }
   }
   return result;
 }
@@ -173,16 +265,32 @@ RenderResult render_and_write(const Scene& scene, Renderer& renderer,
                      : aov.kind == AovKind::PrimitiveId ? "the primitive id"
                                                         : "this output variable");
   SceneMeshes meshes = build_meshes(scene);
+  if (wants_output(scene, AovKind::ProvokingVertex)) check_vertex_ids_exact(scene, meshes);
   RenderResult result = render_scene(scene, renderer, meshes, registry, progress);
   if (color)
     write_color_image(result.framebuffer, *color, scene.outputs.encoding, scene.outputs.scale);
+  const Framebuffer& framebuffer = result.framebuffer;
+  const uint32_t width = scene.width, height = scene.height;
   for (const AovRequest& aov : scene.outputs.aovs) {
     switch (aov.kind) {
       case AovKind::Depth:
-        write_depth_image(result.framebuffer, aov.path);
+        write_depth_image(framebuffer, aov.path);
         break;
       case AovKind::PrimitiveId:
-        write_primitive_id_image(result.framebuffer, aov.path);
+        write_primitive_id_image(framebuffer, aov.path);
+        break;
+      case AovKind::Overdraw:
+        write_uint_image(width, height, framebuffer.overdraw_data(), "count", aov.path);
+        break;
+      case AovKind::QuadCoverage:
+        write_uint_image(width, height,
+                         widen(framebuffer.quad_coverage_data(), framebuffer.pixel_count()).data(),
+                         "mask", aov.path);
+        break;
+      case AovKind::HelperMask:
+        write_uint_image(width, height,
+                         widen(framebuffer.helper_mask_data(), framebuffer.pixel_count()).data(),
+                         "mask", aov.path);
         break;
       case AovKind::Normal:
       case AovKind::Barycentrics:
@@ -190,10 +298,7 @@ RenderResult render_and_write(const Scene& scene, Renderer& renderer,
         const char* view = aov.kind == AovKind::Normal         ? "normal"
                            : aov.kind == AovKind::Barycentrics ? "barycentric"
                                                                : "screen-barycentric";
-        if (progress) progress(std::string("output variable: ") + view);
-        Scene view_scene = scene;
-        view_scene.background = glm::vec4(0.0f);  // uncovered pixels hold zeros
-        RenderResult pass = render_scene(view_scene, renderer, meshes, registry, {}, view);
+        RenderResult pass = render_view(scene, renderer, meshes, registry, progress, view);
         if (aov.kind == AovKind::Normal) {
           // The view encodes n as n / 2 + 1/2 for display; the output holds n itself.
           glm::vec4* pixels = pass.framebuffer.color_data();
@@ -205,6 +310,35 @@ RenderResult render_and_write(const Scene& scene, Renderer& renderer,
                           aov.kind == AovKind::Normal
                               ? std::vector<std::string>{"N.x", "N.y", "N.z"}
                               : std::vector<std::string>{"b0", "b1", "b2"});
+        break;
+      }
+      case AovKind::InverseW: {
+        const RenderResult pass =
+            render_view(scene, renderer, meshes, registry, progress, "inverse-w");
+        write_float_image(pass.framebuffer, aov.path, {"inv_w"});
+        break;
+      }
+      case AovKind::ProvokingVertex: {
+        const RenderResult pass =
+            render_view(scene, renderer, meshes, registry, progress, "provoking-vertex");
+        std::vector<uint32_t> ids(pass.framebuffer.pixel_count(), kNoVertex);
+        for (size_t p = 0; p < ids.size(); ++p)
+          if (pass.framebuffer.primitive_id_data()[p] != kNoPrimitive)
+            ids[p] = uint32_t(pass.framebuffer.color_data()[p].r);
+        write_uint_image(width, height, ids.data(), "id", aov.path);
+        break;
+      }
+      case AovKind::InterpolationError: {
+        if (!result.interpolation_error)
+          result.interpolation_error =
+              measure_interpolation_error(scene, renderer, meshes, registry, progress);
+        const InterpolationError& error = *result.interpolation_error;
+        std::vector<float> channels(2 * error.max_error.size());
+        for (size_t p = 0; p < error.max_error.size(); ++p) {
+          channels[2 * p] = error.max_error[p];
+          channels[2 * p + 1] = error.max_ulps[p];
+        }
+        write_float_image(width, height, channels.data(), {"error", "ulps"}, aov.path);
         break;
       }
     }

@@ -188,7 +188,12 @@ constexpr std::array kEncodings{std::pair{"linear", ColorEncoding::Linear},
 constexpr std::array kAovs{
     std::pair{"depth", AovKind::Depth}, std::pair{"primitive_id", AovKind::PrimitiveId},
     std::pair{"normal", AovKind::Normal}, std::pair{"barycentrics", AovKind::Barycentrics},
-    std::pair{"screen_barycentrics", AovKind::ScreenBarycentrics}};
+    std::pair{"screen_barycentrics", AovKind::ScreenBarycentrics},
+    std::pair{"provoking_vertex", AovKind::ProvokingVertex},
+    std::pair{"inverse_w", AovKind::InverseW}, std::pair{"overdraw", AovKind::Overdraw},
+    std::pair{"quad_coverage", AovKind::QuadCoverage},
+    std::pair{"helper_mask", AovKind::HelperMask},
+    std::pair{"interpolation_error", AovKind::InterpolationError}};
 
 // {"varying name": "smooth" | "noperspective" | "flat", ...}
 std::vector<std::pair<std::string, Qualifier>> parse_qualifiers(const Node& node) {
@@ -415,11 +420,13 @@ void parse_outputs(const Node& node, Outputs& outputs) {
       if (aovs.has(name)) outputs.aovs.push_back({kind, aovs[name].string()});
     for (const auto& [name, value] : aovs.value().items()) {
       bool known = false;
-      for (const auto& [known_name, kind] : kAovs) known = known || name == known_name;
+      std::string names;
+      for (const auto& [known_name, kind] : kAovs) {
+        known = known || name == known_name;
+        names += std::string(names.empty() ? "" : ", ") + known_name;
+      }
       if (!known)
-        aovs.fail("unknown output variable \"" + name +
-                  "\" (expected one of: depth, "
-                  "primitive_id, normal, barycentrics, screen_barycentrics)");
+        aovs.fail("unknown output variable \"" + name + "\" (expected one of: " + names + ")");
     }
   }
 }

@@ -2,7 +2,8 @@
 // Takes: a batch of 2x2 quads with, for each, its set-up triangle and interpolation data,
 // its coverage and its exact edge values (from raster/tile_rasterizer.h), the draw's fragment
 // state. Produces: the batch's fragments shaded and, where they survive, written to the
-// framebuffer: colour (blended, masked), depth, primitive id.
+// framebuffer: colour (blended, masked), depth, primitive id, draw id, and where the
+// framebuffer keeps them, the overdraw count and the winning fragment's quad masks.
 // Guarantees: barycentrics come from the exact edge values; smooth varyings are
 // perspective-correct, noperspective linear in window space, flat the provoking value bit
 // for bit; a varying equal at the three vertices interpolates to exactly that value;
@@ -106,6 +107,11 @@ class FragmentStage {
     depth_ = framebuffer.has_depth() ? framebuffer.depth_data() : nullptr;
     primitive_id_ = state.write_primitive_id ? framebuffer.primitive_id_data() : nullptr;
     draw_id_ = framebuffer.has_draw_id() ? framebuffer.draw_id_data() : nullptr;
+    overdraw_ = framebuffer.has_overdraw() ? framebuffer.overdraw_data() : nullptr;
+    if (framebuffer.has_quad_masks()) {
+      quad_coverage_ = framebuffer.quad_coverage_data();
+      helper_mask_ = framebuffer.helper_mask_data();
+    }
   }
 
   // `trace`: where this tile's fragment traces go, when the draw traces.
@@ -221,6 +227,13 @@ class FragmentStage {
       record.b2 = &b2;
       record.depth = &depth;
       record.pixel = &pixel;
+    }
+
+    // Covered lanes are inside the framebuffer (the rasterizer's bounds), so their pixel
+    // indices are their own.
+    if (overdraw_) [[unlikely]] {
+      for (uint32_t lane = 0; lane < lanes; ++lane)
+        if (batch.coverage & (1u << lane)) ++overdraw_[pixel[lane]];
     }
 
     uint16_t live = batch.coverage;
@@ -371,6 +384,14 @@ class FragmentStage {
     if (draw_id_) {
       for (uint32_t lane = 0; lane < lanes; ++lane)
         if (live & (1u << lane)) draw_id_[pixel[lane]] = state_.draw_id;
+    }
+    if (quad_coverage_) [[unlikely]] {
+      for (uint32_t lane = 0; lane < lanes; ++lane) {
+        if (!(live & (1u << lane))) continue;
+        const uint32_t shift = 4 * (lane / 4);
+        quad_coverage_[pixel[lane]] = uint8_t((batch.coverage >> shift) & 0xFu);
+        helper_mask_[pixel[lane]] = uint8_t((in.helper_mask >> shift) & 0xFu);
+      }
     }
     if (record.lanes) [[unlikely]]
       write_trace(record);
@@ -550,6 +571,9 @@ class FragmentStage {
   float* depth_ = nullptr;
   uint32_t* primitive_id_ = nullptr;
   uint32_t* draw_id_ = nullptr;
+  uint32_t* overdraw_ = nullptr;
+  uint8_t* quad_coverage_ = nullptr;
+  uint8_t* helper_mask_ = nullptr;
 };
 
 }  // namespace shadelab

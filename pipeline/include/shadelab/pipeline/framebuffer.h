@@ -1,5 +1,6 @@
-// The render target: RGBA float32 colour attachments, a float32 depth buffer and an
-// optional uint32 primitive-id attachment, all the same size. Storage is row-major in
+// The render target: RGBA float32 colour attachments, a float32 depth buffer and optional
+// uint32 primitive-id and draw-id attachments, all the same size; for debugging, optional
+// per-pixel fragment counts and the quad masks of the fragment that won each pixel. Storage is row-major in
 // GL window coordinates: row 0 is the bottom row (y up), as glReadPixels returns it.
 #pragma once
 
@@ -53,7 +54,20 @@ struct FramebufferLayout {
   // The draw that wrote each pixel (DrawStatistics::draw_id, low 32 bits): with the
   // primitive id it names the fragment that won the pixel when a frame has several draws.
   bool draw_id = false;
+  // Overdraw: per pixel, the fragments the rasterizer generated there (covered samples,
+  // whatever the depth test then did), summed over the draws until cleared (uint32).
+  bool overdraw = false;
+  // Per pixel, the 2x2 quad of the fragment that won it (the last one written): which of
+  // the quad's lanes its triangle covers and which ran as helper invocations (uint8 each,
+  // bit l for lane l; quad_lane_bit() has the order).
+  bool quad_masks = false;
 };
+
+// The bit of the lane at window offset (dx, dy) in its quad (quad origins are even): 0 is
+// the quad's bottom-left pixel, 1 its right neighbour, 2 the one above, 3 the top-right.
+constexpr uint32_t quad_lane_bit(uint32_t x, uint32_t y) {
+  return 1u << ((x & 1u) | ((y & 1u) << 1));
+}
 
 class Framebuffer {
  public:
@@ -70,6 +84,8 @@ class Framebuffer {
   bool has_depth() const { return !depth_.empty(); }
   bool has_primitive_id() const { return !primitive_id_.empty(); }
   bool has_draw_id() const { return !draw_id_.empty(); }
+  bool has_overdraw() const { return !overdraw_.empty(); }
+  bool has_quad_masks() const { return !quad_coverage_.empty(); }
 
   // Window coordinates: (0, 0) is the bottom-left pixel.
   glm::vec4 color(uint32_t x, uint32_t y, uint32_t attachment = 0) const {
@@ -78,6 +94,9 @@ class Framebuffer {
   float depth(uint32_t x, uint32_t y) const { return depth_[index(x, y)]; }
   uint32_t primitive_id(uint32_t x, uint32_t y) const { return primitive_id_[index(x, y)]; }
   uint32_t draw_id(uint32_t x, uint32_t y) const { return draw_id_[index(x, y)]; }
+  uint32_t overdraw(uint32_t x, uint32_t y) const { return overdraw_[index(x, y)]; }
+  uint8_t quad_coverage(uint32_t x, uint32_t y) const { return quad_coverage_[index(x, y)]; }
+  uint8_t helper_mask(uint32_t x, uint32_t y) const { return helper_mask_[index(x, y)]; }
 
   glm::vec4* color_data(uint32_t attachment = 0) { return color_.at(attachment).data(); }
   const glm::vec4* color_data(uint32_t attachment = 0) const {
@@ -89,11 +108,19 @@ class Framebuffer {
   const uint32_t* primitive_id_data() const { return primitive_id_.data(); }
   uint32_t* draw_id_data() { return draw_id_.data(); }
   const uint32_t* draw_id_data() const { return draw_id_.data(); }
+  uint32_t* overdraw_data() { return overdraw_.data(); }
+  const uint32_t* overdraw_data() const { return overdraw_.data(); }
+  uint8_t* quad_coverage_data() { return quad_coverage_.data(); }
+  const uint8_t* quad_coverage_data() const { return quad_coverage_.data(); }
+  uint8_t* helper_mask_data() { return helper_mask_.data(); }
+  const uint8_t* helper_mask_data() const { return helper_mask_.data(); }
 
   void clear_color(glm::vec4 value, uint32_t attachment = 0);
   void clear_depth(float value = 1.0f);
   void clear_primitive_id(uint32_t value = kNoPrimitive);
   void clear_draw_id(uint32_t value = kNoDraw);
+  // Overdraw to 0 and both quad masks to 0 (no fragment).
+  void clear_fragment_counts();
 
  private:
   uint32_t width_;
@@ -103,6 +130,9 @@ class Framebuffer {
   AttachmentStorage<float> depth_;
   AttachmentStorage<uint32_t> primitive_id_;
   AttachmentStorage<uint32_t> draw_id_;
+  AttachmentStorage<uint32_t> overdraw_;
+  AttachmentStorage<uint8_t> quad_coverage_;
+  AttachmentStorage<uint8_t> helper_mask_;
 };
 
 }  // namespace shadelab

@@ -47,6 +47,7 @@ struct ClearValues {
   std::optional<float> depth{};
   std::optional<uint32_t> primitive_id{};
   std::optional<uint32_t> draw_id{};
+  bool fragment_counts = false;  // overdraw and the quad masks to 0
 };
 
 struct RendererOptions {

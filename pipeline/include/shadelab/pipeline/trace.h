@@ -15,10 +15,13 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <span>
+#include <string>
 #include <vector>
 
 #include <glm/vec4.hpp>
 
+#include "shadelab/pipeline/shader.h"
 #include "shadelab/pipeline/types.h"
 #include "shadelab/raster/triangle_setup.h"
 
@@ -102,6 +105,10 @@ struct ExactReference {
   double depth = 0;                 // window depth in double
 };
 ExactReference exact_reference(const FragmentTrace& fragment);
+
+// The name of every varying component in order, as traces and reports write them: a
+// varying's name, with ".x" to ".w" after it when it has more than one component.
+std::vector<std::string> varying_component_names(std::span<const Varying> varyings);
 
 // The distance between two floats in units in the last place (0 when equal; counts the
 // floats between them, across zero too).

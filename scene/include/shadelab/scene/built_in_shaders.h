@@ -60,6 +60,8 @@ void for_each_built_in_shader(Add&& add) {
       "screen-barycentric", {.corner_barycentrics = true});
   add.template operator()<shaders::PrimitiveIdShader>("primitive-id", {});
   add.template operator()<shaders::DepthShader>("depth", {});
+  add.template operator()<shaders::InverseWShader>("inverse-w", {});
+  add.template operator()<shaders::ProvokingVertexShader>("provoking-vertex", {});
   add.template operator()<shaders::OverdrawShader>("overdraw", {.additive_blending = true});
 }
 

@@ -36,6 +36,14 @@ void write_primitive_id_image(const Framebuffer& framebuffer, const std::filesys
 void write_float_image(const Framebuffer& framebuffer, const std::filesystem::path& path,
                        const std::vector<std::string>& names, uint32_t attachment = 0);
 
+// Per-pixel values in window rows (row 0 the bottom, as the framebuffer holds them) as an
+// EXR: one uint32 channel named `channel`, or names.size() (1 to 4) interleaved float
+// channels.
+void write_uint_image(uint32_t width, uint32_t height, const uint32_t* values,
+                      const std::string& channel, const std::filesystem::path& path);
+void write_float_image(uint32_t width, uint32_t height, const float* values,
+                       const std::vector<std::string>& names, const std::filesystem::path& path);
+
 // A text file (a report), written like the images: to a temporary beside it, renamed into
 // place. Throws shadelab::Error naming the file.
 void write_text_file(const std::filesystem::path& path, const std::string& text);

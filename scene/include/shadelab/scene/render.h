@@ -7,6 +7,8 @@
 #pragma once
 
 #include <functional>
+#include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -46,15 +48,48 @@ std::vector<const ShaderProgram*> object_programs(const Scene& scene,
                                                   const ShaderRegistry& registry,
                                                   std::string_view shader_override = {});
 
+// Where a frame's largest interpolation error is.
+struct InterpolationErrorAt {
+  double error = 0;   // |float path - double reference|
+  int64_t ulps = 0;   // that distance in float ulps
+  int32_t x = 0, y = 0;  // window pixel (y up)
+  size_t object = 0;     // index in Scene::objects
+  uint32_t primitive_id = 0;
+  std::string component;  // "eye_normal.y"
+};
+
+// Every fragment of a frame measured against its exact reference (pipeline/trace.h): the
+// varyings recomputed in double precision from the set-up vertices' values and the exact
+// barycentrics. Per pixel, the largest error of any component of any fragment shaded
+// there, helper invocations aside (they colour no pixel).
+struct InterpolationError {
+  uint32_t width = 0, height = 0;
+  std::vector<float> max_error;  // per pixel, window rows (row 0 the bottom); 0 where none
+  std::vector<float> max_ulps;   // the same in ulps (as float: exact below 2^24)
+  uint64_t fragments = 0;        // fragments measured
+  InterpolationErrorAt largest_error, largest_ulps;  // the frame's two maxima
+};
+
 struct RenderResult {
-  Framebuffer framebuffer;    // colour 0, depth, primitive id, draw id
+  Framebuffer framebuffer;    // colour 0, depth, primitive id, draw id; the fragment
+                              // counts when the scene's outputs ask for them
   DrawStatistics statistics;  // summed over the draws
   std::vector<DrawStatistics> per_object;
   std::vector<DrawTrace> traces;  // per object, when the render traced pixels
+  // When the scene's outputs ask for interpolation_error.
+  std::optional<InterpolationError> interpolation_error;
 };
 
 // Called with a line of progress per draw ("objects[2] bunny: phong.per-vertex").
 using Progress = std::function<void(std::string_view)>;
+
+// The frame-wide exact reference: the scene rendered with every pixel traced, in bands of
+// rows that bound the memory the traces take, and every fragment's varyings compared with
+// their double-precision values. A frame of F fragments costs about a render plus F
+// traced fragments (a few hundred bytes and a microsecond each).
+InterpolationError measure_interpolation_error(
+    const Scene& scene, Renderer& renderer, SceneMeshes& meshes,
+    const ShaderRegistry& registry = ShaderRegistry::built_in(), const Progress& progress = {});
 
 // Renders with the scene's shaders; `shader_override` (a registry name) replaces every
 // object's shader, which is how the normal and barycentric outputs are rendered.

@@ -72,7 +72,16 @@ enum class AovKind {
   Normal,              // eye-space unit normal of the visible fragment (float xyz)
   Barycentrics,        // perspective-correct barycentrics (float xyz)
   ScreenBarycentrics,  // screen-space (noperspective) barycentrics (float xyz)
+  ProvokingVertex,     // gl_VertexID of the visible fragment's provoking vertex (uint32)
+  InverseW,            // gl_FragCoord.w of the visible fragment, the interpolated 1/w (float)
+  Overdraw,            // fragments the rasterizer generated at the pixel, every draw (uint32)
+  QuadCoverage,        // which lanes of the visible fragment's 2x2 quad are covered (uint32)
+  HelperMask,          // which lanes of that quad ran as helper invocations (uint32)
+  InterpolationError,  // the largest interpolation error at the pixel, absolute and in ulps
 };
+
+// The provoking_vertex output where no fragment was drawn.
+inline constexpr uint32_t kNoVertex = 0xFFFFFFFFu;
 
 struct AovRequest {
   AovKind kind;

@@ -119,6 +119,40 @@ struct DepthShader {
   }
 };
 
+// gl_FragCoord.w, the interpolated 1/w (1 / eye-space depth under a perspective
+// projection), as grey: above 1 nearer than one unit, so use outputs.scale to see it. No
+// varyings.
+struct InverseWShader {
+  using Uniforms = ShadingUniforms;
+  static constexpr std::array<Varying, 0> varyings{};
+
+  static void vertex(const VertexAttributes& in, const Uniforms& u, VertexOutput<0>& out) {
+    out.position = clip_position(in, u);
+  }
+  static void fragment(const Fragment<0>& in, const Uniforms&, FragmentOutput& out) {
+    const float w = in.frag_coord().w;
+    out.color[0] = glm::vec4(w, w, w, 1.0f);
+  }
+};
+
+// The provoking vertex's gl_VertexID in red, through a flat varying (the value GL's flat
+// interpolation hands every fragment of the triangle): a value to read back more than a
+// colour. Exact for ids below 2^24, the integers a float holds. Green and blue are 0.
+struct ProvokingVertexShader {
+  using Uniforms = ShadingUniforms;
+  static constexpr std::array varyings{Varying{"provoking_vertex_id", 1, Qualifier::Flat}};
+  // Every integer up to 2^24 converts to float exactly.
+  static constexpr uint32_t kExactVertexIds = 1u << 24;
+
+  static void vertex(const VertexAttributes& in, const Uniforms& u, VertexOutput<1>& out) {
+    out.position = clip_position(in, u);
+    out.varyings[0] = float(in.vertex_id());
+  }
+  static void fragment(const Fragment<1>& in, const Uniforms&, FragmentOutput& out) {
+    out.color[0] = glm::vec4(in.varying(0), 0.0f, 0.0f, 1.0f);
+  }
+};
+
 // (1, 1, 1, 1) from every fragment. With additive blending (source and destination factors
 // One, set by the caller) on a colour cleared to 0, each channel counts the fragments that
 // reached the pixel, exactly: small integers add exactly in float. No varyings.
