@@ -181,8 +181,13 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
     // Counted locally and stored once: neighbouring tiles' counters share cache lines,
     // and updating them in place from two threads would serialize the threads.
     FragmentCounters counters;
+    // Only tiles that meet the traced pixels trace: the others run as an untraced draw.
+    const bool traced = trace && rect.min_x <= trace->request.pixels.max_x &&
+                        rect.max_x >= trace->request.pixels.min_x &&
+                        rect.min_y <= trace->request.pixels.max_y &&
+                        rect.max_y >= trace->request.pixels.min_y;
     rasterize_tile(uint32_t(tile), rect, chunks, stage, counters,
-                   trace ? &tile_traces[tile] : nullptr);
+                   traced ? &tile_traces[tile] : nullptr);
     tile_counters_[tile] = counters;
   });
   const auto raster_end = Clock::now();
