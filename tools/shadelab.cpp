@@ -112,10 +112,15 @@ int render(const std::string& scene_path, const std::string& output, std::vector
              ", " + at.component + ", pixel (" + std::to_string(at.x) + ", " +
              std::to_string(int32_t(scene.height) - 1 - at.y) + ")";
     };
-    std::printf("interpolation error over %llu fragments: largest %.3g (%s); most ulps %lld (%s)\n",
-                (unsigned long long)error.fragments, error.largest_error.error,
-                where(error.largest_error).c_str(), (long long)error.largest_ulps.ulps,
-                where(error.largest_ulps).c_str());
+    if (error.largest_ulps.ulps == 0)
+      std::printf("interpolation error over %llu fragments: none, every varying exact\n",
+                  (unsigned long long)error.fragments);
+    else
+      std::printf(
+          "interpolation error over %llu fragments: largest %.3g (%s); most ulps %lld (%s)\n",
+          (unsigned long long)error.fragments, error.largest_error.error,
+          where(error.largest_error).c_str(), (long long)error.largest_ulps.ulps,
+          where(error.largest_ulps).c_str());
   }
   if (stats) {
     for (size_t i = 0; i < result.per_object.size(); ++i) {
