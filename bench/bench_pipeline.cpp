@@ -51,6 +51,9 @@ void report(benchmark::State& state, const DrawStatistics& last) {
   state.counters["vertex_ms"] = double(last.vertex_stage_ns) / 1e6;
   state.counters["setup_bin_ms"] = double(last.setup_and_binning_ns) / 1e6;
   state.counters["raster_frag_ms"] = double(last.raster_and_fragment_ns) / 1e6;
+  state.counters["raster_ms"] = double(last.rasterization_ns) / 1e6;
+  state.counters["shading_ms"] = double(last.fragment_shading_ns) / 1e6;
+  state.counters["output_ms"] = double(last.output_ns) / 1e6;
 }
 
 // One frame's draw: its mesh data, state and uniforms, and which Phong evaluation.

@@ -616,6 +616,27 @@ TEST(Statistics, CountsDoNotDependOnThreadsOrTileSize) {
   }
 }
 
+TEST(Statistics, StageTimesSplitTheRasterTimeWithoutLosingAny) {
+  // The estimated split (rasterization, fragment shading, output) adds up to the measured
+  // raster-and-fragment time exactly, for a draw of many batches, a draw of one, and a
+  // draw that makes no fragment at all (all of it is then rasterization).
+  Renderer renderer({.threads = 2, .tile_size = 16});
+  for (const uint32_t size : {256u, 2u}) {
+    Framebuffer framebuffer(size, size);
+    const DrawStatistics stats = testing::draw_counting(renderer, framebuffer, full_screen_quad());
+    EXPECT_GT(stats.fragment_shader_invocations, 0u);
+    EXPECT_EQ(stats.rasterization_ns + stats.fragment_shading_ns + stats.output_ns,
+              stats.raster_and_fragment_ns)
+        << size;
+  }
+  Framebuffer framebuffer(64, 64);
+  const std::vector<glm::vec4> off_screen{{3, 3, 0, 1}, {4, 3, 0, 1}, {3, 4, 0, 1}};
+  const DrawStatistics empty = testing::draw_counting(renderer, framebuffer, off_screen);
+  EXPECT_EQ(empty.fragment_shader_invocations, 0u);
+  EXPECT_EQ(empty.fragment_shading_ns + empty.output_ns, 0u);
+  EXPECT_EQ(empty.rasterization_ns, empty.raster_and_fragment_ns);
+}
+
 TEST(Statistics, StatisticsAddUpAcrossDraws) {
   // operator+= sums every field (a frame's total is the sum of its draws).
   using Field = uint64_t DrawStatistics::*;
@@ -639,7 +660,10 @@ TEST(Statistics, StatisticsAddUpAcrossDraws) {
                                &DrawStatistics::samples_passed,
                                &DrawStatistics::vertex_stage_ns,
                                &DrawStatistics::setup_and_binning_ns,
-                               &DrawStatistics::raster_and_fragment_ns};
+                               &DrawStatistics::raster_and_fragment_ns,
+                               &DrawStatistics::rasterization_ns,
+                               &DrawStatistics::fragment_shading_ns,
+                               &DrawStatistics::output_ns};
   // ... and draw_id, which names a draw rather than counting: a sum keeps the left side's.
   static_assert(sizeof(DrawStatistics) == (std::size(kFields) + 1) * sizeof(uint64_t),
                 "a counter was added: list it here");

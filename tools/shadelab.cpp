@@ -57,6 +57,9 @@ void print_statistics(const DrawStatistics& s) {
   std::printf("  %-28s %.3f ms\n", "vertex stage", ms(s.vertex_stage_ns));
   std::printf("  %-28s %.3f ms\n", "setup and binning", ms(s.setup_and_binning_ns));
   std::printf("  %-28s %.3f ms\n", "rasterization and fragments", ms(s.raster_and_fragment_ns));
+  std::printf("  %-28s %.3f ms\n", "  rasterization", ms(s.rasterization_ns));
+  std::printf("  %-28s %.3f ms\n", "  fragment shading", ms(s.fragment_shading_ns));
+  std::printf("  %-28s %.3f ms\n", "  output", ms(s.output_ns));
 }
 
 int render(const std::string& scene_path, const std::string& output, std::vector<std::string> sets,

@@ -18,6 +18,12 @@
 
 #include <glm/vec4.hpp>
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <x86intrin.h>
+#else
+#include <chrono>
+#endif
+
 #include "shadelab/pipeline/framebuffer.h"
 #include "shadelab/pipeline/shader.h"
 #include "shadelab/pipeline/state.h"
@@ -46,6 +52,22 @@ struct FragmentState {
   std::array<InterpolationMode, kMaxVaryingComponents> mode{};
 };
 
+// A cheap monotonic count for splitting a tile's time between stages: the time-stamp
+// counter (about 13 ns to read here, a third of steady_clock), else steady_clock's ticks.
+// Only ratios of counts are used, so its unit never matters.
+inline uint64_t cycle_count() {
+#if defined(__x86_64__) || defined(__i386__)
+  return __rdtsc();
+#else
+  return uint64_t(std::chrono::steady_clock::now().time_since_epoch().count());
+#endif
+}
+
+// The stage-time split samples one batch in this many: reading the counter four times
+// per batch would cost about 5 % of a dragon frame, sampling one in 8 under 1 %, and the
+// estimate from tens of thousands of sampled batches is as good as timing them all.
+inline constexpr uint64_t kTimedBatchInterval = 8;
+
 struct FragmentCounters {
   uint64_t invocations = 0;
   uint64_t helpers = 0;
@@ -53,6 +75,11 @@ struct FragmentCounters {
   uint64_t late_depth_rejects = 0;
   uint64_t discarded = 0;
   uint64_t samples_passed = 0;
+  // Stage times (cycle_count() units): all of the tile's rasterization and shading, and,
+  // in the sampled batches, what went to fragment shading (interpolation and the shader)
+  // and to per-fragment operations (depth tests, blending, writes).
+  uint64_t batches = 0, timed_batches = 0;
+  uint64_t tile_cycles = 0, shading_cycles = 0, output_cycles = 0;
 
   FragmentCounters& operator+=(const FragmentCounters& other) {
     invocations += other.invocations;
@@ -61,8 +88,30 @@ struct FragmentCounters {
     late_depth_rejects += other.late_depth_rejects;
     discarded += other.discarded;
     samples_passed += other.samples_passed;
+    batches += other.batches;
+    timed_batches += other.timed_batches;
+    tile_cycles += other.tile_cycles;
+    shading_cycles += other.shading_cycles;
+    output_cycles += other.output_cycles;
     return *this;
   }
+};
+
+// Times the parts of one sampled batch: each lap() adds the cycles since the last to a
+// counter. Does nothing for a batch that is not sampled.
+class BatchTimer {
+ public:
+  explicit BatchTimer(bool on) : on_(on), mark_(on ? cycle_count() : 0) {}
+  void lap(uint64_t& into) {
+    if (!on_) return;
+    const uint64_t now = cycle_count();
+    into += now - mark_;
+    mark_ = now;
+  }
+
+ private:
+  bool on_;
+  uint64_t mark_;
 };
 
 // What the rasterizer hands over: up to kBatchQuads quads at different pixels, each with
@@ -236,16 +285,21 @@ class FragmentStage {
         if (batch.coverage & (1u << lane)) ++overdraw_[pixel[lane]];
     }
 
+    const bool timed = counters.batches++ % kTimedBatchInterval == 0;
+    counters.timed_batches += timed ? 1 : 0;
+    BatchTimer timer(timed);
     uint16_t live = batch.coverage;
     if (state_.early_depth) {
       live = depth_test(pixel, depth, live);
       counters.early_depth_rejects += std::popcount(unsigned(batch.coverage & ~live));
       record.early_passed = live;
       if (live == 0) {
+        timer.lap(counters.output_cycles);
         if (record.lanes) write_trace(record);
         return;
       }
     }
+    timer.lap(counters.output_cycles);
 
     // gl_FragCoord.xy, once the batch is known to have a fragment to shade (on a mesh of
     // small triangles, most batches behind the front surface end at the early depth test).
@@ -344,6 +398,7 @@ class FragmentStage {
         if (lane_out.discarded) out.discard_mask |= uint16_t(1u << lane);
       }
     }
+    timer.lap(counters.shading_cycles);
     // Helpers are the other lanes of quads that have a live lane; a quad the early depth
     // test emptied is shaded only because it shares the batch, and is not counted, so the
     // counts do not depend on how quads were batched.
@@ -373,6 +428,7 @@ class FragmentStage {
     counters.samples_passed += std::popcount(unsigned(live));
     record.written = live;
     if (live == 0) {
+      timer.lap(counters.output_cycles);
       if (record.lanes) write_trace(record);
       return;
     }
@@ -393,6 +449,7 @@ class FragmentStage {
         helper_mask_[pixel[lane]] = uint8_t((in.helper_mask >> shift) & 0xFu);
       }
     }
+    timer.lap(counters.output_cycles);
     if (record.lanes) [[unlikely]]
       write_trace(record);
   }

@@ -119,6 +119,9 @@ class Renderer {
   void complete_trace(uint64_t draw_id, const PipelineState& state, const DrawInput& input,
                       std::vector<std::vector<FragmentTrace>>& tile_traces, DrawTrace& trace) const;
 
+  // Splits the draw's rasterization-and-fragments time by the tiles' sampled stage times.
+  static void split_raster_time(const FragmentCounters& fragments, DrawStatistics& stats);
+
   using Clock = std::chrono::steady_clock;
   static uint64_t elapsed_ns(Clock::time_point from, Clock::time_point to) {
     return uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(to - from).count());
@@ -186,8 +189,10 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
                         rect.max_x >= trace->request.pixels.min_x &&
                         rect.min_y <= trace->request.pixels.max_y &&
                         rect.max_y >= trace->request.pixels.min_y;
+    const uint64_t tile_start = cycle_count();
     rasterize_tile(uint32_t(tile), rect, chunks, stage, counters,
                    traced ? &tile_traces[tile] : nullptr);
+    counters.tile_cycles = cycle_count() - tile_start;
     tile_counters_[tile] = counters;
   });
   const auto raster_end = Clock::now();
@@ -215,6 +220,7 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   stats.vertex_stage_ns = elapsed_ns(vertex_start, setup_start);
   stats.setup_and_binning_ns = elapsed_ns(setup_start, raster_start);
   stats.raster_and_fragment_ns = elapsed_ns(raster_start, raster_end);
+  split_raster_time(fragments, stats);
   return stats;
 }
 

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# The per-vertex against per-fragment sweep, in one command: installs what is missing,
+# builds, fetches the dragon when it can, runs bench/bench_sweep.cpp (every mesh x
+# resolution x shading model x thread count) into OUT/results.json, and writes the report
+# (plots and a summary, tools/bench_report.py) into OUT/. Extra arguments go to the
+# benchmark, e.g. --benchmark_filter='sweep/sphere-.*/256x256/' for a subset.
+#
+# Usage: tools/bench_sweep.sh [OUT] [BENCHMARK ARGUMENTS...]   (OUT: bench-report/)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out="${1:-bench-report}"
+shift || true
+./tools/build.sh release
+./tools/fetch_dragon.sh || echo "bench_sweep: the dragon could not be fetched; the sweep runs without it"
+mkdir -p "$out"
+# 0.2 s per run (at least one frame after an untimed one) keeps the 600 runs near a
+# quarter of an hour on two cores.
+./build/release/bench/bench_sweep --benchmark_min_time=0.2 \
+  --benchmark_out="$out/results.json" --benchmark_out_format=json "$@"
+./tools/bench_report.py "$out/results.json" -o "$out"
+echo "bench_sweep: the report is $out/README.md"
