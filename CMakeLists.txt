@@ -9,6 +9,14 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+option(BUILD_SHARED_LIBS "Build the libraries as shared objects (static by default)" OFF)
+# Hidden unless a public header says otherwise (shadelab/api.h): a shared build exports the
+# public API only. Position-independent code throughout, so that a shader plugin (a shared
+# object, docs/api.md) can link the static libraries too.
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
 option(SHADELAB_NATIVE "Compile for the building machine's CPU (-march=native)" ON)
 set(SHADELAB_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address,undefined' or 'thread'")
 option(SHADELAB_BUILD_TESTS "Build the tests" ON)
@@ -18,6 +26,9 @@ option(SHADELAB_BUILD_TOOLS "Build the command-line tools" ON)
 include(cmake/ShadelabWarnings.cmake)
 
 find_package(glm CONFIG REQUIRED)
+
+# shadelab/version.h, generated into the build tree and installed with the headers.
+configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/include/shadelab/version.h @ONLY)
 
 add_subdirectory(pipeline)
 add_subdirectory(raster)
@@ -30,8 +41,17 @@ if(SHADELAB_BUILD_TOOLS)
 endif()
 if(SHADELAB_BUILD_TESTS)
   enable_testing()
+endif()
+# Before tests/: the command-line tests load the example plugin.
+option(SHADELAB_BUILD_EXAMPLES "Build examples/ in the tree" ON)
+if(SHADELAB_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(SHADELAB_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(SHADELAB_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+include(cmake/ShadelabInstall.cmake)

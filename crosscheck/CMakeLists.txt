@@ -7,7 +7,8 @@ add_library(shadelab_crosscheck src/ray_cast.cpp src/compare.cpp src/scene_cross
             src/probe.cpp)
 add_library(shadelab::crosscheck ALIAS shadelab_crosscheck)
 target_include_directories(shadelab_crosscheck PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(shadelab_crosscheck
   PUBLIC shadelab::core shadelab::scene nlohmann_json::nlohmann_json
-  PRIVATE embree shadelab_options)
+  PRIVATE embree $<BUILD_INTERFACE:shadelab_options>)
+set_target_properties(shadelab_crosscheck PROPERTIES EXPORT_NAME crosscheck VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

@@ -6,8 +6,10 @@ find_package(nlohmann_json CONFIG REQUIRED)
 add_library(shadelab_mesh src/mesh.cpp src/procedural.cpp src/load_mesh.cpp src/file_checks.cpp
             src/assets.cpp)
 add_library(shadelab::mesh ALIAS shadelab_mesh)
-target_include_directories(shadelab_mesh PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_include_directories(shadelab_mesh PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           $<INSTALL_INTERFACE:include>)
 target_link_libraries(shadelab_mesh PUBLIC shadelab::core
-                      PRIVATE assimp::assimp nlohmann_json::nlohmann_json shadelab_options)
+                      PRIVATE assimp::assimp nlohmann_json::nlohmann_json $<BUILD_INTERFACE:shadelab_options>)
+set_target_properties(shadelab_mesh PROPERTIES EXPORT_NAME mesh VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 # asset_path() finds assets/ here, from any working directory (assets.h).
 target_compile_definitions(shadelab_mesh PRIVATE SHADELAB_ASSET_DIR="${PROJECT_SOURCE_DIR}/assets")

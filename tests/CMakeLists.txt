@@ -49,4 +49,19 @@ if(TARGET shadelab)
   target_compile_definitions(test_cli PRIVATE SHADELAB_COMMAND="$<TARGET_FILE:shadelab>"
     SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")
   add_dependencies(test_cli shadelab)
+  # Shader plugins: the example's, and three that must be refused (plugins/).
+  foreach(broken NO_ENTRY_POINT WRONG_ABI NAME_CLASH)
+    string(TOLOWER ${broken} name)
+    add_library(test_plugin_${name} MODULE plugins/broken_plugins.cpp)
+    target_link_libraries(test_plugin_${name} PRIVATE shadelab::scene shadelab::shaders)
+    target_compile_definitions(test_plugin_${name} PRIVATE ${broken})
+    add_dependencies(test_cli test_plugin_${name})
+    target_compile_definitions(test_cli PRIVATE
+      SHADELAB_PLUGIN_${broken}="$<TARGET_FILE:test_plugin_${name}>")
+  endforeach()
+  if(TARGET example_toon_plugin)
+    add_dependencies(test_cli example_toon_plugin)
+    target_compile_definitions(test_cli PRIVATE
+      SHADELAB_EXAMPLE_PLUGIN="$<TARGET_FILE:example_toon_plugin>")
+  endif()
 endif()

@@ -5,6 +5,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -171,6 +172,82 @@ TEST_F(CommandLine, InterpolationErrorOutputPrintsTheFramesMaximum) {
   const std::string most = "most ulps " + std::to_string(int64_t(largest_ulps)) + " (";
   EXPECT_NE(result.output.find(most), std::string::npos) << result.output;
 }
+
+#if defined(SHADELAB_EXAMPLE_PLUGIN)
+// A sphere seen and lit from the eye (the default light is at the eye): its centre faces
+// the light, so the example's toon shader gives it Kd * Ld * 1 = 0.8 -> 204.
+const char* kToonSphere = R"({
+  "resolution": [64, 64],
+  "camera": {"eye": [0, 0, 3], "target": [0, 0, 0], "fovy": 40},
+  "objects": [{"mesh": {"procedural": "sphere", "radius": 1, "stacks": 32, "slices": 32},
+               "shader": {"name": "example.toon"}}]
+})";
+
+uint8_t red_at(const fs::path& image, int x, int y) {
+  OIIO::ImageBuf buffer(image.string());
+  EXPECT_TRUE(buffer.read(0, 0, true, OIIO::TypeDesc::UINT8)) << buffer.geterror();
+  std::array<uint8_t, 4> pixel{};
+  buffer.get_pixels(OIIO::ROI(x, x + 1, y, y + 1, 0, 1, 0, 4), OIIO::TypeDesc::UINT8, pixel.data());
+  return pixel[0];
+}
+
+TEST_F(CommandLine, PluginShadersAreUsedByNameFromTheCommandLineOrTheScene) {
+  const fs::path scene = write("toon.json", kToonSphere);
+  const fs::path image = folder_ / "toon.png";
+  const std::string plugin = SHADELAB_EXAMPLE_PLUGIN;
+  RunResult result =
+      run("render " + scene.string() + " -o " + image.string() + " --plugin " + plugin);
+  ASSERT_EQ(result.status, 0) << result.output;
+  EXPECT_EQ(red_at(image, 32, 32), 204);
+  EXPECT_EQ(red_at(image, 0, 0), 0);  // the background
+  // The same from the scene's own plugin list, named twice (loaded once).
+  const fs::path listed = write(
+      "listed.json", std::string(kToonSphere).insert(1, "\"plugins\": [" +
+                                                            nlohmann::json(plugin).dump() + ", " +
+                                                            nlohmann::json(plugin).dump() + "],"));
+  fs::remove(image);
+  result = run("render " + listed.string() + " -o " + image.string() + " --plugin " + plugin);
+  ASSERT_EQ(result.status, 0) << result.output;
+  EXPECT_EQ(red_at(image, 32, 32), 204);
+  // Without it the name is unknown.
+  result = run("render " + scene.string() + " -o " + image.string());
+  EXPECT_EQ(result.status, 1);
+  EXPECT_NE(result.output.find("unknown shader \"example.toon\""), std::string::npos)
+      << result.output;
+  result = run("shaders --plugin " + plugin);
+  ASSERT_EQ(result.status, 0) << result.output;
+  EXPECT_NE(result.output.find("example.toon\n"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("phong.per-fragment\n"), std::string::npos) << result.output;
+}
+
+TEST_F(CommandLine, BrokenPluginsAreRefusedWithTheReason) {
+  const fs::path scene = write("toon.json", kToonSphere);
+  const std::string out = (folder_ / "out.png").string();
+  struct Case {
+    std::string plugin, expected;
+  };
+  const std::vector<Case> cases = {
+      {(folder_ / "missing.so").string(), "missing.so: no such plugin file"},
+      {scene.string(), "toon.json: cannot load the plugin: "},
+      {SHADELAB_PLUGIN_NO_ENTRY_POINT,
+       ": not a shadelab plugin: it has no shadelab_plugin_entry entry point"},
+      {SHADELAB_PLUGIN_WRONG_ABI, ": built for plugin ABI 2; this shadelab"},
+      {SHADELAB_PLUGIN_NAME_CLASH,
+       ": plugin \"clashing names\": shader \"phong.per-fragment\" is already registered"},
+  };
+  for (const Case& c : cases) {
+    const RunResult result = run("render " + scene.string() + " -o " + out + " --plugin " + c.plugin);
+    EXPECT_EQ(result.status, 1) << c.plugin;
+    EXPECT_NE(result.output.find(c.expected), std::string::npos) << result.output;
+    EXPECT_EQ(std::count(result.output.begin(), result.output.end(), '\n'), 1) << result.output;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  // A clash registers none of the plugin's shaders, not even its own new name.
+  const RunResult listing = run(std::string("shaders --plugin ") + SHADELAB_PLUGIN_NAME_CLASH);
+  EXPECT_EQ(listing.status, 1);
+  EXPECT_EQ(listing.output.find("clash.depth\n"), std::string::npos) << listing.output;
+}
+#endif
 
 TEST_F(CommandLine, BadInputIsOneLineExitOneAndNoFile) {
   const fs::path good = write("good.json", kUpperSphere);

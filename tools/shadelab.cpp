@@ -21,6 +21,7 @@
 #include "shadelab/crosscheck/probe.h"
 #include "shadelab/crosscheck/scene_crosscheck.h"
 #include "shadelab/scene/image_io.h"
+#include "shadelab/scene/plugin.h"
 #include "shadelab/scene/render.h"
 #include "shadelab/scene/scene_file.h"
 
@@ -62,9 +63,17 @@ void print_statistics(const DrawStatistics& s) {
   std::printf("  %-28s %.3f ms\n", "  output", ms(s.output_ns));
 }
 
+// The built-in shaders and those of the plugins the command line and the scene name.
+scene::ShaderRegistry shaders_of(const std::vector<std::string>& plugins,
+                                 const scene::Scene* scene = nullptr) {
+  std::vector<std::filesystem::path> files(plugins.begin(), plugins.end());
+  if (scene) files.insert(files.end(), scene->plugins.begin(), scene->plugins.end());
+  return scene::registry_with_plugins(files);
+}
+
 int render(const std::string& scene_path, const std::string& output, std::vector<std::string> sets,
-           const std::vector<std::string>& aovs, int threads, int tile_size, bool stats,
-           bool quiet) {
+           const std::vector<std::string>& aovs, const std::vector<std::string>& plugins,
+           int threads, int tile_size, bool stats, bool quiet) {
   // --aov and --threads are scene fields too: they become overrides, checked like any.
   for (const std::string& aov : aovs) {
     const size_t equals = aov.find('=');
@@ -79,13 +88,14 @@ int render(const std::string& scene_path, const std::string& output, std::vector
   if (output.empty() && !scene.outputs.color && scene.outputs.aovs.empty())
     throw Error(scene_path + ": nothing to write: give -o OUT.png or outputs.color");
 
+  const scene::ShaderRegistry registry = shaders_of(plugins, &scene);
   Renderer renderer({.threads = scene.threads,
                      .tile_size = scene.tile_size ? scene.tile_size : kDefaultTileSize});
   const bool progress = !quiet && isatty(STDERR_FILENO);
   const std::filesystem::path output_path = output;
   const auto start = std::chrono::steady_clock::now();
   const scene::RenderResult result = scene::render_and_write(
-      scene, renderer, output.empty() ? nullptr : &output_path, scene::ShaderRegistry::built_in(),
+      scene, renderer, output.empty() ? nullptr : &output_path, registry,
       progress ? scene::Progress([](std::string_view line) {
         std::fprintf(stderr, "  drawing %.*s\n", int(line.size()), line.data());
       })
@@ -242,7 +252,7 @@ int main(int argc, char** argv) {
 
   CLI::App* render_command = app.add_subcommand("render", "Render a scene file to images");
   std::string scene_path, output;
-  std::vector<std::string> sets, aovs;
+  std::vector<std::string> sets, aovs, plugins;
   int threads = -1, tile_size = -1;
   bool stats = false, quiet = false;
   render_command->add_option("scene", scene_path, "Scene file (JSON, docs/scene-format.md)")
@@ -252,9 +262,11 @@ int main(int argc, char** argv) {
       ->type_name("KEY=VALUE");
   render_command
       ->add_option("--aov", aovs,
-                   "Also write an output variable: depth, primitive_id, normal, barycentrics or "
-                   "screen_barycentrics (EXR), e.g. depth=d.exr")
+                   "Also write an output variable (EXR; docs/probe.md lists them), e.g. "
+                   "depth=d.exr")
       ->type_name("NAME=FILE");
+  render_command->add_option("--plugin", plugins, "Load shaders from a plugin (docs/api.md)")
+      ->type_name("FILE");
   render_command->add_option("--threads", threads, "Threads (0: one per hardware thread)");
   render_command->add_option("--tile-size", tile_size, "Tile size in pixels (even, 8 to 1024)");
   render_command->add_flag("--stats", stats, "Print each draw's pipeline statistics");
@@ -307,11 +319,14 @@ int main(int argc, char** argv) {
 
   CLI::App* shaders_command =
       app.add_subcommand("shaders", "List the shaders scene files can name");
+  std::vector<std::string> shader_plugins;
+  shaders_command->add_option("--plugin", shader_plugins, "Also list a plugin's shaders")
+      ->type_name("FILE");
 
   CLI11_PARSE(app, argc, argv);
   try {
     if (*render_command)
-      return render(scene_path, output, sets, aovs, threads, tile_size, stats, quiet);
+      return render(scene_path, output, sets, aovs, plugins, threads, tile_size, stats, quiet);
     if (*crosscheck_command_line) return crosscheck_command(check);
     if (*probe_command_line) return probe_command(probe);
     if (*gallery_command) {
@@ -321,7 +336,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*shaders_command) {
-      for (const std::string& name : scene::ShaderRegistry::built_in().names())
+      for (const std::string& name : shaders_of(shader_plugins).names())
         std::printf("%s\n", name.c_str());
       return 0;
     }

@@ -492,7 +492,8 @@ Scene parse_scene(std::string_view text, const std::string& source,
   scene.source = source;
   const Node root(document, "", scene.source);
   root.expect_object({"caption", "resolution", "threads", "tile_size", "background", "camera",
-                      "lights", "materials", "shader", "objects", "pipeline", "outputs"});
+                      "lights", "materials", "shader", "objects", "pipeline", "outputs",
+                      "plugins"});
   if (root.has("caption")) scene.caption = root["caption"].string();
   if (root.has("resolution")) {
     const Node resolution = root["resolution"];
@@ -572,6 +573,14 @@ Scene parse_scene(std::string_view text, const std::string& source,
     scene.objects.push_back(std::move(object));
   }
   if (root.has("outputs")) parse_outputs(root["outputs"], scene.outputs);
+  if (root.has("plugins")) {
+    const Node plugins = root["plugins"];
+    plugins.expect_array();
+    for (size_t i = 0; i < plugins.size(); ++i) {
+      const std::filesystem::path file = plugins.at(i).string();
+      scene.plugins.push_back(file.is_absolute() ? file : base_folder / file);
+    }
+  }
   return scene;
 }
 

@@ -23,6 +23,16 @@ const ShaderRegistry& ShaderRegistry::built_in() {
   return registry;
 }
 
+ShaderRegistry ShaderRegistry::with_built_ins() {
+  return make_built_in();
+}
+
+void ShaderRegistry::add_all(ShaderRegistry&& other) {
+  for (const auto& [name, program] : other.programs_)
+    if (programs_.contains(name)) throw Error("shader \"" + name + "\" is already registered");
+  programs_.merge(other.programs_);
+}
+
 void ShaderRegistry::add(std::unique_ptr<ShaderProgram> program) {
   const std::string name = program->name();
   if (!programs_.emplace(name, std::move(program)).second)

@@ -15,8 +15,11 @@
 #include <string>
 #include <vector>
 
+#include "shadelab/api.h"
 #include "shadelab/crosscheck/ray_cast.h"
 #include "shadelab/pipeline/framebuffer.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::crosscheck {
 
@@ -111,3 +114,5 @@ Comparison compare_frames(const Framebuffer& raster, const RayCastTarget& ray,
 Framebuffer heat_map(const Comparison& comparison);
 
 }  // namespace shadelab::crosscheck
+
+SHADELAB_API_END

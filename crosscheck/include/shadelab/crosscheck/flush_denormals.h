@@ -5,6 +5,11 @@
 
 #include <xmmintrin.h>
 
+
+#include "shadelab/api.h"
+
+SHADELAB_API_BEGIN
+
 namespace shadelab::crosscheck {
 
 class FlushDenormals {
@@ -22,3 +27,5 @@ class FlushDenormals {
 };
 
 }  // namespace shadelab::crosscheck
+
+SHADELAB_API_END

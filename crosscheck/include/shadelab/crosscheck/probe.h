@@ -11,7 +11,10 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "shadelab/api.h"
 #include "shadelab/crosscheck/scene_crosscheck.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::crosscheck {
 
@@ -32,3 +35,5 @@ std::string probe_text(const scene::Scene& scene, const ProbeResult& probe,
                        const nlohmann::json& json);
 
 }  // namespace shadelab::crosscheck
+
+SHADELAB_API_END

@@ -42,6 +42,7 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "shadelab/api.h"
 #include "shadelab/crosscheck/window_geometry.h"
 #include "shadelab/pipeline/fragment_stage.h"
 #include "shadelab/pipeline/framebuffer.h"
@@ -50,6 +51,8 @@
 #include "shadelab/pipeline/thread_pool.h"
 #include "shadelab/pipeline/trace.h"
 #include "shadelab/pipeline/vertex_input.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::crosscheck {
 
@@ -525,3 +528,5 @@ void RayCaster::shade_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
 }
 
 }  // namespace shadelab::crosscheck
+
+SHADELAB_API_END

@@ -14,10 +14,13 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "shadelab/api.h"
 #include "shadelab/crosscheck/compare.h"
 #include "shadelab/crosscheck/ray_cast.h"
 #include "shadelab/scene/render.h"
 #include "shadelab/shaders/lighting.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::crosscheck {
 
@@ -70,3 +73,5 @@ nlohmann::json report_json(const scene::Scene& scene, const SceneCrosscheck& res
 std::string report_text(const scene::Scene& scene, const SceneCrosscheck& result);
 
 }  // namespace shadelab::crosscheck
+
+SHADELAB_API_END

@@ -14,6 +14,11 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+
+#include "shadelab/api.h"
+
+SHADELAB_API_BEGIN
+
 namespace shadelab::crosscheck {
 
 // The viewport transform: x_window = offset_x + scale_x * x_ndc, y likewise.
@@ -54,3 +59,5 @@ struct WindowTriangle {
 };
 
 }  // namespace shadelab::crosscheck
+
+SHADELAB_API_END

@@ -8,6 +8,11 @@
 #include <string>
 #include <vector>
 
+
+#include "shadelab/api.h"
+
+SHADELAB_API_BEGIN
+
 namespace shadelab {
 
 // assets/NAME in the source tree this library was built from (the path is compiled in as
@@ -27,3 +32,5 @@ std::vector<std::filesystem::path> dragon_search_dirs();
 std::optional<std::filesystem::path> find_dragon(const std::string& level);
 
 }  // namespace shadelab
+
+SHADELAB_API_END

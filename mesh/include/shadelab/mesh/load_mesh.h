@@ -38,7 +38,10 @@
 
 #include <filesystem>
 
+#include "shadelab/api.h"
 #include "shadelab/mesh/mesh.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab {
 
@@ -48,3 +51,5 @@ namespace shadelab {
 Mesh load_mesh(const std::filesystem::path& path);
 
 }  // namespace shadelab
+
+SHADELAB_API_END

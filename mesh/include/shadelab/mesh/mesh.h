@@ -9,7 +9,10 @@
 
 #include <glm/vec3.hpp>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/vertex_input.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab {
 
@@ -52,3 +55,5 @@ struct Bounds {
 Bounds bounds(const Mesh& mesh);
 
 }  // namespace shadelab
+
+SHADELAB_API_END

@@ -7,7 +7,10 @@
 
 #include <cstdint>
 
+#include "shadelab/api.h"
 #include "shadelab/mesh/mesh.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab {
 
@@ -37,3 +40,5 @@ Mesh make_torus(float major_radius, float minor_radius, uint32_t rings, uint32_t
 Mesh make_plane(float width, float depth, uint32_t subdivisions_x, uint32_t subdivisions_z);
 
 }  // namespace shadelab
+
+SHADELAB_API_END

@@ -20,7 +20,10 @@
 
 #include <glm/vec4.hpp>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/shader.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab {
 
@@ -71,3 +74,5 @@ void clip_triangle(const ClipPlanes& planes, const ClipVertex& a, const ClipVert
                    ClippedPolygon& out);
 
 }  // namespace shadelab
+
+SHADELAB_API_END

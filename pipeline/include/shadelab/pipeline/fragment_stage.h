@@ -24,11 +24,14 @@
 #include <chrono>
 #endif
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/framebuffer.h"
 #include "shadelab/pipeline/shader.h"
 #include "shadelab/pipeline/state.h"
 #include "shadelab/pipeline/trace.h"
 #include "shadelab/raster/triangle_setup.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab {
 
@@ -63,10 +66,11 @@ inline uint64_t cycle_count() {
 #endif
 }
 
-// The stage-time split samples one batch in this many: reading the counter four times
-// per batch would cost about 5 % of a dragon frame, sampling one in 8 under 1 %, and the
-// estimate from tens of thousands of sampled batches is as good as timing them all.
-inline constexpr uint64_t kTimedBatchInterval = 8;
+// The stage-time split samples one batch in this many. Reading the counter four times per
+// batch costs about 50 ns, 3.5 % of the overdraw frame when one batch in 8 is sampled
+// (measured, bench_pipeline); one in 32 costs under 1 %, and still samples 65k batches of
+// that frame and 10k of the dragon's, enough for a split good to a few percent.
+inline constexpr uint64_t kTimedBatchInterval = 32;
 
 struct FragmentCounters {
   uint64_t invocations = 0;
@@ -634,3 +638,5 @@ class FragmentStage {
 };
 
 }  // namespace shadelab
+
+SHADELAB_API_END

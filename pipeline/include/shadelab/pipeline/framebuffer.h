@@ -11,6 +11,11 @@
 
 #include <glm/vec4.hpp>
 
+
+#include "shadelab/api.h"
+
+SHADELAB_API_BEGIN
+
 namespace shadelab {
 
 // GL_MAX_FRAMEBUFFER_WIDTH/HEIGHT. 16384 keeps the 64-bit edge functions exact with room
@@ -136,3 +141,5 @@ class Framebuffer {
 };
 
 }  // namespace shadelab
+
+SHADELAB_API_END

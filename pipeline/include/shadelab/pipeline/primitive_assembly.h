@@ -11,7 +11,10 @@
 #include <array>
 #include <cstdint>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/types.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab {
 
@@ -59,3 +62,5 @@ constexpr AssembledTriangle assemble_triangle(Topology topology, ProvokingVertex
 }
 
 }  // namespace shadelab
+
+SHADELAB_API_END

@@ -11,11 +11,14 @@
 #include <cstdint>
 #include <vector>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/clipping.h"
 #include "shadelab/pipeline/thread_pool.h"
 #include "shadelab/pipeline/vertex_input.h"
 #include "shadelab/pipeline/vertex_stage.h"
 #include "shadelab/raster/tile_bins.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab {
 
@@ -56,3 +59,5 @@ PrimitiveCounters run_primitive_stage(ThreadPool& pool, const PrimitiveStageStat
                                       std::vector<TileBins>& chunks);
 
 }  // namespace shadelab
+
+SHADELAB_API_END

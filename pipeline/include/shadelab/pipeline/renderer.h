@@ -17,6 +17,7 @@
 #include <optional>
 #include <vector>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/fragment_stage.h"
 #include "shadelab/pipeline/framebuffer.h"
 #include "shadelab/pipeline/primitive_stage.h"
@@ -26,6 +27,8 @@
 #include "shadelab/pipeline/thread_pool.h"
 #include "shadelab/pipeline/vertex_stage.h"
 #include "shadelab/raster/tile_rasterizer.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab {
 
@@ -225,3 +228,5 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
 }
 
 }  // namespace shadelab
+
+SHADELAB_API_END

@@ -24,9 +24,12 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/framebuffer.h"
 #include "shadelab/pipeline/types.h"
 #include "shadelab/pipeline/vertex_input.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab {
 
@@ -231,3 +234,5 @@ constexpr bool shader_writes_depth() {
 }
 
 }  // namespace shadelab
+
+SHADELAB_API_END

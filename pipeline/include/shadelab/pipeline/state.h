@@ -7,7 +7,10 @@
 #include <optional>
 #include <vector>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/types.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab {
 
@@ -83,3 +86,5 @@ struct PipelineState {
 };
 
 }  // namespace shadelab
+
+SHADELAB_API_END

@@ -5,6 +5,11 @@
 
 #include <cstdint>
 
+
+#include "shadelab/api.h"
+
+SHADELAB_API_BEGIN
+
 namespace shadelab {
 
 struct DrawStatistics {
@@ -43,7 +48,7 @@ struct DrawStatistics {
   uint64_t setup_and_binning_ns = 0;
   uint64_t raster_and_fragment_ns = 0;
   // raster_and_fragment_ns split in three, in proportion to the threads' time in each as
-  // sampled on one batch of quads in 8 (fragment_stage.h): an estimate, good to a few
+  // sampled on one batch of quads in 32 (fragment_stage.h): an estimate, good to a few
   // percent on a frame of thousands of batches. The three add up to raster_and_fragment_ns.
   uint64_t rasterization_ns = 0;     // coverage, quads, barycentrics and depth
   uint64_t fragment_shading_ns = 0;  // interpolation and the fragment shader, helpers included
@@ -53,3 +58,5 @@ struct DrawStatistics {
 };
 
 }  // namespace shadelab
+
+SHADELAB_API_END

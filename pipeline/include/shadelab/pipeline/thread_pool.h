@@ -18,6 +18,11 @@
 #include <type_traits>
 #include <vector>
 
+
+#include "shadelab/api.h"
+
+SHADELAB_API_BEGIN
+
 namespace shadelab {
 
 class ThreadPool {
@@ -89,3 +94,5 @@ class ThreadPool {
 };
 
 }  // namespace shadelab
+
+SHADELAB_API_END

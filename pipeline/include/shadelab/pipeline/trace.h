@@ -21,9 +21,12 @@
 
 #include <glm/vec4.hpp>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/shader.h"
 #include "shadelab/pipeline/types.h"
 #include "shadelab/raster/triangle_setup.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab {
 
@@ -115,3 +118,5 @@ std::vector<std::string> varying_component_names(std::span<const Varying> varyin
 int64_t ulp_distance(float a, float b);
 
 }  // namespace shadelab
+
+SHADELAB_API_END

@@ -6,6 +6,11 @@
 #include <stdexcept>
 #include <string>
 
+
+#include "shadelab/api.h"
+
+SHADELAB_API_BEGIN
+
 namespace shadelab {
 
 // Every error the library reports: bad input, bad state, resource limits. The message
@@ -83,3 +88,5 @@ std::string to_string(Qualifier qualifier);
 std::string to_string(CompareFunc func);
 
 }  // namespace shadelab
+
+SHADELAB_API_END

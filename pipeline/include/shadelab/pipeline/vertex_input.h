@@ -7,6 +7,11 @@
 #include <variant>
 #include <vector>
 
+
+#include "shadelab/api.h"
+
+SHADELAB_API_BEGIN
+
 namespace shadelab {
 
 // One vertex attribute: `components` floats per vertex, vertex i at data[i * components].
@@ -35,3 +40,5 @@ inline DrawInput indexed_draw(std::span<const VertexAttribute> attributes,
 }
 
 }  // namespace shadelab
+
+SHADELAB_API_END

@@ -14,11 +14,14 @@
 
 #include <glm/vec4.hpp>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/clipping.h"
 #include "shadelab/pipeline/shader.h"
 #include "shadelab/pipeline/thread_pool.h"
 #include "shadelab/pipeline/vertex_input.h"
 #include "shadelab/raster/triangle_setup.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab {
 
@@ -108,3 +111,5 @@ uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input,
 }
 
 }  // namespace shadelab
+
+SHADELAB_API_END

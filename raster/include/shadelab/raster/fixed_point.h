@@ -13,6 +13,11 @@
 #include <cmath>
 #include <cstdint>
 
+
+#include "shadelab/api.h"
+
+SHADELAB_API_BEGIN
+
 namespace shadelab {
 
 inline constexpr int kSubpixelBits = 8;
@@ -38,3 +43,5 @@ constexpr int64_t pixel_center_fixed(int32_t pixel) {
 }
 
 }  // namespace shadelab
+
+SHADELAB_API_END

@@ -10,7 +10,10 @@
 #include <cstdint>
 #include <vector>
 
+#include "shadelab/api.h"
 #include "shadelab/raster/triangle_setup.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab {
 
@@ -48,3 +51,5 @@ struct TileBins {
 uint64_t bin_triangles(const TileGrid& grid, const PixelRect& scissor, TileBins& bins);
 
 }  // namespace shadelab
+
+SHADELAB_API_END

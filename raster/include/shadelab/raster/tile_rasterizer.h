@@ -13,9 +13,12 @@
 #include <algorithm>
 #include <span>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/fragment_stage.h"
 #include "shadelab/raster/fixed_point.h"
 #include "shadelab/raster/tile_bins.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab {
 
@@ -130,3 +133,5 @@ void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBi
 }
 
 }  // namespace shadelab
+
+SHADELAB_API_END

@@ -20,9 +20,12 @@
 
 #include <glm/vec4.hpp>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/shader.h"
 #include "shadelab/pipeline/state.h"
 #include "shadelab/raster/fixed_point.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab {
 
@@ -128,3 +131,5 @@ SetupResult setup_triangle(const SetupState& state, std::array<const WindowVerte
                            uint32_t primitive_id, TriangleSetup& out, std::vector<float>& arena);
 
 }  // namespace shadelab
+
+SHADELAB_API_END

@@ -6,11 +6,14 @@
 #include <array>
 #include <string>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/types.h"
 #include "shadelab/shaders/debug_views.h"
 #include "shadelab/shaders/diffuse.h"
 #include "shadelab/shaders/gooch.h"
 #include "shadelab/shaders/phong.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::scene {
 
@@ -76,3 +79,5 @@ inline void apply_traits(const ProgramTraits& traits, PipelineState& state) {
 }
 
 }  // namespace shadelab::scene
+
+SHADELAB_API_END

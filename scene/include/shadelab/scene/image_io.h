@@ -10,8 +10,11 @@
 #include <string>
 #include <vector>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/framebuffer.h"
 #include "shadelab/scene/scene.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::scene {
 
@@ -61,3 +64,5 @@ void write_contact_sheet(const std::vector<ContactSheetEntry>& entries,
                          uint32_t cell = 256);
 
 }  // namespace shadelab::scene
+
+SHADELAB_API_END

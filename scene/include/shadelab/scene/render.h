@@ -12,10 +12,13 @@
 #include <string_view>
 #include <vector>
 
+#include "shadelab/api.h"
 #include "shadelab/mesh/mesh.h"
 #include "shadelab/pipeline/renderer.h"
 #include "shadelab/scene/scene.h"
 #include "shadelab/scene/shader_registry.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::scene {
 
@@ -107,3 +110,5 @@ RenderResult render_and_write(const Scene& scene, Renderer& renderer,
                               const Progress& progress = {});
 
 }  // namespace shadelab::scene
+
+SHADELAB_API_END

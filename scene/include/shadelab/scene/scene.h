@@ -15,8 +15,11 @@
 #include <glm/mat4x4.hpp>
 #include <glm/vec4.hpp>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/state.h"
 #include "shadelab/shaders/lighting.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::scene {
 
@@ -115,6 +118,11 @@ struct Scene {
   std::vector<std::pair<std::string, Qualifier>> qualifiers;
   std::vector<SceneObject> objects;
   Outputs outputs;
+  // Shader plugins the objects' shaders may come from (scene/plugin.h), relative to the
+  // scene file's folder.
+  std::vector<std::filesystem::path> plugins;
 };
 
 }  // namespace shadelab::scene
+
+SHADELAB_API_END

@@ -11,7 +11,10 @@
 #include <string>
 #include <string_view>
 
+#include "shadelab/api.h"
 #include "shadelab/scene/scene.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::scene {
 
@@ -26,3 +29,5 @@ Scene parse_scene(std::string_view text, const std::string& source,
                   std::span<const std::string> overrides = {});
 
 }  // namespace shadelab::scene
+
+SHADELAB_API_END

@@ -11,10 +11,13 @@
 #include <string_view>
 #include <vector>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/renderer.h"
 #include "shadelab/scene/built_in_shaders.h"
 #include "shadelab/scene/scene.h"
 #include "shadelab/shaders/lighting.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::scene {
 
@@ -62,8 +65,15 @@ class ShaderRegistry {
   // Every shader in shaders_cpp/ under its registry name.
   static const ShaderRegistry& built_in();
 
+  // A new registry holding every built-in shader, for a program that adds its own (or a
+  // plugin's) to them.
+  static ShaderRegistry with_built_ins();
+
   // Throws shadelab::Error when the name is taken.
   void add(std::unique_ptr<ShaderProgram> program);
+  // Moves every program of `other` here; throws shadelab::Error naming the first name
+  // both hold, before moving any.
+  void add_all(ShaderRegistry&& other);
   const ShaderProgram* find(std::string_view name) const;
   // Throws shadelab::Error naming the shader and listing the known ones.
   const ShaderProgram& get(std::string_view name) const;
@@ -80,3 +90,5 @@ class ShaderRegistry {
 std::string registry_name(const ShaderSpec& shader);
 
 }  // namespace shadelab::scene
+
+SHADELAB_API_END

@@ -1,0 +1,51 @@
+# `cmake --install`: the headers under include/shadelab/, the libraries, the command line,
+# a CMake package with one component per library and pkg-config files.
+#
+#   find_package(shadelab 0.1 CONFIG REQUIRED COMPONENTS core mesh scene)
+#   target_link_libraries(app PRIVATE shadelab::scene)
+#
+# Components (each brings the ones it needs): core (the pipeline and rasterizer; GLM and
+# threads only), shaders (the built-in shaders, header-only), mesh (procedural meshes and
+# the Assimp loader), scene (scene files, shaders by name, plugins, image files) and
+# crosscheck (the Embree ray-cast mode). No component list means all of them.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+set(SHADELAB_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/shadelab)
+
+install(DIRECTORY pipeline/include/ raster/include/ shaders_cpp/include/ mesh/include/
+                  scene/include/ crosscheck/include/
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT development)
+install(FILES ${PROJECT_BINARY_DIR}/include/shadelab/version.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shadelab COMPONENT development)
+
+# One export set per component, so that a program asking for the core finds nothing of
+# the others' dependencies.
+foreach(component core shaders mesh scene crosscheck)
+  install(TARGETS shadelab_${component} EXPORT shadelab-${component}-targets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT development
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime
+          RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+  install(EXPORT shadelab-${component}-targets NAMESPACE shadelab::
+          DESTINATION ${SHADELAB_INSTALL_CMAKEDIR} COMPONENT development)
+endforeach()
+if(TARGET shadelab)
+  install(TARGETS shadelab RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+endif()
+
+configure_package_config_file(cmake/shadelabConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/shadelabConfig.cmake INSTALL_DESTINATION ${SHADELAB_INSTALL_CMAKEDIR})
+# Before 1.0 a minor version may change the API and the layout of what the templates
+# instantiate: a program asks for 0.1 and gets 0.1.x only.
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/shadelabConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/shadelabConfig.cmake
+              ${PROJECT_BINARY_DIR}/shadelabConfigVersion.cmake
+        DESTINATION ${SHADELAB_INSTALL_CMAKEDIR} COMPONENT development)
+
+# pkg-config: shadelab (the core) and shadelab-scene (scene, mesh, shaders and core).
+foreach(package shadelab shadelab-scene)
+  configure_file(cmake/${package}.pc.in ${PROJECT_BINARY_DIR}/${package}.pc @ONLY)
+  install(FILES ${PROJECT_BINARY_DIR}/${package}.pc
+          DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig COMPONENT development)
+endforeach()
