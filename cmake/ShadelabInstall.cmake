@@ -34,7 +34,8 @@ if(TARGET shadelab)
 endif()
 
 configure_package_config_file(cmake/shadelabConfig.cmake.in
-  ${PROJECT_BINARY_DIR}/shadelabConfig.cmake INSTALL_DESTINATION ${SHADELAB_INSTALL_CMAKEDIR})
+  ${PROJECT_BINARY_DIR}/shadelabConfig.cmake INSTALL_DESTINATION ${SHADELAB_INSTALL_CMAKEDIR}
+  PATH_VARS CMAKE_INSTALL_INCLUDEDIR)
 # Before 1.0 a minor version may change the API and the layout of what the templates
 # instantiate: a program asks for 0.1 and gets 0.1.x only.
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/shadelabConfigVersion.cmake

@@ -39,6 +39,16 @@ target_compile_definitions(test_crosscheck PRIVATE
 shadelab_test(test_gallery LIBS shadelab::scene)
 target_compile_definitions(test_gallery PRIVATE
   SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")
+# The benchmark report (tools/bench_report.py) on a small checked-in sweep. It needs
+# Debian's matplotlib, which only Debian's own interpreter imports (a python3 earlier on
+# PATH, from pyenv or a virtual environment, lacks it). Pure Python: once, not per sanitizer.
+if(NOT SHADELAB_SANITIZE)
+  find_program(SHADELAB_DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+  add_test(NAME bench_report
+           COMMAND ${SHADELAB_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_report.py)
+  set_tests_properties(bench_report PROPERTIES LABELS bench_report TIMEOUT 300)
+endif()
+
 # Image files are read back with OpenImageIO.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)

@@ -17,5 +17,5 @@ mkdir -p "$out"
 # quarter of an hour on two cores.
 ./build/release/bench/bench_sweep --benchmark_min_time=0.2 \
   --benchmark_out="$out/results.json" --benchmark_out_format=json "$@"
-./tools/bench_report.py "$out/results.json" -o "$out"
+/usr/bin/python3 tools/bench_report.py "$out/results.json" -o "$out"
 echo "bench_sweep: the report is $out/README.md"

@@ -9,6 +9,7 @@ packages=(
   libglm-dev libxsimd-dev libopenimageio-dev
   libassimp-dev nlohmann-json3-dev libcli11-dev fonts-dejavu-core libembree-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  python3-matplotlib python3-numpy libbenchmark-tools python3-scipy
 )
 
 missing=()

@@ -3,7 +3,8 @@
 # then builds and runs the suite three ways:
 #   1. Release (the build people use),
 #   2. AddressSanitizer + UndefinedBehaviorSanitizer, the whole suite,
-#   3. ThreadSanitizer, the threading tests (label "threading").
+#   3. ThreadSanitizer, the threading tests (label "threading"),
+# and checks the installed package as a program linking it sees it (tools/check_install.sh).
 # Stops at the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,3 +17,4 @@ for preset in release asan tsan; do
   ./tools/build.sh "$preset"
   ctest --preset "$preset" --parallel "$jobs"
 done
+./tools/check_install.sh

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "shadelab/api.h"
+#include "shadelab/pipeline/state.h"
 #include "shadelab/pipeline/types.h"
 #include "shadelab/shaders/debug_views.h"
 #include "shadelab/shaders/diffuse.h"

@@ -1,0 +1,296 @@
+#!/usr/bin/env python3
+"""tools/bench_report.py, run as a program on tests/data/bench/sweep_small.json and on
+variants of it: every plot is a PNG; summary.json's crossovers and linearity fits equal the
+values computed here, independently, from the JSON's own numbers; aggregates and missing
+counters are handled; bad input is a one-line error naming the file, with exit status 1.
+
+Run with the interpreter that has matplotlib (Debian: /usr/bin/python3 with
+python3-matplotlib); the script is run with the same interpreter as this test.
+"""
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SCRIPT = ROOT / "tools" / "bench_report.py"
+SAMPLE = ROOT / "tests" / "data" / "bench" / "sweep_small.json"
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+RELATIVE_TOLERANCE = 1e-9
+
+# What the sample holds, so which plots the report must draw.
+FAMILIES = ["phong", "diffuse"]
+RESOLUTIONS = ["256x256", "1920x1080"]
+THREADS = [1, 2]
+EXPECTED_PLOTS = [f"cost_vs_density_{family}_{resolution}_t{threads}.png"
+                  for family in FAMILIES for resolution in RESOLUTIONS for threads in THREADS] + [
+    "stages_1920x1080_t2.png", "stages_256x256_t2.png", "thread_scaling.png", "linearity.png"]
+
+
+def report_command(results, out):
+    return [sys.executable, str(SCRIPT), str(results), "-o", str(out)]
+
+
+def report_environment(folder):
+    """matplotlib keeps its font cache in this test's folder: a HOME that cannot be written
+    (as under some ctest runs) would otherwise add a warning to the stderr checked here."""
+    return dict(os.environ, MPLCONFIGDIR=str(folder / "matplotlib"))
+
+
+def sweep_iterations(document):
+    """The sweep entries the report must read: (mesh, resolution, model, threads, entry)."""
+    runs = []
+    for entry in document["benchmarks"]:
+        if entry["name"].startswith("sweep/") and entry["run_type"] == "iteration":
+            _, mesh, resolution, model, threads, _ = entry["name"].split("/")
+            runs.append((mesh, resolution, model, int(threads.removeprefix("threads:")), entry))
+    return runs
+
+
+def expected_crossover(runs, family, resolution, threads, count):
+    """The crossover (docs/benchmarks.md) written again: spheres sorted by count / covered pixels,
+    d = per-vertex frame time - per-fragment frame time, the first - to + change, linear in
+    log10(x). Returns (x or None, the sorted x of the spheres)."""
+    frame = {(mesh, model): entry for mesh, res, model, t, entry in runs
+             if mesh.startswith("sphere-") and res == resolution and t == threads}
+    series = []
+    for mesh in {mesh for mesh, _ in frame}:
+        per_vertex = frame[(mesh, family + ".per-vertex")]
+        per_fragment = frame[(mesh, family + ".per-fragment")]
+        series.append((per_vertex[count] / per_vertex["covered_pixels"],
+                       per_vertex["real_time"] - per_fragment["real_time"]))
+    series.sort()
+    for (x0, d0), (x1, d1) in zip(series, series[1:]):
+        if d0 < 0 and d1 >= 0:
+            u0, u1 = math.log10(x0), math.log10(x1)
+            return 10 ** (u0 + (u1 - u0) * (0 - d0) / (d1 - d0)), [x for x, _ in series]
+    return None, [x for x, _ in series]
+
+
+def expected_fit(points):
+    """Least squares y = a + b x by the normal equations; and the largest |y - fit| / fit
+    over the points with x >= 10000."""
+    n = len(points)
+    sum_x = sum(x for x, _ in points)
+    sum_y = sum(y for _, y in points)
+    sum_xx = sum(x * x for x, _ in points)
+    sum_xy = sum(x * y for x, y in points)
+    b = (n * sum_xy - sum_x * sum_y) / (n * sum_xx - sum_x * sum_x)
+    a = (sum_y - b * sum_x) / n
+    deviation = max(abs(y - (a + b * x)) / (a + b * x) for x, y in points if x >= 10000)
+    return a, b, deviation
+
+
+def scaled_per_fragment_times(document, factor):
+    """A copy of the sample with every per-fragment frame time multiplied by factor."""
+    copy = json.loads(json.dumps(document))
+    for entry in copy["benchmarks"]:
+        if ".per-fragment/" in entry["name"]:
+            entry["real_time"] *= factor
+    return copy
+
+
+def with_repetitions(document):
+    """The sample as --benchmark_repetitions=3 would write it, each entry the median of its
+    three repetitions, slower then faster around it (the other way round for per-fragment, so
+    that reading any other repetition moves the crossover), then aggregates that are wrong on
+    purpose, since the report must not read them when there are iterations."""
+    copy = json.loads(json.dumps(document))
+    entries = []
+    for entry in copy["benchmarks"]:
+        scales = (0.8, 1.3) if ".per-fragment/" in entry["name"] else (1.3, 0.8)
+        entries += [dict(entry, real_time=entry["real_time"] * scales[0], repetition_index=0),
+                    dict(entry, repetition_index=1),
+                    dict(entry, real_time=entry["real_time"] * scales[1], repetition_index=2)]
+        for statistic, scale in [("median", 5.0), ("mean", 7.0)]:
+            entries.append(dict(entry, name=f"{entry['name']}_{statistic}", run_type="aggregate",
+                                aggregate_name=statistic, real_time=entry["real_time"] * scale))
+    copy["benchmarks"] = entries
+    return copy
+
+
+def aggregates_only(document):
+    """The sample as --benchmark_report_aggregates_only would write it: a _median equal to the
+    entry and a _mean that is wrong on purpose."""
+    copy = json.loads(json.dumps(document))
+    copy["benchmarks"] = [
+        dict(entry, name=f"{entry['name']}_{statistic}", run_type="aggregate",
+             aggregate_name=statistic, real_time=entry["real_time"] * scale)
+        for entry in copy["benchmarks"] for statistic, scale in [("median", 1.0), ("mean", 7.0)]]
+    return copy
+
+
+def without_counters(document):
+    """The sample without covered_pixels for the bunny and without helpers anywhere."""
+    copy = json.loads(json.dumps(document))
+    for entry in copy["benchmarks"]:
+        entry.pop("helpers", None)
+        if entry["name"].startswith("sweep/bunny/"):
+            entry.pop("covered_pixels", None)
+    return copy
+
+
+class BenchReportTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.folder = tempfile.TemporaryDirectory()
+        folder = Path(cls.folder.name)
+        cls.document = json.loads(SAMPLE.read_text())
+        cls.runs = sweep_iterations(cls.document)
+        inputs = {"sample": SAMPLE}
+        variants = {"per_fragment_cheaper": scaled_per_fragment_times(cls.document, 0.01),
+                    "per_vertex_cheaper": scaled_per_fragment_times(cls.document, 100.0),
+                    "repetitions": with_repetitions(cls.document),
+                    "aggregates_only": aggregates_only(cls.document),
+                    "missing_counters": without_counters(cls.document)}
+        for name, variant in variants.items():
+            inputs[name] = folder / f"{name}.json"
+            inputs[name].write_text(json.dumps(variant))
+        # The reports are independent, so they run side by side.
+        processes = {name: subprocess.Popen(report_command(path, folder / name),
+                                            env=report_environment(folder), text=True,
+                                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                     for name, path in inputs.items()}
+        cls.results = {}
+        for name, process in processes.items():
+            stdout, stderr = process.communicate(timeout=600)
+            cls.results[name] = (process.returncode, stdout, stderr, folder / name)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.folder.cleanup()
+
+    def report(self, name):
+        """summary.json and README.md of one report, after checking that it succeeded."""
+        returncode, stdout, stderr, out = self.results[name]
+        self.assertEqual(returncode, 0, f"{name}: {stderr}")
+        self.assertEqual(stderr, "")
+        return json.loads((out / "summary.json").read_text()), (out / "README.md").read_text()
+
+    def test_sample_matches_its_description(self):
+        self.assertTrue(all(entry["time_unit"] == "ms" for *_, entry in self.runs))
+        self.assertEqual(len(self.runs), 6 * 5 * len(RESOLUTIONS) * len(THREADS))
+        self.assertEqual(self.report("sample")[0]["runs"], len(self.runs))
+
+    def test_every_plot_is_a_png_and_embedded(self):
+        _, readme = self.report("sample")
+        out = self.results["sample"][3]
+        for name in EXPECTED_PLOTS:
+            with self.subTest(plot=name):
+                data = (out / name).read_bytes()
+                self.assertEqual(data[:8], PNG_SIGNATURE)
+                self.assertGreater(len(data), 10000)
+                self.assertEqual(data[12:16], b"IHDR")
+                width, height = (int.from_bytes(data[offset:offset + 4], "big")
+                                 for offset in (16, 20))
+                self.assertGreaterEqual(min(width, height), 300)
+                self.assertIn(f"]({name})", readme)
+
+    def test_crossovers_equal_the_formula(self):
+        summary, readme = self.report("sample")
+        crossovers = {(c["family"], c["resolution"], c["threads"]): c
+                      for c in summary["crossovers"]}
+        self.assertEqual(len(crossovers), len(FAMILIES) * len(RESOLUTIONS) * len(THREADS))
+        for family in FAMILIES:
+            for resolution in RESOLUTIONS:
+                for threads in THREADS:
+                    with self.subTest(family=family, resolution=resolution, threads=threads):
+                        result = crossovers[(family, resolution, threads)]
+                        self.assertIsNone(result["cheaper_everywhere"])
+                        for count, key in [("triangles", "triangles_per_pixel"),
+                                           ("vertices", "vertices_per_pixel")]:
+                            expected, sphere_x = expected_crossover(self.runs, family, resolution,
+                                                                    threads, count)
+                            # The sample is made so that the crossover lies inside the sweep.
+                            self.assertIsNotNone(expected)
+                            self.assertTrue(sphere_x[0] < expected < sphere_x[-1])
+                            self.assertLessEqual(abs(result[key] - expected),
+                                                 RELATIVE_TOLERANCE * expected)
+                        self.assertIn(f"| {family} | {resolution} | {threads} | "
+                                      f"{result['triangles_per_pixel']:.3g} |", readme)
+
+    def test_no_sign_change_names_the_cheaper_evaluation(self):
+        for name, cheaper in [("per_fragment_cheaper", "per-fragment"),
+                              ("per_vertex_cheaper", "per-vertex")]:
+            summary, readme = self.report(name)
+            for result in summary["crossovers"]:
+                with self.subTest(variant=name, result=result):
+                    self.assertEqual(result["cheaper_everywhere"], cheaper)
+                    self.assertIsNone(result["triangles_per_pixel"])
+                    self.assertIsNone(result["vertices_per_pixel"])
+            self.assertIn(f"{cheaper} is cheaper over the whole sweep", readme)
+
+    def test_linearity_fits_equal_closed_form_least_squares(self):
+        summary, _ = self.report("sample")
+        fits = {(fit["model"], fit["threads"]): fit for fit in summary["linearity"]}
+        models = {model for _, _, model, _, _ in self.runs}
+        self.assertEqual(set(fits), {(model, t) for model in models for t in THREADS})
+        for (model, threads), fit in fits.items():
+            with self.subTest(model=model, threads=threads):
+                per_vertex = model.split(".")[1] == "per-vertex"
+                points = [(entry["vs_invocations"], entry["vertex_ms"]) if per_vertex else
+                          (entry["fs_invocations"] + entry["helpers"], entry["shading_ms"])
+                          for _, _, m, t, entry in self.runs if m == model and t == threads]
+                a, b, deviation = expected_fit(points)
+                self.assertEqual(fit["stage"], "vertex" if per_vertex else "shading")
+                self.assertEqual(fit["points"], len(points))
+                self.assertLessEqual(abs(fit["ns_per_invocation"] - b * 1e6),
+                                     RELATIVE_TOLERANCE * abs(b * 1e6))
+                self.assertLessEqual(abs(fit["intercept_ms"] - a), 1e-9 * max(abs(a), 1e-3))
+                self.assertLessEqual(abs(fit["max_relative_deviation"] - deviation),
+                                     RELATIVE_TOLERANCE * deviation)
+
+    def test_median_repetition_or_median_aggregate_stands_for_a_run(self):
+        sample, _ = self.report("sample")
+        for name in ["repetitions", "aggregates_only"]:
+            with self.subTest(variant=name):
+                summary, _ = self.report(name)
+                self.assertEqual(summary["crossovers"], sample["crossovers"])
+                self.assertEqual(summary["linearity"], sample["linearity"])
+                self.assertEqual(summary["runs"], sample["runs"])
+                self.assertEqual(summary["notes"], [])
+
+    def test_missing_counters_are_left_out_and_said(self):
+        sample, _ = self.report("sample")
+        summary, readme = self.report("missing_counters")
+        # The bunny is no sphere, so the crossovers do not need its covered pixels.
+        self.assertEqual(summary["crossovers"], sample["crossovers"])
+        self.assertEqual({fit["stage"] for fit in summary["linearity"]}, {"vertex"})
+        self.assertTrue(any("`helpers`" in note for note in summary["notes"]))
+        self.assertTrue(any("`covered_pixels`" in note for note in summary["notes"]))
+        self.assertIn("## Left out", readme)
+
+    def test_bad_input_is_one_line_naming_the_file(self):
+        with tempfile.TemporaryDirectory() as folder:
+            folder = Path(folder)
+            not_json = folder / "not_json.json"
+            not_json.write_text("sweep/sphere-6k: 3.2 ms\n")
+            not_text = folder / "not_text.json"
+            not_text.write_bytes(b"\xff\xfe\x00garbage")
+            no_sweep = folder / "no_sweep.json"
+            no_sweep.write_text(json.dumps({"context": {}, "benchmarks": [
+                {"name": "BM_DragonFrame/threads:2/real_time", "run_type": "iteration",
+                 "real_time": 12.5, "time_unit": "ms"}]}))
+            not_benchmark = folder / "not_benchmark.json"
+            not_benchmark.write_text("[1, 2, 3]")
+            missing = folder / "missing.json"
+            for path in [not_json, not_text, no_sweep, not_benchmark, missing]:
+                with self.subTest(input=path.name):
+                    out = folder / f"report_{path.stem}"
+                    result = subprocess.run(report_command(path, out), capture_output=True,
+                                            env=report_environment(folder), text=True,
+                                            timeout=120)
+                    self.assertEqual(result.returncode, 1)
+                    self.assertEqual(result.stdout, "")
+                    self.assertEqual(len(result.stderr.strip().splitlines()), 1, result.stderr)
+                    self.assertIn(str(path), result.stderr)
+                    self.assertNotIn("Traceback", result.stderr)
+                    self.assertFalse(out.exists())
+
+
+if __name__ == "__main__":
+    unittest.main()

@@ -1,0 +1,567 @@
+#!/usr/bin/python3
+"""Plots and a one-page summary of the "sweep" benchmark's Google Benchmark JSON.
+
+    tools/bench_report.py RESULTS.json -o REPORT_DIR
+
+RESULTS.json is the benchmark's --benchmark_out_format=json output. REPORT_DIR receives
+README.md (the numbers, with the plots embedded), summary.json (the same numbers, for tests
+and other programs) and the PNG plots. docs/benchmarks.md says how to read them.
+Needs matplotlib (Debian: python3-matplotlib, which brings python3-numpy).
+"""
+import argparse
+import json
+import math
+import re
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+PROGRAM = "bench_report"
+# sweep/<mesh>/<W>x<H>/<model>/threads:<n>/real_time; an aggregate appends "_<statistic>",
+# and only the median is ever read. Numbers of up to 9 digits: any real one, and int() of
+# them cannot fail.
+NAME_PATTERN = re.compile(r"sweep/(?P<mesh>[^/]+)/(?P<width>\d{1,9})x(?P<height>\d{1,9})"
+                          r"/(?P<model>[^/]+)/threads:(?P<threads>\d{1,9})(?:/real_time)?"
+                          r"(?:_median)?")
+MS_PER_TIME_UNIT = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
+STAGES = ["vertex_ms", "setup_bin_ms", "raster_ms", "shading_ms", "output_ms"]
+# The counters the report reads; a run without one is left out of what needs it.
+USED_COUNTERS = ["triangles", "vertices", "covered_pixels", "vs_invocations", "fs_invocations",
+                 "helpers", *STAGES, "ns_per_vertex", "ns_per_fragment"]
+# The sweep's own order; a model it does not know sorts after these, by name.
+MODEL_ORDER = ["phong.per-vertex", "phong.per-fragment", "diffuse.per-vertex",
+               "diffuse.per-fragment", "phong.per-vertex.flat"]
+# Per stage the linearity fit covers: the counters whose sum is x, and the one that is y.
+FIT_COUNTERS = {"vertex": (["vs_invocations"], "vertex_ms"),
+                "shading": (["fs_invocations", "helpers"], "shading_ms")}
+# Below this many invocations the fixed per-frame costs dominate a stage, so the deviation
+# from linear is judged only at and above it.
+LINEARITY_MIN_INVOCATIONS = 10000
+LINEARITY_TOLERANCE = 0.15  # the issue's "within ±15 % of linear over the sweep"
+EVALUATION_COLORS = {"per-vertex": "C0", "per-fragment": "C3"}
+
+
+class ReportError(Exception):
+    """A failure the user can act on: one line on stderr, exit status 1, no traceback."""
+
+
+@dataclass
+class Run:
+    """One benchmark entry: one mesh, resolution, model and thread count."""
+    name: str
+    mesh: str
+    width: int
+    height: int
+    model: str
+    threads: int
+    frame_ms: float
+    counters: dict  # the entry's finite numeric fields, by name
+
+    @property
+    def resolution(self):
+        return f"{self.width}x{self.height}"
+
+    @property
+    def family(self):
+        return self.model.split(".")[0]
+
+    @property
+    def evaluation(self):
+        """The second part of the model's name: per-vertex (flat included) or per-fragment."""
+        return (self.model.split(".") + [""])[1]
+
+    @property
+    def is_sphere(self):
+        return self.mesh.startswith("sphere-")
+
+    def per_covered_pixel(self, counter):
+        """Triangles or vertices per covered pixel; None unless both counts are positive."""
+        count, covered = self.counters.get(counter, 0), self.counters.get("covered_pixels", 0)
+        return count / covered if count > 0 and covered > 0 else None
+
+
+def finite_float(value):
+    """A JSON number (not a boolean) as a float, or None where it is none or not finite."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond the doubles
+        return None
+    return value if math.isfinite(value) else None
+
+
+def load_runs(path, notes):
+    """The context and the sweep runs of a Google Benchmark JSON file; what is left out is
+    said in notes."""
+    try:
+        document = json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as error:
+        raise ReportError(f"{path}: cannot read: {error.strerror}") from None
+    except UnicodeDecodeError:
+        raise ReportError(f"{path}: not JSON (not UTF-8 text)") from None
+    except json.JSONDecodeError as error:
+        raise ReportError(f"{path}: not JSON: {error.msg} at line {error.lineno}, "
+                          f"column {error.colno}") from None
+    except RecursionError:
+        raise ReportError(f"{path}: not usable JSON: nested too deeply") from None
+    except ValueError:  # what JSONDecodeError leaves: an integer of thousands of digits
+        raise ReportError(f"{path}: not usable JSON: a number too long to read") from None
+    entries = document.get("benchmarks") if isinstance(document, dict) else None
+    if not isinstance(entries, list):
+        raise ReportError(f'{path}: no "benchmarks" list, so not Google Benchmark JSON output')
+    sweep = [entry for entry in entries if isinstance(entry, dict)
+             and isinstance(entry.get("name"), str) and entry["name"].startswith("sweep/")]
+    chosen = [entry for entry in sweep if entry.get("run_type", "iteration") == "iteration"]
+    if not chosen:
+        chosen = [entry for entry in sweep if entry.get("aggregate_name") == "median"
+                  or entry["name"].endswith("_median")]
+    if not chosen:
+        raise ReportError(f"{path}: no sweep/ benchmark entries (iterations or medians)")
+
+    repetitions = {}
+    for entry in chosen:
+        name, match = entry["name"], NAME_PATTERN.fullmatch(entry["name"])
+        real_time = finite_float(entry.get("real_time"))
+        unit_ms = MS_PER_TIME_UNIT.get(entry.get("time_unit"))
+        if not match:
+            notes.append(f"`{name}`: not sweep/<mesh>/<W>x<H>/<model>/threads:<n>; left out")
+        elif entry.get("error_occurred"):
+            message = " ".join(str(entry.get("error_message")).split())  # one line
+            notes.append(f"`{name}`: failed ({message}); left out")
+        elif unit_ms is None or real_time is None or real_time <= 0:
+            notes.append(f"`{name}`: no positive real_time in a known time_unit; left out")
+        else:
+            counters = {key: number for key, number in
+                        ((key, finite_float(value)) for key, value in entry.items())
+                        if number is not None}
+            run = Run(name, match["mesh"], int(match["width"]), int(match["height"]),
+                      match["model"], int(match["threads"]), real_time * unit_ms, counters)
+            repetitions.setdefault((run.mesh, run.resolution, run.model, run.threads),
+                                   []).append(run)
+    if not repetitions:
+        raise ReportError(f"{path}: none of its {len(chosen)} sweep/ entries is usable "
+                          f"({notes[0]})")
+    # With --benchmark_repetitions, the repetition with the median frame time stands for the
+    # run: one whole repetition, so its stage times and counters describe the same frames.
+    runs = [sorted(group, key=lambda run: run.frame_ms)[(len(group) - 1) // 2]
+            for group in repetitions.values()]
+    for counter in USED_COUNTERS:
+        lacking = [run.name for run in runs if counter not in run.counters]
+        if lacking:
+            notes.append(f"{len(lacking)} of {len(runs)} runs lack `{counter}` (first: "
+                         f"`{lacking[0]}`); what needs it leaves them out")
+    context = document.get("context")
+    return context if isinstance(context, dict) else {}, sorted(runs, key=run_order)
+
+
+def model_order(model):
+    return (MODEL_ORDER.index(model) if model in MODEL_ORDER else len(MODEL_ORDER), model)
+
+
+def run_order(run):
+    """Resolution, thread count, mesh by triangle count, then the sweep's model order."""
+    return (run.width * run.height, run.width, run.threads,
+            run.counters.get("triangles", math.inf), run.mesh, model_order(run.model))
+
+
+def largest_resolution(runs):
+    return max(runs, key=lambda run: (run.width * run.height, run.width)).resolution
+
+
+def sign_change(points):
+    """The x where d turns from negative to positive, by linear interpolation of d in log10(x)
+    between the neighbouring points; points are (x, d) pairs. None without such a change."""
+    points = sorted(points)
+    for (x0, d0), (x1, d1) in zip(points, points[1:]):
+        if d0 < 0 <= d1:
+            fraction = d0 / (d0 - d1)
+            return 10 ** (math.log10(x0) + fraction * (math.log10(x1) - math.log10(x0)))
+    return None
+
+
+def crossovers(runs, notes):
+    """Per model family, resolution and thread count: the density at which per-fragment
+    lighting becomes cheaper than per-vertex lighting, over the sphere series."""
+    results = []
+    groups = sorted({(run.family, run.width, run.height, run.threads) for run in runs},
+                    key=lambda group: (model_order(f"{group[0]}.per-vertex"),
+                                       group[1] * group[2], group[3]))
+    for family, width, height, threads in groups:
+        per_vertex, per_fragment = f"{family}.per-vertex", f"{family}.per-fragment"
+        group = {(run.mesh, run.model): run for run in runs if run.family == family
+                 and (run.width, run.height, run.threads) == (width, height, threads)}
+        if not {per_vertex, per_fragment} <= {model for _, model in group}:
+            continue  # nothing to compare in this family
+        # Both runs of a mesh draw the same geometry, so the per-vertex run's counters serve.
+        pairs = [(pv, group[(mesh, per_fragment)]) for (mesh, model), pv in group.items()
+                 if model == per_vertex and pv.is_sphere and (mesh, per_fragment) in group
+                 and pv.per_covered_pixel("triangles")]
+        label = f"{family} at {width}x{height}, {threads_text(threads)}"
+        if len(pairs) < 2:
+            notes.append(f"{label}: fewer than 2 sphere meshes with both evaluations and "
+                         "triangles and covered_pixels; no crossover")
+            continue
+        difference = [pv.frame_ms - pf.frame_ms for pv, pf in pairs]
+        triangles = sign_change([(pv.per_covered_pixel("triangles"), d)
+                                 for (pv, _), d in zip(pairs, difference)])
+        vertex_points = [(pv.per_covered_pixel("vertices"), d) for (pv, _), d
+                         in zip(pairs, difference) if pv.per_covered_pixel("vertices")]
+        vertices = sign_change(vertex_points) if len(vertex_points) == len(pairs) else None
+        cheaper = None
+        if triangles is None and max(difference) < 0:
+            cheaper = "per-vertex"
+        elif triangles is None and min(difference) > 0:
+            cheaper = "per-fragment"
+        results.append({"family": family, "resolution": f"{width}x{height}", "threads": threads,
+                        "triangles_per_pixel": triangles, "vertices_per_pixel": vertices,
+                        "cheaper_everywhere": cheaper})
+    return results
+
+
+def crossover_note(result):
+    """What the crossover table says besides the numbers."""
+    if result["cheaper_everywhere"]:
+        return f"{result['cheaper_everywhere']} is cheaper over the whole sweep"
+    if result["triangles_per_pixel"] is None:
+        return "per-fragment is cheaper at low density, per-vertex at high: no crossover"
+    return ""
+
+
+def linearity(runs, notes):
+    """Least-squares y = a + b x per model and thread count (FIT_COUNTERS): vertex_ms against
+    vs_invocations for per-vertex models, shading_ms against fs_invocations + helpers for
+    per-fragment ones.
+    Each fit keeps its (x, y) points under "data" for the plot; summary.json leaves them out."""
+    fits = []
+    for model, threads in sorted({(run.model, run.threads) for run in runs},
+                                 key=lambda key: (model_order(key[0]), key[1])):
+        group = [run for run in runs if run.model == model and run.threads == threads]
+        stage = {"per-vertex": "vertex", "per-fragment": "shading"}.get(group[0].evaluation)
+        if stage is None:
+            continue  # neither evaluation: no stage whose cost the model decides
+        points = [point for point in (stage_point(run, stage) for run in group) if point]
+        if len({x for x, _ in points}) < 2:
+            invocations, milliseconds = FIT_COUNTERS[stage]
+            notes.append(f"{model}, {threads_text(threads)}: fewer than 2 distinct invocation "
+                         f"counts among the runs with {', '.join([*invocations, milliseconds])}; "
+                         "no linearity fit")
+            continue
+        mean_x = sum(x for x, _ in points) / len(points)
+        mean_y = sum(y for _, y in points) / len(points)
+        slope = (sum((x - mean_x) * (y - mean_y) for x, y in points)
+                 / sum((x - mean_x) ** 2 for x, _ in points))
+        intercept = mean_y - slope * mean_x
+        deviations = [abs(y - (intercept + slope * x)) / (intercept + slope * x) for x, y in points
+                      if x >= LINEARITY_MIN_INVOCATIONS and intercept + slope * x > 0]
+        fits.append({"model": model, "stage": stage, "threads": threads,
+                     "ns_per_invocation": slope * 1e6, "intercept_ms": intercept,
+                     "max_relative_deviation": max(deviations, default=None),
+                     "points": len(points), "data": points})
+    return fits
+
+
+def stage_point(run, stage):
+    """(invocations, stage ms) of a run for the linearity fit; None where a counter is missing."""
+    invocations, milliseconds = FIT_COUNTERS[stage]
+    if not all(counter in run.counters for counter in [*invocations, milliseconds]):
+        return None
+    return sum(run.counters[counter] for counter in invocations), run.counters[milliseconds]
+
+
+def load_figure_type():
+    """matplotlib's Figure on the Agg backend: the report writes files only, no display is
+    needed and none may exist. Figures made without pyplot are freed like any object."""
+    try:
+        import matplotlib
+    except ImportError:
+        raise ReportError(f"needs matplotlib, which {sys.executable} cannot import (Debian: "
+                          "apt-get install python3-matplotlib, for /usr/bin/python3)") from None
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+    return Figure
+
+
+def plot_against_density(axes, runs, value, label, color, name_meshes=True):
+    """The sphere runs as one line and the named meshes as markers, against triangles per
+    covered pixel; value(run) is the y, or None to leave a run out. name_meshes=False leaves
+    the markers unlabelled, for a series whose names another one already shows."""
+    points = [(run.per_covered_pixel("triangles"), value(run), run) for run in runs]
+    points = [point for point in points if point[0] and point[1] is not None]
+    spheres = sorted((x, y) for x, y, run in points if run.is_sphere)
+    if spheres:
+        axes.plot(*zip(*spheres), marker="o", color=color, label=label)
+        label = None  # one legend entry per series
+    for x, y, run in points:
+        if not run.is_sphere:
+            axes.plot([x], [y], marker="D", linestyle="none", color=color, label=label)
+            label = None
+            if name_meshes:
+                axes.annotate(run.mesh, (x, y), textcoords="offset points", xytext=(5, 4),
+                              fontsize=8)
+
+
+def plot_costs(figure_type, runs, results, out):
+    """cost_vs_density_<family>_<W>x<H>_t<n>.png for every crossover group."""
+    names = []
+    for result in results:
+        family, resolution, threads = result["family"], result["resolution"], result["threads"]
+        figure = figure_type(figsize=(8, 5.5))
+        axes = figure.subplots()
+        for evaluation, color in EVALUATION_COLORS.items():
+            plot_against_density(axes, [run for run in runs if run.resolution == resolution
+                                        and run.threads == threads
+                                        and run.model == f"{family}.{evaluation}"],
+                                 lambda run: run.frame_ms, evaluation, color)
+        if result["triangles_per_pixel"]:
+            axes.axvline(result["triangles_per_pixel"], color="grey", linestyle="--",
+                         label=f"crossover: {result['triangles_per_pixel']:.3g} tri/px")
+        else:
+            axes.plot([], [], " ", label=crossover_note(result))
+        axes.set(xscale="log", yscale="log", xlabel="triangles per covered pixel",
+                 ylabel="frame time (ms)",
+                 title=f"{family}: per-vertex against per-fragment lighting, {resolution}, "
+                       f"{threads_text(threads)}")
+        name = f"cost_vs_density_{family}_{resolution}_t{threads}.png"
+        names.append(save(figure, axes, out, name))
+    return names
+
+
+def plot_stages(figure_type, runs, resolution, threads, out):
+    """Stacked stage times of every (mesh, model): milliseconds, then shares of the frame."""
+    chosen = [run for run in runs if run.resolution == resolution and run.threads == threads
+              and all(stage in run.counters for stage in STAGES)]
+    if not chosen:
+        return None
+    figure = figure_type(figsize=(max(8, 0.35 * len(chosen)), 10))
+    absolute, share = figure.subplots(2, 1, sharex=True)
+    positions = range(len(chosen))
+    totals = [sum(run.counters[stage] for stage in STAGES) or 1 for run in chosen]
+    absolute_bottom, share_bottom = [0.0] * len(chosen), [0.0] * len(chosen)
+    for index, stage in enumerate(STAGES):
+        milliseconds = [run.counters[stage] for run in chosen]
+        shares = [100 * ms / total for ms, total in zip(milliseconds, totals)]
+        absolute.bar(positions, milliseconds, bottom=absolute_bottom, color=f"C{index}",
+                     label=stage.removesuffix("_ms"))
+        share.bar(positions, shares, bottom=share_bottom, color=f"C{index}")
+        absolute_bottom = [b + ms for b, ms in zip(absolute_bottom, milliseconds)]
+        share_bottom = [b + s for b, s in zip(share_bottom, shares)]
+    absolute.set(ylabel="stage time (ms)",
+                 title=f"Stage times at {resolution}, {threads_text(threads)}")
+    share.set(ylabel="share of the stage sum (%)", ylim=(0, 100))
+    share.set_xticks(list(positions), [f"{run.mesh}  {run.model}" for run in chosen],
+                     rotation=90, fontsize=7)
+    return save(figure, absolute, out, f"stages_{resolution}_t{threads}.png")
+
+
+def plot_thread_scaling(figure_type, runs, resolution, out, notes):
+    """Speed-up over one thread against density, per model and thread count."""
+    at_resolution = [run for run in runs if run.resolution == resolution]
+    one_thread = {(run.mesh, run.model): run.frame_ms for run in at_resolution if run.threads == 1}
+    thread_counts = sorted({run.threads for run in at_resolution} - {1})
+    if not one_thread or not thread_counts:
+        notes.append(f"{resolution}: not both 1-thread and multi-thread runs; "
+                     "no thread_scaling.png")
+        return None
+    figure = figure_type(figsize=(8, 5.5))
+    axes = figure.subplots()
+    models = sorted({run.model for run in at_resolution}, key=model_order)
+    for model_index, model in enumerate(models):
+        for threads in thread_counts:
+            plot_against_density(axes, [run for run in at_resolution if run.model == model
+                                        and run.threads == threads],
+                                 lambda run: one_thread[(run.mesh, run.model)] / run.frame_ms
+                                 if (run.mesh, run.model) in one_thread else None,
+                                 f"{model}, {threads_text(threads)}", f"C{model_index}",
+                                 name_meshes=model_index == 0 and threads == thread_counts[0])
+    for threads in thread_counts:
+        axes.axhline(threads, color="grey", linestyle=":",
+                     label=f"ideal for {threads_text(threads)}")
+    axes.set(xscale="log", xlabel="triangles per covered pixel", ylabel="speed-up over 1 thread",
+             title=f"Thread scaling at {resolution}")
+    return save(figure, axes, out, "thread_scaling.png")
+
+
+def plot_linearity(figure_type, fits, out):
+    """Per stage and thread count, two panels: stage time against invocations with the fitted
+    line (linear axes, where a line looks like one), and each point's deviation from the fit
+    (log x, so the small runs are visible) against the tolerance band. The deviation axis
+    spans twice the tolerance or the largest judged deviation, so the band stays legible
+    however far the smallest, unjudged runs are off."""
+    if not fits:
+        return None
+    thread_counts = sorted({fit["threads"] for fit in fits})
+    models = sorted({fit["model"] for fit in fits}, key=model_order)  # as thread_scaling.png
+    stages = [stage for stage in ("vertex", "shading") if any(f["stage"] == stage for f in fits)]
+    figure = figure_type(figsize=(7 * len(thread_counts), 9 * len(stages)))
+    grid = figure.subplots(2 * len(stages), len(thread_counts), squeeze=False)
+    for row, stage in enumerate(stages):
+        invocations = " + ".join(FIT_COUNTERS[stage][0])
+        for column, threads in enumerate(thread_counts):
+            data_axes, deviation_axes = grid[2 * row][column], grid[2 * row + 1][column]
+            deviation_limit = 200 * LINEARITY_TOLERANCE
+            for fit in fits:
+                if fit["stage"] != stage or fit["threads"] != threads:
+                    continue
+                color = f"C{models.index(fit['model'])}"
+                xs, ys = zip(*sorted(fit["data"]))
+                fitted = [fit["intercept_ms"] + fit["ns_per_invocation"] * 1e-6 * x for x in xs]
+                data_axes.plot(xs, ys, "o", color=color, label=f"{fit['model']}: b = "
+                               f"{fit['ns_per_invocation']:.3g} ns, a = {fit['intercept_ms']:.3g} "
+                               f"ms, max deviation {number(fit['max_relative_deviation'], '.1%')}")
+                data_axes.plot([xs[0], xs[-1]], [fitted[0], fitted[-1]], "-", color=color)
+                deviation_axes.plot(xs, [100 * (y - f) / f if f > 0 else math.nan
+                                         for y, f in zip(ys, fitted)], "o", color=color)
+                if fit["max_relative_deviation"] is not None:
+                    deviation_limit = max(deviation_limit, 110 * fit["max_relative_deviation"])
+            data_axes.set(xlabel=invocations, ylabel=FIT_COUNTERS[stage][1],
+                          title=f"{stage} stage, {threads_text(threads)}: y = a + b x")
+            if data_axes.get_legend_handles_labels()[0]:  # a thread count may lack this stage
+                data_axes.legend(fontsize=7)
+            for bound in (-100 * LINEARITY_TOLERANCE, 100 * LINEARITY_TOLERANCE):
+                deviation_axes.axhline(bound, color="grey", linestyle=":")
+            deviation_axes.axvline(LINEARITY_MIN_INVOCATIONS, color="grey", linestyle="--")
+            deviation_axes.set(xscale="log", xlabel=invocations, ylabel="(y − fit) / fit (%)",
+                               ylim=(-deviation_limit, deviation_limit),
+                               title="deviation from the fit (judged right of the dashed line)")
+    return save(figure, None, out, "linearity.png")
+
+
+def save(figure, legend_axes, out, name):
+    if legend_axes is not None:
+        legend_axes.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(out / name, dpi=100)
+    return name
+
+
+def threads_text(threads):
+    return "1 thread" if threads == 1 else f"{threads} threads"
+
+
+def number(value, spec=".3g"):
+    return "—" if value is None else format(value, spec)
+
+
+def table(header, rows):
+    if not rows:
+        return ["None could be computed; *Left out* says why.", ""]
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
+            *("| " + " | ".join(row) + " |" for row in rows), ""]
+
+
+def crossover_sentences(results):
+    """How each family's crossover moves with resolution, at the most threads and at 1."""
+    sentences = []
+    most_threads = max((result["threads"] for result in results), default=1)
+    for family in dict.fromkeys(result["family"] for result in results):
+        for threads in sorted({1, most_threads}, reverse=True):
+            steps = [f"{result['triangles_per_pixel']:.3g} at {result['resolution']}"
+                     for result in results if result["family"] == family
+                     and result["threads"] == threads and result["triangles_per_pixel"]]
+            if len(steps) >= 2:
+                sentences.append(f"{family}, {threads_text(threads)}: the crossover moves from "
+                                 f"{', '.join(steps[:-1])} to {steps[-1]} triangles per covered "
+                                 "pixel.")
+    return sentences
+
+
+def readme(path, context, runs, results, fits, images, notes):
+    largest = largest_resolution(runs)
+    machine = (f"{context.get('host_name', 'an unknown host')} ({context.get('num_cpus', '?')} "
+               f"CPUs at {context.get('mhz_per_cpu', '?')} MHz)")
+    lines = ["# Sweep benchmark report", "",
+             f"From `{path}`: {len(runs)} runs, measured on {machine} on "
+             f"{context.get('date', 'an unknown date')}; library build type "
+             f"{context.get('library_build_type', 'unknown')}; executable "
+             f"`{context.get('executable', 'unknown')}`.", "",
+             "## Crossover", "",
+             "Triangles (and vertices) per covered pixel of the sphere series at which "
+             "per-fragment lighting becomes cheaper than per-vertex lighting.", ""]
+    lines += table(["family", "resolution", "threads", "triangles/pixel", "vertices/pixel", "note"],
+                   [[r["family"], r["resolution"], str(r["threads"]),
+                     number(r["triangles_per_pixel"]), number(r["vertices_per_pixel"]),
+                     crossover_note(r)] for r in results])
+    lines += [*crossover_sentences(results), "", "## Linearity", "",
+              f"Least squares y = a + b x; the deviation is the largest |y − fit| / fit over "
+              f"points with x ≥ {LINEARITY_MIN_INVOCATIONS} invocations (target "
+              f"±{LINEARITY_TOLERANCE:.0%}).", ""]
+
+    def within(deviation):
+        if deviation is None:
+            return "—"
+        return "yes" if deviation <= LINEARITY_TOLERANCE else "**no**"
+
+    lines += table(["model", "stage", "threads", "b (ns/invocation)", "a (ms)", "max deviation",
+                    f"within ±{LINEARITY_TOLERANCE:.0%}", "points"],
+                   [[f["model"], f["stage"], str(f["threads"]), number(f["ns_per_invocation"]),
+                     number(f["intercept_ms"], ".4f"), number(f["max_relative_deviation"], ".1%"),
+                     within(f["max_relative_deviation"]), str(f["points"])] for f in fits])
+
+    def helper_ratio(run):
+        helpers, fragments = run.counters.get("helpers"), run.counters.get("fs_invocations")
+        return number(helpers / fragments if helpers is not None and fragments else None, ".2f")
+
+    per_run = [*STAGES, "ns_per_vertex", "ns_per_fragment"]
+    lines += [f"## Runs at {largest}", ""]
+    lines += table(["mesh", "model", "threads", "frame ms", *per_run, "helpers/fragments"],
+                   [[run.mesh, run.model, str(run.threads), number(run.frame_ms),
+                     *(number(run.counters.get(counter)) for counter in per_run),
+                     helper_ratio(run)] for run in runs if run.resolution == largest])
+    if notes:
+        lines += ["## Left out", "", *(f"- {note}" for note in notes), ""]
+    lines += ["## Plots", "", *(f"![{image}]({image})\n" for image in images)]
+    return "\n".join(lines)
+
+
+def write_report(path, out):
+    """Reads path, writes the report into out; returns the plots' names and the notes."""
+    notes = []
+    context, runs = load_runs(path, notes)
+    results = crossovers(runs, notes)
+    fits = linearity(runs, notes)
+    figure_type = load_figure_type()
+    if out.exists() and not out.is_dir():
+        raise ReportError(f"{out}: not a folder, so it cannot hold the report")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        images = plot_costs(figure_type, runs, results, out)
+        largest = largest_resolution(runs)
+        for resolution in dict.fromkeys([largest, "256x256"]):
+            threads = [run.threads for run in runs if run.resolution == resolution]
+            if threads:
+                images.append(plot_stages(figure_type, runs, resolution, max(threads), out))
+        images.append(plot_thread_scaling(figure_type, runs, largest, out, notes))
+        images.append(plot_linearity(figure_type, fits, out))
+        images = [image for image in images if image]
+        summary = {"crossovers": results,
+                   "linearity": [{key: value for key, value in fit.items() if key != "data"}
+                                 for fit in fits],
+                   "runs": len(runs), "notes": notes}
+        (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+        (out / "README.md").write_text(readme(path, context, runs, results, fits, images, notes),
+                                       encoding="utf-8")
+    except OSError as error:
+        raise ReportError(f"{error.filename or out}: cannot write: {error.strerror}") from None
+    return images, notes
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("results", help="Google Benchmark JSON output of the sweep benchmark")
+    parser.add_argument("-o", "--output", required=True, type=Path, metavar="REPORT_DIR",
+                        help="folder for README.md, summary.json and the plots (created)")
+    arguments = parser.parse_args()
+    try:
+        images, notes = write_report(arguments.results, arguments.output)
+    except ReportError as error:
+        print(f"{PROGRAM}: {error}", file=sys.stderr)
+        return 1
+    left_out = f"; {len(notes)} things left out, listed in README.md" if notes else ""
+    print(f"{PROGRAM}: wrote {arguments.output / 'README.md'}, summary.json and "
+          f"{len(images)} plots{left_out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

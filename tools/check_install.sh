@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# The installed package, as a program that links shadelab sees it (CI runs this after the
+# test suite). In a scratch folder (default: build/install-check):
+#   1. builds the libraries and the command line as shared objects and installs them into
+#      a prefix there;
+#   2. checks the exported symbols: the public API, none of a library's internals;
+#   3. configures tests/install/ against the prefix: the core alone loads the core alone and
+#      drags in no Embree, OpenImageIO or Assimp, and every installed header compiles on its
+#      own; runs its core-only program and checks what it needs at run time;
+#   4. builds examples/ out of the tree against the prefix and runs their tests (each
+#      checks its image), then renders with the installed command and the example plugin.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+work="$(realpath -m "${1:-build/install-check}")"
+prefix="$work/prefix"
+jobs="$(nproc)"
+rm -rf "$work"
+mkdir -p "$work"
+
+echo "== install-check: shared build into $prefix =="
+cmake -S . -B "$work/build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DBUILD_SHARED_LIBS=ON \
+  -DSHADELAB_BUILD_TESTS=OFF -DSHADELAB_BUILD_BENCH=OFF -DSHADELAB_BUILD_EXAMPLES=OFF \
+  -DCMAKE_INSTALL_PREFIX="$prefix" > "$work/configure.log"
+cmake --build "$work/build" --parallel "$jobs"
+cmake --install "$work/build" > "$work/install.log"
+libdir="$(dirname "$(find "$prefix" -name 'libshadelab_core.so' | head -n 1)")"
+
+echo "== install-check: exported symbols =="
+exported="$(nm -D --defined-only -C "$libdir/libshadelab_mesh.so")"
+grep -q "shadelab::load_mesh" <<< "$exported" || { echo "libshadelab_mesh.so does not export load_mesh"; exit 1; }
+if grep -q "shadelab::detail::check_obj" <<< "$exported"; then
+  echo "libshadelab_mesh.so exports an internal function (shadelab::detail::check_obj)"; exit 1
+fi
+echo "libshadelab_mesh.so: $(wc -l <<< "$exported") symbols, load_mesh exported, internals hidden"
+
+echo "== install-check: a program against the package =="
+cmake -S tests/install -B "$work/consumer" -G Ninja -DCMAKE_PREFIX_PATH="$prefix" | grep -E "links|headers"
+cmake --build "$work/consumer" --parallel "$jobs"
+LD_LIBRARY_PATH="$libdir" "$work/consumer/core_only"
+if LD_LIBRARY_PATH="$libdir" ldd "$work/consumer/core_only" | grep -E -i "embree|OpenImageIO|assimp"; then
+  echo "a core-only program needs the libraries above at run time"; exit 1
+fi
+
+echo "== install-check: the examples out of the tree =="
+cmake -S examples -B "$work/examples" -G Ninja -DCMAKE_PREFIX_PATH="$prefix" > "$work/examples.log"
+cmake --build "$work/examples" --parallel "$jobs"
+LD_LIBRARY_PATH="$libdir" ctest --test-dir "$work/examples" --output-on-failure
+cat > "$work/toon.json" <<'SCENE'
+{"resolution": [64, 64],
+ "camera": {"eye": [0, 0, 3], "target": [0, 0, 0], "fovy": 40},
+ "objects": [{"mesh": {"procedural": "sphere", "stacks": 32, "slices": 32},
+              "shader": {"name": "example.toon"}}]}
+SCENE
+LD_LIBRARY_PATH="$libdir" "$prefix/bin/shadelab" render "$work/toon.json" -o "$work/toon.png" \
+  --plugin "$work/examples/libexample_toon_plugin.so"
+# The sphere's centre faces the light at the eye: Kd * Ld * 1 = 0.8 -> 204.
+"$work/examples/example_check_image" "$work/toon.png" 32 32 204 204 204
+echo "install-check: passed"
