@@ -22,6 +22,7 @@ set(SHADELAB_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address,undefined' or
 option(SHADELAB_BUILD_TESTS "Build the tests" ON)
 option(SHADELAB_BUILD_BENCH "Build the benchmarks" ON)
 option(SHADELAB_BUILD_TOOLS "Build the command-line tools" ON)
+option(SHADELAB_BUILD_FUZZERS "Build the libFuzzer targets (clang; the fuzz preset)" OFF)
 
 include(cmake/ShadelabWarnings.cmake)
 
@@ -49,6 +50,9 @@ if(SHADELAB_BUILD_EXAMPLES)
 endif()
 if(SHADELAB_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(SHADELAB_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 if(SHADELAB_BUILD_BENCH)
   add_subdirectory(bench)

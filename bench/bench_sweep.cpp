@@ -65,13 +65,12 @@ std::vector<SweepMesh>& sweep_meshes() {
                       {}});
     list.push_back({"bunny", [] { return load_mesh(asset_path("bunny.obj")); }, {}});
     list.push_back({"teapot", [] { return load_mesh(asset_path("teapot.obj")); }, {}});
-    for (const char* level : {"res4", "res3", "res2", "full"}) {
-      const std::optional<std::filesystem::path> path = find_dragon(level);
-      if (!path) continue;  // not fetched: tools/fetch_dragon.sh
-      list.push_back({std::string("dragon") + (std::string(level) == "full" ? "" : "-" + std::string(level)),
-                      [file = *path] { return load_mesh(file); },
-                      {}});
-    }
+    // The dragon's levels by their names in the sweep (not fetched: tools/fetch_dragon.sh).
+    const std::pair<const char*, const char*> dragons[] = {
+        {"res4", "dragon-res4"}, {"res3", "dragon-res3"}, {"res2", "dragon-res2"}, {"full", "dragon"}};
+    for (const auto& [level, name] : dragons)
+      if (const std::optional<std::filesystem::path> path = find_dragon(level))
+        list.push_back({name, [file = *path] { return load_mesh(file); }, {}});
     return list;
   }();
   return meshes;

@@ -8,6 +8,10 @@ endif()
 # Floating point stays IEEE: no -ffast-math, no contraction of a * b + c into fma, so the
 # arithmetic the tests check independently is the arithmetic that runs.
 target_compile_options(shadelab_options INTERFACE -ffp-contract=off)
+# The fuzzers need coverage feedback from the libraries they drive.
+if(SHADELAB_BUILD_FUZZERS)
+  target_compile_options(shadelab_options INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 if(SHADELAB_SANITIZE)
   target_compile_options(shadelab_options INTERFACE -fsanitize=${SHADELAB_SANITIZE}
                          -fno-omit-frame-pointer -fno-sanitize-recover=all)

@@ -53,8 +53,8 @@ def sweep_iterations(document):
 
 def expected_crossover(runs, family, resolution, threads, count):
     """The crossover (docs/benchmarks.md) written again: spheres sorted by count / covered pixels,
-    d = per-vertex frame time - per-fragment frame time, the first - to + change, linear in
-    log10(x). Returns (x or None, the sorted x of the spheres)."""
+    d = per-vertex frame time - per-fragment frame time, the last - to + change with no negative
+    d after it, linear in log10(x). Returns (x or None, the sorted x of the spheres)."""
     frame = {(mesh, model): entry for mesh, res, model, t, entry in runs
              if mesh.startswith("sphere-") and res == resolution and t == threads}
     series = []
@@ -64,11 +64,12 @@ def expected_crossover(runs, family, resolution, threads, count):
         series.append((per_vertex[count] / per_vertex["covered_pixels"],
                        per_vertex["real_time"] - per_fragment["real_time"]))
     series.sort()
-    for (x0, d0), (x1, d1) in zip(series, series[1:]):
-        if d0 < 0 and d1 >= 0:
-            u0, u1 = math.log10(x0), math.log10(x1)
-            return 10 ** (u0 + (u1 - u0) * (0 - d0) / (d1 - d0)), [x for x, _ in series]
-    return None, [x for x, _ in series]
+    last_negative = max((i for i, (_, d) in enumerate(series) if d < 0), default=None)
+    if last_negative is None or last_negative + 1 == len(series):
+        return None, [x for x, _ in series]
+    (x0, d0), (x1, d1) = series[last_negative], series[last_negative + 1]
+    u0, u1 = math.log10(x0), math.log10(x1)
+    return 10 ** (u0 + (u1 - u0) * (0 - d0) / (d1 - d0)), [x for x, _ in series]
 
 
 def expected_fit(points):

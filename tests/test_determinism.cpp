@@ -5,8 +5,11 @@
 // (order-dependent results), near-plane-clipped triangles, and big and tiny triangles.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cstring>
 #include <random>
+#include <thread>
+#include <vector>
 
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -116,6 +119,40 @@ TEST(Determinism, BitIdenticalAcrossThreadCountsAndTileSizes) {
                 reference.stats.clipping_output_primitives);
     }
   }
+}
+
+TEST(Determinism, BitIdenticalUnderLoadWithRandomThreadsAndTiles) {
+  // The same frame again and again, each time with a random thread count and tile size,
+  // while two other threads keep drawing frames of their own on their own renderers (so
+  // the machine's cores are contended and the pools interleave): every image must be the
+  // reference's, bit for bit.
+  const Images reference = render_scene({.threads = 1, .tile_size = 64});
+  std::atomic<bool> stop{false};
+  std::atomic<int> background_frames{0};
+  std::vector<std::thread> background;
+  for (uint32_t b = 0; b < 2; ++b)
+    background.emplace_back([&, b] {
+      while (!stop) {
+        render_scene({.threads = 1 + b, .tile_size = 16 + 16 * b});
+        ++background_frames;
+      }
+    });
+  std::mt19937 random(2026);
+  std::uniform_int_distribution<uint32_t> threads(1, 8), half_tile(kMinTileSize / 2, 128);
+  constexpr int kFrames = 12;
+  for (int frame = 0; frame < kFrames; ++frame) {
+    const RendererOptions options{.threads = threads(random), .tile_size = 2 * half_tile(random)};
+    SCOPED_TRACE(::testing::Message() << options.threads << " threads, tile size "
+                                      << options.tile_size);
+    const Images images = render_scene(options);
+    EXPECT_TRUE(same_bytes(images.color, reference.color));
+    EXPECT_TRUE(same_bytes(images.depth, reference.depth));
+    EXPECT_TRUE(same_bytes(images.primitive_id, reference.primitive_id));
+  }
+  stop = true;
+  for (std::thread& thread : background) thread.join();
+  // The load was there: the other threads drew while the frames above were drawn.
+  EXPECT_GT(background_frames.load(), 0);
 }
 
 }  // namespace

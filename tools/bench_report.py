@@ -170,14 +170,22 @@ def largest_resolution(runs):
 
 
 def sign_change(points):
-    """The x where d turns from negative to positive, by linear interpolation of d in log10(x)
-    between the neighbouring points; points are (x, d) pairs. None without such a change."""
+    """The x past which d stays >= 0: the last change from d < 0 to d >= 0 with no negative d
+    after it, by linear interpolation of d in log10(x) between its two points; points are
+    (x, d) pairs. Measurement noise can flip d back and forth where the two evaluations cost
+    about the same (a coarse mesh, whose frame time is rasterization); the last change is
+    where per-fragment lighting becomes and stays cheaper. None without such a change.
+    Also returns how many times d changed sign."""
     points = sorted(points)
+    changes = sum(1 for (_, d0), (_, d1) in zip(points, points[1:]) if (d0 < 0) != (d1 < 0))
+    crossing = None
     for (x0, d0), (x1, d1) in zip(points, points[1:]):
         if d0 < 0 <= d1:
             fraction = d0 / (d0 - d1)
-            return 10 ** (math.log10(x0) + fraction * (math.log10(x1) - math.log10(x0)))
-    return None
+            crossing = 10 ** (math.log10(x0) + fraction * (math.log10(x1) - math.log10(x0)))
+        elif d1 < 0:
+            crossing = None  # negative again: an earlier change did not last
+    return crossing, changes
 
 
 def crossovers(runs, notes):
@@ -203,11 +211,11 @@ def crossovers(runs, notes):
                          "triangles and covered_pixels; no crossover")
             continue
         difference = [pv.frame_ms - pf.frame_ms for pv, pf in pairs]
-        triangles = sign_change([(pv.per_covered_pixel("triangles"), d)
-                                 for (pv, _), d in zip(pairs, difference)])
+        triangles, sign_changes = sign_change([(pv.per_covered_pixel("triangles"), d)
+                                               for (pv, _), d in zip(pairs, difference)])
         vertex_points = [(pv.per_covered_pixel("vertices"), d) for (pv, _), d
                          in zip(pairs, difference) if pv.per_covered_pixel("vertices")]
-        vertices = sign_change(vertex_points) if len(vertex_points) == len(pairs) else None
+        vertices = sign_change(vertex_points)[0] if len(vertex_points) == len(pairs) else None
         cheaper = None
         if triangles is None and max(difference) < 0:
             cheaper = "per-vertex"
@@ -215,7 +223,7 @@ def crossovers(runs, notes):
             cheaper = "per-fragment"
         results.append({"family": family, "resolution": f"{width}x{height}", "threads": threads,
                         "triangles_per_pixel": triangles, "vertices_per_pixel": vertices,
-                        "cheaper_everywhere": cheaper})
+                        "cheaper_everywhere": cheaper, "sign_changes": sign_changes})
     return results
 
 
@@ -225,6 +233,9 @@ def crossover_note(result):
         return f"{result['cheaper_everywhere']} is cheaper over the whole sweep"
     if result["triangles_per_pixel"] is None:
         return "per-fragment is cheaper at low density, per-vertex at high: no crossover"
+    if result.get("sign_changes", 1) > 1:
+        return (f"the difference changes sign {result['sign_changes']} times: below the "
+                "crossover the two cost the same within the noise")
     return ""
 
 

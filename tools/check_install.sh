@@ -6,7 +6,8 @@
 #   2. checks the exported symbols: the public API, none of a library's internals;
 #   3. configures tests/install/ against the prefix: the core alone loads the core alone and
 #      drags in no Embree, OpenImageIO or Assimp, and every installed header compiles on its
-#      own; runs its core-only program and checks what it needs at run time;
+#      own; runs its core-only program and checks what it needs at run time; builds the
+#      same program with pkg-config's flags;
 #   4. builds examples/ out of the tree against the prefix and runs their tests (each
 #      checks its image), then renders with the installed command and the example plugin.
 set -euo pipefail
@@ -40,6 +41,12 @@ LD_LIBRARY_PATH="$libdir" "$work/consumer/core_only"
 if LD_LIBRARY_PATH="$libdir" ldd "$work/consumer/core_only" | grep -E -i "embree|OpenImageIO|assimp"; then
   echo "a core-only program needs the libraries above at run time"; exit 1
 fi
+
+echo "== install-check: pkg-config =="
+flags="$(PKG_CONFIG_PATH="$libdir/pkgconfig" pkg-config --cflags --libs shadelab)"
+# shellcheck disable=SC2086 # the flags are words
+g++ tests/install/core_only.cpp -o "$work/core_only_pkg_config" $flags
+LD_LIBRARY_PATH="$libdir" "$work/core_only_pkg_config"
 
 echo "== install-check: the examples out of the tree =="
 cmake -S examples -B "$work/examples" -G Ninja -DCMAKE_PREFIX_PATH="$prefix" > "$work/examples.log"

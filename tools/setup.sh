@@ -10,6 +10,7 @@ packages=(
   libassimp-dev nlohmann-json3-dev libcli11-dev fonts-dejavu-core libembree-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-matplotlib python3-numpy libbenchmark-tools python3-scipy
+  clang libclang-rt-14-dev
 )
 
 missing=()

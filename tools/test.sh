@@ -4,7 +4,8 @@
 #   1. Release (the build people use),
 #   2. AddressSanitizer + UndefinedBehaviorSanitizer, the whole suite,
 #   3. ThreadSanitizer, the threading tests (label "threading"),
-# and checks the installed package as a program linking it sees it (tools/check_install.sh).
+# checks the installed package as a program linking it sees it (tools/check_install.sh), and
+# runs each libFuzzer target for 20 s from its corpus (tools/fuzz.sh; longer runs by hand).
 # Stops at the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,3 +19,4 @@ for preset in release asan tsan; do
   ctest --preset "$preset" --parallel "$jobs"
 done
 ./tools/check_install.sh
+./tools/fuzz.sh 20

@@ -16,6 +16,7 @@
 #include "shadelab/scene/plugin.h"
 #include "shadelab/shaders/lighting.h"
 #include "shadelab/shaders/lighting_shaders.h"
+#include "shadelab/shaders/phong.h"
 
 namespace {
 
@@ -48,7 +49,13 @@ struct ToonShader {
 };
 
 void register_toon_shaders(shadelab::scene::ShaderRegistry& registry) {
-  registry.add(std::make_unique<shadelab::scene::ShaderProgramFor<ToonShader>>("example.toon"));
+  using shadelab::scene::ShaderProgramFor;
+  registry.add(std::make_unique<ShaderProgramFor<ToonShader>>("example.toon"));
+  // A built-in shader type under a name of the plugin's: the pipeline instantiated here
+  // draws it, so comparing it with the built-in "phong.per-fragment" on the same scene
+  // measures what a plugin's draw costs against a built-in's.
+  registry.add(std::make_unique<ShaderProgramFor<shadelab::shaders::PhongPerFragmentShader<>>>(
+      "example.phong-per-fragment"));
 }
 
 }  // namespace

@@ -3,8 +3,9 @@
 // Takes: a Scene, a Renderer (whose threads the ray cast shares), the tolerances.
 // Produces: both frames, the cast draws' geometry and statistics, the comparison, and the
 // report as JSON.
-// Guarantees: works on every scene the renderer accepts; the rays are cast through the
-// scene camera's inverse projection, computed in double precision.
+// Guarantees: works on every scene the renderer accepts with its built-in shaders (a
+// plugin's shader has no ray-cast program, and its name is an error here); the rays are
+// cast through the scene camera's inverse projection, computed in double precision.
 #pragma once
 
 #include <filesystem>

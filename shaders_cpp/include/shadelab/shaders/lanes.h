@@ -12,7 +12,9 @@
 // fixed in GCC 13); the warning is located in the intrinsics header, so it is silenced
 // where that header is first included.
 #pragma GCC diagnostic push
+#if !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #include <xsimd/xsimd.hpp>
 #pragma GCC diagnostic pop

@@ -1,0 +1,154 @@
+// libFuzzer target: the rasterizer fed random triangles, the invariants checked on every
+// input. Each input is decoded (FuzzedDataProvider) into:
+//   1. a draw of up to 64 clip-space triangles whose coordinates are random floats or
+//      special values (NaN, infinities, 0, huge, tiny, w <= 0), random topology, provoking
+//      vertex, culling, depth test, threads and tile size, traced over the whole target.
+//      Checked: every fragment's pixel lies inside its set-up triangle's snapped bounds and
+//      every covered one on the inside of all three edges (the edge functions recomputed
+//      here from the snapped vertices, with the tie rule); the statistics add up; the
+//      overdraw count is the covered fragments.
+//   2. two triangles sharing an edge, on the fixed-point grid (random, sliver and
+//      degenerate included), drawn with additive blending. Checked: every pixel is hit as
+//      many times as the textbook integer rule (tests/reference_raster.h) says, never twice.
+// A failed check traps, which libFuzzer reports as a crash with the input.
+#include <fuzzer/FuzzedDataProvider.h>
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "reference_raster.h"
+#include "shadelab/shadelab.h"
+#include "test_support.h"
+
+namespace shadelab {
+namespace {
+
+float coordinate(FuzzedDataProvider& input) {
+  constexpr float kInfinity = std::numeric_limits<float>::infinity();
+  static constexpr float kSpecial[] = {0.0f,   -0.0f,  1.0f,    -1.0f,   0.5f,  1e-30f,
+                                       -1e-30f, 1e30f, -1e30f,  3e38f,   kInfinity, -kInfinity,
+                                       std::numeric_limits<float>::quiet_NaN(), 1e-6f, 65536.0f};
+  switch (input.ConsumeIntegralInRange<int>(0, 3)) {
+    case 0:
+      return kSpecial[input.ConsumeIntegralInRange<size_t>(0, std::size(kSpecial) - 1)];
+    case 1:
+      return input.ConsumeFloatingPointInRange<float>(-4.0f, 4.0f);
+    default:
+      return input.ConsumeFloatingPointInRange<float>(-1.5f, 1.5f);
+  }
+}
+
+[[noreturn]] void violated() {
+  __builtin_trap();
+}
+
+void check(bool holds) {
+  if (!holds) violated();
+}
+
+// 1. Random clip-space triangles, traced, with every fragment checked.
+void random_draw(FuzzedDataProvider& input) {
+  constexpr uint32_t kWidth = 37, kHeight = 29;  // odd: quads cross the right and top edges
+  std::vector<glm::vec4> clip;
+  const size_t vertices = input.ConsumeIntegralInRange<size_t>(3, 3 * 64);
+  for (size_t i = 0; i < vertices; ++i) {
+    const float x = coordinate(input), y = coordinate(input), z = coordinate(input);
+    const float w = input.ConsumeBool() ? coordinate(input) : 1.0f;
+    clip.push_back({x, y, z, w});
+  }
+  PipelineState state;
+  state.topology = static_cast<Topology>(input.ConsumeIntegralInRange<int>(0, 2));
+  state.provoking_vertex = input.ConsumeBool() ? ProvokingVertex::First : ProvokingVertex::Last;
+  state.rasterizer.cull = static_cast<CullMode>(input.ConsumeIntegralInRange<int>(0, 3));
+  state.depth.test = input.ConsumeBool();
+  const uint32_t threads = input.ConsumeIntegralInRange<uint32_t>(1, 2);
+  const uint32_t tile_size = 2 * input.ConsumeIntegralInRange<uint32_t>(4, 32);
+
+  const testing::ScalarDraw draw(clip);
+  Renderer renderer({.threads = threads, .tile_size = tile_size});
+  Framebuffer framebuffer(kWidth, kHeight,
+                          {.color_attachments = 1, .depth = true, .primitive_id = true,
+                           .overdraw = true});
+  renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = 1.0f,
+                               .primitive_id = kNoPrimitive, .fragment_counts = true});
+  DrawTrace trace{{{0, 0, int32_t(kWidth) - 1, int32_t(kHeight) - 1}}, {}};
+  const DrawStatistics s =
+      renderer.draw<testing::ThreeQualifierShader>(framebuffer, state, draw.input, {}, &trace);
+
+  uint64_t covered = 0;
+  for (const FragmentTrace& f : trace.fragments) {
+    check(f.x >= 0 && f.y >= 0 && f.x < int32_t(kWidth) && f.y < int32_t(kHeight));
+    if (!f.covered) continue;
+    ++covered;
+    // Inside the snapped vertices' bounds, and inside every edge.
+    const int64_t px = int64_t(f.x) * 256 + 128, py = int64_t(f.y) * 256 + 128;
+    int64_t min_x = f.fixed_x[0], max_x = min_x, min_y = f.fixed_y[0], max_y = min_y;
+    for (int v = 1; v < 3; ++v) {
+      min_x = std::min<int64_t>(min_x, f.fixed_x[v]);
+      max_x = std::max<int64_t>(max_x, f.fixed_x[v]);
+      min_y = std::min<int64_t>(min_y, f.fixed_y[v]);
+      max_y = std::max<int64_t>(max_y, f.fixed_y[v]);
+    }
+    check(px >= min_x && px <= max_x && py >= min_y && py <= max_y);
+    const testing::FixedPoint a{f.fixed_x[0], f.fixed_y[0]}, b{f.fixed_x[1], f.fixed_y[1]},
+        c{f.fixed_x[2], f.fixed_y[2]};
+    check(testing::reference_covers(a, b, c, f.x, f.y));
+  }
+  // The statistics add up.
+  check(s.clipping_input_primitives + s.nonfinite_primitives == s.primitives_submitted);
+  check(s.rasterized_primitives + s.culled_primitives + s.degenerate_primitives +
+            s.outside_scissor_primitives ==
+        s.clipping_output_primitives);
+  check(s.fragment_shader_invocations + s.early_depth_rejects == covered);
+  check(s.samples_passed <= s.fragment_shader_invocations);
+  check(s.helper_invocations <= 3 * s.fragment_shader_invocations);
+  uint64_t overdraw = 0;
+  for (size_t p = 0; p < framebuffer.pixel_count(); ++p) overdraw += framebuffer.overdraw_data()[p];
+  check(overdraw == covered);
+}
+
+// 2. Two triangles sharing an edge, on the fixed-point grid of a 64x64 target: coverage
+// as the integer rule says, no pixel twice.
+void shared_edge(FuzzedDataProvider& input) {
+  constexpr int kSize = 64;  // a power of two: grid points map to clip space exactly
+  auto point = [&] {
+    return testing::FixedPoint{input.ConsumeIntegralInRange<int64_t>(-4 * 256, (kSize + 4) * 256),
+                               input.ConsumeIntegralInRange<int64_t>(-4 * 256, (kSize + 4) * 256)};
+  };
+  const testing::FixedPoint a = point(), b = point(), c = point(), d = point();
+  // a-b is the shared edge; c and d lie on either side of it or not (then they overlap,
+  // and the rule still says how many times each pixel is covered).
+  const std::vector<testing::FixedPoint> triangles{a, b, c, b, a, d};
+  std::vector<glm::vec4> clip;
+  for (const testing::FixedPoint& p : triangles)
+    clip.push_back({float(2.0 * double(p.x) / (256.0 * kSize) - 1.0),
+                    float(2.0 * double(p.y) / (256.0 * kSize) - 1.0), 0.0f, 1.0f});
+  Renderer renderer({.threads = input.ConsumeIntegralInRange<uint32_t>(1, 2)});
+  Framebuffer framebuffer(kSize, kSize);
+  renderer.clear(framebuffer, {.color = glm::vec4(0.0f)});
+  testing::draw_counting(renderer, framebuffer, clip);
+  const std::vector<int> expected = testing::reference_coverage(triangles, kSize, kSize);
+  for (int y = 0; y < kSize; ++y)
+    for (int x = 0; x < kSize; ++x)
+      check(int(framebuffer.color(uint32_t(x), uint32_t(y)).r) == expected[size_t(y) * kSize + x]);
+}
+
+}  // namespace
+}  // namespace shadelab
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  FuzzedDataProvider input(data, size);
+  if (input.ConsumeBool()) {
+    shadelab::shared_edge(input);
+  } else {
+    try {
+      shadelab::random_draw(input);
+    } catch (const shadelab::Error&) {
+      // A draw may refuse its input with a message (e.g. a viewport); that is no finding.
+    }
+  }
+  return 0;
+}

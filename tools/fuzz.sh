@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (tests/fuzz/, the fuzz preset: clang with AddressSanitizer and
+# UndefinedBehaviorSanitizer) and runs each for SECONDS (default 60) from its checked-in
+# seed corpus. libFuzzer runs every corpus input first, so each reproducer a past run found
+# and tests/fuzz/corpus/ keeps is a regression test. A crash, a sanitizer report, a failed
+# invariant or an input slower than 10 s stops it with the reproducer in build/fuzz/findings/;
+# add it to the corpus with the fix.
+#
+# Usage: tools/fuzz.sh [SECONDS] [TARGET...]   (targets: fuzz_scene_file fuzz_mesh fuzz_rasterizer)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds="${1:-60}"
+shift || true
+targets=("$@")
+[ ${#targets[@]} -eq 0 ] && targets=(fuzz_scene_file fuzz_mesh fuzz_rasterizer)
+./tools/setup.sh
+cmake --preset fuzz > /dev/null
+cmake --build --preset fuzz
+findings="build/fuzz/findings"
+mkdir -p "$findings"
+for target in "${targets[@]}"; do
+  echo "== $target: ${seconds} s =="
+  # New inputs go to a scratch corpus: the checked-in one only grows by hand, with the fix.
+  scratch="build/fuzz/corpus/$target"
+  mkdir -p "$scratch"
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    "build/fuzz/tests/fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=4096 \
+    -max_len=65536 -print_final_stats=1 -artifact_prefix="$findings/$target-" \
+    "$scratch" "tests/fuzz/corpus/$target" 2>&1 | grep -E "^#[0-9]+ *DONE|stat::number_of_executed_units|stat::peak_rss|ERROR|SUMMARY|artifact|Done" || true
+  if ls "$findings/$target-"* > /dev/null 2>&1; then
+    echo "fuzz: $target found a problem: $(ls "$findings/$target-"*)"
+    exit 1
+  fi
+done
+echo "fuzz: no findings"
