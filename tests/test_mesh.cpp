@@ -818,4 +818,47 @@ TEST(Dragon, DecimatedLevelsLoadWithTheirCounts) {
 }
 
 }  // namespace
+TEST(LoadMeshReferences, FilesOutsideTheModelsFolderAreRefused) {
+  // model/ holds the models; a material library and a glTF buffer sit beside it, outside.
+  const std::filesystem::path root =
+      std::filesystem::path(::testing::TempDir()) / "shadelab_test_mesh_references";
+  const std::filesystem::path folder = root / "model";
+  std::filesystem::remove_all(root);
+  std::filesystem::create_directories(folder);
+  auto write = [](const std::filesystem::path& path, const std::string& contents) {
+    std::ofstream(path, std::ios::binary) << contents;
+    return path;
+  };
+  const std::string triangle = "v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n";
+  const std::string material = "newmtl red\nKd 1 0 0\n";
+  write(root / "outside.mtl", material);
+  write(folder / "inside.mtl", material);
+  write(root / "outside.bin", std::string(64, '\0'));
+
+  // A material library beside the model is read.
+  EXPECT_EQ(load_mesh(write(folder / "inside.obj", "mtllib inside.mtl\n" + triangle))
+                .triangle_count(),
+            1u);
+  // Up and out: refused, naming the reference. (An OBJ's absolute mtllib path is looked
+  // for inside the model's folder by Assimp itself, so it never leaves it.)
+  expect_load_error(write(folder / "up.obj", "mtllib ../outside.mtl\n" + triangle),
+                    {"outside.mtl", "outside the model's folder"});
+  const std::string gltf = R"({"asset": {"version": "2.0"},
+    "buffers": [{"uri": "URI", "byteLength": 36}],
+    "bufferViews": [{"buffer": 0, "byteLength": 36}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                   "min": [0, 0, 0], "max": [0, 0, 0]}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+    "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0})";
+  // A glTF buffer up and out is refused by the confinement; by absolute path, Assimp looks
+  // for it inside the model's folder (as for an OBJ), and fails to find it there.
+  std::string up = gltf, absolute = gltf;
+  up.replace(up.find("URI"), 3, "../outside.bin");
+  absolute.replace(absolute.find("URI"), 3, (root / "outside.bin").string());
+  expect_load_error(write(folder / "up.gltf", up), {"outside.bin", "outside the model's folder"});
+  expect_load_error(write(folder / "absolute.gltf", absolute),
+                    {"could not open referenced file", "outside.bin"});
+  std::filesystem::remove_all(root);
+}
+
 }  // namespace shadelab

@@ -10,6 +10,7 @@
 #include <bit>
 #include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <string>
@@ -17,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include <assimp/DefaultIOSystem.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <assimp/Importer.hpp>
@@ -265,6 +267,41 @@ void validate(const Mesh& mesh, const std::string& name) {
            " vertices");
 }
 
+// Assimp's file access, confined to the model's folder: Assimp opens whatever a model
+// names (glTF buffer and image URIs, an OBJ's mtllib), `../` and absolute paths included.
+// A file outside the folder is neither opened nor reported as existing, and the first
+// such reference is kept for the error load_mesh then raises.
+class ConfinedIOSystem : public Assimp::DefaultIOSystem {
+ public:
+  explicit ConfinedIOSystem(const std::filesystem::path& model)
+      : folder_(std::filesystem::weakly_canonical(std::filesystem::absolute(model)).parent_path()) {}
+
+  bool Exists(const char* file) const override {
+    return allowed(file) && Assimp::DefaultIOSystem::Exists(file);
+  }
+  Assimp::IOStream* Open(const char* file, const char* mode) override {
+    if (!allowed(file)) return nullptr;
+    return Assimp::DefaultIOSystem::Open(file, mode);
+  }
+  const std::optional<std::string>& refused() const { return refused_; }
+
+ private:
+  bool allowed(const char* file) const {
+    std::error_code error;
+    const std::filesystem::path resolved =
+        std::filesystem::weakly_canonical(std::filesystem::absolute(file), error);
+    // Inside the folder: the folder is a prefix of the path, component by component.
+    const auto [folder_end, unused] =
+        std::mismatch(folder_.begin(), folder_.end(), resolved.begin(), resolved.end());
+    if (!error && folder_end == folder_.end()) return true;
+    if (!refused_) refused_ = file;
+    return false;
+  }
+
+  std::filesystem::path folder_;
+  mutable std::optional<std::string> refused_;
+};
+
 }  // namespace
 
 Mesh load_mesh(const std::filesystem::path& path) {
@@ -279,8 +316,13 @@ Mesh load_mesh(const std::filesystem::path& path) {
   // and structure errors the checks cannot see into errors. Nothing else: every other
   // step may renumber or reorder (load_mesh.h).
   Assimp::Importer importer;
+  auto* files = new ConfinedIOSystem(path);  // the importer owns and deletes it
+  importer.SetIOHandler(files);
   const aiScene* scene =
       importer.ReadFile(name, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
+  if (files->refused())
+    fail(name, "refers to ", *files->refused(),
+         ", which is outside the model's folder: load_mesh reads only files beside the model");
   if (!scene) fail(name, "Assimp: ", one_line(importer.GetErrorString()));
   if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !scene->mRootNode || scene->mNumMeshes == 0)
     fail(name, "has no meshes");

@@ -32,8 +32,9 @@
 // element or JSON position where known: a missing, unreadable or empty file, an unknown
 // extension, malformed or truncated contents, indices out of range, no triangles. The
 // checks in front of Assimp also stop the cases where Assimp 5.2 would hang, crash or
-// silently misread (mesh/src/file_checks.h). Not yet guarded: glTF buffer URIs and OBJ
-// mtllib lines may name files outside the model's folder, which Assimp opens.
+// silently misread (mesh/src/file_checks.h). Files the model refers to (glTF buffer and
+// image URIs, OBJ mtllib lines) are read only from the model's own folder and below; a
+// reference outside it (`../`, an absolute path, a link out) is an error naming it.
 #pragma once
 
 #include <filesystem>
