@@ -8,6 +8,9 @@
 cmake_minimum_required(VERSION 3.25)
 if(NOT TARGET shadelab::core)
   project(shadelab_examples LANGUAGES CXX)
+  if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+  endif()
   find_package(shadelab 0.1 CONFIG REQUIRED COMPONENTS core shaders mesh scene)
   enable_testing()
 endif()
@@ -24,8 +27,14 @@ add_executable(example_bunny bunny.cpp)
 target_link_libraries(example_bunny PRIVATE shadelab::scene shadelab::mesh shadelab::shaders)
 
 # 3. A shader plugin: `shadelab render --plugin libexample_toon_plugin.so scene.json`.
+#    It draws at the library's speed when compiled for the CPU the library was built for:
+#    -march=native, as SHADELAB_NATIVE (the default) builds it. That takes an optimized
+#    build: GCC 12 cannot compile xsimd's AVX-512 code at -O0.
 add_library(example_toon_plugin MODULE plugin/toon_plugin.cpp)
 target_link_libraries(example_toon_plugin PRIVATE shadelab::scene shadelab::shaders)
+if(NOT DEFINED SHADELAB_NATIVE OR SHADELAB_NATIVE)
+  target_compile_options(example_toon_plugin PRIVATE -march=native)
+endif()
 
 # Reads a pixel of an image file and compares it with what the example should have drawn.
 add_executable(example_check_image check_image.cpp)
