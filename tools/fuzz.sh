@@ -7,8 +7,17 @@
 # add it to the corpus with the fix.
 #
 # Usage: tools/fuzz.sh [SECONDS] [TARGET...]   (targets: fuzz_scene_file fuzz_mesh fuzz_rasterizer)
+#        tools/fuzz.sh --ci
+# --ci (the test command's): a fixed seed and a fixed number of inputs per target (about 20 s
+# each here), so that CI replays the same inputs on every run and a finding there is one a
+# developer reproduces; longer, randomly seeded runs are for developers.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+ci=false
+if [ "${1:-}" = "--ci" ]; then
+  ci=true
+  shift
+fi
 seconds="${1:-60}"
 shift || true
 targets=("$@")
@@ -19,12 +28,18 @@ cmake --build --preset fuzz
 findings="build/fuzz/findings"
 mkdir -p "$findings"
 for target in "${targets[@]}"; do
-  echo "== $target: ${seconds} s =="
+  limits=(-max_total_time="$seconds")
+  if $ci; then
+    # About 20 s of inputs each on the workplace machine, at most 120 s on a slower one.
+    declare -A ci_runs=([fuzz_scene_file]=150000 [fuzz_mesh]=3000 [fuzz_rasterizer]=5000)
+    limits=(-seed=20261213 -runs="${ci_runs[$target]}" -max_total_time=120)
+  fi
+  echo "== $target: ${limits[*]} =="
   # New inputs go to a scratch corpus: the checked-in one only grows by hand, with the fix.
   scratch="build/fuzz/corpus/$target"
   mkdir -p "$scratch"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    "build/fuzz/tests/fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=4096 \
+    "build/fuzz/tests/fuzz/$target" "${limits[@]}" -timeout=10 -rss_limit_mb=4096 \
     -max_len=65536 -print_final_stats=1 -artifact_prefix="$findings/$target-" \
     "$scratch" "tests/fuzz/corpus/$target" 2>&1 | grep -E "^#[0-9]+ *DONE|stat::number_of_executed_units|stat::peak_rss|ERROR|SUMMARY|artifact|Done" || true
   if ls "$findings/$target-"* > /dev/null 2>&1; then

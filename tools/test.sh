@@ -5,7 +5,7 @@
 #   2. AddressSanitizer + UndefinedBehaviorSanitizer, the whole suite,
 #   3. ThreadSanitizer, the threading tests (label "threading"),
 # checks the installed package as a program linking it sees it (tools/check_install.sh), and
-# runs each libFuzzer target for 20 s from its corpus (tools/fuzz.sh; longer runs by hand).
+# replays a fixed, seeded run of each libFuzzer target (tools/fuzz.sh --ci; longer runs by hand).
 # Stops at the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,4 +19,4 @@ for preset in release asan tsan; do
   ctest --preset "$preset" --parallel "$jobs"
 done
 ./tools/check_install.sh
-./tools/fuzz.sh 20
+./tools/fuzz.sh --ci
