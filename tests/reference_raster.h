@@ -4,14 +4,32 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
+
+#include <glm/vec4.hpp>
 
 namespace shadelab::testing {
 
 struct FixedPoint {
   int64_t x, y;  // window coordinates in 1/256 pixel, y up
 };
+
+// The fixed-point position of window coordinate (x, y): rounded to the nearest 1/256 pixel.
+inline FixedPoint snap(double x, double y) {
+  return FixedPoint{int64_t(std::lround(x * 256.0)), int64_t(std::lround(y * 256.0))};
+}
+
+// The clip-space position whose window position is exactly `p` in a size x size viewport
+// (size a power of two: 2 X / (256 size) - 1 is then exact in float for every X in range),
+// at NDC depth z_ndc, scaled by w.
+inline glm::vec4 clip_from_fixed(const FixedPoint& p, int size, float z_ndc = 0.0f,
+                                 float w = 1.0f) {
+  const double x_ndc = 2.0 * double(p.x) / (256.0 * size) - 1.0;
+  const double y_ndc = 2.0 * double(p.y) / (256.0 * size) - 1.0;
+  return glm::vec4(float(x_ndc) * w, float(y_ndc) * w, z_ndc * w, w);
+}
 
 // Cross product of (b - a) and (p - a): twice the signed area of (a, b, p).
 inline int64_t orient(const FixedPoint& a, const FixedPoint& b, const FixedPoint& p) {

@@ -21,24 +21,14 @@ using testing::FixedPoint;
 
 constexpr int kSize = 128;  // a power of two, so on-grid vertices map to clip space exactly
 
-// The clip-space position (w = 1) whose window position is exactly `p` in a kSize^2
-// viewport: 2 X / (256 kSize) - 1 is exact in float for every X in range.
-glm::vec4 clip_from_fixed(const FixedPoint& p, float w = 1.0f) {
-  const double x_ndc = 2.0 * double(p.x) / (256.0 * kSize) - 1.0;
-  const double y_ndc = 2.0 * double(p.y) / (256.0 * kSize) - 1.0;
-  return glm::vec4(float(x_ndc) * w, float(y_ndc) * w, 0.0f, w);
-}
-
-FixedPoint snap(double x, double y) {
-  return FixedPoint{int64_t(std::lround(x * 256.0)), int64_t(std::lround(y * 256.0))};
-}
+using testing::snap;
 
 std::vector<int> render_counts(const std::vector<FixedPoint>& vertices,
                                RendererOptions options = {.threads = 1},
                                const std::vector<float>& w = {}) {
   std::vector<glm::vec4> clip;
   for (size_t i = 0; i < vertices.size(); ++i)
-    clip.push_back(clip_from_fixed(vertices[i], w.empty() ? 1.0f : w[i]));
+    clip.push_back(testing::clip_from_fixed(vertices[i], kSize, 0.0f, w.empty() ? 1.0f : w[i]));
   Renderer renderer(options);
   Framebuffer framebuffer(kSize, kSize);
   testing::draw_counting(renderer, framebuffer, clip);

@@ -28,20 +28,16 @@
 namespace shadelab {
 namespace {
 
+using testing::clip_from_fixed;
 using testing::FixedPoint;
 using testing::reference_covers;
 using testing::ScalarDraw;
+using testing::snap;
 using testing::ThreeQualifierShader;
 
-// The clip position (w = 1) whose window position is exactly `p` (fixed point) at window
-// depth z in a size x size viewport, size a power of two.
-glm::vec4 clip_from_fixed(const FixedPoint& p, double z, int size) {
-  return glm::vec4(float(2.0 * double(p.x) / (256.0 * size) - 1.0),
-                   float(2.0 * double(p.y) / (256.0 * size) - 1.0), float(2.0 * z - 1.0), 1.0f);
-}
-
-FixedPoint fixed(double x, double y) {
-  return {int64_t(std::lround(x * 256.0)), int64_t(std::lround(y * 256.0))};
+// The NDC depth of window depth z in the depth range [0, 1].
+float ndc_depth(double z) {
+  return float(2.0 * z - 1.0);
 }
 
 TEST(OutputVariables, OverdrawCountsEveryCoveredFragmentWhateverTheDepthTest) {
@@ -57,7 +53,7 @@ TEST(OutputVariables, OverdrawCountsEveryCoveredFragmentWhateverTheDepthTest) {
     const double z = depth(random);
     for (int v = 0; v < 3; ++v) {
       vertices.push_back({coordinate(random), coordinate(random)});
-      clip.push_back(clip_from_fixed(vertices.back(), z, kSize));
+      clip.push_back(clip_from_fixed(vertices.back(), kSize, ndc_depth(z)));
     }
   }
   const std::vector<int> expected = testing::reference_coverage(vertices, kSize, kSize);
@@ -106,9 +102,9 @@ TEST(OutputVariables, QuadMasksAreTheWinningFragmentsCoverageAndHelpers) {
     double z;
   };
   const std::array<Triangle, 3> triangles{{
-      {{fixed(-2.0, -1.0), fixed(18.0, 0.3), fixed(3.1, 17.7)}, 0.5},
-      {{fixed(3.3, 2.2), fixed(10.6, 4.1), fixed(5.2, 11.4)}, 0.3},
-      {{fixed(6.1, 3.7), fixed(13.9, 9.2), fixed(4.4, 13.8)}, 0.4},
+      {{snap(-2.0, -1.0), snap(18.0, 0.3), snap(3.1, 17.7)}, 0.5},
+      {{snap(3.3, 2.2), snap(10.6, 4.1), snap(5.2, 11.4)}, 0.3},
+      {{snap(6.1, 3.7), snap(13.9, 9.2), snap(4.4, 13.8)}, 0.4},
   }};
   Renderer renderer({.threads = 2, .tile_size = 8});
   Framebuffer framebuffer(kSize, kSize, {.color_attachments = 1, .quad_masks = true});
@@ -116,8 +112,9 @@ TEST(OutputVariables, QuadMasksAreTheWinningFragmentsCoverageAndHelpers) {
   PipelineState state;
   state.depth.test = true;
   for (const Triangle& t : triangles) {
-    const ScalarDraw draw({clip_from_fixed(t.v[0], t.z, kSize), clip_from_fixed(t.v[1], t.z, kSize),
-                           clip_from_fixed(t.v[2], t.z, kSize)});
+    const float z = ndc_depth(t.z);
+    const ScalarDraw draw({clip_from_fixed(t.v[0], kSize, z), clip_from_fixed(t.v[1], kSize, z),
+                           clip_from_fixed(t.v[2], kSize, z)});
     renderer.draw<ThreeQualifierShader>(framebuffer, state, draw.input, {});
   }
   auto covers = [&](size_t t, int x, int y) {
@@ -196,7 +193,7 @@ TEST(OutputVariables, InverseWIsThePlaneOfOneOverWInWindowSpace) {
     const glm::dvec4 clip = glm::dmat4(projection) * glm::dvec4(positions[3 * i],
                                                                 positions[3 * i + 1],
                                                                 positions[3 * i + 2], 1.0);
-    v[size_t(i)] = fixed((clip.x / clip.w * 0.5 + 0.5) * kSize, (clip.y / clip.w * 0.5 + 0.5) * kSize);
+    v[size_t(i)] = snap((clip.x / clip.w * 0.5 + 0.5) * kSize, (clip.y / clip.w * 0.5 + 0.5) * kSize);
     inv_w[size_t(i)] = 1.0 / clip.w;
   }
   const double area = double(testing::orient(v[0], v[1], v[2]));

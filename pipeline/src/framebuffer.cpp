@@ -51,10 +51,4 @@ void Framebuffer::clear_draw_id(uint32_t value) {
   std::fill(draw_id_.begin(), draw_id_.end(), value);
 }
 
-void Framebuffer::clear_fragment_counts() {
-  std::fill(overdraw_.begin(), overdraw_.end(), 0u);
-  std::fill(quad_coverage_.begin(), quad_coverage_.end(), uint8_t(0));
-  std::fill(helper_mask_.begin(), helper_mask_.end(), uint8_t(0));
-}
-
 }  // namespace shadelab

@@ -123,9 +123,7 @@ void shared_edge(FuzzedDataProvider& input) {
   // and the rule still says how many times each pixel is covered).
   const std::vector<testing::FixedPoint> triangles{a, b, c, b, a, d};
   std::vector<glm::vec4> clip;
-  for (const testing::FixedPoint& p : triangles)
-    clip.push_back({float(2.0 * double(p.x) / (256.0 * kSize) - 1.0),
-                    float(2.0 * double(p.y) / (256.0 * kSize) - 1.0), 0.0f, 1.0f});
+  for (const testing::FixedPoint& p : triangles) clip.push_back(testing::clip_from_fixed(p, kSize));
   Renderer renderer({.threads = input.ConsumeIntegralInRange<uint32_t>(1, 2)});
   Framebuffer framebuffer(kSize, kSize);
   renderer.clear(framebuffer, {.color = glm::vec4(0.0f)});

@@ -124,8 +124,6 @@ class Framebuffer {
   void clear_depth(float value = 1.0f);
   void clear_primitive_id(uint32_t value = kNoPrimitive);
   void clear_draw_id(uint32_t value = kNoDraw);
-  // Overdraw to 0 and both quad masks to 0 (no fragment).
-  void clear_fragment_counts();
 
  private:
   uint32_t width_;
