@@ -3,7 +3,7 @@
 # not their headers; shadelab::core never sees them) and the paths of the project's assets.
 find_package(assimp CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
-add_library(shadelab_mesh src/mesh.cpp src/procedural.cpp src/load_mesh.cpp src/file_checks.cpp
+add_library(shadelab_mesh src/mesh.cpp src/procedural.cpp src/load_mesh.cpp src/isolated_import.cpp src/file_checks.cpp
             src/assets.cpp)
 add_library(shadelab::mesh ALIAS shadelab_mesh)
 target_include_directories(shadelab_mesh PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -4,6 +4,7 @@ add_library(shadelab_core
   src/clipping.cpp
   src/fragment_stage.cpp
   src/framebuffer.cpp
+  src/memory_budget.cpp
   src/primitive_stage.cpp
   src/renderer.cpp
   src/thread_pool.cpp

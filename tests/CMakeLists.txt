@@ -32,6 +32,12 @@ shadelab_test(test_trace)
 shadelab_test(test_shaders)
 shadelab_test(test_mesh)
 shadelab_test(test_scene_file LIBS shadelab::scene)
+# The import's child process is tested through its internal header, which only a static
+# build links (a shared library exports the public API alone).
+if(NOT BUILD_SHARED_LIBS)
+  shadelab_test(test_resources LIBS shadelab::scene)
+  target_include_directories(test_resources PRIVATE ${PROJECT_SOURCE_DIR}/mesh/src)
+endif()
 shadelab_test(test_raycast LIBS shadelab::crosscheck)
 shadelab_test(test_crosscheck LIBS shadelab::crosscheck)
 target_compile_definitions(test_crosscheck PRIVATE
@@ -74,4 +80,11 @@ if(TARGET shadelab)
     target_compile_definitions(test_cli PRIVATE
       SHADELAB_EXAMPLE_PLUGIN="$<TARGET_FILE:example_toon_plugin>")
   endif()
+  # Every loader and command over the broken inputs of data/bad_input.
+  find_package(nlohmann_json CONFIG REQUIRED)
+  shadelab_test(test_bad_input_catalogue LIBS shadelab::scene nlohmann_json::nlohmann_json)
+  target_compile_definitions(test_bad_input_catalogue PRIVATE
+    SHADELAB_COMMAND="$<TARGET_FILE:shadelab>"
+    SHADELAB_BAD_INPUT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/bad_input")
+  add_dependencies(test_bad_input_catalogue shadelab)
 endif()

@@ -4,13 +4,18 @@
 //   shadelab probe SCENE.json --pixel X,Y [--json] [--varying NAME]...
 //   shadelab gallery [-o DIR]
 //   shadelab shaders
+// Resource options, before or after the command: --memory-budget SIZE (framebuffers and
+// meshes past it are refused up front), --allow-references DIR (more folders mesh files
+// may refer to), --import-time-limit SECONDS (an import running longer is stopped).
 // Errors are one line on stderr ("shadelab: FILE: key: problem") and exit status 1;
 // usage errors exit with CLI11's status; a cross-check that fails exits with status 2.
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -20,6 +25,7 @@
 #include "gallery.h"
 #include "shadelab/crosscheck/probe.h"
 #include "shadelab/crosscheck/scene_crosscheck.h"
+#include "shadelab/pipeline/memory_budget.h"
 #include "shadelab/scene/image_io.h"
 #include "shadelab/scene/plugin.h"
 #include "shadelab/scene/render.h"
@@ -66,14 +72,14 @@ void print_statistics(const DrawStatistics& s) {
 // The built-in shaders and those of the plugins the command line and the scene name.
 scene::ShaderRegistry shaders_of(const std::vector<std::string>& plugins,
                                  const scene::Scene* scene = nullptr) {
-  std::vector<std::filesystem::path> files(plugins.begin(), plugins.end());
-  if (scene) files.insert(files.end(), scene->plugins.begin(), scene->plugins.end());
-  return scene::registry_with_plugins(files);
+  const std::vector<std::filesystem::path> files(plugins.begin(), plugins.end());
+  return scene ? scene::scene_registry(*scene, files) : scene::registry_with_plugins(files);
 }
 
 int render(const std::string& scene_path, const std::string& output, std::vector<std::string> sets,
            const std::vector<std::string>& aovs, const std::vector<std::string>& plugins,
-           int threads, int tile_size, bool stats, bool quiet) {
+           int threads, int tile_size, bool stats, bool quiet,
+           const MeshLoadOptions& mesh_loading) {
   // --aov and --threads are scene fields too: they become overrides, checked like any.
   for (const std::string& aov : aovs) {
     const size_t equals = aov.find('=');
@@ -84,7 +90,8 @@ int render(const std::string& scene_path, const std::string& output, std::vector
   }
   if (threads >= 0) sets.push_back("threads=" + std::to_string(threads));
   if (tile_size >= 0) sets.push_back("tile_size=" + std::to_string(tile_size));
-  const scene::Scene scene = scene::load_scene(scene_path, sets);
+  scene::Scene scene = scene::load_scene(scene_path, sets);
+  scene.mesh_loading = mesh_loading;
   if (output.empty() && !scene.outputs.color && scene.outputs.aovs.empty())
     throw Error(scene_path + ": nothing to write: give -o OUT.png or outputs.color");
 
@@ -149,6 +156,9 @@ int render(const std::string& scene_path, const std::string& output, std::vector
   return 0;
 }
 
+// JSON is UTF-8, and a file name need not be: a report shows its other bytes as U+FFFD.
+constexpr auto kInvalidUtf8 = nlohmann::json::error_handler_t::replace;
+
 // Exit status of a cross-check that ran and found disagreements the rules do not explain.
 constexpr int kCrosscheckFailed = 2;
 
@@ -161,11 +171,12 @@ struct CrosscheckOptions {
   bool quiet = false;
 };
 
-int crosscheck_command(CrosscheckOptions options) {
+int crosscheck_command(CrosscheckOptions options, const MeshLoadOptions& mesh_loading) {
   if (!(options.tolerance.relative >= 0) || !(options.tolerance.absolute >= 0))
     throw Error("--tolerance and --absolute-tolerance must be numbers >= 0");
   if (options.threads >= 0) options.sets.push_back("threads=" + std::to_string(options.threads));
-  const scene::Scene scene = scene::load_scene(options.scene_path, options.sets);
+  scene::Scene scene = scene::load_scene(options.scene_path, options.sets);
+  scene.mesh_loading = mesh_loading;
   // Outputs are checked before the work, as render does.
   if (!options.heatmap.empty()) scene::check_image_path(options.heatmap, false, "the heat map");
   if (!options.json.empty()) {
@@ -173,6 +184,9 @@ int crosscheck_command(CrosscheckOptions options) {
     if (!folder.empty() && !std::filesystem::is_directory(folder))
       throw Error(options.json + ": the report's folder " + folder.string() + " does not exist");
   }
+  // The scene's plugins load as render loads them, so a broken one is the same error here,
+  // though the ray cast knows the built-in shaders only (docs/crosscheck.md).
+  scene::scene_registry(scene);
   Renderer renderer({.threads = scene.threads,
                      .tile_size = scene.tile_size ? scene.tile_size : kDefaultTileSize});
   scene::SceneMeshes meshes = scene::build_meshes(scene);
@@ -186,8 +200,9 @@ int crosscheck_command(CrosscheckOptions options) {
   if (!options.heatmap.empty())
     scene::write_color_image(crosscheck::heat_map(result.comparison), options.heatmap);
   if (!options.json.empty()) {
-    scene::write_text_file(
-        options.json, crosscheck::report_json(scene, result, options.tolerance).dump(2) + "\n");
+    scene::write_text_file(options.json, crosscheck::report_json(scene, result, options.tolerance)
+                                                 .dump(2, ' ', false, kInvalidUtf8) +
+                                             "\n");
   }
   if (!options.quiet) std::fputs(crosscheck::report_text(scene, result).c_str(), stdout);
   return result.comparison.report.passed() ? 0 : kCrosscheckFailed;
@@ -200,12 +215,14 @@ struct ProbeOptions {
   bool json = false;
 };
 
-int probe_command(const ProbeOptions& options) {
+int probe_command(const ProbeOptions& options, const MeshLoadOptions& mesh_loading) {
   unsigned x = 0, y = 0;
   char rest = 0;
   if (std::sscanf(options.pixel.c_str(), "%u,%u%c", &x, &y, &rest) != 2)
     throw Error("--pixel " + options.pixel + ": expected X,Y (image coordinates, e.g. 120,80)");
-  const scene::Scene scene = scene::load_scene(options.scene_path, options.sets);
+  scene::Scene scene = scene::load_scene(options.scene_path, options.sets);
+  scene.mesh_loading = mesh_loading;
+  scene::scene_registry(scene);  // as in crosscheck_command
   Renderer renderer({.threads = scene.threads,
                      .tile_size = scene.tile_size ? scene.tile_size : kDefaultTileSize});
   scene::SceneMeshes meshes = scene::build_meshes(scene);
@@ -236,7 +253,7 @@ int probe_command(const ProbeOptions& options) {
       }
   }
   if (options.json) {
-    std::printf("%s\n", json.dump(2).c_str());
+    std::printf("%s\n", json.dump(2, ' ', false, kInvalidUtf8).c_str());
   } else {
     // The text is made from the same JSON, filtered or not.
     std::fputs(crosscheck::probe_text(scene, probe, json).c_str(), stdout);
@@ -244,11 +261,67 @@ int probe_command(const ProbeOptions& options) {
   return 0;
 }
 
+// The options every command reads, given before or after the command's name.
+struct ResourceOptions {
+  std::string memory_budget;
+  std::vector<std::string> reference_folders;
+  double import_time_limit_s = 60;
+};
+
+void add_resource_options(CLI::App& app, ResourceOptions& options) {
+  app.add_option("--memory-budget", options.memory_budget,
+                 "Most memory a framebuffer or a scene may need, e.g. 4GiB (default: half the "
+                 "machine's)")
+      ->type_name("SIZE");
+  app.add_option("--allow-references", options.reference_folders,
+                 "Let mesh files refer to files in this folder too (default: the mesh's own)")
+      ->type_name("DIR");
+  app.add_option("--import-time-limit", options.import_time_limit_s,
+                 "Stop a mesh import that runs longer")
+      ->type_name("SECONDS")
+      ->capture_default_str();
+}
+
+// Applies the options: sets the memory budget and returns how meshes load.
+MeshLoadOptions apply(const ResourceOptions& options) {
+  if (!options.memory_budget.empty()) set_memory_budget(parse_bytes(options.memory_budget));
+  if (!(options.import_time_limit_s > 0 && options.import_time_limit_s <= 86400))
+    throw Error("--import-time-limit " + std::to_string(options.import_time_limit_s) +
+                ": expected seconds in (0, 86400]");
+  MeshLoadOptions loading;
+  for (const std::string& folder : options.reference_folders) {
+    if (!std::filesystem::is_directory(folder))
+      throw Error("--allow-references " + folder + ": no such folder");
+    loading.reference_folders.emplace_back(folder);
+  }
+  loading.time_limit = std::chrono::milliseconds(std::llround(options.import_time_limit_s * 1000));
+  return loading;
+}
+
+// CLI11 reads an argument that starts with '-' as an option; when such an argument names
+// an existing file, the user most likely meant the file, and is told how to write it.
+void explain_dash_leading_files(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string argument = argv[i];
+    if (argument == "--") return;
+    std::error_code error;
+    if (argument.size() > 1 && argument[0] == '-' && std::filesystem::exists(argument, error))
+      std::fprintf(stderr,
+                   "shadelab: '%s' is a file whose name starts with '-'; write it as ./%s, or "
+                   "put -- before it\n",
+                   argument.c_str(), argument.c_str());
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"shadelab: a GL-exact software rendering pipeline"};
+  CLI::App app{"shadelab: a GL-exact software rendering pipeline", "shadelab"};
   app.require_subcommand(1);
+  // Options of the app are accepted after a command's name too.
+  app.fallthrough();
+  ResourceOptions resources;
+  add_resource_options(app, resources);
 
   CLI::App* render_command = app.add_subcommand("render", "Render a scene file to images");
   std::string scene_path, output;
@@ -323,12 +396,19 @@ int main(int argc, char** argv) {
   shaders_command->add_option("--plugin", shader_plugins, "Also list a plugin's shaders")
       ->type_name("FILE");
 
-  CLI11_PARSE(app, argc, argv);
   try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    if (error.get_exit_code() != 0) explain_dash_leading_files(argc, argv);
+    return app.exit(error);
+  }
+  try {
+    const MeshLoadOptions mesh_loading = apply(resources);
     if (*render_command)
-      return render(scene_path, output, sets, aovs, plugins, threads, tile_size, stats, quiet);
-    if (*crosscheck_command_line) return crosscheck_command(check);
-    if (*probe_command_line) return probe_command(probe);
+      return render(scene_path, output, sets, aovs, plugins, threads, tile_size, stats, quiet,
+                    mesh_loading);
+    if (*crosscheck_command_line) return crosscheck_command(check, mesh_loading);
+    if (*probe_command_line) return probe_command(probe, mesh_loading);
     if (*gallery_command) {
       const auto images = tools::render_gallery(gallery);
       std::printf("shadelab gallery: wrote %zu figures and %s\n", images.size() - 1,

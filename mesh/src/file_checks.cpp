@@ -103,16 +103,17 @@ FileFacts check_obj(std::string_view text, const std::string& name) {
       for (int coordinate = 0; coordinate < 3; ++coordinate) {
         const std::string_view token = next_token(rest);
         if (token.empty())
-          fail(name, "line ", number, ": '", keyword, "' with ", coordinate,
+          fail(name, "line ", number, ": '", printable(keyword), "' with ", coordinate,
                " coordinates; it needs 3");
-        if (!looks_numeric(token)) fail(name, "line ", number, ": '", token, "' is not a number");
+        if (!looks_numeric(token))
+          fail(name, "line ", number, ": '", printable(token), "' is not a number");
       }
       ++count[keyword == "v" ? kObjVertex : kObjNormal];
     } else if (keyword == "vt") {
       ++count[kObjTexture];
     } else if (keyword == "l" || keyword == "p") {
-      fail(name, "line ", number, ": '", keyword, "' (", keyword == "l" ? "lines" : "points",
-           ") is not supported; load_mesh reads faces only");
+      fail(name, "line ", number, ": '", printable(keyword), "' (",
+           keyword == "l" ? "lines" : "points", ") is not supported; load_mesh reads faces only");
     } else if (keyword == "f") {
       uint64_t corners = 0, corners_with_normal = 0;
       for (std::string_view corner = next_token(rest); !corner.empty(); corner = next_token(rest)) {
@@ -123,7 +124,8 @@ FileFacts check_obj(std::string_view text, const std::string& name) {
         size_t parts = 0;
         while (true) {
           if (parts == 3)
-            fail(name, "line ", number, ": face corner '", corner, "' has more than 3 indices");
+            fail(name, "line ", number, ": face corner '", printable(corner),
+                 "' has more than 3 indices");
           const size_t slash = remaining.find('/');
           part[parts++] = remaining.substr(0, slash);
           if (slash == std::string_view::npos) break;
@@ -133,7 +135,7 @@ FileFacts check_obj(std::string_view text, const std::string& name) {
           if (part[kind].empty() && kind != kObjVertex) continue;
           const std::optional<int64_t> index = parse_integer(part[kind]);
           if (!index || *index == 0)
-            fail(name, "line ", number, ": face corner '", corner,
+            fail(name, "line ", number, ": face corner '", printable(corner),
                  "' is not v, v/vt, v//vn or v/vt/vn with indices from 1 (or negative)");
           if (*index > 0) {
             if (*index > highest[kind].index) highest[kind] = {*index, number};
@@ -161,6 +163,7 @@ FileFacts check_obj(std::string_view text, const std::string& name) {
       }
       ++faces;
       facts.triangles += corners - 2;
+      facts.vertices += corners;
     }
   }
   if (faces == 0) fail(name, "has no faces");
@@ -250,13 +253,13 @@ FileFacts check_ply(std::string_view bytes, const std::string& name) {
       else if (kind == "binary_big_endian")
         format = PlyFormat::BinaryBigEndian;
       else
-        fail(name, "line ", number, ": unknown PLY format '", kind, "'");
+        fail(name, "line ", number, ": unknown PLY format '", printable(kind), "'");
     } else if (keyword == "element") {
       const std::string_view element_name = next_token(rest);
       const std::string_view count_text = next_token(rest);
       const std::optional<int64_t> count = parse_integer(count_text);
       if (element_name.empty() || !count || *count < 0)
-        fail(name, "line ", number, ": '", line, "' is not 'element NAME COUNT'");
+        fail(name, "line ", number, ": '", printable(line), "' is not 'element NAME COUNT'");
       elements.push_back(PlyElement{std::string(element_name), uint64_t(*count), {}});
     } else if (keyword == "property") {
       if (elements.empty()) fail(name, "line ", number, ": property before any element");
@@ -267,19 +270,20 @@ FileFacts check_ply(std::string_view bytes, const std::string& name) {
         const std::string_view count_type = next_token(rest);
         const std::optional<PlyType> type = ply_type(count_type);
         if (!type || !type->integer)
-          fail(name, "line ", number, ": list count type '", count_type,
+          fail(name, "line ", number, ": list count type '", printable(count_type),
                "' is not an integer type");
         property.count_type = *type;
         type_name = next_token(rest);
       }
       const std::optional<PlyType> type = ply_type(type_name);
-      if (!type) fail(name, "line ", number, ": unknown property type '", type_name, "'");
+      if (!type)
+        fail(name, "line ", number, ": unknown property type '", printable(type_name), "'");
       property.type = *type;
       property.name = std::string(next_token(rest));
       if (property.name.empty()) fail(name, "line ", number, ": property without a name");
       elements.back().properties.push_back(property);
     } else {
-      fail(name, "line ", number, ": unknown PLY header keyword '", keyword, "'");
+      fail(name, "line ", number, ": unknown PLY header keyword '", printable(keyword), "'");
     }
   }
   if (!format) fail(name, "the PLY header has no format line");
@@ -308,6 +312,7 @@ FileFacts check_ply(std::string_view bytes, const std::string& name) {
     fail(name, "declares ", vertex_count, " vertices, more than the limit of ", kMaxMeshVertices);
 
   FileFacts facts;
+  facts.vertices = vertex_count;
   uint64_t faces = 0;
   // One face's list of vertex indices: at least 3, each naming a vertex.
   auto check_face = [&](uint64_t item, int64_t corners, auto&& index_at, const std::string& where) {
@@ -337,7 +342,7 @@ FileFacts check_ply(std::string_view bytes, const std::string& name) {
           if (token.empty())
             fail(name, where, "item ", item, " of element ", element.name,
                  " has too few values (truncated file?)");
-          if (!looks_numeric(token)) fail(name, where, "'", token, "' is not a number");
+          if (!looks_numeric(token)) fail(name, where, "'", printable(token), "' is not a number");
           return token;
         };
         for (const PlyProperty& property : element.properties) {
@@ -348,13 +353,14 @@ FileFacts check_ply(std::string_view bytes, const std::string& name) {
           const std::string_view count_token = value();
           const std::optional<int64_t> count = parse_integer(count_token);
           if (!count || *count < 0)
-            fail(name, where, "list length '", count_token, "' is not a count");
+            fail(name, where, "list length '", printable(count_token), "' is not a count");
           if (is_face_indices(element, property)) {
             face_indices.clear();
             for (int64_t corner = 0; corner < *count; ++corner) {
               const std::string_view token = value();
               const std::optional<int64_t> index = parse_integer(token);
-              if (!index) fail(name, where, "vertex index '", token, "' is not an integer");
+              if (!index)
+                fail(name, where, "vertex index '", printable(token), "' is not an integer");
               face_indices.push_back(*index);
             }
             check_face(
@@ -449,12 +455,14 @@ FileFacts check_gltf(std::string_view text, const std::string& name) {
       if (depth > kMaxJsonNesting) throw TooDeep{};
       return true;
     });
-  } catch (const json::parse_error& error) {
-    // what() is "[json.exception.parse_error.101] parse error at line L, column C: ...".
+  } catch (const json::exception& error) {
+    // what() is "[json.exception.parse_error.101] parse error at line L, column C: ...",
+    // or for a number too large for a double "[json.exception.out_of_range.406] number
+    // overflow parsing '1e999'"; the text it quotes is the file's, so made printable.
     std::string_view what = error.what();
     const size_t bracket = what.find("] ");
     if (bracket != std::string_view::npos) what.remove_prefix(bracket + 2);
-    fail(name, "malformed glTF JSON: ", what);
+    fail(name, "malformed glTF JSON: ", printable(what, 400));
   } catch (const TooDeep&) {
     fail(name, "glTF JSON nested more than ", kMaxJsonNesting, " levels deep");
   }
@@ -525,6 +533,7 @@ FileFacts check_gltf(std::string_view text, const std::string& name) {
       }
       facts.primitive_triangles.push_back(triangles);
       facts.triangles += triangles;
+      facts.vertices += accessor_count(where + ".attributes.POSITION", *position);
     }
   }
   return facts;

@@ -32,6 +32,10 @@ template <class... Parts>
 
 struct FileFacts {
   uint64_t triangles = 0;  // n - 2 per n-sided face, over the whole file
+  // The vertices Assimp makes of the file before load_mesh merges any: PLY's vertex
+  // element, glTF's POSITION accessors, one per face corner for OBJ. With the triangles,
+  // a lower bound of the import's memory, checked against the budget before it runs.
+  uint64_t vertices = 0;
   // glTF only: the triangles of each primitive, in the order meshes[i].primitives[j],
   // which is the order of Assimp's meshes.
   std::vector<uint64_t> primitive_triangles;

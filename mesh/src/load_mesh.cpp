@@ -1,8 +1,9 @@
-// load_mesh (load_mesh.h): reads the file, checks its structure (file_checks.h), imports it
-// with Assimp running only triangulation and validation (neither reorders faces), then
-// flattens the scene into one Mesh: node order, node transforms, OBJ's vertex sharing
-// restored by merging bit-identical corners, area-weighted normals where the file has
-// none, and a final validation.
+// load_mesh (load_mesh.h): reads the file, checks its structure (file_checks.h) and its
+// declared size against the memory budget, then imports it, in a child process unless
+// asked not to (isolated_import.h): Assimp running only triangulation and validation
+// (neither reorders faces), then the scene flattened into one Mesh: node order, node
+// transforms, OBJ's vertex sharing restored by merging bit-identical corners, area-
+// weighted normals where the file has none, and a final validation.
 #include "shadelab/mesh/load_mesh.h"
 
 #include <algorithm>
@@ -28,6 +29,8 @@
 #include <glm/matrix.hpp>
 
 #include "file_checks.h"
+#include "isolated_import.h"
+#include "shadelab/pipeline/memory_budget.h"
 
 namespace shadelab {
 namespace {
@@ -129,7 +132,7 @@ bool needs_normal(const Mesh& mesh, size_t vertex) {
 // Appends one instance: positions and normals (transformed unless the transform is the
 // identity), or kNoNormal where the mesh has none; its triangles, offset.
 void append_instance(Mesh& out, const aiMesh& mesh, const Instance& instance,
-                     const std::string& name) {
+                     uint64_t memory_in_use, const std::string& name) {
   const uint64_t base = out.vertex_count();
   if (base + mesh.mNumVertices > kMaxMeshVertices)
     fail(name, "more than ", kMaxMeshVertices, " vertices, the limit");
@@ -137,6 +140,13 @@ void append_instance(Mesh& out, const aiMesh& mesh, const Instance& instance,
     fail(name, "more than ", kMaxMeshTriangles, " triangles, the limit");
   if (mesh.mNumVertices > 0 && !mesh.mVertices)
     fail(name, "mesh ", instance.mesh, " has no positions");
+  // Nodes can name one mesh any number of times: the copies are counted before they are made.
+  check_memory_budget(
+      memory_in_use +
+          mesh_bytes(base + mesh.mNumVertices, uint64_t(out.triangle_count()) + mesh.mNumFaces),
+      name + ": node '" + instance.node + "' brings the mesh to " +
+          std::to_string(base + mesh.mNumVertices) + " vertices and " +
+          std::to_string(uint64_t(out.triangle_count()) + mesh.mNumFaces) + " triangles, which");
 
   const bool identity = instance.transform == glm::dmat4(1.0);
   const glm::dmat3 linear(instance.transform);
@@ -267,14 +277,18 @@ void validate(const Mesh& mesh, const std::string& name) {
            " vertices");
 }
 
-// Assimp's file access, confined to the model's folder: Assimp opens whatever a model
-// names (glTF buffer and image URIs, an OBJ's mtllib), `../` and absolute paths included.
-// A file outside the folder is neither opened nor reported as existing, and the first
-// such reference is kept for the error load_mesh then raises.
+// Assimp's file access, confined to the model's folder and the folders the caller allows:
+// Assimp opens whatever a model names (glTF buffer and image URIs, an OBJ's mtllib),
+// `../` and absolute paths included. A file outside them is neither opened nor reported as
+// existing, and the first such reference is kept for the error load_mesh then raises.
 class ConfinedIOSystem : public Assimp::DefaultIOSystem {
  public:
-  explicit ConfinedIOSystem(const std::filesystem::path& model)
-      : folder_(std::filesystem::weakly_canonical(std::filesystem::absolute(model)).parent_path()) {}
+  ConfinedIOSystem(const std::filesystem::path& model,
+                   const std::vector<std::filesystem::path>& also_allowed) {
+    folders_.push_back(canonical_path(model).parent_path());
+    for (const std::filesystem::path& folder : also_allowed)
+      folders_.push_back(canonical_path(folder));
+  }
 
   bool Exists(const char* file) const override {
     return allowed(file) && Assimp::DefaultIOSystem::Exists(file);
@@ -286,51 +300,61 @@ class ConfinedIOSystem : public Assimp::DefaultIOSystem {
   const std::optional<std::string>& refused() const { return refused_; }
 
  private:
+  static std::filesystem::path canonical_path(const std::filesystem::path& path) {
+    return std::filesystem::weakly_canonical(std::filesystem::absolute(path));
+  }
+
   bool allowed(const char* file) const {
     std::error_code error;
     const std::filesystem::path resolved =
         std::filesystem::weakly_canonical(std::filesystem::absolute(file), error);
-    // Inside the folder: the folder is a prefix of the path, component by component.
-    const auto [folder_end, unused] =
-        std::mismatch(folder_.begin(), folder_.end(), resolved.begin(), resolved.end());
-    if (!error && folder_end == folder_.end()) return true;
+    // Inside a folder: the folder is a prefix of the path, component by component.
+    for (const std::filesystem::path& folder : folders_) {
+      const auto [folder_end, unused] =
+          std::mismatch(folder.begin(), folder.end(), resolved.begin(), resolved.end());
+      if (!error && (folder_end == folder.end() || folder == folder.root_path())) return true;
+    }
     if (!refused_) refused_ = file;
     return false;
   }
 
-  std::filesystem::path folder_;
+  std::vector<std::filesystem::path> folders_;
   mutable std::optional<std::string> refused_;
 };
 
-}  // namespace
-
-Mesh load_mesh(const std::filesystem::path& path) {
-  const std::string name = path.string();
-  const std::optional<Format> format = format_of(path);
-  if (!format)
-    fail(name, "unknown extension '", path.extension().string(),
-         "'; load_mesh reads .obj, .ply, .gltf and .glb");
-  const detail::FileFacts facts = check_file(*format, read_file(path, name), name);
-
+// Everything after the checks: Assimp's import and the flattening into one Mesh.
+Mesh import_checked(const std::filesystem::path& path, Format format,
+                    const detail::FileFacts& facts, const MeshLoadOptions& options,
+                    const std::string& name) {
   // Triangulation keeps each polygon's triangles in its place; validation turns the index
   // and structure errors the checks cannot see into errors. Nothing else: every other
   // step may renumber or reorder (load_mesh.h).
   Assimp::Importer importer;
-  auto* files = new ConfinedIOSystem(path);  // the importer owns and deletes it
+  auto* files = new ConfinedIOSystem(path, options.reference_folders);  // the importer owns it
   importer.SetIOHandler(files);
   const aiScene* scene =
       importer.ReadFile(name, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
   if (files->refused())
     fail(name, "refers to ", *files->refused(),
-         ", which is outside the model's folder: load_mesh reads only files beside the model");
-  if (!scene) fail(name, "Assimp: ", one_line(importer.GetErrorString()));
+         ", which is outside the model's folder: load_mesh reads only files beside the model "
+         "unless allowed (MeshLoadOptions::reference_folders, shadelab --allow-references)");
+  if (!scene) {
+    const std::string error = importer.GetErrorString();
+    if (error.find("bad_alloc") != std::string::npos)
+      fail(name, "the import ran out of memory (Assimp: ", one_line(error), ")");
+    // Assimp drops glTF faces whose indices are out of range, and then finds none left.
+    const bool gltf = format == Format::Gltf || format == Format::Glb;
+    if (gltf && error.find("has no faces") != std::string::npos)
+      fail(name, "Assimp: ", one_line(error), " (it drops faces whose indices are out of range)");
+    fail(name, "Assimp: ", one_line(error));
+  }
   if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !scene->mRootNode || scene->mNumMeshes == 0)
     fail(name, "has no meshes");
 
   // Every face the file has must have arrived, as n - 2 triangles per n-gon.
   uint64_t triangles = 0;
   for (uint32_t m = 0; m < scene->mNumMeshes; ++m) triangles += scene->mMeshes[m]->mNumFaces;
-  if (*format == Format::Gltf || *format == Format::Glb) {
+  if (format == Format::Gltf || format == Format::Glb) {
     if (scene->mNumMeshes != facts.primitive_triangles.size())
       fail(name, "Assimp made ", scene->mNumMeshes, " meshes of the file's ",
            facts.primitive_triangles.size(), " primitives");
@@ -345,11 +369,42 @@ Mesh load_mesh(const std::filesystem::path& path) {
 
   Mesh mesh;
   for (const Instance& instance : instances_in_node_order(*scene, name))
-    append_instance(mesh, *scene->mMeshes[instance.mesh], instance, name);
-  if (*format == Format::Obj) mesh = merge_identical_vertices(mesh);
+    append_instance(mesh, *scene->mMeshes[instance.mesh], instance, options.memory_in_use, name);
+  if (format == Format::Obj) mesh = merge_identical_vertices(mesh);
   compute_missing_normals(mesh);
   validate(mesh, name);
   return mesh;
+}
+
+}  // namespace
+
+Mesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions& options) {
+  const std::string name = path.string();
+  const std::optional<Format> format = format_of(path);
+  if (!format)
+    fail(name, "unknown extension '", path.extension().string(),
+         "'; load_mesh reads .obj, .ply, .gltf and .glb");
+  const detail::FileFacts facts = check_file(*format, read_file(path, name), name);
+  if (facts.vertices > kMaxMeshVertices)
+    fail(name, "declares ", facts.vertices, " vertices, more than the limit of ", kMaxMeshVertices);
+  if (facts.triangles > kMaxMeshTriangles)
+    fail(name, "declares ", facts.triangles, " triangles, more than the limit of ",
+         kMaxMeshTriangles);
+  // What the import holds at least: the declared vertices and triangles as a Mesh.
+  std::string what = name + ": the import of its " + std::to_string(facts.vertices) +
+                     " vertices and " + std::to_string(facts.triangles) + " triangles";
+  if (options.memory_in_use != 0)
+    what += " (with " + format_bytes(options.memory_in_use) + " already in use)";
+  check_memory_budget(options.memory_in_use + mesh_bytes(facts.vertices, facts.triangles), what);
+
+  auto import = [&] { return import_checked(path, *format, facts, options, name); };
+  if (!options.isolate_import) return import();
+  const uint64_t budget = memory_budget();
+  const detail::ImportLimits limits{
+      .time = options.time_limit,
+      .memory = budget > options.memory_in_use ? budget - options.memory_in_use : 0,
+      .memory_in_use = options.memory_in_use};
+  return detail::import_in_child_process(import, limits, name);
 }
 
 }  // namespace shadelab

@@ -2,9 +2,11 @@
 #include "shadelab/mesh/mesh.h"
 
 #include <sstream>
+#include <string>
 
 #include <glm/common.hpp>
 
+#include "shadelab/pipeline/memory_budget.h"
 #include "shadelab/pipeline/types.h"
 
 namespace shadelab {
@@ -16,6 +18,11 @@ std::vector<VertexAttribute> Mesh::attributes() const {
   return attributes;
 }
 
+uint64_t mesh_bytes(uint64_t vertices, uint64_t triangles, bool corner_barycentrics) {
+  const uint64_t floats_per_vertex = corner_barycentrics ? 9 : 6;
+  return vertices * floats_per_vertex * sizeof(float) + triangles * 3 * sizeof(uint32_t);
+}
+
 Mesh unweld(const Mesh& mesh) {
   const uint64_t corners = mesh.indices.size();
   if (corners > kMaxMeshVertices) {
@@ -24,6 +31,9 @@ Mesh unweld(const Mesh& mesh) {
             << " vertices exceed the limit of " << kMaxMeshVertices;
     throw Error(message.str());
   }
+  check_memory_budget(mesh_bytes(corners, mesh.triangle_count(), true),
+                      "unweld of a mesh with " + std::to_string(mesh.triangle_count()) +
+                          " triangles (" + std::to_string(corners) + " vertices)");
   const bool has_normals = !mesh.normals.empty();
   if (has_normals && mesh.normals.size() != mesh.positions.size()) {
     std::ostringstream message;

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <string>
 
+#include "shadelab/mesh/mesh.h"
+#include "shadelab/pipeline/memory_budget.h"
 #include "shadelab/pipeline/types.h"
 
 namespace shadelab {
@@ -32,6 +34,9 @@ void require_within_limits(const std::string& description, uint64_t vertices, ui
             << kMaxMeshTriangles;
     throw Error(message.str());
   }
+  check_memory_budget(mesh_bytes(vertices, triangles),
+                      description + " (" + std::to_string(vertices) + " vertices, " +
+                          std::to_string(triangles) + " triangles)");
 }
 
 void add_vertex(Mesh& mesh, double px, double py, double pz, double nx, double ny, double nz) {

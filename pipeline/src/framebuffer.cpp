@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <sstream>
 
+#include "shadelab/pipeline/memory_budget.h"
 #include "shadelab/pipeline/types.h"
 
 namespace shadelab {
@@ -21,6 +22,7 @@ Framebuffer::Framebuffer(uint32_t width, uint32_t height, FramebufferLayout layo
             << kMaxColorAttachments << " are supported";
     throw Error(message.str());
   }
+  check_memory_budget(bytes_needed(width, height, layout), describe(width, height, layout));
   const size_t pixels = pixel_count();
   color_.resize(layout.color_attachments);
   for (auto& attachment : color_) attachment.assign(pixels, glm::vec4(0.0f));
@@ -32,6 +34,29 @@ Framebuffer::Framebuffer(uint32_t width, uint32_t height, FramebufferLayout layo
     quad_coverage_.assign(pixels, 0);
     helper_mask_.assign(pixels, 0);
   }
+}
+
+uint64_t Framebuffer::bytes_needed(uint32_t width, uint32_t height,
+                                   const FramebufferLayout& layout) {
+  const uint64_t per_pixel =
+      layout.color_attachments * sizeof(glm::vec4) + (layout.depth ? sizeof(float) : 0) +
+      (layout.primitive_id ? sizeof(uint32_t) : 0) + (layout.draw_id ? sizeof(uint32_t) : 0) +
+      (layout.overdraw ? sizeof(uint32_t) : 0) + (layout.quad_masks ? 2 * sizeof(uint8_t) : 0);
+  return uint64_t(width) * height * per_pixel;
+}
+
+std::string Framebuffer::describe(uint32_t width, uint32_t height,
+                                  const FramebufferLayout& layout) {
+  std::ostringstream text;
+  text << "a " << width << "x" << height << " framebuffer (" << layout.color_attachments
+       << (layout.color_attachments == 1 ? " colour attachment" : " colour attachments");
+  if (layout.depth) text << ", depth";
+  if (layout.primitive_id) text << ", primitive id";
+  if (layout.draw_id) text << ", draw id";
+  if (layout.overdraw) text << ", overdraw";
+  if (layout.quad_masks) text << ", quad masks";
+  text << ")";
+  return text.str();
 }
 
 void Framebuffer::clear_color(glm::vec4 value, uint32_t attachment) {

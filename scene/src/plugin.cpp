@@ -59,14 +59,36 @@ void load_plugin(const std::filesystem::path& path, ShaderRegistry& registry) {
   }
 }
 
+namespace {
+
+// Loads `plugin` into `registry` unless `loaded` holds it already.
+void load_once(const std::filesystem::path& plugin, ShaderRegistry& registry,
+               std::set<std::filesystem::path>& loaded) {
+  std::error_code error;
+  const std::filesystem::path canonical = std::filesystem::weakly_canonical(plugin, error);
+  if (loaded.insert(error ? plugin : canonical).second) load_plugin(plugin, registry);
+}
+
+}  // namespace
+
 ShaderRegistry registry_with_plugins(std::span<const std::filesystem::path> plugins) {
   ShaderRegistry registry = ShaderRegistry::with_built_ins();
   std::set<std::filesystem::path> loaded;
-  for (const std::filesystem::path& plugin : plugins) {
-    std::error_code error;
-    const std::filesystem::path canonical = std::filesystem::weakly_canonical(plugin, error);
-    if (!loaded.insert(error ? plugin : canonical).second) continue;
-    load_plugin(plugin, registry);
+  for (const std::filesystem::path& plugin : plugins) load_once(plugin, registry, loaded);
+  return registry;
+}
+
+ShaderRegistry scene_registry(const Scene& scene,
+                              std::span<const std::filesystem::path> extra_plugins) {
+  ShaderRegistry registry = ShaderRegistry::with_built_ins();
+  std::set<std::filesystem::path> loaded;
+  for (const std::filesystem::path& plugin : extra_plugins) load_once(plugin, registry, loaded);
+  for (size_t i = 0; i < scene.plugins.size(); ++i) {
+    try {
+      load_once(scene.plugins[i], registry, loaded);
+    } catch (const Error& error) {
+      throw Error(scene.source + ": plugins[" + std::to_string(i) + "]: " + error.what());
+    }
   }
   return registry;
 }

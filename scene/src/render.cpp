@@ -8,16 +8,17 @@
 
 #include "shadelab/mesh/load_mesh.h"
 #include "shadelab/mesh/procedural.h"
+#include "shadelab/pipeline/memory_budget.h"
 #include "shadelab/pipeline/types.h"
 #include "shadelab/scene/image_io.h"
 #include "shadelab/shaders/debug_views.h"
 
 namespace shadelab::scene {
 
-Mesh build_mesh(const MeshSpec& spec) {
+Mesh build_mesh(const MeshSpec& spec, const MeshLoadOptions& options) {
   switch (spec.kind) {
     case MeshSpec::Kind::File:
-      return load_mesh(spec.file);
+      return load_mesh(spec.file, options);
     case MeshSpec::Kind::Cube:
       return make_cube(spec.size);
     case MeshSpec::Kind::Sphere:
@@ -40,12 +41,42 @@ shaders::ShadingUniforms object_uniforms(const Scene& scene, const SceneObject& 
   return uniforms;
 }
 
+namespace {
+
+bool wants_output(const Scene& scene, AovKind kind) {
+  return std::ranges::any_of(scene.outputs.aovs,
+                             [kind](const AovRequest& aov) { return aov.kind == kind; });
+}
+
+}  // namespace
+
+FramebufferLayout scene_framebuffer_layout(const Scene& scene) {
+  return {.color_attachments = 1,
+          .depth = true,
+          .primitive_id = true,
+          .draw_id = true,
+          .overdraw = wants_output(scene, AovKind::Overdraw),
+          .quad_masks = wants_output(scene, AovKind::QuadCoverage) ||
+                        wants_output(scene, AovKind::HelperMask)};
+}
+
 SceneMeshes build_meshes(const Scene& scene) {
+  // The memory budget covers the whole scene: its framebuffer first (refused before any
+  // mesh loads), then each mesh with what the ones before it hold.
+  const FramebufferLayout layout = scene_framebuffer_layout(scene);
+  uint64_t in_use = Framebuffer::bytes_needed(scene.width, scene.height, layout);
+  check_memory_budget(
+      in_use, scene.source + ": " + Framebuffer::describe(scene.width, scene.height, layout));
   SceneMeshes meshes;
   meshes.meshes.reserve(scene.objects.size());
   for (const SceneObject& object : scene.objects) {
+    MeshLoadOptions options = scene.mesh_loading;
+    options.memory_in_use = in_use;
     try {
-      meshes.meshes.push_back(build_mesh(object.mesh));
+      meshes.meshes.push_back(build_mesh(object.mesh, options));
+      const Mesh& mesh = meshes.meshes.back();
+      in_use += mesh_bytes(mesh.vertex_count(), mesh.triangle_count());
+      check_memory_budget(in_use, "with " + object.name + ".mesh, the scene");
     } catch (const Error& error) {
       // A mesh file's error already names the file; a procedural one names its parameter.
       throw Error(scene.source + ": " + object.name + ".mesh: " + error.what());
@@ -90,11 +121,6 @@ void check_qualifier_names(const Scene& scene, const std::vector<const ShaderPro
       if (!declares(*programs[i], name))
         throw Error(scene.source + ": " + scene.objects[i].name + ".shader.qualifiers." + name +
                     ": shader " + programs[i]->name() + " declares no varying of that name");
-}
-
-bool wants_output(const Scene& scene, AovKind kind) {
-  return std::ranges::any_of(scene.outputs.aovs,
-                             [kind](const AovRequest& aov) { return aov.kind == kind; });
 }
 
 // The scene drawn with debugging view `view` over a background of zeros, for an output
@@ -164,18 +190,7 @@ RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& m
       object_programs(scene, registry, shader_override);
 
   RenderResult result{
-      Framebuffer(scene.width, scene.height,
-                  {.color_attachments = 1,
-                   .depth = true,
-                   .primitive_id = true,
-                   .draw_id = true,
-                   .overdraw = wants_output(scene, AovKind::Overdraw),
-                   .quad_masks = wants_output(scene, AovKind::QuadCoverage) ||
-                                 wants_output(scene, AovKind::HelperMask)}),
-      {},
-      {},
-      {},
-      {}};
+      Framebuffer(scene.width, scene.height, scene_framebuffer_layout(scene)), {}, {}, {}, {}};
   renderer.clear(result.framebuffer, {.color = scene.background,
                                       .depth = 1.0f,
                                       .primitive_id = kNoPrimitive,
@@ -219,8 +234,7 @@ InterpolationError measure_interpolation_error(const Scene& scene, Renderer& ren
     if (progress)
       progress("interpolation error: rows " + std::to_string(first_row) + " to " +
                std::to_string(last_row));
-    const TraceRequest band{
-        {0, int32_t(first_row), int32_t(scene.width) - 1, int32_t(last_row)}};
+    const TraceRequest band{{0, int32_t(first_row), int32_t(scene.width) - 1, int32_t(last_row)}};
     const RenderResult render = render_scene(scene, renderer, meshes, registry, {}, {}, &band);
     for (size_t object = 0; object < render.traces.size(); ++object) {
       for (const FragmentTrace& fragment : render.traces[object].fragments) {
@@ -234,8 +248,12 @@ InterpolationError measure_interpolation_error(const Scene& scene, Renderer& ren
           result.max_error[pixel] = std::max(result.max_error[pixel], float(error));
           result.max_ulps[pixel] = std::max(result.max_ulps[pixel], float(ulps));
           const auto here = [&] {
-            return InterpolationErrorAt{error,      ulps,   fragment.x,
-                                        fragment.y, object, fragment.primitive_id,
+            return InterpolationErrorAt{error,
+                                        ulps,
+                                        fragment.x,
+                                        fragment.y,
+                                        object,
+                                        fragment.primitive_id,
                                         component_names[object][c]};
           };
           // Strictly larger: the first fragment in draw and primitive order keeps a tie.

@@ -185,15 +185,17 @@ constexpr std::array kQualifiers{std::pair{"smooth", Qualifier::Smooth},
                                  std::pair{"flat", Qualifier::Flat}};
 constexpr std::array kEncodings{std::pair{"linear", ColorEncoding::Linear},
                                 std::pair{"srgb", ColorEncoding::Srgb}};
-constexpr std::array kAovs{
-    std::pair{"depth", AovKind::Depth}, std::pair{"primitive_id", AovKind::PrimitiveId},
-    std::pair{"normal", AovKind::Normal}, std::pair{"barycentrics", AovKind::Barycentrics},
-    std::pair{"screen_barycentrics", AovKind::ScreenBarycentrics},
-    std::pair{"provoking_vertex", AovKind::ProvokingVertex},
-    std::pair{"inverse_w", AovKind::InverseW}, std::pair{"overdraw", AovKind::Overdraw},
-    std::pair{"quad_coverage", AovKind::QuadCoverage},
-    std::pair{"helper_mask", AovKind::HelperMask},
-    std::pair{"interpolation_error", AovKind::InterpolationError}};
+constexpr std::array kAovs{std::pair{"depth", AovKind::Depth},
+                           std::pair{"primitive_id", AovKind::PrimitiveId},
+                           std::pair{"normal", AovKind::Normal},
+                           std::pair{"barycentrics", AovKind::Barycentrics},
+                           std::pair{"screen_barycentrics", AovKind::ScreenBarycentrics},
+                           std::pair{"provoking_vertex", AovKind::ProvokingVertex},
+                           std::pair{"inverse_w", AovKind::InverseW},
+                           std::pair{"overdraw", AovKind::Overdraw},
+                           std::pair{"quad_coverage", AovKind::QuadCoverage},
+                           std::pair{"helper_mask", AovKind::HelperMask},
+                           std::pair{"interpolation_error", AovKind::InterpolationError}};
 
 // {"varying name": "smooth" | "noperspective" | "flat", ...}
 std::vector<std::pair<std::string, Qualifier>> parse_qualifiers(const Node& node) {
@@ -480,11 +482,13 @@ Scene parse_scene(std::string_view text, const std::string& source,
     document = json::parse(text);
   } catch (const json::exception& error) {
     // nlohmann's message is "[json.exception.parse_error.101] parse error at line 3, ...";
-    // a number too large for a double is an out_of_range error of the same form.
+    // a number too large for a double is an out_of_range error of the same form, without
+    // a position. The text it quotes is the file's, so made printable.
     std::string what = error.what();
     const size_t bracket = what.find("] ");
     if (bracket != std::string::npos) what = what.substr(bracket + 2);
-    throw Error(source + ": " + what);
+    if (error.id == 406) what += " (numbers must be finite doubles)";
+    throw Error(source + ": " + printable(what, 400));
   }
   for (const std::string& assignment : overrides) apply_override(document, assignment, source);
 

@@ -1,5 +1,6 @@
-// libFuzzer target: the mesh loaders (OBJ, PLY, glTF, GLB), through load_mesh as programs
-// call it. The first byte picks the format; the rest is the file, written to a scratch
+// libFuzzer target: the mesh loaders (OBJ, PLY, glTF, GLB), through load_mesh with the
+// import in-process, so that libFuzzer sees Assimp's coverage and any crash where it
+// happens (a program's load_mesh would report it as an error). The first byte picks the format; the rest is the file, written to a scratch
 // folder of the process's own. Any input either loads into a mesh the loader's
 // guarantees hold for (mesh/mesh.h: finite positions, indices in range, whole triangles)
 // or throws shadelab::Error; anything else is a finding.
@@ -38,7 +39,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     out.write(reinterpret_cast<const char*>(data + 1), std::streamsize(size - 1));
   }
   try {
-    const shadelab::Mesh mesh = shadelab::load_mesh(file);
+    const shadelab::Mesh mesh = shadelab::load_mesh(file, {.reference_folders = {}, .isolate_import = false});
     if (mesh.indices.empty() || mesh.indices.size() % 3 != 0) __builtin_trap();
     for (const uint32_t index : mesh.indices)
       if (index >= mesh.vertex_count()) __builtin_trap();

@@ -33,11 +33,21 @@
 // extension, malformed or truncated contents, indices out of range, no triangles. The
 // checks in front of Assimp also stop the cases where Assimp 5.2 would hang, crash or
 // silently misread (mesh/src/file_checks.h). Files the model refers to (glTF buffer and
-// image URIs, OBJ mtllib lines) are read only from the model's own folder and below; a
-// reference outside it (`../`, an absolute path, a link out) is an error naming it.
+// image URIs, OBJ mtllib lines) are read only from the model's own folder and below, and
+// from the folders MeshLoadOptions::reference_folders adds; a reference outside them
+// (`../`, an absolute path, a link out) is an error naming it.
+//
+// Resources: the import runs in a child process (unless MeshLoadOptions says otherwise),
+// so that a file that makes Assimp crash, loop or allocate without bound ends in an error
+// instead: the child is stopped past MeshLoadOptions::time_limit or once it holds more
+// memory than the budget allows (shadelab/pipeline/memory_budget.h). Before the import,
+// the vertices and triangles the file declares are checked against the budget.
 #pragma once
 
+#include <chrono>
+#include <cstdint>
 #include <filesystem>
+#include <vector>
 
 #include "shadelab/api.h"
 #include "shadelab/mesh/mesh.h"
@@ -46,10 +56,26 @@ SHADELAB_API_BEGIN
 
 namespace shadelab {
 
+struct MeshLoadOptions {
+  // Folders, besides the model's own, whose files (and everything below them) the model
+  // may refer to: a user's explicit permission, e.g. a shared texture folder. "/" allows
+  // every file.
+  std::vector<std::filesystem::path> reference_folders;
+  // Import in a child process (the default). In-process is for a debugger or a fuzzer,
+  // which want to see Assimp's crash where it happens; it has no time or memory bound.
+  bool isolate_import = true;
+  // Wall time the isolated import may take. A minute is about 60 times what the 871k-
+  // triangle dragon's PLY takes here.
+  std::chrono::milliseconds time_limit{60'000};
+  // Bytes the caller already holds against the memory budget (a scene's framebuffer and
+  // earlier meshes): the mesh may use the rest.
+  uint64_t memory_in_use = 0;
+};
+
 // Reads `path`, choosing the format by its extension (case-insensitive): .obj, .ply,
 // .gltf, .glb. The file must not change while it loads (it is read twice: checked, then
 // imported).
-Mesh load_mesh(const std::filesystem::path& path);
+Mesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions& options = {});
 
 }  // namespace shadelab
 

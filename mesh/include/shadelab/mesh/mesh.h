@@ -39,12 +39,17 @@ struct Mesh {
   std::vector<VertexAttribute> attributes() const;
 };
 
+// The bytes a Mesh of this many vertices and triangles holds (positions, normals,
+// indices; with corner barycentrics when asked): what the memory budget is checked against
+// (shadelab/pipeline/memory_budget.h).
+uint64_t mesh_bytes(uint64_t vertices, uint64_t triangles, bool corner_barycentrics = false);
+
 // The mesh with every triangle given its own three vertices: triangle i is vertices 3i,
 // 3i + 1, 3i + 2, its corners in the source's order, each with the source corner's
 // position and normal and corner_barycentrics (1,0,0), (0,1,0), (0,0,1). Interpolated,
 // attribute 2 is then the fragment's barycentric coordinates (the debug views' input).
 // Throws shadelab::Error when an index is out of range or the result would exceed
-// kMaxMeshVertices.
+// kMaxMeshVertices or the memory budget.
 Mesh unweld(const Mesh& mesh);
 
 // Axis-aligned bounds of all vertices (referenced or not).

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <new>
+#include <string>
 #include <vector>
 
 #include <glm/vec4.hpp>
@@ -76,8 +77,14 @@ constexpr uint32_t quad_lane_bit(uint32_t x, uint32_t y) {
 
 class Framebuffer {
  public:
-  // Throws shadelab::Error for a zero or oversized dimension or too many attachments.
+  // Throws shadelab::Error for a zero or oversized dimension, too many attachments, or a
+  // size over the memory budget (memory_budget.h), before allocating anything.
   Framebuffer(uint32_t width, uint32_t height, FramebufferLayout layout = {});
+
+  // The bytes a framebuffer of this size and layout holds (its attachments).
+  static uint64_t bytes_needed(uint32_t width, uint32_t height, const FramebufferLayout& layout);
+  // "a 1920x1080 framebuffer (1 colour attachment, depth, primitive id)", for messages.
+  static std::string describe(uint32_t width, uint32_t height, const FramebufferLayout& layout);
 
   uint32_t width() const { return width_; }
   uint32_t height() const { return height_; }

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 
 #include "shadelab/api.h"
@@ -19,6 +20,12 @@ class Error : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// `text` as an error message can show it, for echoing what a file holds: bytes that are
+// neither printable ASCII nor part of valid UTF-8 become \xNN, and text longer than
+// `max_bytes` is cut there and ends "...", so binary garbage cannot flood a terminal or
+// make a message that is not text.
+std::string printable(std::string_view text, size_t max_bytes = 64);
 
 enum class Topology : uint8_t {
   TriangleList,   // GL_TRIANGLES

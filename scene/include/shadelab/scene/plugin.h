@@ -19,6 +19,7 @@
 #include <span>
 
 #include "shadelab/api.h"
+#include "shadelab/scene/scene.h"
 #include "shadelab/scene/shader_registry.h"
 #include "shadelab/version.h"
 
@@ -52,6 +53,12 @@ void load_plugin(const std::filesystem::path& path, ShaderRegistry& registry);
 // The built-in shaders and those of every plugin in `plugins`, each file loaded once
 // however many times it is named.
 ShaderRegistry registry_with_plugins(std::span<const std::filesystem::path> plugins);
+
+// The built-in shaders, those of `extra_plugins` (a command line's --plugin), then those of
+// the scene's own plugins, each file once. An error in one of the scene's plugins names
+// the scene file and the key: "scene.json: plugins[1]: toon.so: cannot load ...".
+ShaderRegistry scene_registry(const Scene& scene,
+                              std::span<const std::filesystem::path> extra_plugins = {});
 
 }  // namespace shadelab::scene
 

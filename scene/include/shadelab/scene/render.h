@@ -22,13 +22,19 @@ SHADELAB_API_BEGIN
 
 namespace shadelab::scene {
 
-// The mesh an object's MeshSpec describes (loaded or generated).
-Mesh build_mesh(const MeshSpec& spec);
+// The mesh an object's MeshSpec describes (loaded with `options`, or generated).
+Mesh build_mesh(const MeshSpec& spec, const MeshLoadOptions& options = {});
+
+// The framebuffer a render of the scene draws into: colour, depth, primitive and draw
+// ids, and the fragment counts when the scene's outputs ask for them.
+FramebufferLayout scene_framebuffer_layout(const Scene& scene);
 
 // The ShadingUniforms of `object` seen through `scene`'s camera and light.
 shaders::ShadingUniforms object_uniforms(const Scene& scene, const SceneObject& object);
 
-// The scene's meshes, built once, in object order; a render can reuse them.
+// The scene's meshes, built once, in object order; a render can reuse them. Building them
+// checks the memory budget for the scene's framebuffer, then for each mesh with what the
+// framebuffer and the meshes before it hold; the mesh files load with scene.mesh_loading.
 struct SceneMeshes {
   std::vector<Mesh> meshes;    // as loaded
   std::vector<Mesh> unwelded;  // built on first use by a shader that needs them

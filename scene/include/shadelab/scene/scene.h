@@ -16,6 +16,7 @@
 #include <glm/vec4.hpp>
 
 #include "shadelab/api.h"
+#include "shadelab/mesh/load_mesh.h"
 #include "shadelab/pipeline/state.h"
 #include "shadelab/shaders/lighting.h"
 
@@ -121,6 +122,11 @@ struct Scene {
   // Shader plugins the objects' shaders may come from (scene/plugin.h), relative to the
   // scene file's folder.
   std::vector<std::filesystem::path> plugins;
+  // How the objects' mesh files load: folders their references may reach, the import's
+  // time limit. The program sets it (the CLI's --allow-references, --import-time-limit),
+  // never the scene file: a downloaded file must not grant itself access to more files.
+  // build_meshes fills in memory_in_use.
+  MeshLoadOptions mesh_loading;
 };
 
 }  // namespace shadelab::scene
