@@ -316,6 +316,36 @@ BENCHMARK(BM_TinyDraw)
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
 
+// What the isolated import costs (load_mesh.h): the fork and the mesh sent back through a
+// pipe, against the import in this process. Args: isolated (0, 1); the bunny's OBJ and
+// the full dragon's PLY (skipped unless fetched).
+void BM_LoadMesh(benchmark::State& state, const std::string& mesh) {
+  std::optional<std::filesystem::path> path;
+  if (mesh == "bunny") path = asset_path("bunny.obj");
+  if (mesh == "dragon") path = find_dragon("full");
+  if (!path) {
+    state.SkipWithError("the dragon is not fetched: run tools/fetch_dragon.sh");
+    return;
+  }
+  MeshLoadOptions options;
+  options.isolate_import = state.range(0) != 0;
+  uint32_t triangles = 0;
+  for (auto _ : state) triangles = load_mesh(*path, options).triangle_count();
+  state.counters["triangles"] = triangles;
+}
+BENCHMARK_CAPTURE(BM_LoadMesh, bunny, std::string("bunny"))
+    ->ArgName("isolated")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_LoadMesh, dragon, std::string("dragon"))
+    ->ArgName("isolated")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 }  // namespace
 }  // namespace shadelab
 
