@@ -14,3 +14,8 @@ find_package(embree 3 CONFIG REQUIRED)
 add_executable(bench_crosscheck bench_crosscheck.cpp)
 target_link_libraries(bench_crosscheck PRIVATE shadelab::crosscheck shadelab::shaders
                       shadelab::mesh benchmark::benchmark embree shadelab_options)
+
+# load_mesh runs its imports in shadelab-import.
+add_dependencies(bench_pipeline shadelab_import)
+add_dependencies(bench_sweep shadelab_import)
+add_dependencies(bench_crosscheck shadelab_import)

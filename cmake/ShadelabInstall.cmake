@@ -32,6 +32,9 @@ endforeach()
 if(TARGET shadelab)
   install(TARGETS shadelab RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 endif()
+# load_mesh's import process, where the library looks for it once installed.
+install(TARGETS shadelab_import RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/shadelab
+        COMPONENT runtime)
 
 configure_package_config_file(cmake/shadelabConfig.cmake.in
   ${PROJECT_BINARY_DIR}/shadelabConfig.cmake INSTALL_DESTINATION ${SHADELAB_INSTALL_CMAKEDIR}

@@ -24,6 +24,9 @@ target_link_libraries(example_triangle PRIVATE shadelab::core shadelab::shaders 
 
 # 2. The bunny with a shader written in the example (hemisphere lighting).
 add_executable(example_bunny bunny.cpp)
+if(TARGET shadelab_import)  # in the project's tree: load_mesh imports in its helper
+  add_dependencies(example_bunny shadelab_import)
+endif()
 target_link_libraries(example_bunny PRIVATE shadelab::scene shadelab::mesh shadelab::shaders)
 
 # 3. A shader plugin: `shadelab render --plugin libexample_toon_plugin.so scene.json`.

@@ -13,3 +13,17 @@ target_link_libraries(shadelab_mesh PUBLIC shadelab::core
 set_target_properties(shadelab_mesh PROPERTIES EXPORT_NAME mesh VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 # asset_path() finds assets/ here, from any working directory (assets.h).
 target_compile_definitions(shadelab_mesh PRIVATE SHADELAB_ASSET_DIR="${PROJECT_SOURCE_DIR}/assets")
+
+# shadelab-import: the program load_mesh imports in (src/isolated_import.h). The library
+# finds it by the paths compiled in (this build's, then the installed one) or by
+# $SHADELAB_IMPORT_HELPER; every program here that loads meshes depends on it.
+include(GNUInstallDirs)
+add_executable(shadelab_import tools/import_helper.cpp)
+target_include_directories(shadelab_import PRIVATE src)
+target_link_libraries(shadelab_import PRIVATE shadelab_mesh $<BUILD_INTERFACE:shadelab_options>)
+set_target_properties(shadelab_import PROPERTIES OUTPUT_NAME shadelab-import)
+set(SHADELAB_IMPORT_HELPER_INSTALL
+    "${CMAKE_INSTALL_FULL_LIBEXECDIR}/shadelab/shadelab-import")
+target_compile_definitions(shadelab_mesh PRIVATE
+  SHADELAB_IMPORT_HELPER_BUILD="$<TARGET_FILE:shadelab_import>"
+  SHADELAB_IMPORT_HELPER_INSTALL="${SHADELAB_IMPORT_HELPER_INSTALL}")

@@ -11,6 +11,7 @@ function(shadelab_test name)
   target_link_libraries(${name} PRIVATE shadelab::core shadelab::shaders shadelab::mesh
                         ${ARG_LIBS} GTest::gtest_main shadelab_options)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_dependencies(${name} shadelab_import)  # load_mesh runs its imports in it
   # One label per test (a list does not survive gtest_discover_tests' PROPERTIES).
   set(label ${name})
   if(ARG_LABELS)

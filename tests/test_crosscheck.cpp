@@ -5,7 +5,9 @@
 // perspective correction, the wrong provoking vertex, a viewport one pixel off) must fail.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -60,10 +62,14 @@ scene::ShaderSpec shader_spec(const std::string& registry_name) {
   return spec;
 }
 
-SceneCrosscheck run(const scene::Scene& scene, uint32_t threads = 2) {
-  Renderer renderer({.threads = threads});
-  scene::SceneMeshes meshes = scene::build_meshes(scene);
+SceneCrosscheck run(const scene::Scene& scene, scene::SceneMeshes& meshes) {
+  Renderer renderer({.threads = 2});
   return crosscheck_scene(scene, renderer, meshes, Tolerance{});
+}
+
+SceneCrosscheck run(const scene::Scene& scene) {
+  scene::SceneMeshes meshes = scene::build_meshes(scene);
+  return run(scene, meshes);
 }
 
 void expect_agreement(const SceneCrosscheck& result, const std::string& what) {
@@ -87,10 +93,13 @@ TEST(Crosscheck, EveryGalleryFigureAgreesUnderBothConventions) {
   std::sort(files.begin(), files.end());
   ASSERT_GE(files.size(), 30u);
   for (const std::filesystem::path& file : files) {
+    // The meshes are the same under both conventions: loaded once per figure.
+    std::optional<scene::SceneMeshes> meshes;
     for (const char* provoking : {"last", "first"}) {
       const std::string override = std::string("pipeline.provoking=") + provoking;
       const scene::Scene scene = scene::load_scene(file, std::span(&override, 1));
-      expect_agreement(run(scene), file.filename().string() + ", " + provoking);
+      if (!meshes) meshes = scene::build_meshes(scene);
+      expect_agreement(run(scene, *meshes), file.filename().string() + ", " + provoking);
     }
   }
 }
@@ -99,6 +108,8 @@ TEST(Crosscheck, EveryGalleryFigureAgreesUnderBothConventions) {
 // provoking conventions, on `json`.
 void check_every_shader(const std::string& json, const std::string& what) {
   const scene::Scene base = scene::parse_scene(json, what, ".");
+  // Shaders and qualifiers change; the meshes do not, and are loaded once.
+  scene::SceneMeshes meshes = scene::build_meshes(base);
   const scene::ShaderRegistry& registry = scene::ShaderRegistry::built_in();
   for (const std::string& name : registry.names()) {
     const std::span<const Varying> varyings = registry.get(name).varyings();
@@ -113,7 +124,7 @@ void check_every_shader(const std::string& json, const std::string& what) {
             for (const Varying& varying : varyings)
               object.shader.qualifiers.push_back({varying.name, Qualifier(qualifier)});
         }
-        expect_agreement(run(scene),
+        expect_agreement(run(scene, meshes),
                          what + ": " + name + ", qualifier " +
                              (qualifier < 0 ? "as declared" : to_string(Qualifier(qualifier))) +
                              ", provoking " + to_string(provoking));

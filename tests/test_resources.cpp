@@ -1,6 +1,6 @@
 // Resource limits: the memory budget (sizes written by hand from the attachments' and the
 // mesh arrays' element sizes), refusals before allocation with what the request needs,
-// the isolated mesh import (a child process whose crash, hang or unbounded allocation
+// the isolated mesh import (a process of its own whose crash, hang or unbounded allocation
 // ends in an error while this process and its threads carry on), and the folders a
 // mesh's references may reach.
 #include <gmock/gmock.h>
@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "isolated_import.h"  // mesh/src: the import's child process, tested directly
+#include "isolated_import.h"  // mesh/src: the import process, tested directly
 #include "shadelab/mesh/assets.h"
 #include "shadelab/mesh/load_mesh.h"
 #include "shadelab/mesh/procedural.h"
@@ -36,12 +36,6 @@ using ::testing::AnyOf;
 using testing::error_message;
 using ::testing::HasSubstr;
 using ::testing::Not;
-
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
 
 // Sets the memory budget for one scope and restores the default after it.
 class BudgetScope {
@@ -203,7 +197,7 @@ TEST(MemoryBudget, SceneCountsItsFramebufferThenEachMeshInOrder) {
 
 // ---- The isolated import ----
 
-// A process that forked children keeps drawing on its thread pool, bit for bit as before.
+// A process that ran imports beside its thread pool keeps drawing on it.
 void expect_renderer_still_draws(Renderer& renderer) {
   Framebuffer framebuffer(16, 16);
   const std::vector<glm::vec4> quad = {{-1, -1, 0, 1}, {1, -1, 0, 1}, {1, 1, 0, 1},
@@ -212,87 +206,53 @@ void expect_renderer_still_draws(Renderer& renderer) {
   EXPECT_EQ(stats.fragment_shader_invocations, 256u);
 }
 
-detail::ImportLimits limits(std::chrono::milliseconds time, uint64_t memory) {
-  return {.time = time, .memory = memory};
-}
-
-TEST(IsolatedImport, MeshComesBackBitForBit) {
-  Renderer renderer({.threads = 2});  // worker threads exist when the import forks
-  Mesh sent;
-  sent.positions = {0.1f, -0.0f, 3e38f, 1e-45f, 2, 3, 4, 5, 6};
-  sent.normals = {std::bit_cast<float>(0x7FC00001u), 0, 1, 0, 1, 0, 1, 0, 0};
-  sent.indices = {0, 1, 2, 2, 1, 0};
-  const Mesh received = detail::import_in_child_process(
-      [&] { return sent; }, limits(std::chrono::seconds(20), 1 << 30), "sent.obj");
-  ASSERT_EQ(received.positions.size(), sent.positions.size());
-  ASSERT_EQ(received.normals.size(), sent.normals.size());
-  for (size_t i = 0; i < sent.positions.size(); ++i) {
-    EXPECT_EQ(std::bit_cast<uint32_t>(received.positions[i]),
-              std::bit_cast<uint32_t>(sent.positions[i]));
-    EXPECT_EQ(std::bit_cast<uint32_t>(received.normals[i]),
-              std::bit_cast<uint32_t>(sent.normals[i]));
-  }
-  EXPECT_EQ(received.indices, sent.indices);
-  expect_renderer_still_draws(renderer);
-}
-
-TEST(IsolatedImport, ErrorsCrashesHangsAndRunawayAllocationsEndInErrors) {
+// The import process replaced by programs that misbehave as a hostile file could make it:
+// each ends in an error naming the file, and this process and its threads carry on.
+TEST(IsolatedImport, CrashesHangsRunawayAllocationsAndGarbageEndInErrors) {
   Renderer renderer({.threads = 2});
-  const auto run = [](const std::function<Mesh()>& import, std::chrono::milliseconds time,
+  const auto run = [](const std::vector<std::string>& command, std::chrono::milliseconds time,
                       uint64_t memory) {
-    return error_message(
-        [&] { detail::import_in_child_process(import, limits(time, memory), "hostile.ply"); });
+    return error_message([&] {
+      detail::run_import_process(command, {.time = time, .memory = memory}, "hostile.ply");
+    });
   };
   const std::chrono::seconds generous(20);
-  EXPECT_EQ(run([]() -> Mesh { throw Error("hostile.ply: line 3: bad"); }, generous, 1 << 30),
-            "hostile.ply: line 3: bad");
-  EXPECT_THAT(run([]() -> Mesh { std::abort(); }, generous, 1 << 30),
+  const uint64_t gib = uint64_t(1) << 30;
+  EXPECT_EQ(run({"/bin/sh", "-c", "kill -SEGV $$"}, generous, gib),
+            "hostile.ply: the import crashed (signal 11, Segmentation fault); Assimp cannot read "
+            "this file");
+  EXPECT_THAT(run({"/bin/sh", "-c", "kill -ABRT $$"}, generous, gib),
               HasSubstr("hostile.ply: the import crashed (signal 6, Aborted)"));
-  EXPECT_THAT(run([]() -> Mesh { std::_Exit(7); }, generous, 1 << 30),
+  EXPECT_THAT(run({"/bin/sh", "-c", "exit 7"}, generous, gib),
               HasSubstr("hostile.ply: the import ended with exit status 7 and no result"));
-  EXPECT_EQ(run(
-                []() -> Mesh {
-                  for (;;) pause();
-                },
-                std::chrono::milliseconds(300), 1 << 30),
+  EXPECT_EQ(run({"/bin/sleep", "30"}, std::chrono::milliseconds(300), gib),
             "hostile.ply: the import did not finish within 0.3 s and was stopped (the import "
             "time limit: MeshLoadOptions::time_limit, shadelab --import-time-limit)");
-  // Allocating and touching memory without end: stopped by the parent's watch, or (without
-  // a sanitizer) by the address-space bound, where the allocation fails first.
-  const std::string runaway = run(
-      []() -> Mesh {
-        std::vector<std::unique_ptr<char[]>> blocks;
-        for (;;) {
-          blocks.emplace_back(new char[1 << 20]);
-          std::memset(blocks.back().get(), 1, 1 << 20);
-        }
-      },
-      generous, uint64_t(64) << 20);
-  EXPECT_THAT(runaway,
-              AnyOf(HasSubstr("hostile.ply: the import used more than 64.0 MiB of memory"),
-                    HasSubstr("hostile.ply: the import needed more than its memory limit of "
-                              "64.0 MiB")));
-  if (!kSanitized) {  // a sanitizer reports the overflow itself, and exits
-    EXPECT_THAT(run(
-                    []() -> Mesh {
-                      // Recursion without end: the child's stack overflows.
-                      std::function<int(int)> deeper = [&](int depth) {
-                        volatile char frame[256];
-                        frame[0] = char(depth);
-                        return deeper(depth + 1) + frame[0];
-                      };
-                      deeper(0);
-                      return {};
-                    },
-                    generous, 1 << 30),
-                HasSubstr("hostile.ply: the import crashed (signal 11, Segmentation fault)"));
-  }
+  // /dev/zero has no line end, so tail holds ever more of it.
+  EXPECT_THAT(run({"/usr/bin/tail", "/dev/zero"}, generous, uint64_t(64) << 20),
+              HasSubstr("hostile.ply: the import used more than 64.0 MiB of memory and was "
+                        "stopped"));
+  EXPECT_EQ(run({"/bin/echo", "this is not the reply of a mesh import"}, generous, gib),
+            "hostile.ply: the import's reply is garbled");
+  EXPECT_THAT(run({"/no/such/program"}, generous, gib),
+              HasSubstr("hostile.ply: cannot start the import (/no/such/program)"));
   expect_renderer_still_draws(renderer);
+}
+
+TEST(IsolatedImport, HelperIsFoundOrNamedWhereItWasLookedFor) {
+  EXPECT_TRUE(std::filesystem::is_regular_file(detail::import_helper_path("x.obj")));
+  setenv("SHADELAB_IMPORT_HELPER", "/no/such/helper", 1);
+  const std::string message = error_message([] { load_mesh(asset_path("bunny.obj")); });
+  unsetenv("SHADELAB_IMPORT_HELPER");
+  EXPECT_THAT(message, HasSubstr("bunny.obj: SHADELAB_IMPORT_HELPER is /no/such/helper, which is "
+                                 "not a file"));
 }
 
 TEST(IsolatedImport, LoadMeshGivesTheInProcessMeshAndStopsPastItsTimeLimit) {
   const std::filesystem::path bunny = asset_path("bunny.obj");
+  Renderer renderer({.threads = 2});  // threads running beside the import do not matter
   const Mesh isolated = load_mesh(bunny);
+  expect_renderer_still_draws(renderer);
   const Mesh in_process = load_mesh(bunny, {.reference_folders = {}, .isolate_import = false});
   EXPECT_EQ(isolated.positions, in_process.positions);
   EXPECT_EQ(isolated.normals, in_process.normals);

@@ -3,6 +3,7 @@
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 add_executable(shadelab shadelab.cpp gallery.cpp)
+add_dependencies(shadelab shadelab_import)  # load_mesh runs its imports in it
 target_link_libraries(shadelab PRIVATE shadelab::scene shadelab::crosscheck CLI11::CLI11 nlohmann_json::nlohmann_json
                       shadelab_options)
 target_compile_definitions(shadelab PRIVATE

@@ -3,12 +3,14 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <spawn.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <new>
 #include <optional>
@@ -18,8 +20,10 @@
 #include "file_checks.h"
 #include "shadelab/pipeline/memory_budget.h"
 
+extern char** environ;
+
 // Sanitizers reserve terabytes of address space for their shadow memory, so an address-
-// space limit cannot bound a sanitized child; the parent's watch of its resident memory
+// space limit cannot bound a sanitized helper; the parent's watch of its resident memory
 // still does.
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define SHADELAB_SANITIZED 1
@@ -33,11 +37,12 @@
 namespace shadelab::detail {
 namespace {
 
-// How often the parent looks at the child's clock and memory while it waits: often enough
-// that a child allocating as fast as it can passes its limit by a few hundred MiB at most.
+// How often the parent looks at the helper's clock and memory while it waits: often enough
+// that a helper allocating as fast as it can passes its limit by a few hundred MiB at most.
 constexpr std::chrono::milliseconds kWatchInterval{10};
 
-// The message's first bytes: what follows is a mesh or an error text.
+// The reply's first bytes: what follows is a mesh or an error text. The values name the
+// protocol's version too: a helper of another version is "garbled", never misread.
 enum class Reply : uint32_t { Mesh = 0x4D534831, Error = 0x45525231 };
 struct ReplyHeader {
   Reply kind;
@@ -59,7 +64,7 @@ uint64_t statm_bytes(pid_t pid, int field) {
   return uint64_t(values[field]) * uint64_t(sysconf(_SC_PAGE_SIZE));
 }
 
-// ---- The child ----
+// ---- The helper ----
 
 bool write_all(int fd, const void* data, size_t size) {
   const char* bytes = static_cast<const char*>(data);
@@ -78,52 +83,23 @@ bool write_error(int fd, std::string_view text) {
   return write_all(fd, &header, sizeof header) && write_all(fd, text.data(), text.size());
 }
 
-[[noreturn]] void run_child(int fd, const std::function<Mesh()>& import, const ImportLimits& limits,
-                            const std::string& name) {
-  // A crash is reported by the parent; a core file of it would only fill the disk.
-  const rlimit no_core{0, 0};
-  setrlimit(RLIMIT_CORE, &no_core);
-#ifndef SHADELAB_SANITIZED
-  // A hard bound besides the parent's watch: allocations past it fail at once.
-  const uint64_t address_space = statm_bytes(getpid(), 0);
-  if (address_space != 0) {
-    const rlimit bound{rlim_t(address_space + limits.memory),
-                       rlim_t(address_space + limits.memory)};
-    setrlimit(RLIMIT_AS, &bound);
-  }
-#endif
-  // First the resident memory the child starts with (what it shares with the parent),
-  // which the parent's watch then subtracts.
-  const uint64_t resident_at_start = statm_bytes(getpid(), 1);
-  bool sent = write_all(fd, &resident_at_start, sizeof resident_at_start);
-  try {
-    const Mesh mesh = import();
-    const ReplyHeader header{Reply::Mesh, 0, mesh.vertex_count(), mesh.triangle_count()};
-    sent = sent && write_all(fd, &header, sizeof header) &&
-           write_all(fd, mesh.positions.data(), mesh.positions.size() * sizeof(float)) &&
-           write_all(fd, mesh.normals.data(), mesh.normals.size() * sizeof(float)) &&
-           write_all(fd, mesh.indices.data(), mesh.indices.size() * sizeof(uint32_t));
-  } catch (const Error& error) {
-    sent = sent && write_error(fd, error.what());
-  } catch (const std::bad_alloc&) {
-    sent = sent && write_error(fd, name + ": the import needed more than its memory limit of " +
-                                       format_bytes(limits.memory));
-  } catch (const std::exception& error) {
-    sent = sent && write_error(fd, name + ": the import failed: " + error.what());
-  }
-  // _exit: the parent's exit handlers and static destructors belong to the parent.
-  _exit(sent ? 0 : 3);
+bool write_mesh(int fd, const Mesh& mesh) {
+  const ReplyHeader header{Reply::Mesh, 0, mesh.vertex_count(), mesh.triangle_count()};
+  return write_all(fd, &header, sizeof header) &&
+         write_all(fd, mesh.positions.data(), mesh.positions.size() * sizeof(float)) &&
+         write_all(fd, mesh.normals.data(), mesh.normals.size() * sizeof(float)) &&
+         write_all(fd, mesh.indices.data(), mesh.indices.size() * sizeof(uint32_t));
 }
 
 // ---- The parent ----
 
-// The child, killed and reaped unless it already was, and the pipe's read end.
-class Child {
+// The helper, killed and reaped unless it already was, and the pipe's read end.
+class Helper {
  public:
-  Child(pid_t pid, int fd) : pid_(pid), fd_(fd) {}
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-  ~Child() {
+  Helper(pid_t pid, int fd) : pid_(pid), fd_(fd) {}
+  Helper(const Helper&) = delete;
+  Helper& operator=(const Helper&) = delete;
+  ~Helper() {
     if (!reaped_) {
       kill(pid_, SIGKILL);
       waitpid(pid_, nullptr, 0);
@@ -132,7 +108,7 @@ class Child {
   }
   pid_t pid() const { return pid_; }
   int fd() const { return fd_; }
-  // Waits for the child to end (it has closed the pipe) and returns its wait status.
+  // Waits for the helper to end (it has closed the pipe) and returns its wait status.
   int reap() {
     int status = 0;
     while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
@@ -149,23 +125,20 @@ class Child {
 
 class ReplyReader {
  public:
-  ReplyReader(Child& child, const ImportLimits& limits, const std::string& name)
-      : child_(child), limits_(limits), name_(name), start_(std::chrono::steady_clock::now()) {}
+  ReplyReader(Helper& helper, const ImportLimits& limits, const std::string& name)
+      : helper_(helper), limits_(limits), name_(name), start_(std::chrono::steady_clock::now()) {}
 
-  // From the child's first message on, its memory is watched too.
-  void watch_memory_above(uint64_t resident_at_start) { resident_at_start_ = resident_at_start; }
-
-  // Reads `size` bytes; false when the child closed the pipe first. Throws past a limit.
+  // Reads `size` bytes; false when the helper closed the pipe first. Throws past a limit.
   bool read(void* data, size_t size) {
     char* bytes = static_cast<char*>(data);
     while (size > 0) {
       watch();
-      pollfd ready{child_.fd(), POLLIN, 0};
+      pollfd ready{helper_.fd(), POLLIN, 0};
       const int events = poll(&ready, 1, int(kWatchInterval.count()));
       if (events < 0 && errno != EINTR)
         fail(name_, "the import's pipe failed: ", std::strerror(errno));
       if (events <= 0) continue;
-      const ssize_t got = ::read(child_.fd(), bytes, size);
+      const ssize_t got = ::read(helper_.fd(), bytes, size);
       if (got < 0 && errno == EINTR) continue;
       if (got <= 0) return false;
       bytes += got;
@@ -174,9 +147,9 @@ class ReplyReader {
     return true;
   }
 
-  // Why the child ended without a whole reply.
+  // Why the helper ended without a whole reply.
   [[noreturn]] void fail_ended() {
-    const int status = child_.reap();
+    const int status = helper_.reap();
     if (WIFSIGNALED(status))
       fail(name_, "the import crashed (signal ", WTERMSIG(status), ", ",
            strsignal(WTERMSIG(status)), "); Assimp cannot read this file");
@@ -192,45 +165,81 @@ class ReplyReader {
            std::chrono::duration<double>(limits_.time).count(),
            " s and was stopped (the import time limit: MeshLoadOptions::time_limit, "
            "shadelab --import-time-limit)");
-    if (!resident_at_start_) return;
-    const uint64_t resident = statm_bytes(child_.pid(), 1);
-    if (resident > *resident_at_start_ && resident - *resident_at_start_ > limits_.memory)
+    const uint64_t resident = statm_bytes(helper_.pid(), 1);
+    // The first look is the size the fresh process started with (its program and libraries).
+    if (!resident_at_start_ && resident != 0) resident_at_start_ = resident;
+    if (resident_at_start_ && resident > *resident_at_start_ &&
+        resident - *resident_at_start_ > limits_.memory)
       fail(name_, "the import used more than ", format_bytes(limits_.memory),
            " of memory and was stopped (the memory budget: set_memory_budget, "
            "shadelab --memory-budget)");
   }
 
-  Child& child_;
+  Helper& helper_;
   const ImportLimits& limits_;
   const std::string& name_;
   const std::chrono::steady_clock::time_point start_;
   std::optional<uint64_t> resident_at_start_;
 };
 
+bool exists(const char* path) {
+  std::error_code error;
+  return std::filesystem::is_regular_file(path, error);
+}
+
 }  // namespace
 
-Mesh import_in_child_process(const std::function<Mesh()>& import, const ImportLimits& limits,
-                             const std::string& name) {
+std::filesystem::path import_helper_path(const std::string& name) {
+  if (const char* given = std::getenv("SHADELAB_IMPORT_HELPER"); given && *given) {
+    if (!exists(given)) fail(name, "SHADELAB_IMPORT_HELPER is ", given, ", which is not a file");
+    return given;
+  }
+  // The build tree's first: a program built beside the library uses the helper of the same
+  // build, even where another version is installed.
+  for (const char* candidate : {SHADELAB_IMPORT_HELPER_BUILD, SHADELAB_IMPORT_HELPER_INSTALL})
+    if (exists(candidate)) return candidate;
+  fail(name, "cannot find shadelab-import, the program load_mesh imports in (looked for ",
+       SHADELAB_IMPORT_HELPER_BUILD, " and ", SHADELAB_IMPORT_HELPER_INSTALL,
+       "); set SHADELAB_IMPORT_HELPER to its path, or MeshLoadOptions::isolate_import = false");
+}
+
+std::vector<std::string> import_helper_command(const std::filesystem::path& path,
+                                               const MeshLoadOptions& options,
+                                               const ImportLimits& limits) {
+  std::vector<std::string> command = {import_helper_path(path.string()).string(),
+                                      "--memory-budget",
+                                      std::to_string(memory_budget()),
+                                      "--memory-limit",
+                                      std::to_string(limits.memory),
+                                      "--memory-in-use",
+                                      std::to_string(limits.memory_in_use)};
+  for (const std::filesystem::path& folder : options.reference_folders)
+    command.insert(command.end(), {"--reference-folder", folder.string()});
+  command.insert(command.end(), {"--file", path.string()});
+  return command;
+}
+
+Mesh run_import_process(const std::vector<std::string>& command, const ImportLimits& limits,
+                        const std::string& name) {
   int fds[2];
   if (pipe2(fds, O_CLOEXEC) != 0) fail(name, "cannot start the import: ", std::strerror(errno));
-  const pid_t pid = fork();
-  if (pid < 0) {
-    const int error = errno;
-    close(fds[0]);
-    close(fds[1]);
-    fail(name, "cannot start the import: ", std::strerror(error));
-  }
-  if (pid == 0) {
-    close(fds[0]);
-    run_child(fds[1], import, limits, name);
-  }
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
+  std::vector<char*> argv;
+  for (const std::string& argument : command) argv.push_back(const_cast<char*>(argument.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  const int spawned = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
   close(fds[1]);
-  Child child(pid, fds[0]);
-  ReplyReader reader(child, limits, name);
+  if (spawned != 0) {
+    close(fds[0]);
+    fail(name, "cannot start the import (", command[0], "): ", std::strerror(spawned));
+  }
+  Helper helper(pid, fds[0]);
+  ReplyReader reader(helper, limits, name);
 
-  uint64_t resident_at_start = 0;
-  if (!reader.read(&resident_at_start, sizeof resident_at_start)) reader.fail_ended();
-  reader.watch_memory_above(resident_at_start);
   ReplyHeader header{};
   if (!reader.read(&header, sizeof header)) reader.fail_ended();
   if (header.kind == Reply::Error) {
@@ -258,8 +267,62 @@ Mesh import_in_child_process(const std::function<Mesh()>& import, const ImportLi
       !reader.read(mesh.normals.data(), mesh.normals.size() * sizeof(float)) ||
       !reader.read(mesh.indices.data(), mesh.indices.size() * sizeof(uint32_t)))
     reader.fail_ended();
-  child.reap();
+  helper.reap();
   return mesh;
+}
+
+int import_helper_main(int argc, char** argv) {
+  // The arguments import_helper_command writes; anything else is a usage error.
+  uint64_t budget = 0, memory_limit = 0;
+  MeshLoadOptions options;
+  options.isolate_import = false;
+  std::optional<std::filesystem::path> file;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string_view option = argv[i];
+    const char* value = argv[i + 1];
+    if (option == "--memory-budget")
+      budget = std::strtoull(value, nullptr, 10);
+    else if (option == "--memory-limit")
+      memory_limit = std::strtoull(value, nullptr, 10);
+    else if (option == "--memory-in-use")
+      options.memory_in_use = std::strtoull(value, nullptr, 10);
+    else if (option == "--reference-folder")
+      options.reference_folders.emplace_back(value);
+    else if (option == "--file")
+      file = value;
+    else
+      file.reset(), i = argc;
+  }
+  if (!file || budget == 0 || memory_limit == 0) {
+    std::fprintf(stderr,
+                 "shadelab-import: the program load_mesh runs its imports in, not for use by "
+                 "hand\n");
+    return 2;
+  }
+  set_memory_budget(budget);
+  // A crash is reported by the parent; a core file of it would only fill the disk.
+  const rlimit no_core{0, 0};
+  setrlimit(RLIMIT_CORE, &no_core);
+#ifndef SHADELAB_SANITIZED
+  // A hard bound besides the parent's watch: allocations past it fail at once.
+  if (const uint64_t address_space = statm_bytes(getpid(), 0); address_space != 0) {
+    const rlimit bound{rlim_t(address_space + memory_limit), rlim_t(address_space + memory_limit)};
+    setrlimit(RLIMIT_AS, &bound);
+  }
+#endif
+  const std::string name = file->string();
+  bool sent = false;
+  try {
+    sent = write_mesh(STDOUT_FILENO, load_mesh(*file, options));
+  } catch (const Error& error) {
+    sent = write_error(STDOUT_FILENO, error.what());
+  } catch (const std::bad_alloc&) {
+    sent = write_error(STDOUT_FILENO, name + ": the import needed more than its memory limit of " +
+                                          format_bytes(memory_limit));
+  } catch (const std::exception& error) {
+    sent = write_error(STDOUT_FILENO, name + ": the import failed: " + error.what());
+  }
+  return sent ? 0 : 3;
 }
 
 }  // namespace shadelab::detail

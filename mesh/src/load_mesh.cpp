@@ -1,5 +1,5 @@
 // load_mesh (load_mesh.h): reads the file, checks its structure (file_checks.h) and its
-// declared size against the memory budget, then imports it, in a child process unless
+// declared size against the memory budget, then imports it, in the helper process unless
 // asked not to (isolated_import.h): Assimp running only triangulation and validation
 // (neither reorders faces), then the scene flattened into one Mesh: node order, node
 // transforms, OBJ's vertex sharing restored by merging bit-identical corners, area-
@@ -397,14 +397,14 @@ Mesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions& options
     what += " (with " + format_bytes(options.memory_in_use) + " already in use)";
   check_memory_budget(options.memory_in_use + mesh_bytes(facts.vertices, facts.triangles), what);
 
-  auto import = [&] { return import_checked(path, *format, facts, options, name); };
-  if (!options.isolate_import) return import();
+  if (!options.isolate_import) return import_checked(path, *format, facts, options, name);
   const uint64_t budget = memory_budget();
   const detail::ImportLimits limits{
       .time = options.time_limit,
       .memory = budget > options.memory_in_use ? budget - options.memory_in_use : 0,
       .memory_in_use = options.memory_in_use};
-  return detail::import_in_child_process(import, limits, name);
+  return detail::run_import_process(detail::import_helper_command(path, options, limits), limits,
+                                    name);
 }
 
 }  // namespace shadelab

@@ -37,10 +37,10 @@
 // from the folders MeshLoadOptions::reference_folders adds; a reference outside them
 // (`../`, an absolute path, a link out) is an error naming it.
 //
-// Resources: the import runs in a child process (unless MeshLoadOptions says otherwise),
-// so that a file that makes Assimp crash, loop or allocate without bound ends in an error
-// instead: the child is stopped past MeshLoadOptions::time_limit or once it holds more
-// memory than the budget allows (shadelab/pipeline/memory_budget.h). Before the import,
+// Resources: the import runs in a process of its own, shadelab-import (unless
+// MeshLoadOptions says otherwise), so that a file that makes Assimp crash, loop or
+// allocate without bound ends in an error instead: the helper is stopped past
+// MeshLoadOptions::time_limit or once it holds more memory than the budget allows (shadelab/pipeline/memory_budget.h). Before the import,
 // the vertices and triangles the file declares are checked against the budget.
 #pragma once
 
@@ -61,7 +61,7 @@ struct MeshLoadOptions {
   // may refer to: a user's explicit permission, e.g. a shared texture folder. "/" allows
   // every file.
   std::vector<std::filesystem::path> reference_folders;
-  // Import in a child process (the default). In-process is for a debugger or a fuzzer,
+  // Import in the shadelab-import process (the default). In-process is for a debugger or a fuzzer,
   // which want to see Assimp's crash where it happens; it has no time or memory bound.
   bool isolate_import = true;
   // Wall time the isolated import may take. A minute is about 60 times what the 871k-
