@@ -58,12 +58,32 @@ void load_clip_vertex(const ShadedVertices& shaded, uint32_t vertex, ClipVertex&
   std::copy(source, source + shaded.components, out.varyings.begin());
 }
 
+// How far ahead process_chunk fetches a triangle's vertices (in primitives). A mesh's
+// index buffer names its vertices in no cache-friendly order: on the dragon most of a
+// triangle's vertices miss every cache, and setting one up takes less time than a miss.
+// Measured on the dragon (bench/).
+constexpr uint32_t kPrefetchVerticesAhead = 8;
+
 // One chunk of consecutive primitives: assemble, clip, set up, in primitive order.
 template <class VertexOfElement>
 void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shaded,
                    VertexOfElement vertex_of_element, uint32_t begin, uint32_t end, TileBins& bins,
                    PrimitiveCounters& counters) {
   for (uint32_t primitive = begin; primitive < end; ++primitive) {
+    if (primitive + kPrefetchVerticesAhead < end) {
+      const AssembledTriangle ahead = assemble_triangle(state.topology, state.provoking_vertex,
+                                                        primitive + kPrefetchVerticesAhead);
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t v = vertex_of_element(ahead.element[k]);
+        __builtin_prefetch(&shaded.clip_code[v]);
+        // A vertex's window position and varyings may each straddle two cache lines.
+        __builtin_prefetch(&shaded.window[v]);
+        __builtin_prefetch(&shaded.window[v].valid);
+        const float* varyings = shaded.varyings_of(v);
+        __builtin_prefetch(varyings);
+        if (shaded.components > 0) __builtin_prefetch(varyings + shaded.components - 1);
+      }
+    }
     const AssembledTriangle tri =
         assemble_triangle(state.topology, state.provoking_vertex, primitive);
     std::array<uint32_t, 3> vertex;
