@@ -33,43 +33,37 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
   const int32_t quad_x0 = rect.min_x & ~1;
   const int32_t quad_y0 = rect.min_y & ~1;
 
-  // Edge values at lane 0 of the first quad; per-pixel steps; and, per edge, the offsets
-  // from lane 0 to the quad's smallest and largest lane value (a linear function is
-  // extreme at the corners), which decide most quads without testing lanes.
-  std::array<int64_t, 3> row_start, step_x, step_y, min_offset, max_offset, min_covered;
+  // Edge values at lane 0 of the first quad, per-pixel steps, and each lane's offset from
+  // lane 0 in a quad. Edge values are kept less min_covered (the tie rule), so that a lane
+  // is covered where every edge is >= 0 there.
+  std::array<int64_t, 3> row_start, step_x, step_y, min_covered;
+  std::array<std::array<int64_t, 4>, 3> lane_offset;
   for (int e = 0; e < 3; ++e) {
     const EdgeFunction edge = shadelab::edge(tri, e);
-    row_start[e] = evaluate_edge(edge, pixel_center_fixed(quad_x0), pixel_center_fixed(quad_y0));
+    min_covered[e] = edge.min_covered;
+    row_start[e] = evaluate_edge(edge, pixel_center_fixed(quad_x0), pixel_center_fixed(quad_y0)) -
+                   min_covered[e];
     step_x[e] = int64_t(edge.a) * kSubpixelOne;
     step_y[e] = int64_t(edge.b) * kSubpixelOne;
-    min_offset[e] = std::min<int64_t>(step_x[e], 0) + std::min<int64_t>(step_y[e], 0);
-    max_offset[e] = std::max<int64_t>(step_x[e], 0) + std::max<int64_t>(step_y[e], 0);
-    min_covered[e] = edge.min_covered;
+    lane_offset[e] = {0, step_x[e], step_y[e], step_x[e] + step_y[e]};
   }
 
   for (int32_t y = quad_y0; y <= rect.max_y; y += 2) {
-    uint8_t rows = 0xF;
+    uint32_t rows = 0xF;
     if (y < rect.min_y) rows &= 0b1100;
     if (y + 1 > rect.max_y) rows &= 0b0011;
     std::array<int64_t, 3> value = row_start;
     for (int32_t x = quad_x0; x <= rect.max_x;
          x += 2, value[0] += 2 * step_x[0], value[1] += 2 * step_x[1], value[2] += 2 * step_x[2]) {
-      uint8_t inside = rows;
+      uint32_t inside = rows;
       if (x < rect.min_x) inside &= 0b1010;
       if (x + 1 > rect.max_x) inside &= 0b0101;
-      bool outside = false;
-      for (int e = 0; e < 3; ++e) {
-        if (value[e] + max_offset[e] < min_covered[e]) {
-          outside = true;
-          break;
-        }
-        if (value[e] + min_offset[e] >= min_covered[e]) continue;  // all four lanes inside
-        const int64_t lane_value[4] = {value[e], value[e] + step_x[e], value[e] + step_y[e],
-                                       value[e] + step_x[e] + step_y[e]};
+      // All twelve lane tests, without branches: a small triangle's quads are as likely
+      // in as out, and a mispredicted branch costs more than the tests.
+      for (int e = 0; e < 3; ++e)
         for (int lane = 0; lane < 4; ++lane)
-          if (lane_value[lane] < min_covered[e]) inside &= uint8_t(~(1u << lane));
-      }
-      if (outside || !inside) continue;
+          inside &= ~(uint32_t(value[e] + lane_offset[e][lane] < 0) << lane);
+      if (!inside) continue;
       if (batch.holds_quad_at(x, y)) {
         stage.shade_batch(batch, counters, trace);
         batch.quad_count = 0;
@@ -82,7 +76,7 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
       batch.quad_y[quad] = y;
       batch.coverage |= uint16_t(inside << (4 * quad));
       for (int e = 0; e < 3; ++e) {
-        batch.edge[e][quad] = value[e];
+        batch.edge[e][quad] = value[e] + min_covered[e];
         batch.step_x[e][quad] = step_x[e];
         batch.step_y[e][quad] = step_y[e];
       }
