@@ -437,14 +437,11 @@ class FragmentStage {
       return;
     }
     write_colors(pixel, out, live);
-    if (primitive_id_) {
-      for (uint32_t lane = 0; lane < lanes; ++lane)
-        if (live & (1u << lane)) primitive_id_[pixel[lane]] = tri[lane / 4]->primitive_id;
-    }
-    if (draw_id_) {
-      for (uint32_t lane = 0; lane < lanes; ++lane)
-        if (live & (1u << lane)) draw_id_[pixel[lane]] = state_.draw_id;
-    }
+    if (primitive_id_)
+      for_each_lane(
+          live, [&](uint32_t lane) { primitive_id_[pixel[lane]] = tri[lane / 4]->primitive_id; });
+    if (draw_id_)
+      for_each_lane(live, [&](uint32_t lane) { draw_id_[pixel[lane]] = state_.draw_id; });
     if (quad_coverage_) [[unlikely]] {
       for (uint32_t lane = 0; lane < lanes; ++lane) {
         if (!(live & (1u << lane))) continue;
@@ -549,6 +546,13 @@ class FragmentStage {
     }
   }
 
+  // Calls visit(lane) for each lane set in `mask`, in lane order: one loop trip per lane
+  // written, where a test per lane would mispredict on the scattered masks of small triangles.
+  template <class Visit>
+  static void for_each_lane(uint32_t mask, Visit&& visit) {
+    for (; mask != 0; mask &= mask - 1) visit(uint32_t(std::countr_zero(mask)));
+  }
+
   // Tests the lanes of `mask` against the depth buffer; writes the passing depths when the
   // depth mask allows. Returns the passing lanes. The comparison runs over all lanes at
   // once (every lane's pixel index can be read; see shade_batch).
@@ -557,10 +561,8 @@ class FragmentStage {
     alignas(64) LaneArray stored;
     for (uint32_t lane = 0; lane < kBatchLanes; ++lane) stored[lane] = depth_[pixel[lane]];
     const uint16_t passed = compare_lanes(state_.depth_func, depth, stored) & mask;
-    if (state_.depth_write) {
-      for (uint32_t lane = 0; lane < kBatchLanes; ++lane)
-        if (passed & (1u << lane)) depth_[pixel[lane]] = depth[lane];
-    }
+    if (state_.depth_write)
+      for_each_lane(passed, [&](uint32_t lane) { depth_[pixel[lane]] = depth[lane]; });
     return passed;
   }
 
@@ -607,8 +609,7 @@ class FragmentStage {
     for (uint32_t k = 0; k < state_.color_attachments; ++k) {
       glm::vec4* color = color_[k];
       const auto& channel = out.color[k];
-      for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
-        if (!(live & (1u << lane))) continue;
+      for_each_lane(live, [&](uint32_t lane) {
         glm::vec4& destination = color[pixel[lane]];
         glm::vec4 value(channel[0][lane], channel[1][lane], channel[2][lane], channel[3][lane]);
         if (state_.blend.enabled) value = blend_colors(state_.blend, value, destination);
@@ -620,7 +621,7 @@ class FragmentStage {
           if (mask.b) destination.b = value.b;
           if (mask.a) destination.a = value.a;
         }
-      }
+      });
     }
   }
 
