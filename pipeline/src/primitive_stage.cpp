@@ -151,6 +151,7 @@ PrimitiveCounters run_primitive_stage(ThreadPool& pool, const PrimitiveStageStat
   pool.for_each_index(chunk_count, [&](size_t c) {
     TileBins& bins = chunks[c];
     bins.clear();
+    bins.interpolation_stride = 3 * shaded.components;
     // Counted locally and stored once, so chunks on different threads share no cache line.
     PrimitiveCounters local;
     const uint32_t begin = std::min(primitives, uint32_t(c) * per_chunk);

@@ -128,9 +128,9 @@ SetupResult setup_triangle(const SetupState& state, std::array<const WindowVerte
   // Interpolation data: f0, then d1 = f1 - f0 and d2 = f2 - f0, so that a varying whose
   // three values are equal interpolates to exactly f0 (both differences are zero).
   const uint32_t n = state.components;
-  out.varying_offset = uint32_t(arena.size());
-  arena.resize(arena.size() + 3 * size_t(n));
-  float* f0 = arena.data() + out.varying_offset;
+  const size_t offset = arena.size();
+  arena.resize(offset + 3 * size_t(n));
+  float* f0 = arena.data() + offset;
   float* d1 = f0 + n;
   float* d2 = d1 + n;
   const float* a0 = varyings[0];

@@ -33,9 +33,13 @@ PixelRect tile_rect(const TileGrid& grid, uint32_t tile, uint32_t framebuffer_wi
 
 struct TileBins {
   std::vector<TriangleSetup> triangles;  // this chunk's triangles, in primitive order
-  std::vector<float> interpolation;      // their varyings' f0, d1, d2 blocks
-  std::vector<uint32_t> tile_start;      // tile t's entries: [tile_start[t], tile_start[t + 1])
-  std::vector<uint32_t> entries;         // indices into `triangles`
+  // Their varyings' f0, d1, d2 blocks, interpolation_stride floats per triangle (setup
+  // appends a triangle's as it keeps it): the rasterizer finds triangle i's without
+  // reading the triangle first.
+  std::vector<float> interpolation;
+  uint32_t interpolation_stride = 0;  // 3 floats per varying component
+  std::vector<uint32_t> tile_start;   // tile t's entries: [tile_start[t], tile_start[t + 1])
+  std::vector<uint32_t> entries;      // indices into `triangles`
 
   void clear() {
     triangles.clear();

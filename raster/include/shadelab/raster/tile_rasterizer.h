@@ -92,8 +92,7 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
 
 // How far ahead rasterize_tile fetches triangle data (in triangles of the tile's row):
 // about one cache miss's worth of small triangles. Measured on the dragon (bench/).
-inline constexpr uint32_t kPrefetchSetupAhead = 8;
-inline constexpr uint32_t kPrefetchVaryingsAhead = 4;
+inline constexpr uint32_t kPrefetchTrianglesAhead = 8;
 
 // Rasterizes tile `tile` (pixel rectangle `rect`, inside the draw's scissor): every chunk's row for
 // the tile, chunks in order, so triangles reach the fragment stage in primitive order. `trace`
@@ -105,22 +104,21 @@ void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBi
   QuadBatch batch;
   for (const TileBins& bins : chunks) {
     const uint32_t begin = bins.tile_start[tile], end = bins.tile_start[tile + 1];
+    const uint32_t stride = bins.interpolation_stride;
     for (uint32_t k = begin; k < end; ++k) {
       // Setup wrote these triangles long before (megabytes ago, out of every cache), and a
-      // small triangle is rasterized in less time than a miss takes: fetch the setup a few
-      // triangles ahead, and the interpolation data of one whose setup has arrived.
-      if (k + kPrefetchSetupAhead < end)
-        __builtin_prefetch(&bins.triangles[bins.entries[k + kPrefetchSetupAhead]]);
-      if (k + kPrefetchVaryingsAhead < end) {
-        const float* varyings =
-            bins.interpolation.data() +
-            bins.triangles[bins.entries[k + kPrefetchVaryingsAhead]].varying_offset;
+      // small triangle is rasterized in less time than a miss takes: fetch the setup and
+      // the interpolation data (which may straddle cache lines) a few triangles ahead.
+      if (k + kPrefetchTrianglesAhead < end) {
+        const uint32_t ahead = bins.entries[k + kPrefetchTrianglesAhead];
+        __builtin_prefetch(&bins.triangles[ahead]);
+        const float* varyings = bins.interpolation.data() + size_t(ahead) * stride;
         __builtin_prefetch(varyings);
-        __builtin_prefetch(varyings + 16);
+        if (stride > 0) __builtin_prefetch(varyings + stride - 1);
       }
-      const TriangleSetup& tri = bins.triangles[bins.entries[k]];
-      rasterize_triangle(tri, bins.interpolation.data() + tri.varying_offset, rect, stage, batch,
-                         counters, trace);
+      const uint32_t index = bins.entries[k];
+      rasterize_triangle(bins.triangles[index], bins.interpolation.data() + size_t(index) * stride,
+                         rect, stage, batch, counters, trace);
     }
   }
   if (batch.quad_count > 0) stage.shade_batch(batch, counters, trace);

@@ -53,7 +53,6 @@ struct alignas(64) TriangleSetup {
   std::array<float, 3> z;       // window depth of each vertex
   float inv_twice_area;         // 1 / (twice the area in fixed units squared)
   uint32_t primitive_id;        // gl_PrimitiveID of the original primitive
-  uint32_t varying_offset;      // this triangle's f0, d1, d2 blocks in the arena
   uint8_t flags;                // kFrontFacing, and kInclusiveEdge0 << i for edge i
 
   static constexpr uint8_t kFrontFacing = 1u << 3;
