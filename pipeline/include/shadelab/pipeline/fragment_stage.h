@@ -547,9 +547,14 @@ class FragmentStage {
   }
 
   // Calls visit(lane) for each lane set in `mask`, in lane order: one loop trip per lane
-  // written, where a test per lane would mispredict on the scattered masks of small triangles.
+  // written, where a test per lane would mispredict on the scattered masks of small
+  // triangles. A full batch (a large triangle's) runs a fixed loop the compiler unrolls.
   template <class Visit>
   static void for_each_lane(uint32_t mask, Visit&& visit) {
+    if (mask == (1u << kBatchLanes) - 1) {
+      for (uint32_t lane = 0; lane < kBatchLanes; ++lane) visit(lane);
+      return;
+    }
     for (; mask != 0; mask &= mask - 1) visit(uint32_t(std::countr_zero(mask)));
   }
 
