@@ -33,43 +33,44 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
   const int32_t quad_x0 = rect.min_x & ~1;
   const int32_t quad_y0 = rect.min_y & ~1;
 
-  // Edge values at lane 0 of the first quad; per-pixel steps; and, per edge, the offsets
-  // from lane 0 to the quad's smallest and largest lane value (a linear function is
-  // extreme at the corners), which decide most quads without testing lanes.
-  std::array<int64_t, 3> row_start, step_x, step_y, min_offset, max_offset, min_covered;
+  // Edge values at lane 0 of the first quad, per-pixel steps, each lane's offset from lane
+  // 0 in a quad, and the smallest of these offsets (a linear function is extreme at the
+  // corners). Edge values are kept less min_covered (the tie rule), so that a lane is
+  // covered where every edge is >= 0 there.
+  std::array<int64_t, 3> row_start, step_x, step_y, min_covered, min_offset;
+  std::array<std::array<int64_t, 4>, 3> lane_offset;
   for (int e = 0; e < 3; ++e) {
     const EdgeFunction edge = shadelab::edge(tri, e);
-    row_start[e] = evaluate_edge(edge, pixel_center_fixed(quad_x0), pixel_center_fixed(quad_y0));
+    min_covered[e] = edge.min_covered;
+    row_start[e] = evaluate_edge(edge, pixel_center_fixed(quad_x0), pixel_center_fixed(quad_y0)) -
+                   min_covered[e];
     step_x[e] = int64_t(edge.a) * kSubpixelOne;
     step_y[e] = int64_t(edge.b) * kSubpixelOne;
+    lane_offset[e] = {0, step_x[e], step_y[e], step_x[e] + step_y[e]};
     min_offset[e] = std::min<int64_t>(step_x[e], 0) + std::min<int64_t>(step_y[e], 0);
-    max_offset[e] = std::max<int64_t>(step_x[e], 0) + std::max<int64_t>(step_y[e], 0);
-    min_covered[e] = edge.min_covered;
   }
 
   for (int32_t y = quad_y0; y <= rect.max_y; y += 2) {
-    uint8_t rows = 0xF;
+    uint32_t rows = 0xF;
     if (y < rect.min_y) rows &= 0b1100;
     if (y + 1 > rect.max_y) rows &= 0b0011;
     std::array<int64_t, 3> value = row_start;
     for (int32_t x = quad_x0; x <= rect.max_x;
          x += 2, value[0] += 2 * step_x[0], value[1] += 2 * step_x[1], value[2] += 2 * step_x[2]) {
-      uint8_t inside = rows;
+      uint32_t inside = rows;
       if (x < rect.min_x) inside &= 0b1010;
       if (x + 1 > rect.max_x) inside &= 0b0101;
-      bool outside = false;
-      for (int e = 0; e < 3; ++e) {
-        if (value[e] + max_offset[e] < min_covered[e]) {
-          outside = true;
-          break;
-        }
-        if (value[e] + min_offset[e] >= min_covered[e]) continue;  // all four lanes inside
-        const int64_t lane_value[4] = {value[e], value[e] + step_x[e], value[e] + step_y[e],
-                                       value[e] + step_x[e] + step_y[e]};
-        for (int lane = 0; lane < 4; ++lane)
-          if (lane_value[lane] < min_covered[e]) inside &= uint8_t(~(1u << lane));
+      // A quad inside every edge (a large triangle's interior) needs no lane tests; the
+      // others get all twelve, without branches: a small triangle's quads are as likely in
+      // as out, and a mispredicted branch costs more than the tests.
+      const bool whole = (value[0] + min_offset[0] >= 0) & (value[1] + min_offset[1] >= 0) &
+                         (value[2] + min_offset[2] >= 0);
+      if (!whole) {
+        for (int e = 0; e < 3; ++e)
+          for (int lane = 0; lane < 4; ++lane)
+            inside &= ~(uint32_t(value[e] + lane_offset[e][lane] < 0) << lane);
+        if (!inside) continue;
       }
-      if (outside || !inside) continue;
       if (batch.holds_quad_at(x, y)) {
         stage.shade_batch(batch, counters, trace);
         batch.quad_count = 0;
@@ -82,7 +83,7 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
       batch.quad_y[quad] = y;
       batch.coverage |= uint16_t(inside << (4 * quad));
       for (int e = 0; e < 3; ++e) {
-        batch.edge[e][quad] = value[e];
+        batch.edge[e][quad] = value[e] + min_covered[e];
         batch.step_x[e][quad] = step_x[e];
         batch.step_y[e][quad] = step_y[e];
       }
@@ -98,8 +99,7 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
 
 // How far ahead rasterize_tile fetches triangle data (in triangles of the tile's row):
 // about one cache miss's worth of small triangles. Measured on the dragon (bench/).
-inline constexpr uint32_t kPrefetchSetupAhead = 8;
-inline constexpr uint32_t kPrefetchVaryingsAhead = 4;
+inline constexpr uint32_t kPrefetchTrianglesAhead = 8;
 
 // Rasterizes tile `tile` (pixel rectangle `rect`, inside the draw's scissor): every chunk's row for
 // the tile, chunks in order, so triangles reach the fragment stage in primitive order. `trace`
@@ -111,22 +111,21 @@ void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBi
   QuadBatch batch;
   for (const TileBins& bins : chunks) {
     const uint32_t begin = bins.tile_start[tile], end = bins.tile_start[tile + 1];
+    const uint32_t stride = bins.interpolation_stride;
     for (uint32_t k = begin; k < end; ++k) {
       // Setup wrote these triangles long before (megabytes ago, out of every cache), and a
-      // small triangle is rasterized in less time than a miss takes: fetch the setup a few
-      // triangles ahead, and the interpolation data of one whose setup has arrived.
-      if (k + kPrefetchSetupAhead < end)
-        __builtin_prefetch(&bins.triangles[bins.entries[k + kPrefetchSetupAhead]]);
-      if (k + kPrefetchVaryingsAhead < end) {
-        const float* varyings =
-            bins.interpolation.data() +
-            bins.triangles[bins.entries[k + kPrefetchVaryingsAhead]].varying_offset;
+      // small triangle is rasterized in less time than a miss takes: fetch the setup and
+      // the interpolation data (which may straddle cache lines) a few triangles ahead.
+      if (k + kPrefetchTrianglesAhead < end) {
+        const uint32_t ahead = bins.entries[k + kPrefetchTrianglesAhead];
+        __builtin_prefetch(&bins.triangles[ahead]);
+        const float* varyings = bins.interpolation.data() + size_t(ahead) * stride;
         __builtin_prefetch(varyings);
-        __builtin_prefetch(varyings + 16);
+        if (stride > 0) __builtin_prefetch(varyings + stride - 1);
       }
-      const TriangleSetup& tri = bins.triangles[bins.entries[k]];
-      rasterize_triangle(tri, bins.interpolation.data() + tri.varying_offset, rect, stage, batch,
-                         counters, trace);
+      const uint32_t index = bins.entries[k];
+      rasterize_triangle(bins.triangles[index], bins.interpolation.data() + size_t(index) * stride,
+                         rect, stage, batch, counters, trace);
     }
   }
   if (batch.quad_count > 0) stage.shade_batch(batch, counters, trace);
