@@ -18,12 +18,16 @@ target_compile_definitions(shadelab_mesh PRIVATE SHADELAB_ASSET_DIR="${PROJECT_S
 # finds it by the paths compiled in (this build's, then the installed one) or by
 # $SHADELAB_IMPORT_HELPER; every program here that loads meshes depends on it.
 include(GNUInstallDirs)
-add_executable(shadelab_import tools/import_helper.cpp)
+# The helper compiles the import protocol itself: in a shared build the library exports
+# its public API only, and the protocol is not part of it.
+add_executable(shadelab_import tools/import_helper.cpp src/isolated_import.cpp)
 target_include_directories(shadelab_import PRIVATE src)
 target_link_libraries(shadelab_import PRIVATE shadelab_mesh $<BUILD_INTERFACE:shadelab_options>)
 set_target_properties(shadelab_import PROPERTIES OUTPUT_NAME shadelab-import)
 set(SHADELAB_IMPORT_HELPER_INSTALL
     "${CMAKE_INSTALL_FULL_LIBEXECDIR}/shadelab/shadelab-import")
-target_compile_definitions(shadelab_mesh PRIVATE
-  SHADELAB_IMPORT_HELPER_BUILD="$<TARGET_FILE:shadelab_import>"
-  SHADELAB_IMPORT_HELPER_INSTALL="${SHADELAB_IMPORT_HELPER_INSTALL}")
+foreach(target shadelab_mesh shadelab_import)
+  target_compile_definitions(${target} PRIVATE
+    SHADELAB_IMPORT_HELPER_BUILD="$<TARGET_FILE:shadelab_import>"
+    SHADELAB_IMPORT_HELPER_INSTALL="${SHADELAB_IMPORT_HELPER_INSTALL}")
+endforeach()
