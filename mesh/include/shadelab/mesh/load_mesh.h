@@ -40,8 +40,9 @@
 // Resources: the import runs in a process of its own, shadelab-import (unless
 // MeshLoadOptions says otherwise), so that a file that makes Assimp crash, loop or
 // allocate without bound ends in an error instead: the helper is stopped past
-// MeshLoadOptions::time_limit or once it holds more memory than the budget allows (shadelab/pipeline/memory_budget.h). Before the import,
-// the vertices and triangles the file declares are checked against the budget.
+// MeshLoadOptions::time_limit or once it holds more memory than the budget allows
+// (shadelab/pipeline/memory_budget.h). Before the import, the vertices and triangles the file
+// declares are checked against the budget.
 #pragma once
 
 #include <chrono>

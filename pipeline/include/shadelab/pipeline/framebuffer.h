@@ -1,7 +1,7 @@
 // The render target: RGBA float32 colour attachments, a float32 depth buffer and optional
 // uint32 primitive-id and draw-id attachments, all the same size; for debugging, optional
-// per-pixel fragment counts and the quad masks of the fragment that won each pixel. Storage is row-major in
-// GL window coordinates: row 0 is the bottom row (y up), as glReadPixels returns it.
+// per-pixel fragment counts and the quad masks of the fragment that won each pixel. Storage is
+// row-major in GL window coordinates: row 0 is the bottom row (y up), as glReadPixels returns it.
 #pragma once
 
 #include <cstddef>
@@ -11,7 +11,6 @@
 #include <vector>
 
 #include <glm/vec4.hpp>
-
 
 #include "shadelab/api.h"
 

@@ -7,7 +7,6 @@
 #include <string>
 #include <string_view>
 
-
 #include "shadelab/api.h"
 
 SHADELAB_API_BEGIN

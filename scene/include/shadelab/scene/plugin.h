@@ -37,7 +37,7 @@ inline constexpr uint32_t kPluginAbiVersion = 1;
 inline constexpr const char* kPluginEntryPoint = "shadelab_plugin_entry";
 
 struct PluginInfo {
-  uint32_t abi_version;  // kPluginAbiVersion as the plugin was built
+  uint32_t abi_version;                   // kPluginAbiVersion as the plugin was built
   uint32_t version_major, version_minor;  // the shadelab it was built against
   const char* name;                       // for messages
   void (*register_shaders)(ShaderRegistry& registry);
@@ -66,11 +66,11 @@ SHADELAB_API_END
 
 // Defines the plugin's entry point: `name` (a string) and `register_function`, a
 // void(shadelab::scene::ShaderRegistry&) that adds the plugin's shaders.
-#define SHADELAB_PLUGIN(name, register_function)                                        \
-  extern "C" __attribute__((visibility("default"))) const ::shadelab::scene::PluginInfo* \
-  shadelab_plugin_entry() {                                                             \
-    static const ::shadelab::scene::PluginInfo info{                                    \
-        ::shadelab::scene::kPluginAbiVersion, SHADELAB_VERSION_MAJOR,                   \
-        SHADELAB_VERSION_MINOR, name, register_function};                               \
-    return &info;                                                                       \
+#define SHADELAB_PLUGIN(name, register_function)                                              \
+  extern "C" __attribute__((visibility("default"))) const ::shadelab::scene::PluginInfo*      \
+  shadelab_plugin_entry() {                                                                   \
+    static const ::shadelab::scene::PluginInfo info{                                          \
+        ::shadelab::scene::kPluginAbiVersion, SHADELAB_VERSION_MAJOR, SHADELAB_VERSION_MINOR, \
+        name, register_function};                                                             \
+    return &info;                                                                             \
   }

@@ -59,8 +59,8 @@ std::vector<const ShaderProgram*> object_programs(const Scene& scene,
 
 // Where a frame's largest interpolation error is.
 struct InterpolationErrorAt {
-  double error = 0;   // |float path - double reference|
-  int64_t ulps = 0;   // that distance in float ulps
+  double error = 0;      // |float path - double reference|
+  int64_t ulps = 0;      // that distance in float ulps
   int32_t x = 0, y = 0;  // window pixel (y up)
   size_t object = 0;     // index in Scene::objects
   uint32_t primitive_id = 0;
