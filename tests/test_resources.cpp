@@ -8,13 +8,9 @@
 
 #include <unistd.h>
 
-#include <bit>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <functional>
-#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>

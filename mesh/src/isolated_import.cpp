@@ -280,18 +280,20 @@ int import_helper_main(int argc, char** argv) {
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string_view option = argv[i];
     const char* value = argv[i + 1];
-    if (option == "--memory-budget")
+    if (option == "--memory-budget") {
       budget = std::strtoull(value, nullptr, 10);
-    else if (option == "--memory-limit")
+    } else if (option == "--memory-limit") {
       memory_limit = std::strtoull(value, nullptr, 10);
-    else if (option == "--memory-in-use")
+    } else if (option == "--memory-in-use") {
       options.memory_in_use = std::strtoull(value, nullptr, 10);
-    else if (option == "--reference-folder")
+    } else if (option == "--reference-folder") {
       options.reference_folders.emplace_back(value);
-    else if (option == "--file")
+    } else if (option == "--file") {
       file = value;
-    else
-      file.reset(), i = argc;
+    } else {
+      file.reset();  // an option import_helper_command never writes
+      break;
+    }
   }
   if (!file || budget == 0 || memory_limit == 0) {
     std::fprintf(stderr,
