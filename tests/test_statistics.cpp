@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <iterator>
 #include <limits>
+#include <random>
 #include <set>
 #include <utility>
 #include <vector>
@@ -590,6 +591,45 @@ TEST(Statistics, TilesTouchedBySmallTriangles) {
     EXPECT_EQ(stats.tiles_touched, c.tiles) << c.window[1].x << "," << c.window[2].y;
     EXPECT_EQ(stats.fragment_shader_invocations, covered_pixels(c.window, 128, 128).size());
   }
+}
+
+TEST(Statistics, SliversBetweenPixelCentresAreRasterizedButNotBinned) {
+  // Random triangles with vertices on a quarter-pixel grid spanning at most 2x2 pixels, in
+  // one 64-pixel tile: their samples often lie exactly on an edge or a vertex. Setup tests
+  // the samples of such small bounds itself (raster/triangle_setup.h): one that covers none
+  // still counts as rasterized but is binned into no tile; one that covers a sample is
+  // binned into its one tile and shades exactly the pixels the reference covers.
+  std::mt19937 random(20261214);
+  std::uniform_int_distribution<int> base(8, 55), quarter(0, 8);
+  Renderer renderer({.threads = 1, .tile_size = 64});
+  uint32_t uncovered = 0, covered = 0;
+  for (int draw = 0; draw < 2000; ++draw) {
+    const glm::dvec2 origin(base(random), base(random));
+    std::array<glm::dvec2, 3> window;
+    for (glm::dvec2& v : window) v = origin + glm::dvec2(quarter(random), quarter(random)) / 4.0;
+    const glm::dvec2 low = glm::min(window[0], glm::min(window[1], window[2]));
+    const glm::dvec2 high = glm::max(window[0], glm::max(window[1], window[2]));
+    // The bounds hold a pixel centre (x + 0.5, y + 0.5) in both directions.
+    const bool centre_inside = std::ceil(low.x - 0.5) <= std::floor(high.x - 0.5) &&
+                               std::ceil(low.y - 0.5) <= std::floor(high.y - 0.5);
+    const glm::dvec2 a = window[1] - window[0], b = window[2] - window[0];
+    const bool has_area = a.x * b.y - a.y * b.x != 0;
+    const std::vector<std::pair<int, int>> pixels = covered_pixels(window, 64, 64);
+    Framebuffer framebuffer(64, 64);
+    const DrawStatistics stats = testing::draw_counting(
+        renderer, framebuffer,
+        {clip_of(window[0], 64, 64), clip_of(window[1], 64, 64), clip_of(window[2], 64, 64)});
+    const auto where = ::testing::Message() << "triangle (" << window[0].x << ", " << window[0].y
+                                            << "), (" << window[1].x << ", " << window[1].y
+                                            << "), (" << window[2].x << ", " << window[2].y << ")";
+    ASSERT_EQ(stats.rasterized_primitives, has_area && centre_inside ? 1u : 0u) << where;
+    ASSERT_EQ(stats.fragment_shader_invocations, pixels.size()) << where;
+    ASSERT_EQ(stats.tiles_touched, pixels.empty() ? 0u : 1u) << where;
+    if (stats.rasterized_primitives == 1) ++(pixels.empty() ? uncovered : covered);
+  }
+  // Both kinds occur often enough for the test to mean something.
+  EXPECT_GT(uncovered, 100u);
+  EXPECT_GT(covered, 100u);
 }
 
 TEST(Statistics, CountsDoNotDependOnThreadsOrTileSize) {

@@ -27,6 +27,7 @@ namespace {
 void count_setup(SetupResult result, PrimitiveCounters& counters) {
   switch (result) {
     case SetupResult::Rasterize:
+    case SetupResult::CoversNoSample:  // rasterized, at setup: no bin, no fragment
       ++counters.rasterized;
       break;
     case SetupResult::Culled:

@@ -43,6 +43,24 @@ SetupState make_setup_state(const PipelineState& state, uint32_t framebuffer_wid
   return setup;
 }
 
+// Whether any pixel centre of `bounds` (at most 2x2 pixels) passes every edge, the tie rule
+// included, as the rasterizer tests it. Without branches: whether such a sliver covers a
+// sample is a coin toss, and a mispredicted branch costs more than all twelve tests.
+static bool covers_a_sample(const TriangleSetup& tri, const PixelRect& bounds) {
+  // Lane l is the sample (min_x + (l & 1), min_y + (l >> 1)); lanes past the bounds are off.
+  uint32_t lanes = (bounds.max_x > bounds.min_x ? 0b1111u : 0b0101u) &
+                   (bounds.max_y > bounds.min_y ? 0b1111u : 0b0011u);
+  const int64_t px = pixel_center_fixed(bounds.min_x), py = pixel_center_fixed(bounds.min_y);
+  for (int e = 0; e < 3; ++e) {
+    const EdgeFunction edge = shadelab::edge(tri, e);
+    const int64_t value = evaluate_edge(edge, px, py) - edge.min_covered;
+    const int64_t step_x = int64_t(edge.a) * kSubpixelOne, step_y = int64_t(edge.b) * kSubpixelOne;
+    lanes &= ~(uint32_t(value < 0) | uint32_t(value + step_x < 0) << 1 |
+               uint32_t(value + step_y < 0) << 2 | uint32_t(value + step_x + step_y < 0) << 3);
+  }
+  return lanes != 0;
+}
+
 WindowVertex to_window(const SetupState& state, const glm::vec4& p) {
   WindowVertex out{0, 0, 0.0f, 0.0f, false};
   // Clipping leaves w > 0 except for the degenerate vertex (0, 0, 0, 0), which passes
@@ -123,7 +141,11 @@ SetupResult setup_triangle(const SetupState& state, std::array<const WindowVerte
     const int32_t dx = fx[e] - fx[s], dy = fy[e] - fy[s];
     if (dy < 0 || (dy == 0 && dx > 0)) out.flags |= uint8_t(TriangleSetup::kInclusiveEdge0 << i);
   }
-  if (pixel_bounds(out, state.scissor).empty()) return SetupResult::OutsideScissor;
+  const PixelRect bounds = pixel_bounds(out, state.scissor);
+  if (bounds.empty()) return SetupResult::OutsideScissor;
+  if (bounds.max_x - bounds.min_x < kSampleTestedBounds &&
+      bounds.max_y - bounds.min_y < kSampleTestedBounds && !covers_a_sample(out, bounds))
+    return SetupResult::CoversNoSample;
 
   // Interpolation data: f0, then d1 = f1 - f0 and d2 = f2 - f0, so that a varying whose
   // three values are equal interpolates to exactly f0 (both differences are zero).

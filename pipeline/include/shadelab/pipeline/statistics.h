@@ -1,10 +1,9 @@
 // Per-draw counters, after GL_ARB_pipeline_statistics_query, plus the counters a person
 // debugging a draw asks for next. All counts are exact and independent of thread count
-// and tile size.
+// and tile size, except tiles_touched (which counts tiles) and the stage times.
 #pragma once
 
 #include <cstdint>
-
 
 #include "shadelab/api.h"
 
@@ -32,8 +31,10 @@ struct DrawStatistics {
   uint64_t degenerate_primitives = 0;  // dropped: zero area after snapping to the sub-pixel grid
   uint64_t outside_scissor_primitives = 0;  // inside the guard band but covering no pixel
                                             // of the viewport, scissor and framebuffer
-  uint64_t rasterized_primitives = 0;       // set up and binned
-  uint64_t tiles_touched = 0;               // (primitive, tile) pairs binned
+  uint64_t rasterized_primitives = 0;       // set up, whether or not a sample is covered
+  // (primitive, tile) pairs binned. A triangle within 2x2 pixels that covers no sample is
+  // rasterized at setup and binned nowhere (raster/triangle_setup.h).
+  uint64_t tiles_touched = 0;
 
   // Where fragments went.
   uint64_t helper_invocations = 0;   // the other lanes (uncovered, outside the viewport or

@@ -120,11 +120,18 @@ struct WindowVertex {
 
 WindowVertex to_window(const SetupState& state, const glm::vec4& clip);
 
-enum class SetupResult : uint8_t { Rasterize, Culled, Degenerate, OutsideScissor };
+// CoversNoSample: a triangle whose bounds hold at most kSampleTestedBounds pixels each way
+// and none of whose samples it covers. It is rasterized (to no fragment) at setup and
+// binned nowhere: on the dragon at 1080p a quarter of the triangles set up are such
+// slivers between pixel centres, and each would otherwise cost a bin entry per tile and
+// a pass of the tile rasterizer. Larger triangles are always binned, because testing
+// their samples here would be the rasterizer's work done twice.
+inline constexpr int32_t kSampleTestedBounds = 2;
+enum class SetupResult : uint8_t { Rasterize, CoversNoSample, Culled, Degenerate, OutsideScissor };
 
 // Sets up triangle (window[0], window[1], window[2]) in its facing order, `varyings[i]`
 // being vertex i's; flat varyings take `provoking_varyings`. On Rasterize, appends
-// 3 * components floats to `arena`.
+// 3 * components floats to `arena` (on every other result, nothing).
 SetupResult setup_triangle(const SetupState& state, std::array<const WindowVertex*, 3> window,
                            std::array<const float*, 3> varyings, const float* provoking_varyings,
                            uint32_t primitive_id, TriangleSetup& out, std::vector<float>& arena);
