@@ -28,8 +28,17 @@ struct RunResult {
   std::string output;  // stdout and stderr together
 };
 
+// How long one command may run before the test kills it: a hang fails its test here
+// instead of stalling the suite (under ASan the slowest of these commands takes seconds).
+constexpr int kCommandTimeLimitSeconds = 120;
+
+// Runs `shadelab ARGUMENTS` through the shell, so that a test reads like the command a
+// user types (quoting included). tests/command_runner.h runs a program without a shell,
+// for file names the shell would mangle.
 RunResult run(const std::string& arguments) {
-  const std::string command = std::string(SHADELAB_COMMAND) + " " + arguments + " 2>&1";
+  const std::string command = "timeout --kill-after=5 " +
+                              std::to_string(kCommandTimeLimitSeconds) + " " +
+                              SHADELAB_COMMAND + " " + arguments + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return {-1, "popen failed"};
   std::string output;
@@ -37,7 +46,10 @@ RunResult run(const std::string& arguments) {
   size_t n;
   while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), n);
   const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+  const int exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  if (exit_status == 124 || exit_status == 137)  // timeout's: killed at the limit
+    output += "(killed after " + std::to_string(kCommandTimeLimitSeconds) + " s: " + command + ")";
+  return {exit_status, output};
 }
 
 class CommandLine : public ::testing::Test {
