@@ -36,9 +36,8 @@ constexpr int kCommandTimeLimitSeconds = 120;
 // user types (quoting included). tests/command_runner.h runs a program without a shell,
 // for file names the shell would mangle.
 RunResult run(const std::string& arguments) {
-  const std::string command = "timeout --kill-after=5 " +
-                              std::to_string(kCommandTimeLimitSeconds) + " " +
-                              SHADELAB_COMMAND + " " + arguments + " 2>&1";
+  const std::string command = "timeout --kill-after=5 " + std::to_string(kCommandTimeLimitSeconds) +
+                              " " + SHADELAB_COMMAND + " " + arguments + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return {-1, "popen failed"};
   std::string output;
@@ -158,9 +157,8 @@ TEST_F(CommandLine, AovsHoldTheFramebufferExactly) {
 TEST_F(CommandLine, InterpolationErrorOutputPrintsTheFramesMaximum) {
   const fs::path scene = write("scene.json", kUpperSphere);
   const fs::path errors = folder_ / "err.exr";
-  const RunResult result =
-      run("render " + scene.string() + " -o " + (folder_ / "c.png").string() +
-          " --aov interpolation_error=" + errors.string());
+  const RunResult result = run("render " + scene.string() + " -o " + (folder_ / "c.png").string() +
+                               " --aov interpolation_error=" + errors.string());
   ASSERT_EQ(result.status, 0) << result.output;
   // Every shaded fragment is measured: as many as the render's fragment invocations.
   const size_t fragments = result.output.find(" fragments (+");
@@ -213,10 +211,10 @@ TEST_F(CommandLine, PluginShadersAreUsedByNameFromTheCommandLineOrTheScene) {
   EXPECT_EQ(red_at(image, 32, 32), 204);
   EXPECT_EQ(red_at(image, 0, 0), 0);  // the background
   // The same from the scene's own plugin list, named twice (loaded once).
-  const fs::path listed = write(
-      "listed.json", std::string(kToonSphere).insert(1, "\"plugins\": [" +
-                                                            nlohmann::json(plugin).dump() + ", " +
-                                                            nlohmann::json(plugin).dump() + "],"));
+  const fs::path listed =
+      write("listed.json", std::string(kToonSphere)
+                               .insert(1, "\"plugins\": [" + nlohmann::json(plugin).dump() + ", " +
+                                              nlohmann::json(plugin).dump() + "],"));
   fs::remove(image);
   result = run("render " + listed.string() + " -o " + image.string() + " --plugin " + plugin);
   ASSERT_EQ(result.status, 0) << result.output;
@@ -248,7 +246,8 @@ TEST_F(CommandLine, BrokenPluginsAreRefusedWithTheReason) {
        ": plugin \"clashing names\": shader \"phong.per-fragment\" is already registered"},
   };
   for (const Case& c : cases) {
-    const RunResult result = run("render " + scene.string() + " -o " + out + " --plugin " + c.plugin);
+    const RunResult result =
+        run("render " + scene.string() + " -o " + out + " --plugin " + c.plugin);
     EXPECT_EQ(result.status, 1) << c.plugin;
     EXPECT_NE(result.output.find(c.expected), std::string::npos) << result.output;
     EXPECT_EQ(std::count(result.output.begin(), result.output.end(), '\n'), 1) << result.output;
