@@ -39,8 +39,13 @@ shaders::ShadingUniforms phong_uniforms(const glm::mat4& model_view, float aspec
   return u;
 }
 
-void report(benchmark::State& state, const DrawStatistics& last) {
+// The counters of a benchmark's frames: `last` is the last frame's statistics (the counts
+// are the same in every frame), `sum` every timed frame's added up. Stage times are means
+// over the frames, like the frame time: one frame's split alone is at the mercy of a single
+// preemption inside one of its sampled batches (fragment_stage.h).
+void report(benchmark::State& state, const DrawStatistics& last, const DrawStatistics& sum) {
   const double frames = double(state.iterations());
+  const auto mean_ms = [frames](uint64_t total_ns) { return double(total_ns) / 1e6 / frames; };
   state.counters["Mtri/s"] = benchmark::Counter(double(last.primitives_submitted) * frames / 1e6,
                                                 benchmark::Counter::kIsRate);
   state.counters["Mfrag/s"] = benchmark::Counter(
@@ -48,12 +53,12 @@ void report(benchmark::State& state, const DrawStatistics& last) {
   state.counters["fragments"] = double(last.fragment_shader_invocations);
   state.counters["helpers"] = double(last.helper_invocations);
   state.counters["vs_invocations"] = double(last.vertex_shader_invocations);
-  state.counters["vertex_ms"] = double(last.vertex_stage_ns) / 1e6;
-  state.counters["setup_bin_ms"] = double(last.setup_and_binning_ns) / 1e6;
-  state.counters["raster_frag_ms"] = double(last.raster_and_fragment_ns) / 1e6;
-  state.counters["raster_ms"] = double(last.rasterization_ns) / 1e6;
-  state.counters["shading_ms"] = double(last.fragment_shading_ns) / 1e6;
-  state.counters["output_ms"] = double(last.output_ns) / 1e6;
+  state.counters["vertex_ms"] = mean_ms(sum.vertex_stage_ns);
+  state.counters["setup_bin_ms"] = mean_ms(sum.setup_and_binning_ns);
+  state.counters["raster_frag_ms"] = mean_ms(sum.raster_and_fragment_ns);
+  state.counters["raster_ms"] = mean_ms(sum.rasterization_ns);
+  state.counters["shading_ms"] = mean_ms(sum.fragment_shading_ns);
+  state.counters["output_ms"] = mean_ms(sum.output_ns);
 }
 
 // One frame's draw: its mesh data, state and uniforms, and which Phong evaluation.
@@ -82,9 +87,12 @@ void run_frames(benchmark::State& state, Renderer& renderer, const Frame& frame)
   // first time (page faults worth several frames on the dragon), and a benchmark that runs
   // a frame only once or twice would time that instead of the steady frame rate.
   draw_frame(renderer, framebuffer, frame);
-  DrawStatistics last;
-  for (auto _ : state) last = draw_frame(renderer, framebuffer, frame);
-  report(state, last);
+  DrawStatistics last, sum;
+  for (auto _ : state) {
+    last = draw_frame(renderer, framebuffer, frame);
+    sum += last;
+  }
+  report(state, last, sum);
 }
 
 // The full dragon, loaded once for all its benchmarks; nothing when it is not fetched.
@@ -185,8 +193,12 @@ void BM_TracedDragonFrame(benchmark::State& state) {
   };
   draw();
   std::pair<DrawStatistics, size_t> last;
-  for (auto _ : state) last = draw();
-  report(state, last.first);
+  DrawStatistics sum;
+  for (auto _ : state) {
+    last = draw();
+    sum += last.first;
+  }
+  report(state, last.first, sum);
   state.counters["traced_fragments"] = double(last.second);
 }
 BENCHMARK(BM_TracedDragonFrame)
@@ -304,10 +316,12 @@ void BM_TinyDraw(benchmark::State& state) {
   input.attributes = std::span(&attribute, 1);
   input.count = 3;
   const PipelineState pipeline;
-  DrawStatistics last;
-  for (auto _ : state)
+  DrawStatistics last, sum;
+  for (auto _ : state) {
     last = renderer.draw<shaders::ConstantColorShader>(framebuffer, pipeline, input, {});
-  report(state, last);
+    sum += last;
+  }
+  report(state, last, sum);
 }
 BENCHMARK(BM_TinyDraw)
     ->ArgName("threads")

@@ -148,20 +148,29 @@ void run_sweep(benchmark::State& state, SweepMesh& sweep_mesh, Resolution resolu
   const auto frame = [&] {
     const auto start = std::chrono::steady_clock::now();
     renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = 1.0f});
-    clear_ns = uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                            std::chrono::steady_clock::now() - start)
-                            .count());
+    clear_ns += uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             std::chrono::steady_clock::now() - start)
+                             .count());
     return model.draw(renderer, framebuffer, pipeline, input, uniforms);
   };
   // One untimed frame: the first touches the renderer's scratch memory (page faults).
   frame();
-  DrawStatistics last;
-  for (auto _ : state) last = frame();
+  clear_ns = 0;
+  // The counts are the same in every frame; the stage times are means over the timed
+  // frames, like the frame time. One frame's split alone is at the mercy of a single
+  // preemption inside one of its sampled batches (fragment_stage.h), which the split
+  // scales up by the sampling interval.
+  DrawStatistics last, sum;
+  for (auto _ : state) {
+    last = frame();
+    sum += last;
+  }
+  const double frames = double(state.iterations());
+  const auto mean_ms = [frames](uint64_t total_ns) { return ms(total_ns) / frames; };
 
   uint64_t covered = 0;
   for (size_t p = 0; p < framebuffer.pixel_count(); ++p)
     covered += framebuffer.depth_data()[p] < 1.0f ? 1 : 0;
-  const double frames = double(state.iterations());
   const uint64_t lanes = last.fragment_shader_invocations + last.helper_invocations;
   auto& c = state.counters;
   c["triangles"] = double(mesh.indices.size() / 3);
@@ -170,16 +179,17 @@ void run_sweep(benchmark::State& state, SweepMesh& sweep_mesh, Resolution resolu
   c["vs_invocations"] = double(last.vertex_shader_invocations);
   c["fs_invocations"] = double(last.fragment_shader_invocations);
   c["helpers"] = double(last.helper_invocations);
-  c["vertex_ms"] = ms(last.vertex_stage_ns);
-  c["setup_bin_ms"] = ms(last.setup_and_binning_ns);
-  c["raster_ms"] = ms(last.rasterization_ns);
-  c["shading_ms"] = ms(last.fragment_shading_ns);
-  c["output_ms"] = ms(last.output_ns);
-  c["clear_ms"] = ms(clear_ns);
+  c["vertex_ms"] = mean_ms(sum.vertex_stage_ns);
+  c["setup_bin_ms"] = mean_ms(sum.setup_and_binning_ns);
+  c["raster_ms"] = mean_ms(sum.rasterization_ns);
+  c["shading_ms"] = mean_ms(sum.fragment_shading_ns);
+  c["output_ms"] = mean_ms(sum.output_ns);
+  c["clear_ms"] = mean_ms(clear_ns);
   c["ns_per_vertex"] = last.vertex_shader_invocations
-                           ? double(last.vertex_stage_ns) / double(last.vertex_shader_invocations)
+                           ? mean_ms(sum.vertex_stage_ns) * 1e6 /
+                                 double(last.vertex_shader_invocations)
                            : 0.0;
-  c["ns_per_fragment"] = lanes ? double(last.fragment_shading_ns) / double(lanes) : 0.0;
+  c["ns_per_fragment"] = lanes ? mean_ms(sum.fragment_shading_ns) * 1e6 / double(lanes) : 0.0;
   c["Mtri/s"] = benchmark::Counter(double(mesh.indices.size() / 3) * frames / 1e6,
                                    benchmark::Counter::kIsRate);
   c["Mfrag/s"] = benchmark::Counter(double(last.fragment_shader_invocations) * frames / 1e6,

@@ -84,6 +84,12 @@ struct FragmentCounters {
   // and to per-fragment operations (depth tests, blending, writes).
   uint64_t batches = 0, timed_batches = 0;
   uint64_t tile_cycles = 0, shading_cycles = 0, output_cycles = 0;
+  // Not a count: the tile's batch number b is timed when (b + timing_phase) is a multiple
+  // of kTimedBatchInterval. Tiles get different phases, so that the first batch of every
+  // tile (which finds the tile's framebuffer lines and the shader's data cold) is not
+  // always one of those timed: with hundreds of tiles of a few batches each it would be
+  // most of them, and the split would overstate shading on small draws.
+  uint64_t timing_phase = 0;
 
   FragmentCounters& operator+=(const FragmentCounters& other) {
     invocations += other.invocations;
@@ -289,7 +295,7 @@ class FragmentStage {
         if (batch.coverage & (1u << lane)) ++overdraw_[pixel[lane]];
     }
 
-    const bool timed = counters.batches++ % kTimedBatchInterval == 0;
+    const bool timed = (counters.batches++ + counters.timing_phase) % kTimedBatchInterval == 0;
     counters.timed_batches += timed ? 1 : 0;
     BatchTimer timer(timed);
     uint16_t live = batch.coverage;

@@ -187,6 +187,7 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
     // Counted locally and stored once: neighbouring tiles' counters share cache lines,
     // and updating them in place from two threads would serialize the threads.
     FragmentCounters counters;
+    counters.timing_phase = tile;  // phases 0, 1, ..., 31, 0, ... across the tiles
     // Only tiles that meet the traced pixels trace: the others run as an untraced draw.
     const bool traced = trace && rect.min_x <= trace->request.pixels.max_x &&
                         rect.max_x >= trace->request.pixels.min_x &&
