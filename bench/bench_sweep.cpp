@@ -66,8 +66,10 @@ std::vector<SweepMesh>& sweep_meshes() {
     list.push_back({"bunny", [] { return load_mesh(asset_path("bunny.obj")); }, {}});
     list.push_back({"teapot", [] { return load_mesh(asset_path("teapot.obj")); }, {}});
     // The dragon's levels by their names in the sweep (not fetched: tools/fetch_dragon.sh).
-    const std::pair<const char*, const char*> dragons[] = {
-        {"res4", "dragon-res4"}, {"res3", "dragon-res3"}, {"res2", "dragon-res2"}, {"full", "dragon"}};
+    const std::pair<const char*, const char*> dragons[] = {{"res4", "dragon-res4"},
+                                                           {"res3", "dragon-res3"},
+                                                           {"res2", "dragon-res2"},
+                                                           {"full", "dragon"}};
     for (const auto& [level, name] : dragons)
       if (const std::optional<std::filesystem::path> path = find_dragon(level))
         list.push_back({name, [file = *path] { return load_mesh(file); }, {}});
@@ -77,8 +79,8 @@ std::vector<SweepMesh>& sweep_meshes() {
 }
 
 // A camera that frames the mesh's bounding sphere (about its bounding box's centre) in
-// 85 % of the image height (or width, when that is smaller), looking down -z from slightly above, with the light over the
-// viewer's right shoulder.
+// 85 % of the image height (or width, when that is smaller), looking down -z from slightly above,
+// with the light over the viewer's right shoulder.
 shaders::ShadingUniforms framing_uniforms(const Mesh& mesh, const Resolution& resolution) {
   glm::vec3 low(INFINITY), high(-INFINITY);
   for (size_t i = 0; i + 2 < mesh.positions.size(); i += 3) {
@@ -185,10 +187,9 @@ void run_sweep(benchmark::State& state, SweepMesh& sweep_mesh, Resolution resolu
   c["shading_ms"] = mean_ms(sum.fragment_shading_ns);
   c["output_ms"] = mean_ms(sum.output_ns);
   c["clear_ms"] = mean_ms(clear_ns);
-  c["ns_per_vertex"] = last.vertex_shader_invocations
-                           ? mean_ms(sum.vertex_stage_ns) * 1e6 /
-                                 double(last.vertex_shader_invocations)
-                           : 0.0;
+  c["ns_per_vertex"] = last.vertex_shader_invocations ? mean_ms(sum.vertex_stage_ns) * 1e6 /
+                                                            double(last.vertex_shader_invocations)
+                                                      : 0.0;
   c["ns_per_fragment"] = lanes ? mean_ms(sum.fragment_shading_ns) * 1e6 / double(lanes) : 0.0;
   c["Mtri/s"] = benchmark::Counter(double(mesh.indices.size() / 3) * frames / 1e6,
                                    benchmark::Counter::kIsRate);
