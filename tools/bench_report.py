@@ -483,8 +483,8 @@ def readme(path, context, runs, results, fits, images, notes):
                f"CPUs at {context.get('mhz_per_cpu', '?')} MHz)")
     lines = ["# Sweep benchmark report", "",
              f"From `{path}`: {len(runs)} runs, measured on {machine} on "
-             f"{context.get('date', 'an unknown date')}; library build type "
-             f"{context.get('library_build_type', 'unknown')}; executable "
+             f"{context.get('date', 'an unknown date')}; Google Benchmark's own build type "
+             f"{context.get('library_build_type', 'unknown')} (not shadelab's); executable "
              f"`{context.get('executable', 'unknown')}`.", "",
              "## Crossover", "",
              "Triangles (and vertices) per covered pixel of the sphere series at which "
