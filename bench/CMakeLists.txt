@@ -16,6 +16,6 @@ target_link_libraries(bench_crosscheck PRIVATE shadelab::crosscheck shadelab::sh
                       shadelab::mesh benchmark::benchmark embree shadelab_options)
 
 # load_mesh runs its imports in shadelab-import.
-add_dependencies(bench_pipeline shadelab_import)
-add_dependencies(bench_sweep shadelab_import)
-add_dependencies(bench_crosscheck shadelab_import)
+foreach(bench bench_pipeline bench_sweep bench_crosscheck)
+  add_dependencies(${bench} shadelab_import)
+endforeach()

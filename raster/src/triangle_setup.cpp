@@ -44,19 +44,17 @@ SetupState make_setup_state(const PipelineState& state, uint32_t framebuffer_wid
 }
 
 // Whether any pixel centre of `bounds` (at most 2x2 pixels) passes every edge, the tie rule
-// included, as the rasterizer tests it. Without branches: whether such a sliver covers a
-// sample is a coin toss, and a mispredicted branch costs more than all twelve tests.
+// included: the rasterizer's quad test (quad_lanes_outside) on the quad at the bounds'
+// corner, whatever its alignment.
 static bool covers_a_sample(const TriangleSetup& tri, const PixelRect& bounds) {
-  // Lane l is the sample (min_x + (l & 1), min_y + (l >> 1)); lanes past the bounds are off.
+  // Lanes past the bounds are off.
   uint32_t lanes = (bounds.max_x > bounds.min_x ? 0b1111u : 0b0101u) &
                    (bounds.max_y > bounds.min_y ? 0b1111u : 0b0011u);
   const int64_t px = pixel_center_fixed(bounds.min_x), py = pixel_center_fixed(bounds.min_y);
   for (int e = 0; e < 3; ++e) {
     const EdgeFunction edge = shadelab::edge(tri, e);
-    const int64_t value = evaluate_edge(edge, px, py) - edge.min_covered;
-    const int64_t step_x = int64_t(edge.a) * kSubpixelOne, step_y = int64_t(edge.b) * kSubpixelOne;
-    lanes &= ~(uint32_t(value < 0) | uint32_t(value + step_x < 0) << 1 |
-               uint32_t(value + step_y < 0) << 2 | uint32_t(value + step_x + step_y < 0) << 3);
+    lanes &= ~quad_lanes_outside(evaluate_edge(edge, px, py) - edge.min_covered,
+                                 int64_t(edge.a) * kSubpixelOne, int64_t(edge.b) * kSubpixelOne);
   }
   return lanes != 0;
 }

@@ -33,12 +33,11 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
   const int32_t quad_x0 = rect.min_x & ~1;
   const int32_t quad_y0 = rect.min_y & ~1;
 
-  // Edge values at lane 0 of the first quad, per-pixel steps, each lane's offset from lane
-  // 0 in a quad, and the smallest of these offsets (a linear function is extreme at the
-  // corners). Edge values are kept less min_covered (the tie rule), so that a lane is
-  // covered where every edge is >= 0 there.
+  // Edge values at lane 0 of the first quad, per-pixel steps, and the smallest offset from
+  // lane 0 to another lane (a linear function is extreme at the corners). Edge values are
+  // kept less min_covered (the tie rule), so that a lane is covered where every edge is
+  // >= 0 there.
   std::array<int64_t, 3> row_start, step_x, step_y, min_covered, min_offset;
-  std::array<std::array<int64_t, 4>, 3> lane_offset;
   for (int e = 0; e < 3; ++e) {
     const EdgeFunction edge = shadelab::edge(tri, e);
     min_covered[e] = edge.min_covered;
@@ -46,7 +45,6 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
                    min_covered[e];
     step_x[e] = int64_t(edge.a) * kSubpixelOne;
     step_y[e] = int64_t(edge.b) * kSubpixelOne;
-    lane_offset[e] = {0, step_x[e], step_y[e], step_x[e] + step_y[e]};
     min_offset[e] = std::min<int64_t>(step_x[e], 0) + std::min<int64_t>(step_y[e], 0);
   }
 
@@ -61,14 +59,11 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
       if (x < rect.min_x) inside &= 0b1010;
       if (x + 1 > rect.max_x) inside &= 0b0101;
       // A quad inside every edge (a large triangle's interior) needs no lane tests; the
-      // others get all twelve, without branches: a small triangle's quads are as likely in
-      // as out, and a mispredicted branch costs more than the tests.
+      // others get all twelve.
       const bool whole = (value[0] + min_offset[0] >= 0) & (value[1] + min_offset[1] >= 0) &
                          (value[2] + min_offset[2] >= 0);
       if (!whole) {
-        for (int e = 0; e < 3; ++e)
-          for (int lane = 0; lane < 4; ++lane)
-            inside &= ~(uint32_t(value[e] + lane_offset[e][lane] < 0) << lane);
+        for (int e = 0; e < 3; ++e) inside &= ~quad_lanes_outside(value[e], step_x[e], step_y[e]);
         if (!inside) continue;
       }
       if (batch.holds_quad_at(x, y)) {

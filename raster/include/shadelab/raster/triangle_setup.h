@@ -42,6 +42,16 @@ inline int64_t evaluate_edge(const EdgeFunction& e, int64_t px, int64_t py) {
   return int64_t(e.a) * (px - e.x0) + int64_t(e.b) * (py - e.y0);
 }
 
+// The lanes of a 2x2 quad (lane 0 at pixel (x, y), 1 at (x + 1, y), 2 at (x, y + 1), 3 at
+// (x + 1, y + 1)) that one edge leaves out: bit l is set where lane l's value is below 0.
+// `value` is the edge at lane 0 less its min_covered (so the tie rule is >= 0); `step_x`
+// and `step_y` are its change per pixel. Without branches: for a small triangle's quads
+// the answer is a coin toss, and a mispredicted branch costs more than the four tests.
+inline uint32_t quad_lanes_outside(int64_t value, int64_t step_x, int64_t step_y) {
+  return uint32_t(value < 0) | uint32_t(value + step_x < 0) << 1 |
+         uint32_t(value + step_y < 0) << 2 | uint32_t(value + step_x + step_y < 0) << 3;
+}
+
 // A set-up triangle: one 64-byte cache line, because setup writes one per triangle and
 // every tile it touches reads it back (on the dragon, 871k of them, each a pixel or two:
 // the rasterizer's time goes to bringing these lines in). Everything else is derived from
