@@ -124,11 +124,11 @@ class BatchTimer {
   uint64_t mark_;
 };
 
-// What the rasterizer hands over: up to kBatchQuads quads at different pixels, each with
+// What the rasterizer hands over: up to kBatchQuads quads, no two covering one pixel, each with
 // its triangle and that triangle's interpolation data, its origin (even x, y), which lanes
 // are covered, and each edge function's exact value at the quad's lane 0; a lane's value
-// adds its triangle's per-pixel steps (`step_x`, `step_y`) for its offset in the quad.
-// Quads past quad_count repeat quad 0.
+// adds the edge's per-pixel steps (from the triangle, edge()) for its offset in the quad.
+// Shading pads a partial batch first: the quads past quad_count repeat quad 0.
 struct QuadBatch {
   uint32_t quad_count = 0;
   std::array<const TriangleSetup*, kBatchQuads> triangle{};
@@ -136,15 +136,38 @@ struct QuadBatch {
   std::array<int32_t, kBatchQuads> quad_x{}, quad_y{};
   uint16_t coverage = 0;                                   // bit l: lane l covered
   std::array<std::array<int64_t, kBatchQuads>, 3> edge{};  // edge[e][quad], at lane 0
-  // edge e's change per pixel in x and y, for each quad's triangle
-  std::array<std::array<int64_t, kBatchQuads>, 3> step_x{}, step_y{};
 
-  // Whether a quad at (x, y) would share pixels with one of the batch's: the batch must be
-  // shaded first, so that each pixel sees its fragments in primitive order.
-  bool holds_quad_at(int32_t x, int32_t y) const {
-    for (uint32_t quad = 0; quad < quad_count; ++quad)
-      if (quad_x[quad] == x && quad_y[quad] == y) return true;
-    return false;
+  // Whether a quad at (x, y) covering `lanes` would cover a pixel one of the batch's quads
+  // covers: the batch must be shaded first, so that each pixel sees its fragments in
+  // primitive order. Quads that only share a place do not conflict: the triangles of a mesh
+  // meet along edges, so consecutive small triangles often cover different pixels of one
+  // quad, and every per-fragment operation touches only the covered lanes' pixels (helper
+  // lanes write nothing). Without branches: the answer is a coin toss on such meshes.
+  bool covers_pixels_of(int32_t x, int32_t y, uint32_t lanes) const {
+    uint32_t shared = 0;
+    for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+      const bool same_place = (quad < quad_count) & (quad_x[quad] == x) & (quad_y[quad] == y);
+      shared |= same_place ? (uint32_t(coverage) >> (4 * quad)) & lanes : 0u;
+    }
+    return shared != 0;
+  }
+
+  // Copies quad 0 into the quads past quad_count, so that shading reads every quad's data
+  // with plain loads: selecting quad 0 per quad made the compiler gather from the batch,
+  // and the gathers were a fifth of the small-triangle shading path.
+  void pad() {
+    for (uint32_t quad = quad_count; quad < kBatchQuads; ++quad) {
+      triangle[quad] = triangle[0];
+      interpolation[quad] = interpolation[0];
+      quad_x[quad] = quad_x[0];
+      quad_y[quad] = quad_y[0];
+      for (int e = 0; e < 3; ++e) edge[e][quad] = edge[e][0];
+    }
+  }
+
+  void clear() {
+    quad_count = 0;
+    coverage = 0;
   }
 };
 
@@ -173,9 +196,11 @@ class FragmentStage {
     }
   }
 
-  // `trace`: where this tile's fragment traces go, when the draw traces.
-  void shade_batch(const QuadBatch& batch, FragmentCounters& counters,
+  // Shades `batch` (1 to kBatchQuads quads), after padding it (QuadBatch::pad). `trace`:
+  // where this tile's fragment traces go, when the draw traces.
+  void shade_batch(QuadBatch& batch, FragmentCounters& counters,
                    std::vector<FragmentTrace>* trace = nullptr) const {
+    batch.pad();
     // A large triangle fills whole batches by itself: its constants are then the same in
     // every lane, and read as scalars (compiled separately: broadcasts, no gathers).
     bool one_triangle = true;
@@ -192,22 +217,16 @@ class FragmentStage {
   void shade(const QuadBatch& batch, FragmentCounters& counters,
              std::vector<FragmentTrace>* trace) const {
     const uint32_t lanes = 4 * batch.quad_count;
-    // Each lane's triangle: padding quads repeat quad 0.
-    std::array<const TriangleSetup*, kBatchQuads> tri;
-    std::array<const float*, kBatchQuads> interpolation;
-    for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
-      const uint32_t source = quad < batch.quad_count ? quad : 0;
-      tri[quad] = batch.triangle[source];
-      interpolation[quad] = batch.interpolation[source];
-    }
-    // Each lane's pixel index and window position; padding quads repeat quad 0. A quad's
-    // origin is always inside the framebuffer; a lane past its right or top edge (odd
-    // sizes) is never covered and takes the origin's index, so every index can be read.
+    // Every quad's data, padding quads' included (they repeat quad 0).
+    const std::array<const TriangleSetup*, kBatchQuads>& tri = batch.triangle;
+    const std::array<const float*, kBatchQuads>& interpolation = batch.interpolation;
+    // Each lane's pixel index and window position. A quad's origin is always inside the
+    // framebuffer; a lane past its right or top edge (odd sizes) is never covered and takes
+    // the origin's index, so every index can be read.
     std::array<uint32_t, kBatchLanes> pixel;
     FragmentBatch<N> in;
     for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
-      const uint32_t source = quad < batch.quad_count ? quad : 0;
-      const int32_t x = batch.quad_x[source], y = batch.quad_y[source];
+      const int32_t x = batch.quad_x[quad], y = batch.quad_y[quad];
       const uint32_t origin = uint32_t(y) * width_ + uint32_t(x);
       const bool has_right = uint32_t(x) + 1 < width_, has_top = uint32_t(y) + 1 < height_;
       for (uint32_t i = 0; i < 4; ++i) {
@@ -223,9 +242,10 @@ class FragmentStage {
     alignas(64) std::array<std::array<int64_t, kBatchLanes>, 3> edge;
     for (int e = 0; e < 3; ++e) {
       for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
-        const uint32_t source = quad < batch.quad_count ? quad : 0;
-        const int64_t origin = batch.edge[e][source];
-        const int64_t step_x = batch.step_x[e][source], step_y = batch.step_y[e][source];
+        const int64_t origin = batch.edge[e][quad];
+        const EdgeFunction function = shadelab::edge(*tri[quad], e);
+        const int64_t step_x = int64_t(function.a) * kSubpixelOne;
+        const int64_t step_y = int64_t(function.b) * kSubpixelOne;
         edge[e][4 * quad + 0] = origin;
         edge[e][4 * quad + 1] = origin + step_x;
         edge[e][4 * quad + 2] = origin + step_y;
@@ -314,10 +334,9 @@ class FragmentStage {
     // gl_FragCoord.xy, once the batch is known to have a fragment to shade (on a mesh of
     // small triangles, most batches behind the front surface end at the early depth test).
     for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
-      const uint32_t source = quad < batch.quad_count ? quad : 0;
       for (uint32_t i = 0; i < 4; ++i) {
-        in.frag_x[4 * quad + i] = float(batch.quad_x[source] + int32_t(i & 1)) + 0.5f;
-        in.frag_y[4 * quad + i] = float(batch.quad_y[source] + int32_t(i >> 1)) + 0.5f;
+        in.frag_x[4 * quad + i] = float(batch.quad_x[quad] + int32_t(i & 1)) + 0.5f;
+        in.frag_y[4 * quad + i] = float(batch.quad_y[quad] + int32_t(i >> 1)) + 0.5f;
       }
     }
 

@@ -101,7 +101,8 @@ struct VertexOutput {
 // for SIMD: every value is an array over the batch's lanes, lane 4 q + i being lane i of
 // quad q. Each quad belongs to one triangle; a batch gathers the quads of consecutive
 // triangles (a mesh's small triangles cover a quad or two each, and a batch of one quad
-// would shade twelve padding lanes), and its quads always cover different pixels. Within a quad
+// would shade twelve padding lanes), and no pixel is covered by two of its quads (two quads of
+// neighbouring triangles may lie at the same place, each covering its own pixels). Within a quad
 // (window coordinates, y up) lane 0 is (x, y), lane 1 is (x + 1, y), lane 2 is (x, y + 1), lane 3
 // is (x + 1, y + 1), with x and y even. Helper lanes (uncovered, outside the viewport, or rejected
 // by early depth) are shaded like the others so derivatives exist, and are never written; lanes

@@ -3,7 +3,7 @@
 // Produces: for every triangle in the tile, the 2x2 quads (x, y even) that have a covered
 // sample, with their coverage and exact edge values, handed to the fragment stage in
 // batches of up to kBatchQuads; a batch gathers the quads of consecutive triangles until it
-// is full or the next quad lies on pixels it already holds.
+// is full or the next quad covers a pixel that one of its quads covers.
 // Guarantees: a sample is covered when every edge function at its centre is >= the edge's
 // min_covered (the tie rule): exact integers, so a sample on an edge shared by two
 // triangles is covered by exactly one; only samples inside the triangle's bounds (which
@@ -23,7 +23,7 @@ SHADELAB_API_BEGIN
 namespace shadelab {
 
 // Adds the triangle's quads to `batch`, shading the batch whenever it is full or the next
-// quad lies on pixels it holds (so every pixel sees its fragments in primitive order).
+// quad covers a pixel it covers (so every pixel sees its fragments in primitive order).
 template <class Stage>
 void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, const PixelRect& tile,
                         const Stage& stage, QuadBatch& batch, FragmentCounters& counters,
@@ -66,10 +66,9 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
         for (int e = 0; e < 3; ++e) inside &= ~quad_lanes_outside(value[e], step_x[e], step_y[e]);
         if (!inside) continue;
       }
-      if (batch.holds_quad_at(x, y)) {
+      if (batch.covers_pixels_of(x, y, inside)) {
         stage.shade_batch(batch, counters, trace);
-        batch.quad_count = 0;
-        batch.coverage = 0;
+        batch.clear();
       }
       const uint32_t quad = batch.quad_count++;
       batch.triangle[quad] = &tri;
@@ -77,15 +76,10 @@ void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, co
       batch.quad_x[quad] = x;
       batch.quad_y[quad] = y;
       batch.coverage |= uint16_t(inside << (4 * quad));
-      for (int e = 0; e < 3; ++e) {
-        batch.edge[e][quad] = value[e] + min_covered[e];
-        batch.step_x[e][quad] = step_x[e];
-        batch.step_y[e][quad] = step_y[e];
-      }
+      for (int e = 0; e < 3; ++e) batch.edge[e][quad] = value[e] + min_covered[e];
       if (batch.quad_count == kBatchQuads) {
         stage.shade_batch(batch, counters, trace);
-        batch.quad_count = 0;
-        batch.coverage = 0;
+        batch.clear();
       }
     }
     for (int e = 0; e < 3; ++e) row_start[e] += 2 * step_y[e];
