@@ -47,10 +47,14 @@ void setup_into(const PrimitiveStageState& state, std::array<const WindowVertex*
                 std::array<const float*, 3> varyings, const float* provoking_varyings,
                 uint32_t primitive_id, TileBins& bins, PrimitiveCounters& counters) {
   TriangleSetup tri;
+  PixelBounds bounds;
   const SetupResult result = setup_triangle(state.setup, window, varyings, provoking_varyings,
-                                            primitive_id, tri, bins.interpolation);
+                                            primitive_id, tri, bounds, bins.interpolation);
   count_setup(result, counters);
-  if (result == SetupResult::Rasterize) bins.triangles.push_back(tri);
+  if (result == SetupResult::Rasterize) {
+    bins.triangles.push_back(tri);
+    bins.bounds.push_back(bounds);
+  }
 }
 
 void load_clip_vertex(const ShadedVertices& shaded, uint32_t vertex, ClipVertex& out) {
@@ -171,7 +175,7 @@ PrimitiveCounters run_primitive_stage(ThreadPool& pool, const PrimitiveStageStat
       process_chunk(
           state, shaded, [indices](uint32_t e) { return indices[e]; }, begin, end, bins, local);
     }
-    local.tiles_touched = bin_triangles(state.grid, state.setup.scissor, bins);
+    local.tiles_touched = bin_triangles(state.grid, bins);
     counters[c] = local;
   });
 

@@ -2,9 +2,12 @@
 
 #include <algorithm>
 
+#include "shadelab/pipeline/framebuffer.h"
 #include "shadelab/raster/fixed_point.h"
 
 namespace shadelab {
+
+static_assert(kMaxFramebufferSize - 1 <= INT16_MAX, "PixelBounds holds any framebuffer pixel");
 
 TileGrid make_tile_grid(uint32_t framebuffer_width, uint32_t framebuffer_height,
                         uint32_t tile_size) {
@@ -35,12 +38,12 @@ static bool edges_may_cover(const TriangleSetup& tri, const PixelRect& rect) {
   return true;
 }
 
-// Calls visit(tile) for each tile the triangle may cover.
+// Calls visit(tile) for each tile the triangle (pixel bounds `pixels`) may cover.
 template <class Visit>
-static void for_each_tile(const TileGrid& grid, const PixelRect& scissor, const TriangleSetup& tri,
+static void for_each_tile(const TileGrid& grid, const TriangleSetup& tri, const PixelBounds& pixels,
                           Visit&& visit) {
   const int32_t size = int32_t(grid.tile_size);
-  const PixelRect bounds = pixel_bounds(tri, scissor);
+  const PixelRect bounds = pixels.rect();
   const int32_t tx0 = bounds.min_x / size, tx1 = bounds.max_x / size;
   const int32_t ty0 = bounds.min_y / size, ty1 = bounds.max_y / size;
   if (tx0 == tx1 && ty0 == ty1) {
@@ -57,17 +60,19 @@ static void for_each_tile(const TileGrid& grid, const PixelRect& scissor, const 
   }
 }
 
-uint64_t bin_triangles(const TileGrid& grid, const PixelRect& scissor, TileBins& bins) {
+uint64_t bin_triangles(const TileGrid& grid, TileBins& bins) {
   const uint32_t tiles = grid.count();
   bins.tile_start.assign(size_t(tiles) + 1, 0);
   // Counting sort: count per tile, prefix sums, then fill in primitive order.
-  for (const TriangleSetup& tri : bins.triangles)
-    for_each_tile(grid, scissor, tri, [&](uint32_t tile) { ++bins.tile_start[tile + 1]; });
+  const size_t triangles = bins.triangles.size();
+  for (size_t i = 0; i < triangles; ++i)
+    for_each_tile(grid, bins.triangles[i], bins.bounds[i],
+                  [&](uint32_t tile) { ++bins.tile_start[tile + 1]; });
   for (uint32_t t = 0; t < tiles; ++t) bins.tile_start[t + 1] += bins.tile_start[t];
   bins.entries.resize(bins.tile_start[tiles]);
   std::vector<uint32_t> cursor(bins.tile_start.begin(), bins.tile_start.end() - 1);
-  for (uint32_t i = 0; i < bins.triangles.size(); ++i)
-    for_each_tile(grid, scissor, bins.triangles[i],
+  for (uint32_t i = 0; i < triangles; ++i)
+    for_each_tile(grid, bins.triangles[i], bins.bounds[i],
                   [&](uint32_t tile) { bins.entries[cursor[tile]++] = i; });
   return bins.entries.size();
 }

@@ -83,7 +83,8 @@ WindowVertex to_window(const SetupState& state, const glm::vec4& p) {
 
 SetupResult setup_triangle(const SetupState& state, std::array<const WindowVertex*, 3> window,
                            std::array<const float*, 3> varyings, const float* provoking_varyings,
-                           uint32_t primitive_id, TriangleSetup& out, std::vector<float>& arena) {
+                           uint32_t primitive_id, TriangleSetup& out, PixelBounds& pixel_rect,
+                           std::vector<float>& arena) {
   std::array<int32_t, 3> fx, fy;
   std::array<float, 3> z, inv_w;
   for (int i = 0; i < 3; ++i) {
@@ -144,6 +145,7 @@ SetupResult setup_triangle(const SetupState& state, std::array<const WindowVerte
   if (bounds.max_x - bounds.min_x < kSampleTestedBounds &&
       bounds.max_y - bounds.min_y < kSampleTestedBounds && !covers_a_sample(out, bounds))
     return SetupResult::CoversNoSample;
+  pixel_rect = PixelBounds::of(bounds);
 
   // Interpolation data: f0, then d1 = f1 - f0 and d2 = f2 - f0, so that a varying whose
   // three values are equal interpolates to exactly f0 (both differences are zero).

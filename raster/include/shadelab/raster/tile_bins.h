@@ -33,6 +33,7 @@ PixelRect tile_rect(const TileGrid& grid, uint32_t tile, uint32_t framebuffer_wi
 
 struct TileBins {
   std::vector<TriangleSetup> triangles;  // this chunk's triangles, in primitive order
+  std::vector<PixelBounds> bounds;       // their pixel bounds inside the draw's scissor
   // Their varyings' f0, d1, d2 blocks, interpolation_stride floats per triangle (setup
   // appends a triangle's as it keeps it): the rasterizer finds triangle i's without
   // reading the triangle first.
@@ -43,16 +44,16 @@ struct TileBins {
 
   void clear() {
     triangles.clear();
+    bounds.clear();
     interpolation.clear();
     tile_start.clear();
     entries.clear();
   }
 };
 
-// Fills `bins.tile_start` and `bins.entries` from `bins.triangles`, whose pixels lie inside
-// `scissor` (the draw's viewport, scissor and framebuffer). Returns the number of
-// (triangle, tile) pairs binned.
-uint64_t bin_triangles(const TileGrid& grid, const PixelRect& scissor, TileBins& bins);
+// Fills `bins.tile_start` and `bins.entries` from `bins.triangles` and `bins.bounds`.
+// Returns the number of (triangle, tile) pairs binned.
+uint64_t bin_triangles(const TileGrid& grid, TileBins& bins);
 
 }  // namespace shadelab
 

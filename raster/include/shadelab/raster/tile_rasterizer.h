@@ -25,10 +25,11 @@ namespace shadelab {
 // Adds the triangle's quads to `batch`, shading the batch whenever it is full or the next
 // quad covers a pixel it covers (so every pixel sees its fragments in primitive order).
 template <class Stage>
-void rasterize_triangle(const TriangleSetup& tri, const float* interpolation, const PixelRect& tile,
-                        const Stage& stage, QuadBatch& batch, FragmentCounters& counters,
+void rasterize_triangle(const TriangleSetup& tri, const PixelBounds& bounds,
+                        const float* interpolation, const PixelRect& tile, const Stage& stage,
+                        QuadBatch& batch, FragmentCounters& counters,
                         std::vector<FragmentTrace>* trace) {
-  const PixelRect rect = pixel_bounds(tri, tile);
+  const PixelRect rect = bounds.within(tile);
   if (rect.empty()) return;
   const int32_t quad_x0 = rect.min_x & ~1;
   const int32_t quad_y0 = rect.min_y & ~1;
@@ -108,13 +109,15 @@ void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBi
       if (k + kPrefetchTrianglesAhead < end) {
         const uint32_t ahead = bins.entries[k + kPrefetchTrianglesAhead];
         __builtin_prefetch(&bins.triangles[ahead]);
+        __builtin_prefetch(&bins.bounds[ahead]);
         const float* varyings = bins.interpolation.data() + size_t(ahead) * stride;
         __builtin_prefetch(varyings);
         if (stride > 0) __builtin_prefetch(varyings + stride - 1);
       }
       const uint32_t index = bins.entries[k];
-      rasterize_triangle(bins.triangles[index], bins.interpolation.data() + size_t(index) * stride,
-                         rect, stage, batch, counters, trace);
+      rasterize_triangle(bins.triangles[index], bins.bounds[index],
+                         bins.interpolation.data() + size_t(index) * stride, rect, stage, batch,
+                         counters, trace);
     }
   }
   if (batch.quad_count > 0) stage.shade_batch(batch, counters, trace);

@@ -3,9 +3,9 @@
 // viewport transform and snapping) and varyings, its primitive id and provoking vertex's
 // values, and the draw's scissor and culling state.
 // Produces: a TriangleSetup (the snapped vertices, facing, the tie rule per edge, depth and
-// 1/w per vertex; edge functions and pixel bounds derived from them by edge() and
-// pixel_bounds()) plus the varyings' interpolation data in an arena, or the reason the
-// triangle makes no fragments.
+// 1/w per vertex; edge functions derived from them by edge()), its PixelBounds inside the
+// scissor, and the varyings' interpolation data in an arena, or the reason the triangle
+// makes no fragments.
 // Guarantees: vertices snapped to 8 sub-pixel bits (raster/fixed_point.h); the triangle is
 // stored counter-clockwise (positive area) with edge i opposite vertex i, so E_i / area2
 // is vertex i's screen-space barycentric; the tie rule of GL_RULES.md (left edges and
@@ -54,9 +54,9 @@ inline uint32_t quad_lanes_outside(int64_t value, int64_t step_x, int64_t step_y
 
 // A set-up triangle: one 64-byte cache line, because setup writes one per triangle and
 // every tile it touches reads it back (on the dragon, 871k of them, each a pixel or two:
-// the rasterizer's time goes to bringing these lines in). Everything else is derived from
-// the snapped vertices where it is used: edge functions (edge()) and pixel bounds
-// (pixel_bounds()).
+// the rasterizer's time goes to bringing these lines in). Edge functions are derived from
+// the snapped vertices where they are used (edge()); the pixel bounds are kept beside the
+// triangle (PixelBounds).
 struct alignas(64) TriangleSetup {
   std::array<int32_t, 3> x, y;  // snapped window vertices, fixed point, counter-clockwise
   std::array<float, 3> inv_w;   // 1 / w_clip of each vertex
@@ -96,6 +96,26 @@ struct SetupState {
   uint32_t components;  // varying floats per vertex
   // Interpolation mode per component after the draw's overrides.
   std::array<Qualifier, kMaxVaryingComponents> qualifier;
+};
+
+// A triangle's pixel rectangle in 16 bits a side: setup stores it beside the triangle
+// (TileBins::bounds), so that binning and the tiles place a triangle by reading 8 bytes
+// instead of its 64 and recomputing them. Setup's bounds lie inside the draw's scissor,
+// hence inside the framebuffer, whose pixels 16 bits hold (tile_bins.cpp checks).
+struct PixelBounds {
+  int16_t min_x, min_y, max_x, max_y;
+
+  // `rect` must not be empty and must lie inside a framebuffer.
+  static PixelBounds of(const PixelRect& rect) {
+    return PixelBounds{int16_t(rect.min_x), int16_t(rect.min_y), int16_t(rect.max_x),
+                       int16_t(rect.max_y)};
+  }
+  PixelRect rect() const { return PixelRect{min_x, min_y, max_x, max_y}; }
+  // The bounds inside `clip`.
+  PixelRect within(const PixelRect& clip) const {
+    return PixelRect{std::max<int32_t>(min_x, clip.min_x), std::max<int32_t>(min_y, clip.min_y),
+                     std::min<int32_t>(max_x, clip.max_x), std::min<int32_t>(max_y, clip.max_y)};
+  }
 };
 
 // The pixels whose centres lie within the snapped vertices' bounds, inside `clip`.
@@ -140,11 +160,13 @@ inline constexpr int32_t kSampleTestedBounds = 2;
 enum class SetupResult : uint8_t { Rasterize, CoversNoSample, Culled, Degenerate, OutsideScissor };
 
 // Sets up triangle (window[0], window[1], window[2]) in its facing order, `varyings[i]`
-// being vertex i's; flat varyings take `provoking_varyings`. On Rasterize, appends
-// 3 * components floats to `arena` (on every other result, nothing).
+// being vertex i's; flat varyings take `provoking_varyings`. On Rasterize, sets `bounds`
+// to its pixel bounds inside the scissor and appends 3 * components floats to `arena`
+// (on every other result, nothing).
 SetupResult setup_triangle(const SetupState& state, std::array<const WindowVertex*, 3> window,
                            std::array<const float*, 3> varyings, const float* provoking_varyings,
-                           uint32_t primitive_id, TriangleSetup& out, std::vector<float>& arena);
+                           uint32_t primitive_id, TriangleSetup& out, PixelBounds& bounds,
+                           std::vector<float>& arena);
 
 }  // namespace shadelab
 
