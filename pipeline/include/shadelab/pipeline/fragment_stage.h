@@ -146,7 +146,8 @@ struct QuadBatch {
   bool covers_pixels_of(int32_t x, int32_t y, uint32_t lanes) const {
     uint32_t shared = 0;
     for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
-      const bool same_place = (quad < quad_count) & (quad_x[quad] == x) & (quad_y[quad] == y);
+      const uint32_t same_place =
+          uint32_t(quad < quad_count) & uint32_t(quad_x[quad] == x) & uint32_t(quad_y[quad] == y);
       shared |= same_place ? (uint32_t(coverage) >> (4 * quad)) & lanes : 0u;
     }
     return shared != 0;

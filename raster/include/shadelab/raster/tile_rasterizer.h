@@ -61,8 +61,9 @@ void rasterize_triangle(const TriangleSetup& tri, const PixelBounds& bounds,
       if (x + 1 > rect.max_x) inside &= 0b0101;
       // A quad inside every edge (a large triangle's interior) needs no lane tests; the
       // others get all twelve.
-      const bool whole = (value[0] + min_offset[0] >= 0) & (value[1] + min_offset[1] >= 0) &
-                         (value[2] + min_offset[2] >= 0);
+      const uint32_t whole = uint32_t(value[0] + min_offset[0] >= 0) &
+                             uint32_t(value[1] + min_offset[1] >= 0) &
+                             uint32_t(value[2] + min_offset[2] >= 0);
       if (!whole) {
         for (int e = 0; e < 3; ++e) inside &= ~quad_lanes_outside(value[e], step_x[e], step_y[e]);
         if (!inside) continue;
