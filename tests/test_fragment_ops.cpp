@@ -6,12 +6,15 @@
 // (shadelab::compare, blend_colors): a bug there must not cancel out.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <random>
 #include <utility>
 #include <vector>
 
+#include "reference_raster.h"
 #include "test_support.h"
 
 namespace shadelab {
@@ -562,6 +565,112 @@ TEST(FragmentOps, BlendingIsOffByDefault) {
   draw_constant(renderer, framebuffer, full_screen_quad(), PipelineState{},
                 glm::vec4(0.25f, 0, 0, 0));
   EXPECT_EQ(count_pixels(framebuffer, glm::vec4(0.25f, 0, 0, 0)), 4u);
+}
+
+// gl_PrimitiveID as a colour of dyadic fractions, alpha 1/4, 1/2 or 3/4: consecutive
+// primitives differ in every channel, so blending them in the wrong order shows.
+struct PrimitiveTintShader {
+  struct Uniforms {};
+  static constexpr std::array<Varying, 0> varyings{};
+  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<0>& out) {
+    out.position = in[0];
+  }
+  static glm::vec4 tint(uint32_t id) {
+    return glm::vec4(float(id * 3 % 8) / 8, float(id * 5 % 8) / 8, float(id * 7 % 8) / 8,
+                     float(1 + id % 3) / 4);
+  }
+  static void fragment(const Fragment<0>& in, const Uniforms&, FragmentOutput& out) {
+    out.color[0] = tint(in.primitive_id());
+  }
+};
+
+TEST(FragmentOps, SmallTrianglesSharingQuadsBlendAndDepthTestInPrimitiveOrder) {
+  // 2000 random triangles of a pixel or two, crowded into 12x12 pixels, drawn in one draw with
+  // SRC_ALPHA / ONE_MINUS_SRC_ALPHA blending and a LEQUAL depth test: every pixel gets many
+  // fragments whose result depends on their order. Consecutive triangles often cover
+  // different pixels of one 2x2 quad (they may then be shaded in one batch) or the same
+  // pixel (they may not). The expected image is computed pixel by pixel in primitive order
+  // from the reference coverage (tests/reference_raster.h), in double precision.
+  using testing::FixedPoint;
+  constexpr int kSize = 16;
+  std::mt19937 random(20261219);
+  std::uniform_int_distribution<int> corner(4 * 256, 11 * 256), offset(-640, 640),
+      depth_step(0, 15);
+  std::vector<FixedPoint> vertices;
+  std::vector<glm::vec4> clip;
+  std::vector<double> depth;  // window depth of each triangle, dyadic so exact in float
+  // Each triangle starts at the previous one's last vertex, as a mesh's neighbours do.
+  FixedPoint start{corner(random), corner(random)};
+  auto near = [&](const FixedPoint& p) {
+    return FixedPoint{std::clamp<int64_t>(p.x + offset(random), 2 * 256, 14 * 256),
+                      std::clamp<int64_t>(p.y + offset(random), 2 * 256, 14 * 256)};
+  };
+  for (int t = 0; t < 2000; ++t) {
+    const double z_ndc = double(depth_step(random)) / 8 - 1;
+    depth.push_back(0.5 * z_ndc + 0.5);
+    const std::array<FixedPoint, 3> triangle{start, near(start), near(start)};
+    for (const FixedPoint& p : triangle) {
+      vertices.push_back(p);
+      clip.push_back(testing::clip_from_fixed(p, kSize, float(z_ndc)));
+    }
+    start = triangle[2];
+  }
+
+  std::vector<glm::dvec4> expected_color(kSize * kSize, glm::dvec4(0.0));
+  std::vector<double> expected_depth(kSize * kSize, 1.0);
+  // Per quad, the lanes the previous triangle covered.
+  std::vector<uint32_t> previous_quad_lanes(size_t(kSize / 2) * (kSize / 2), 0);
+  uint32_t quads_split = 0, pixels_shared = 0;
+  for (uint32_t t = 0; t < 2000; ++t) {
+    std::vector<uint32_t> quad_lanes(size_t(kSize / 2) * (kSize / 2), 0);
+    for (int y = 0; y < kSize; ++y) {
+      for (int x = 0; x < kSize; ++x) {
+        if (!testing::reference_covers(vertices[3 * t], vertices[3 * t + 1], vertices[3 * t + 2], x,
+                                       y))
+          continue;
+        quad_lanes[size_t(y / 2) * (kSize / 2) + x / 2] |= 1u << (y % 2 * 2 + x % 2);
+        const size_t pixel = size_t(y) * kSize + x;
+        if (!(depth[t] <= expected_depth[pixel])) continue;
+        expected_depth[pixel] = depth[t];
+        const glm::dvec4 source(PrimitiveTintShader::tint(t));
+        expected_color[pixel] = source * source.a + expected_color[pixel] * (1 - source.a);
+      }
+    }
+    for (size_t quad = 0; quad < quad_lanes.size(); ++quad) {
+      if ((quad_lanes[quad] & previous_quad_lanes[quad]) != 0)
+        ++pixels_shared;
+      else if (quad_lanes[quad] != 0 && previous_quad_lanes[quad] != 0)
+        ++quads_split;
+    }
+    previous_quad_lanes = quad_lanes;
+  }
+  // Both cases the batching must tell apart occur often.
+  EXPECT_GT(quads_split, 100u);
+  EXPECT_GT(pixels_shared, 100u);
+
+  PipelineState state;
+  state.depth.test = true;
+  state.depth.func = CompareFunc::LessEqual;
+  state.blend.enabled = true;
+  state.blend.src_rgb = state.blend.src_alpha = BlendFactor::SrcAlpha;
+  state.blend.dst_rgb = state.blend.dst_alpha = BlendFactor::OneMinusSrcAlpha;
+  for (const RendererOptions options : {RendererOptions{1, 64}, RendererOptions{2, 8}}) {
+    Renderer renderer(options);
+    Framebuffer framebuffer(kSize, kSize);
+    framebuffer.clear_color(glm::vec4(0.0f));
+    framebuffer.clear_depth(1.0f);
+    draw_positions<PrimitiveTintShader>(renderer, framebuffer, clip, state, {});
+    for (uint32_t y = 0; y < kSize; ++y) {
+      for (uint32_t x = 0; x < kSize; ++x) {
+        const size_t pixel = size_t(y) * kSize + x;
+        ASSERT_EQ(framebuffer.depth(x, y), float(expected_depth[pixel]))
+            << "pixel " << x << "," << y << ", tile " << options.tile_size;
+        for (int c = 0; c < 4; ++c)
+          ASSERT_NEAR(framebuffer.color(x, y)[c], expected_color[pixel][c], 1e-5)
+              << "pixel " << x << "," << y << " channel " << c << ", tile " << options.tile_size;
+      }
+    }
+  }
 }
 
 // ---- Colour mask ----

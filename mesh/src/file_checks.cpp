@@ -308,6 +308,8 @@ FileFacts check_ply(std::string_view bytes, const std::string& name) {
   }
   if (!has_face_indices) fail(name, "has no faces (no element face with a list vertex_indices)");
   const uint64_t vertex_count = vertices->count;
+  // load_mesh checks the limit for every format once the walk has counted; PLY's header
+  // declares the count, so a file too large to load fails here, before its body is walked.
   if (vertex_count > kMaxMeshVertices)
     fail(name, "declares ", vertex_count, " vertices, more than the limit of ", kMaxMeshVertices);
 

@@ -53,8 +53,8 @@ static bool covers_a_sample(const TriangleSetup& tri, const PixelRect& bounds) {
   const int64_t px = pixel_center_fixed(bounds.min_x), py = pixel_center_fixed(bounds.min_y);
   for (int e = 0; e < 3; ++e) {
     const EdgeFunction edge = shadelab::edge(tri, e);
-    lanes &= ~quad_lanes_outside(evaluate_edge(edge, px, py) - edge.min_covered,
-                                 int64_t(edge.a) * kSubpixelOne, int64_t(edge.b) * kSubpixelOne);
+    lanes &= ~quad_lanes_outside(evaluate_edge(edge, px, py) - edge.min_covered, edge.step_x(),
+                                 edge.step_y());
   }
   return lanes != 0;
 }

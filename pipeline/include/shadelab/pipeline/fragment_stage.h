@@ -245,8 +245,7 @@ class FragmentStage {
       for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
         const int64_t origin = batch.edge[e][quad];
         const EdgeFunction function = shadelab::edge(*tri[quad], e);
-        const int64_t step_x = int64_t(function.a) * kSubpixelOne;
-        const int64_t step_y = int64_t(function.b) * kSubpixelOne;
+        const int64_t step_x = function.step_x(), step_y = function.step_y();
         edge[e][4 * quad + 0] = origin;
         edge[e][4 * quad + 1] = origin + step_x;
         edge[e][4 * quad + 2] = origin + step_y;

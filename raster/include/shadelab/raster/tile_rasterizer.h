@@ -44,8 +44,8 @@ void rasterize_triangle(const TriangleSetup& tri, const PixelBounds& bounds,
     min_covered[e] = edge.min_covered;
     row_start[e] = evaluate_edge(edge, pixel_center_fixed(quad_x0), pixel_center_fixed(quad_y0)) -
                    min_covered[e];
-    step_x[e] = int64_t(edge.a) * kSubpixelOne;
-    step_y[e] = int64_t(edge.b) * kSubpixelOne;
+    step_x[e] = edge.step_x();
+    step_y[e] = edge.step_y();
     min_offset[e] = std::min<int64_t>(step_x[e], 0) + std::min<int64_t>(step_y[e], 0);
   }
 

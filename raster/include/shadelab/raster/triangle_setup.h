@@ -36,6 +36,10 @@ struct EdgeFunction {
   int32_t b;            // x_end - x_start
   int32_t x0, y0;       // the edge's start vertex, fixed point
   int32_t min_covered;  // 0 for inclusive edges (E >= 0 covers), 1 for exclusive (E > 0)
+
+  // E's change from one pixel's sample to the next one's, to the right and upwards.
+  int64_t step_x() const { return int64_t(a) * kSubpixelOne; }
+  int64_t step_y() const { return int64_t(b) * kSubpixelOne; }
 };
 
 inline int64_t evaluate_edge(const EdgeFunction& e, int64_t px, int64_t py) {
