@@ -43,17 +43,24 @@ void count_setup(SetupResult result, PrimitiveCounters& counters) {
 }
 
 // Sets up one triangle (vertices in window space) and keeps it when it makes fragments.
-void setup_into(const PrimitiveStageState& state, std::array<const WindowVertex*, 3> window,
-                std::array<const float*, 3> varyings, const float* provoking_varyings,
-                uint32_t primitive_id, TileBins& bins, PrimitiveCounters& counters) {
-  TriangleSetup tri;
-  PixelBounds bounds;
-  const SetupResult result = setup_triangle(state.setup, window, varyings, provoking_varyings,
-                                            primitive_id, tri, bounds, bins.interpolation);
+// Setup writes into the chunk's next slots, which a triangle it does not keep gives back:
+// built elsewhere and copied, the 64-byte triangle was reloaded before its stores landed.
+[[gnu::always_inline]] inline void setup_into(const PrimitiveStageState& state,
+                                              std::array<const WindowVertex*, 3> window,
+                                              std::array<const float*, 3> varyings,
+                                              const float* provoking_varyings,
+                                              uint32_t primitive_id, TileBins& bins,
+                                              PrimitiveCounters& counters) {
+  const size_t index = bins.triangles.size();
+  TriangleSetup& tri = bins.triangles.emplace_back();
+  PixelBounds& bounds = bins.bounds.emplace_back();
+  const SetupResult result =
+      setup_triangle(state.setup, window, varyings, provoking_varyings, primitive_id, tri, bounds,
+                     bins.interpolation_of(index));
   count_setup(result, counters);
-  if (result == SetupResult::Rasterize) {
-    bins.triangles.push_back(tri);
-    bins.bounds.push_back(bounds);
+  if (result != SetupResult::Rasterize) {
+    bins.triangles.pop_back();
+    bins.bounds.pop_back();
   }
 }
 

@@ -8,11 +8,15 @@
 namespace shadelab {
 
 static_assert(kMaxFramebufferSize - 1 <= INT16_MAX, "PixelBounds holds any framebuffer pixel");
+// TileGrid::tile_of is exact for every framebuffer pixel and every tile size up to the
+// framebuffer's largest side (the renderer allows up to 1024).
+static_assert(uint64_t(kMaxFramebufferSize) * kMaxFramebufferSize < (uint64_t(1) << 32));
 
 TileGrid make_tile_grid(uint32_t framebuffer_width, uint32_t framebuffer_height,
                         uint32_t tile_size) {
   TileGrid grid;
   grid.tile_size = tile_size;
+  grid.reciprocal = ((uint64_t(1) << 32) / tile_size) + 1;
   grid.tiles_x = (framebuffer_width + tile_size - 1) / tile_size;
   grid.tiles_y = (framebuffer_height + tile_size - 1) / tile_size;
   return grid;
@@ -44,8 +48,10 @@ static void for_each_tile(const TileGrid& grid, const TriangleSetup& tri, const 
                           Visit&& visit) {
   const int32_t size = int32_t(grid.tile_size);
   const PixelRect bounds = pixels.rect();
-  const int32_t tx0 = bounds.min_x / size, tx1 = bounds.max_x / size;
-  const int32_t ty0 = bounds.min_y / size, ty1 = bounds.max_y / size;
+  const int32_t tx0 = int32_t(grid.tile_of(bounds.min_x)),
+                tx1 = int32_t(grid.tile_of(bounds.max_x));
+  const int32_t ty0 = int32_t(grid.tile_of(bounds.min_y)),
+                ty1 = int32_t(grid.tile_of(bounds.max_y));
   if (tx0 == tx1 && ty0 == ty1) {
     visit(uint32_t(ty0) * grid.tiles_x + uint32_t(tx0));
     return;

@@ -4,8 +4,8 @@
 // values, and the draw's scissor and culling state.
 // Produces: a TriangleSetup (the snapped vertices, facing, the tie rule per edge, depth and
 // 1/w per vertex; edge functions derived from them by edge()), its PixelBounds inside the
-// scissor, and the varyings' interpolation data in an arena, or the reason the triangle
-// makes no fragments.
+// scissor, and the varyings' interpolation data where the caller keeps them, or the reason
+// the triangle makes no fragments.
 // Guarantees: vertices snapped to 8 sub-pixel bits (raster/fixed_point.h); the triangle is
 // stored counter-clockwise (positive area) with edge i opposite vertex i, so E_i / area2
 // is vertex i's screen-space barycentric; the tie rule of GL_RULES.md (left edges and
@@ -16,7 +16,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
-#include <vector>
+#include <utility>
 
 #include <glm/vec4.hpp>
 
@@ -163,14 +163,111 @@ WindowVertex to_window(const SetupState& state, const glm::vec4& clip);
 inline constexpr int32_t kSampleTestedBounds = 2;
 enum class SetupResult : uint8_t { Rasterize, CoversNoSample, Culled, Degenerate, OutsideScissor };
 
+// Whether any pixel centre of `bounds` (at most 2x2 pixels) passes every edge, the tie rule
+// included: the rasterizer's quad test (quad_lanes_outside) on the quad at the bounds'
+// corner, whatever its alignment.
+inline bool covers_a_sample(const TriangleSetup& tri, const PixelRect& bounds) {
+  // Lanes past the bounds are off.
+  uint32_t lanes = (bounds.max_x > bounds.min_x ? 0b1111u : 0b0101u) &
+                   (bounds.max_y > bounds.min_y ? 0b1111u : 0b0011u);
+  const int64_t px = pixel_center_fixed(bounds.min_x), py = pixel_center_fixed(bounds.min_y);
+  for (int e = 0; e < 3; ++e) {
+    const EdgeFunction edge = shadelab::edge(tri, e);
+    lanes &= ~quad_lanes_outside(evaluate_edge(edge, px, py) - edge.min_covered, edge.step_x(),
+                                 edge.step_y());
+  }
+  return lanes != 0;
+}
+
 // Sets up triangle (window[0], window[1], window[2]) in its facing order, `varyings[i]`
-// being vertex i's; flat varyings take `provoking_varyings`. On Rasterize, sets `bounds`
-// to its pixel bounds inside the scissor and appends 3 * components floats to `arena`
-// (on every other result, nothing).
-SetupResult setup_triangle(const SetupState& state, std::array<const WindowVertex*, 3> window,
-                           std::array<const float*, 3> varyings, const float* provoking_varyings,
-                           uint32_t primitive_id, TriangleSetup& out, PixelBounds& bounds,
-                           std::vector<float>& arena);
+// being vertex i's; flat varyings take `provoking_varyings`. On Rasterize, fills `out`,
+// sets `pixel_rect` to its pixel bounds inside the scissor and writes 3 * components floats at
+// `interpolation`; on any other result `out` means nothing and the rest is untouched.
+// Inline: it runs once per triangle, and as a call in another translation unit its
+// arguments went through the stack, where reloading them stalled on store forwarding (a
+// quarter of the primitive loop's time on the dragon, perf annotate).
+[[gnu::always_inline]] inline SetupResult setup_triangle(
+    const SetupState& state, std::array<const WindowVertex*, 3> window,
+    std::array<const float*, 3> varyings, const float* provoking_varyings, uint32_t primitive_id,
+    TriangleSetup& out, PixelBounds& pixel_rect, float* interpolation) {
+  if (!(uint32_t(window[0]->valid) & uint32_t(window[1]->valid) & uint32_t(window[2]->valid)))
+    return SetupResult::Degenerate;
+  const int64_t twice_signed_area =
+      int64_t(window[1]->x - window[0]->x) * (window[2]->y - window[0]->y) -
+      int64_t(window[2]->x - window[0]->x) * (window[1]->y - window[0]->y);
+  if (twice_signed_area == 0) return SetupResult::Degenerate;
+
+  const bool counter_clockwise = twice_signed_area > 0;
+  const bool front_facing = counter_clockwise == (state.front_face == FrontFace::CounterClockwise);
+  switch (state.cull) {
+    case CullMode::None:
+      break;
+    case CullMode::Front:
+      if (front_facing) return SetupResult::Culled;
+      break;
+    case CullMode::Back:
+      if (!front_facing) return SetupResult::Culled;
+      break;
+    case CullMode::FrontAndBack:
+      return SetupResult::Culled;
+  }
+
+  // Store counter-clockwise: a clockwise triangle's vertices 1 and 2 trade places, which
+  // flips the winding; flat varyings are unaffected because they come from
+  // `provoking_varyings`, not from a position. Selected, not branched on: without culling
+  // the winding of a mesh's next triangle is a coin toss.
+  const int second = counter_clockwise ? 1 : 2, third = 3 - second;
+  const std::array<const WindowVertex*, 3> corner{window[0], window[second], window[third]};
+  varyings = {varyings[0], varyings[second], varyings[third]};
+  for (int i = 0; i < 3; ++i) {
+    out.x[i] = corner[i]->x;
+    out.y[i] = corner[i]->y;
+    out.z[i] = corner[i]->z;
+    out.inv_w[i] = corner[i]->inv_w;
+  }
+  out.inv_twice_area =
+      float(1.0 / double(counter_clockwise ? twice_signed_area : -twice_signed_area));
+  out.primitive_id = primitive_id;
+  uint32_t flags = front_facing ? TriangleSetup::kFrontFacing : 0;
+  for (int i = 0; i < 3; ++i) {
+    // The tie rule, for edge i of a counter-clockwise triangle (interior on the left of
+    // the edge's direction): left edges run downwards (dy < 0); horizontal edges with the
+    // interior above run rightwards (dy == 0, dx > 0).
+    const int s = (i + 1) % 3, e = (i + 2) % 3;
+    const int32_t dx = out.x[e] - out.x[s], dy = out.y[e] - out.y[s];
+    const uint32_t inclusive = uint32_t(dy < 0) | (uint32_t(dy == 0) & uint32_t(dx > 0));
+    flags |= inclusive * (uint32_t(TriangleSetup::kInclusiveEdge0) << i);
+  }
+  out.flags = uint8_t(flags);
+  const PixelRect bounds = pixel_bounds(out, state.scissor);
+  if (bounds.empty()) return SetupResult::OutsideScissor;
+  if (bounds.max_x - bounds.min_x < kSampleTestedBounds &&
+      bounds.max_y - bounds.min_y < kSampleTestedBounds && !covers_a_sample(out, bounds))
+    return SetupResult::CoversNoSample;
+  pixel_rect = PixelBounds::of(bounds);
+
+  // Interpolation data: f0, then d1 = f1 - f0 and d2 = f2 - f0, so that a varying whose
+  // three values are equal interpolates to exactly f0 (both differences are zero).
+  const uint32_t n = state.components;
+  float* f0 = interpolation;
+  float* d1 = f0 + n;
+  float* d2 = d1 + n;
+  const float* a0 = varyings[0];
+  const float* a1 = varyings[1];
+  const float* a2 = varyings[2];
+  for (uint32_t c = 0; c < n; ++c) {
+    if (state.qualifier[c] == Qualifier::Flat) {
+      f0[c] = provoking_varyings[c];
+      d1[c] = 0.0f;
+      d2[c] = 0.0f;
+    } else {
+      f0[c] = a0[c];
+      d1[c] = a1[c] - a0[c];
+      d2[c] = a2[c] - a0[c];
+    }
+  }
+  return SetupResult::Rasterize;
+}
 
 }  // namespace shadelab
 
