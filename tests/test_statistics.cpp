@@ -17,6 +17,7 @@
 #include <glm/vec2.hpp>
 
 #include "shadelab/mesh/procedural.h"
+#include "shadelab/raster/tile_bins.h"
 #include "test_support.h"
 
 namespace shadelab {
@@ -630,6 +631,18 @@ TEST(Statistics, SliversBetweenPixelCentresAreRasterizedButNotBinned) {
   // Both kinds occur often enough for the test to mean something.
   EXPECT_GT(uncovered, 100u);
   EXPECT_GT(covered, 100u);
+}
+
+TEST(Statistics, BinningFindsEveryPixelsTileByIntegerDivision) {
+  // Binning places bounds in tiles with TileGrid::tile_of (a reciprocal multiply); it must
+  // agree with integer division for every pixel of the largest framebuffer and every tile
+  // size the renderer allows.
+  for (uint32_t size = kMinTileSize; size <= kMaxTileSize; size += 2) {
+    const TileGrid grid = make_tile_grid(kMaxFramebufferSize, 1, size);
+    for (int32_t pixel = 0; pixel < int32_t(kMaxFramebufferSize); ++pixel)
+      ASSERT_EQ(grid.tile_of(pixel), uint32_t(pixel) / size)
+          << "pixel " << pixel << ", tile size " << size;
+  }
 }
 
 TEST(Statistics, CountsDoNotDependOnThreadsOrTileSize) {
