@@ -1,10 +1,6 @@
 #include "shadelab/raster/triangle_setup.h"
 
 #include <algorithm>
-#include <cmath>
-#include <utility>
-
-#include "shadelab/raster/fixed_point.h"
 
 namespace shadelab {
 
@@ -41,28 +37,6 @@ SetupState make_setup_state(const PipelineState& state, uint32_t framebuffer_wid
   setup.components = components;
   for (uint32_t c = 0; c < components; ++c) setup.qualifier[c] = component_qualifiers[c];
   return setup;
-}
-
-WindowVertex to_window(const SetupState& state, const glm::vec4& p) {
-  WindowVertex out{0, 0, 0.0f, 0.0f, false};
-  // Clipping leaves w > 0 except for the degenerate vertex (0, 0, 0, 0), which passes
-  // every plane at distance 0; its triangle has no area on screen.
-  if (!(p.w > 0.0f)) return out;
-  out.inv_w = 1.0f / p.w;
-  // The viewport transform as llvmpipe computes it: NDC = clip * (1 / w), then one fused
-  // multiply-add, so snapped coordinates agree with it bit for bit.
-  const float xw = std::fma(p.x * out.inv_w, state.viewport_scale_x, state.viewport_offset_x);
-  const float yw = std::fma(p.y * out.inv_w, state.viewport_scale_y, state.viewport_offset_y);
-  out.z = std::fma(p.z * out.inv_w, state.depth_scale, state.depth_offset);
-  // After clipping every vertex is inside the guard band, give or take the clipper's
-  // rounding (the slack); anything else (a w so small that 1/w overflows) cannot be
-  // snapped within the bit budget and is dropped as degenerate.
-  const float limit = kGuardBandPixels + kGuardBandSlackPixels;
-  if (!(std::fabs(xw) <= limit && std::fabs(yw) <= limit && std::isfinite(out.z))) return out;
-  out.x = snap_to_subpixel(xw);
-  out.y = snap_to_subpixel(yw);
-  out.valid = true;
-  return out;
 }
 
 }  // namespace shadelab

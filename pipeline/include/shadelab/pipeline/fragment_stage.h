@@ -636,9 +636,19 @@ class FragmentStage {
   void write_colors(const std::array<uint32_t, kBatchLanes>& pixel, const BatchOutput& out,
                     uint16_t live) const {
     const ColorMask& mask = state_.color_mask;
+    // Read once: as far as the compiler knows, a colour store could change the state, so
+    // testing it per lane reloaded it per lane (the overdraw frame's writes).
+    const bool replace = !state_.blend.enabled && mask.all();
     for (uint32_t k = 0; k < state_.color_attachments; ++k) {
       glm::vec4* color = color_[k];
       const auto& channel = out.color[k];
+      if (replace) {
+        for_each_lane(live, [&](uint32_t lane) {
+          color[pixel[lane]] =
+              glm::vec4(channel[0][lane], channel[1][lane], channel[2][lane], channel[3][lane]);
+        });
+        continue;
+      }
       for_each_lane(live, [&](uint32_t lane) {
         glm::vec4& destination = color[pixel[lane]];
         glm::vec4 value(channel[0][lane], channel[1][lane], channel[2][lane], channel[3][lane]);

@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <utility>
 
@@ -152,7 +153,29 @@ struct WindowVertex {
   bool valid;    // false: w <= 0, or too far out to snap (such a triangle is degenerate)
 };
 
-WindowVertex to_window(const SetupState& state, const glm::vec4& clip);
+// Inline: the vertex stage calls it once per vertex, and a call returned the vertex
+// through memory.
+inline WindowVertex to_window(const SetupState& state, const glm::vec4& p) {
+  WindowVertex out{0, 0, 0.0f, 0.0f, false};
+  // Clipping leaves w > 0 except for the degenerate vertex (0, 0, 0, 0), which passes
+  // every plane at distance 0; its triangle has no area on screen.
+  if (!(p.w > 0.0f)) return out;
+  out.inv_w = 1.0f / p.w;
+  // The viewport transform as llvmpipe computes it: NDC = clip * (1 / w), then one fused
+  // multiply-add, so snapped coordinates agree with it bit for bit.
+  const float xw = std::fma(p.x * out.inv_w, state.viewport_scale_x, state.viewport_offset_x);
+  const float yw = std::fma(p.y * out.inv_w, state.viewport_scale_y, state.viewport_offset_y);
+  out.z = std::fma(p.z * out.inv_w, state.depth_scale, state.depth_offset);
+  // After clipping every vertex is inside the guard band, give or take the clipper's
+  // rounding (the slack); anything else (a w so small that 1/w overflows) cannot be
+  // snapped within the bit budget and is dropped as degenerate.
+  const float limit = kGuardBandPixels + kGuardBandSlackPixels;
+  if (!(std::fabs(xw) <= limit && std::fabs(yw) <= limit && std::isfinite(out.z))) return out;
+  out.x = snap_to_subpixel(xw);
+  out.y = snap_to_subpixel(yw);
+  out.valid = true;
+  return out;
+}
 
 // CoversNoSample: a triangle whose bounds hold at most kSampleTestedBounds pixels each way
 // and none of whose samples it covers. It is rasterized (to no fragment) at setup and
