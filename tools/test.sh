@@ -12,6 +12,8 @@ cd "$(dirname "$0")/.."
 jobs="$(nproc)"
 # The dragon's tests (the cross-check on its 48k-triangle level, the loader on every level)
 # skip without it; npm's registry is reachable wherever npm is, so fetch it when possible.
+# Setup first: it installs npm, which a clean machine lacks.
+./tools/setup.sh
 ./tools/fetch_dragon.sh || echo "test: the dragon could not be fetched; its tests will skip"
 for preset in release asan tsan; do
   echo "== $preset =="
