@@ -30,7 +30,7 @@ shadelab_test(test_threading LABELS threading)
 shadelab_test(test_bad_input)
 shadelab_test(test_statistics)
 shadelab_test(test_trace)
-shadelab_test(test_shaders)
+shadelab_test(test_shaders LIBS shadelab::scene)  # the built-in shaders' draws (built_in_draws.h)
 shadelab_test(test_mesh)
 shadelab_test(test_scene_file LIBS shadelab::scene)
 # The import's child process is tested through its internal header, which only a static

@@ -13,6 +13,7 @@
 
 #include "shadelab/api.h"
 #include "shadelab/pipeline/renderer.h"
+#include "shadelab/scene/built_in_draws.h"
 #include "shadelab/scene/built_in_shaders.h"
 #include "shadelab/scene/scene.h"
 #include "shadelab/shaders/lighting.h"

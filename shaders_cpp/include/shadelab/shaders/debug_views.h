@@ -11,11 +11,14 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/shader.h"
 #include "shadelab/pipeline/types.h"
 #include "shadelab/shaders/diffuse.h"
 #include "shadelab/shaders/lighting.h"
 #include "shadelab/shaders/lighting_shaders.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::shaders {
 
@@ -169,3 +172,5 @@ struct OverdrawShader {
 };
 
 }  // namespace shadelab::shaders
+
+SHADELAB_API_END

@@ -18,10 +18,13 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/types.h"
 #include "shadelab/shaders/lanes.h"
 #include "shadelab/shaders/lighting.h"
 #include "shadelab/shaders/lighting_shaders.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::shaders {
 
@@ -75,3 +78,5 @@ template <Sides sides = Sides::One>
 struct GoochPerFragmentShader : PerFragmentLighting<GoochModel, sides> {};
 
 }  // namespace shadelab::shaders
+
+SHADELAB_API_END

@@ -19,7 +19,10 @@
 #include <xsimd/xsimd.hpp>
 #pragma GCC diagnostic pop
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/shader.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::shaders {
 
@@ -86,3 +89,5 @@ inline void store_color(BatchOutput& out, uint32_t attachment, uint32_t r, const
 }
 
 }  // namespace shadelab::shaders
+
+SHADELAB_API_END

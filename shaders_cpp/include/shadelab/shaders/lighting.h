@@ -11,6 +11,10 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "shadelab/api.h"
+
+SHADELAB_API_BEGIN
+
 namespace shadelab::shaders {
 
 struct PointLight {
@@ -85,3 +89,5 @@ inline ShadingUniforms make_shading_uniforms(
 }
 
 }  // namespace shadelab::shaders
+
+SHADELAB_API_END

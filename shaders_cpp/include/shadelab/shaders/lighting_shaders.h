@@ -20,9 +20,12 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/shader.h"
 #include "shadelab/shaders/lanes.h"
 #include "shadelab/shaders/lighting.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::shaders {
 
@@ -117,3 +120,5 @@ struct PerFragmentLighting {
 };
 
 }  // namespace shadelab::shaders
+
+SHADELAB_API_END

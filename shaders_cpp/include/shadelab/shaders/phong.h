@@ -15,10 +15,13 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/types.h"
 #include "shadelab/shaders/lanes.h"
 #include "shadelab/shaders/lighting.h"
 #include "shadelab/shaders/lighting_shaders.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::shaders {
 
@@ -84,3 +87,5 @@ template <Sides sides = Sides::One>
 struct PhongPerFragmentShader : PerFragmentLighting<PhongModel, sides> {};
 
 }  // namespace shadelab::shaders
+
+SHADELAB_API_END

@@ -7,7 +7,10 @@
 #include <glm/mat4x4.hpp>
 #include <glm/vec4.hpp>
 
+#include "shadelab/api.h"
 #include "shadelab/pipeline/shader.h"
+
+SHADELAB_API_BEGIN
 
 namespace shadelab::shaders {
 
@@ -46,3 +49,5 @@ struct ConstantColorShader {
 };
 
 }  // namespace shadelab::shaders
+
+SHADELAB_API_END

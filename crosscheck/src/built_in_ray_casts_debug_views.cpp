@@ -1,0 +1,10 @@
+// The ray cast for the debug-view shaders (built_in_ray_casts.h says why it is here).
+#include "built_in_ray_casts.h"
+
+#define SHADELAB_DEFINE_BUILT_IN_RAY_CAST(...) template SHADELAB_BUILT_IN_RAY_CAST(__VA_ARGS__)
+
+namespace shadelab::crosscheck {
+
+SHADELAB_FOR_EACH_DEBUG_VIEW(SHADELAB_DEFINE_BUILT_IN_RAY_CAST);
+
+}  // namespace shadelab::crosscheck

@@ -1,0 +1,10 @@
+// The pipeline for the debug-view shaders (built_in_draws.h says why it is compiled here).
+#include "shadelab/scene/built_in_draws.h"
+
+#define SHADELAB_DEFINE_BUILT_IN_DRAW(...) template SHADELAB_BUILT_IN_DRAW(__VA_ARGS__)
+
+namespace shadelab {
+
+SHADELAB_FOR_EACH_DEBUG_VIEW(SHADELAB_DEFINE_BUILT_IN_DRAW);
+
+}  // namespace shadelab
