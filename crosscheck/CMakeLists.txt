@@ -4,8 +4,7 @@
 find_package(embree 3 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 add_library(shadelab_crosscheck src/ray_cast.cpp src/compare.cpp src/scene_crosscheck.cpp
-            src/probe.cpp src/built_in_ray_casts_diffuse.cpp src/built_in_ray_casts_phong.cpp
-            src/built_in_ray_casts_gooch.cpp src/built_in_ray_casts_debug_views.cpp)
+            src/probe.cpp)
 add_library(shadelab::crosscheck ALIAS shadelab_crosscheck)
 target_include_directories(shadelab_crosscheck PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)

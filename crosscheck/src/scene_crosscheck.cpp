@@ -10,7 +10,6 @@
 #include <glm/gtc/matrix_inverse.hpp>
 #include <nlohmann/json.hpp>
 
-#include "built_in_ray_casts.h"
 #include "shadelab/scene/built_in_shaders.h"
 
 namespace shadelab::crosscheck {
