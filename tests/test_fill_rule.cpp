@@ -140,7 +140,13 @@ TEST(FillRule, RandomSnappedTrianglesMatchReference) {
   vertices.insert(vertices.end(), {{10 * 256 + 128, 10 * 256 + 128},
                                    {40 * 256 + 128, 10 * 256 + 128},
                                    {10 * 256 + 128, 40 * 256 + 128}});
-  expect_same_counts(render_counts(vertices), testing::reference_coverage(vertices, kSize, kSize));
+  // Tile size 8 puts many small triangles across a tile's edge: each tile must place only its
+  // own pixels of a triangle that setup tested (TriangleSetup::small_coverage).
+  const std::vector<int> expected = testing::reference_coverage(vertices, kSize, kSize);
+  for (const uint32_t tile_size : {64u, 8u}) {
+    SCOPED_TRACE(::testing::Message() << "tile size " << tile_size);
+    expect_same_counts(render_counts(vertices, {.threads = 1, .tile_size = tile_size}), expected);
+  }
 }
 
 // A jittered lattice triangulated with random diagonals: a watertight mesh whose union is

@@ -7,7 +7,9 @@
 // Guarantees: a sample is covered when every edge function at its centre is >= the edge's
 // min_covered (the tie rule): exact integers, so a sample on an edge shared by two
 // triangles is covered by exactly one; only samples inside the triangle's bounds (which
-// lie inside the viewport, scissor and framebuffer) are ever covered.
+// lie inside the viewport, scissor and framebuffer) are ever covered. A triangle of at most
+// 2x2 pixels was tested at setup by the same rule (TriangleSetup::small_coverage), and its
+// quads are placed from that.
 #pragma once
 
 #include <algorithm>
@@ -22,8 +24,69 @@ SHADELAB_API_BEGIN
 
 namespace shadelab {
 
-// Adds the triangle's quads to `batch`, shading the batch whenever it is full or the next
-// quad covers a pixel it covers (so every pixel sees its fragments in primitive order).
+// Adds one quad of `tri` to `batch`: at (x, y), covering `lanes`, with edge values `edge` at
+// lane 0. Shades the batch first when the quad covers a pixel the batch covers (so every
+// pixel sees its fragments in primitive order), and after it when the batch is full.
+template <class Stage>
+void add_quad(const TriangleSetup& tri, const float* interpolation, int32_t x, int32_t y,
+              uint32_t lanes, const std::array<int64_t, 3>& edge, const Stage& stage,
+              QuadBatch& batch, FragmentCounters& counters, std::vector<FragmentTrace>* trace) {
+  if (batch.covers_pixels_of(x, y, lanes)) {
+    stage.shade_batch(batch, counters, trace);
+    batch.clear();
+  }
+  const uint32_t quad = batch.quad_count++;
+  batch.triangle[quad] = &tri;
+  batch.interpolation[quad] = interpolation;
+  batch.quad_x[quad] = x;
+  batch.quad_y[quad] = y;
+  batch.coverage |= uint16_t(lanes << (4 * quad));
+  for (int e = 0; e < 3; ++e) batch.edge[e][quad] = edge[e];
+  if (batch.quad_count == kBatchQuads) {
+    stage.shade_batch(batch, counters, trace);
+    batch.clear();
+  }
+}
+
+// A small triangle's quads (TriangleSetup::small_coverage, tested at setup): its covered
+// pixels are placed on the 4x4 pixels of the 2x2 quads around its bounds, bit
+// 4 * row + column from the quad-aligned corner (x0, y0), and kept where they lie in
+// `rect` (a triangle on a tile's edge is binned to each tile it touches). The quads come
+// in the order the general loop visits them, so the batches are the same.
+template <class Stage>
+void rasterize_small_triangle(const TriangleSetup& tri, uint32_t covered, const PixelBounds& bounds,
+                              const PixelRect& rect, const float* interpolation, const Stage& stage,
+                              QuadBatch& batch, FragmentCounters& counters,
+                              std::vector<FragmentTrace>* trace) {
+  const int32_t x0 = bounds.min_x & ~1, y0 = bounds.min_y & ~1;
+  uint32_t pixels = ((covered & 0b0011u) | (covered & 0b1100u) << 2)
+                    << (4 * (bounds.min_y - y0) + (bounds.min_x - x0));
+  const uint32_t columns = ((2u << (rect.max_x - x0)) - 1) & ~((1u << (rect.min_x - x0)) - 1);
+  const uint32_t rows =
+      ((1u << (4 * (rect.max_y - y0) + 4)) - 1) & ~((1u << (4 * (rect.min_y - y0))) - 1);
+  pixels &= columns * 0x1111u & rows;
+
+  std::array<int64_t, 3> origin, step_x, step_y;
+  for (int e = 0; e < 3; ++e) {
+    const EdgeFunction edge = shadelab::edge(tri, e);
+    origin[e] = evaluate_edge(edge, pixel_center_fixed(x0), pixel_center_fixed(y0));
+    step_x[e] = edge.step_x();
+    step_y[e] = edge.step_y();
+  }
+  for (int32_t j = 0; j < 2; ++j) {
+    for (int32_t i = 0; i < 2; ++i) {
+      const uint32_t quad_pixels = pixels >> (8 * j + 2 * i);
+      const uint32_t lanes = (quad_pixels & 0b11u) | (quad_pixels >> 2 & 0b1100u);
+      if (!lanes) continue;
+      std::array<int64_t, 3> edge;
+      for (int e = 0; e < 3; ++e) edge[e] = origin[e] + 2 * i * step_x[e] + 2 * j * step_y[e];
+      add_quad(tri, interpolation, x0 + 2 * i, y0 + 2 * j, lanes, edge, stage, batch, counters,
+               trace);
+    }
+  }
+}
+
+// Adds the triangle's quads to `batch` (add_quad).
 template <class Stage>
 void rasterize_triangle(const TriangleSetup& tri, const PixelBounds& bounds,
                         const float* interpolation, const PixelRect& tile, const Stage& stage,
@@ -31,6 +94,11 @@ void rasterize_triangle(const TriangleSetup& tri, const PixelBounds& bounds,
                         std::vector<FragmentTrace>* trace) {
   const PixelRect rect = bounds.within(tile);
   if (rect.empty()) return;
+  if (const uint32_t covered = tri.small_coverage()) {
+    rasterize_small_triangle(tri, covered, bounds, rect, interpolation, stage, batch, counters,
+                             trace);
+    return;
+  }
   const int32_t quad_x0 = rect.min_x & ~1;
   const int32_t quad_y0 = rect.min_y & ~1;
 
@@ -68,21 +136,9 @@ void rasterize_triangle(const TriangleSetup& tri, const PixelBounds& bounds,
         for (int e = 0; e < 3; ++e) inside &= ~quad_lanes_outside(value[e], step_x[e], step_y[e]);
         if (!inside) continue;
       }
-      if (batch.covers_pixels_of(x, y, inside)) {
-        stage.shade_batch(batch, counters, trace);
-        batch.clear();
-      }
-      const uint32_t quad = batch.quad_count++;
-      batch.triangle[quad] = &tri;
-      batch.interpolation[quad] = interpolation;
-      batch.quad_x[quad] = x;
-      batch.quad_y[quad] = y;
-      batch.coverage |= uint16_t(inside << (4 * quad));
-      for (int e = 0; e < 3; ++e) batch.edge[e][quad] = value[e] + min_covered[e];
-      if (batch.quad_count == kBatchQuads) {
-        stage.shade_batch(batch, counters, trace);
-        batch.clear();
-      }
+      add_quad(tri, interpolation, x, y, inside,
+               {value[0] + min_covered[0], value[1] + min_covered[1], value[2] + min_covered[2]},
+               stage, batch, counters, trace);
     }
     for (int e = 0; e < 3; ++e) row_start[e] += 2 * step_y[e];
   }

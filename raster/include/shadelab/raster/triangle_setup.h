@@ -68,12 +68,20 @@ struct alignas(64) TriangleSetup {
   std::array<float, 3> z;       // window depth of each vertex
   float inv_twice_area;         // 1 / (twice the area in fixed units squared)
   uint32_t primitive_id;        // gl_PrimitiveID of the original primitive
-  uint8_t flags;                // kFrontFacing, and kInclusiveEdge0 << i for edge i
+  uint8_t flags;  // kInclusiveEdge0 << i for edge i, kFrontFacing, a small triangle's coverage
 
-  static constexpr uint8_t kFrontFacing = 1u << 3;
   static constexpr uint8_t kInclusiveEdge0 = 1u;
+  static constexpr uint8_t kFrontFacing = 1u << 3;
+  // A triangle whose pixel bounds are at most kSampleTestedBounds pixels each way has its
+  // samples tested at setup, and the top four bits of `flags` keep which of its bounds'
+  // pixels it covers: bit 0 the bounds' lower left pixel, 1 the one to its right, 2 the one
+  // above it, 3 the one above and right. The tile rasterizer then places its quads without
+  // an edge test. Zero for a larger triangle (a small one that covers nothing is never
+  // binned).
+  static constexpr uint32_t kSmallCoverageShift = 4;
 
   bool front_facing() const { return flags & kFrontFacing; }
+  uint32_t small_coverage() const { return uint32_t(flags) >> kSmallCoverageShift; }
 };
 static_assert(sizeof(TriangleSetup) == 64, "a set-up triangle is one cache line");
 
@@ -177,19 +185,21 @@ inline WindowVertex to_window(const SetupState& state, const glm::vec4& p) {
   return out;
 }
 
-// CoversNoSample: a triangle whose bounds hold at most kSampleTestedBounds pixels each way
-// and none of whose samples it covers. It is rasterized (to no fragment) at setup and
-// binned nowhere: on the dragon at 1080p a quarter of the triangles set up are such
-// slivers between pixel centres, and each would otherwise cost a bin entry per tile and
-// a pass of the tile rasterizer. Larger triangles are always binned, because testing
-// their samples here would be the rasterizer's work done twice.
+// A triangle whose bounds hold at most kSampleTestedBounds pixels each way is rasterized at
+// setup: one quad test (covered_samples). CoversNoSample is one that covers none of its
+// samples, and is binned nowhere: on the dragon at 1080p a quarter of the triangles set
+// up are such slivers between pixel centres, and each would otherwise cost a bin entry
+// per tile and a pass of the tile rasterizer. The others keep their coverage
+// (TriangleSetup::small_coverage). Larger triangles are always binned untested, because
+// testing their samples here would be the rasterizer's work done twice.
 inline constexpr int32_t kSampleTestedBounds = 2;
+static_assert(kSampleTestedBounds <= 2, "covered_samples tests the 2x2 pixels of one quad");
 enum class SetupResult : uint8_t { Rasterize, CoversNoSample, Culled, Degenerate, OutsideScissor };
 
-// Whether any pixel centre of `bounds` (at most 2x2 pixels) passes every edge, the tie rule
-// included: the rasterizer's quad test (quad_lanes_outside) on the quad at the bounds'
-// corner, whatever its alignment.
-inline bool covers_a_sample(const TriangleSetup& tri, const PixelRect& bounds) {
+// The pixel centres of `bounds` (at most 2x2 pixels) that pass every edge, the tie rule
+// included, as TriangleSetup::small_coverage keeps them: the rasterizer's quad test
+// (quad_lanes_outside) on the quad at the bounds' corner, whatever its alignment.
+inline uint32_t covered_samples(const TriangleSetup& tri, const PixelRect& bounds) {
   // Lanes past the bounds are off.
   uint32_t lanes = (bounds.max_x > bounds.min_x ? 0b1111u : 0b0101u) &
                    (bounds.max_y > bounds.min_y ? 0b1111u : 0b0011u);
@@ -199,7 +209,7 @@ inline bool covers_a_sample(const TriangleSetup& tri, const PixelRect& bounds) {
     lanes &= ~quad_lanes_outside(evaluate_edge(edge, px, py) - edge.min_covered, edge.step_x(),
                                  edge.step_y());
   }
-  return lanes != 0;
+  return lanes;
 }
 
 // Sets up triangle (window[0], window[1], window[2]) in its facing order, `varyings[i]`
@@ -265,8 +275,11 @@ inline bool covers_a_sample(const TriangleSetup& tri, const PixelRect& bounds) {
   const PixelRect bounds = pixel_bounds(out, state.scissor);
   if (bounds.empty()) return SetupResult::OutsideScissor;
   if (bounds.max_x - bounds.min_x < kSampleTestedBounds &&
-      bounds.max_y - bounds.min_y < kSampleTestedBounds && !covers_a_sample(out, bounds))
-    return SetupResult::CoversNoSample;
+      bounds.max_y - bounds.min_y < kSampleTestedBounds) {
+    const uint32_t covered = covered_samples(out, bounds);
+    if (covered == 0) return SetupResult::CoversNoSample;
+    out.flags = uint8_t(flags | covered << TriangleSetup::kSmallCoverageShift);
+  }
   pixel_rect = PixelBounds::of(bounds);
 
   // Interpolation data: f0, then d1 = f1 - f0 and d2 = f2 - f0, so that a varying whose
