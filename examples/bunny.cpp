@@ -27,8 +27,7 @@ struct HemisphereShader {
     glm::vec3 sky{0.55f, 0.7f, 1.0f}, ground{0.3f, 0.2f, 0.1f};
   };
   // One smooth varying: the world-space normal, renormalized per fragment.
-  static constexpr std::array varyings{
-      shadelab::Varying{"normal", 3, shadelab::Qualifier::Smooth}};
+  static constexpr std::array varyings{shadelab::Varying{"normal", 3, shadelab::Qualifier::Smooth}};
   static constexpr uint32_t kNormal = shadelab::component_offset(varyings, 0);
 
   // Attribute 0 is the position, attribute 1 the normal (shadelab::Mesh::attributes()).
@@ -54,8 +53,8 @@ int main(int argc, char** argv) {
 
     constexpr uint32_t kWidth = 400, kHeight = 400;
     // The bunny is about 10 units across, from y = 0 to 9.7: look at its middle.
-    const glm::mat4 view = glm::lookAt(glm::vec3(0.0f, 5.5f, 22.0f), glm::vec3(0.0f, 4.8f, 0.0f),
-                                       glm::vec3(0, 1, 0));
+    const glm::mat4 view =
+        glm::lookAt(glm::vec3(0.0f, 5.5f, 22.0f), glm::vec3(0.0f, 4.8f, 0.0f), glm::vec3(0, 1, 0));
     const glm::mat4 projection = glm::perspective(glm::radians(40.0f), 1.0f, 0.5f, 100.0f);
     HemisphereShader::Uniforms uniforms;
     uniforms.model_view_projection = projection * view;

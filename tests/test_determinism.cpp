@@ -142,8 +142,8 @@ TEST(Determinism, BitIdenticalUnderLoadWithRandomThreadsAndTiles) {
   constexpr int kFrames = 12;
   for (int frame = 0; frame < kFrames; ++frame) {
     const RendererOptions options{.threads = threads(random), .tile_size = 2 * half_tile(random)};
-    SCOPED_TRACE(::testing::Message() << options.threads << " threads, tile size "
-                                      << options.tile_size);
+    SCOPED_TRACE(::testing::Message()
+                 << options.threads << " threads, tile size " << options.tile_size);
     const Images images = render_scene(options);
     EXPECT_TRUE(same_bytes(images.color, reference.color));
     EXPECT_TRUE(same_bytes(images.depth, reference.depth));

@@ -836,9 +836,9 @@ TEST(LoadMeshReferences, FilesOutsideTheModelsFolderAreRefused) {
   write(root / "outside.bin", std::string(64, '\0'));
 
   // A material library beside the model is read.
-  EXPECT_EQ(load_mesh(write(folder / "inside.obj", "mtllib inside.mtl\n" + triangle))
-                .triangle_count(),
-            1u);
+  EXPECT_EQ(
+      load_mesh(write(folder / "inside.obj", "mtllib inside.mtl\n" + triangle)).triangle_count(),
+      1u);
   // Up and out: refused, naming the reference. (An OBJ's absolute mtllib path is looked
   // for inside the model's folder by Assimp itself, so it never leaves it.)
   expect_load_error(write(folder / "up.obj", "mtllib ../outside.mtl\n" + triangle),

@@ -190,10 +190,11 @@ TEST(OutputVariables, InverseWIsThePlaneOfOneOverWInWindowSpace) {
   std::array<FixedPoint, 3> v;
   std::array<double, 3> inv_w;
   for (int i = 0; i < 3; ++i) {
-    const glm::dvec4 clip = glm::dmat4(projection) * glm::dvec4(positions[3 * i],
-                                                                positions[3 * i + 1],
-                                                                positions[3 * i + 2], 1.0);
-    v[size_t(i)] = snap((clip.x / clip.w * 0.5 + 0.5) * kSize, (clip.y / clip.w * 0.5 + 0.5) * kSize);
+    const glm::dvec4 clip =
+        glm::dmat4(projection) *
+        glm::dvec4(positions[3 * i], positions[3 * i + 1], positions[3 * i + 2], 1.0);
+    v[size_t(i)] =
+        snap((clip.x / clip.w * 0.5 + 0.5) * kSize, (clip.y / clip.w * 0.5 + 0.5) * kSize);
     inv_w[size_t(i)] = 1.0 / clip.w;
   }
   const double area = double(testing::orient(v[0], v[1], v[2]));
@@ -219,12 +220,12 @@ TEST(OutputVariables, ProvokingVertexIsGlsChoiceForListsStripsAndFans) {
   // vertex id must be the index GL_RULES.md's table names for its primitive.
   constexpr uint32_t kSize = 32;
   // Six vertices along two rows, ids scrambled by the index buffer.
-  const std::vector<float> positions{-0.9f, -0.9f, 0.0f, -0.9f, 0.9f, 0.0f, -0.3f, -0.9f, 0.0f,
-                                     -0.3f, 0.9f,  0.0f, 0.3f,  -0.9f, 0.0f, 0.3f, 0.9f,   0.0f};
+  const std::vector<float> positions{-0.9f, -0.9f, 0.0f, -0.9f, 0.9f,  0.0f, -0.3f, -0.9f, 0.0f,
+                                     -0.3f, 0.9f,  0.0f, 0.3f,  -0.9f, 0.0f, 0.3f,  0.9f,  0.0f};
   const std::vector<uint32_t> strip{5, 2, 0, 3, 1, 4};  // any order: the ids are what counts
   const VertexAttribute attribute{positions, 3};
-  for (const Topology topology : {Topology::TriangleList, Topology::TriangleStrip,
-                                  Topology::TriangleFan}) {
+  for (const Topology topology :
+       {Topology::TriangleList, Topology::TriangleStrip, Topology::TriangleFan}) {
     for (const ProvokingVertex convention : {ProvokingVertex::First, ProvokingVertex::Last}) {
       DrawInput input;
       input.attributes = std::span(&attribute, 1);
@@ -270,8 +271,8 @@ TEST(OutputVariables, ProvokingVertexIsGlsChoiceForListsStripsAndFans) {
 // row-major in image rows (top first).
 template <class T>
 std::vector<T> read_channel(const std::filesystem::path& path, int channel = 0) {
-  const OIIO::TypeDesc type = std::is_same_v<T, float> ? OIIO::TypeDesc::FLOAT
-                                                       : OIIO::TypeDesc::UINT32;
+  const OIIO::TypeDesc type =
+      std::is_same_v<T, float> ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT32;
   OIIO::ImageBuf image(path.string());
   // Read as stored: by default OpenImageIO converts to float.
   EXPECT_TRUE(image.read(0, 0, true, type)) << path;
@@ -365,8 +366,8 @@ TEST_F(SceneOutputVariables, ProvokingVertexInverseWOverdrawAndMasksAsFiles) {
   }
   EXPECT_GT(covered, 1000);
   // Every generated fragment counted once: the shaded ones and the early depth rejects.
-  EXPECT_EQ(overdraw_sum, result.statistics.fragment_shader_invocations +
-                              result.statistics.early_depth_rejects);
+  EXPECT_EQ(overdraw_sum,
+            result.statistics.fragment_shader_invocations + result.statistics.early_depth_rejects);
 }
 
 TEST(SceneInterpolationError, MatchesExactBarycentricsFromIntegerEdges) {

@@ -129,8 +129,8 @@ void write_depth_image(const Framebuffer& framebuffer, const std::filesystem::pa
 void write_primitive_id_image(const Framebuffer& framebuffer, const std::filesystem::path& path) {
   check_image_path(path, true, "the primitive id");
   if (!framebuffer.has_primitive_id()) fail(path, "the framebuffer has no primitive-id buffer");
-  write_uint_image(framebuffer.width(), framebuffer.height(), framebuffer.primitive_id_data(),
-                   "id", path);
+  write_uint_image(framebuffer.width(), framebuffer.height(), framebuffer.primitive_id_data(), "id",
+                   path);
 }
 
 void write_uint_image(uint32_t width, uint32_t height, const uint32_t* values,

@@ -28,9 +28,21 @@ namespace {
 
 float coordinate(FuzzedDataProvider& input) {
   constexpr float kInfinity = std::numeric_limits<float>::infinity();
-  static constexpr float kSpecial[] = {0.0f,   -0.0f,  1.0f,    -1.0f,   0.5f,  1e-30f,
-                                       -1e-30f, 1e30f, -1e30f,  3e38f,   kInfinity, -kInfinity,
-                                       std::numeric_limits<float>::quiet_NaN(), 1e-6f, 65536.0f};
+  static constexpr float kSpecial[] = {0.0f,
+                                       -0.0f,
+                                       1.0f,
+                                       -1.0f,
+                                       0.5f,
+                                       1e-30f,
+                                       -1e-30f,
+                                       1e30f,
+                                       -1e30f,
+                                       3e38f,
+                                       kInfinity,
+                                       -kInfinity,
+                                       std::numeric_limits<float>::quiet_NaN(),
+                                       1e-6f,
+                                       65536.0f};
   switch (input.ConsumeIntegralInRange<int>(0, 3)) {
     case 0:
       return kSpecial[input.ConsumeIntegralInRange<size_t>(0, std::size(kSpecial) - 1)];
@@ -69,11 +81,13 @@ void random_draw(FuzzedDataProvider& input) {
 
   const testing::ScalarDraw draw(clip);
   Renderer renderer({.threads = threads, .tile_size = tile_size});
-  Framebuffer framebuffer(kWidth, kHeight,
-                          {.color_attachments = 1, .depth = true, .primitive_id = true,
-                           .overdraw = true});
-  renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = 1.0f,
-                               .primitive_id = kNoPrimitive, .fragment_counts = true});
+  Framebuffer framebuffer(
+      kWidth, kHeight,
+      {.color_attachments = 1, .depth = true, .primitive_id = true, .overdraw = true});
+  renderer.clear(framebuffer, {.color = glm::vec4(0.0f),
+                               .depth = 1.0f,
+                               .primitive_id = kNoPrimitive,
+                               .fragment_counts = true});
   DrawTrace trace{{{0, 0, int32_t(kWidth) - 1, int32_t(kHeight) - 1}}, {}};
   const DrawStatistics s =
       renderer.draw<testing::ThreeQualifierShader>(framebuffer, state, draw.input, {}, &trace);

@@ -5,15 +5,16 @@
 #include <memory>
 
 #include "shadelab/scene/plugin.h"
-#include "shadelab/shaders/unlit.h"
 #include "shadelab/shaders/debug_views.h"
+#include "shadelab/shaders/unlit.h"
 
 namespace {
 
 void register_clashing(shadelab::scene::ShaderRegistry& registry) {
   using shadelab::scene::ShaderProgramFor;
   registry.add(std::make_unique<ShaderProgramFor<shadelab::shaders::DepthShader>>("clash.depth"));
-  registry.add(std::make_unique<ShaderProgramFor<shadelab::shaders::DepthShader>>("phong.per-fragment"));
+  registry.add(
+      std::make_unique<ShaderProgramFor<shadelab::shaders::DepthShader>>("phong.per-fragment"));
 }
 
 }  // namespace

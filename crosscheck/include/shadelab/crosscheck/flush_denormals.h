@@ -5,7 +5,6 @@
 
 #include <xmmintrin.h>
 
-
 #include "shadelab/api.h"
 
 SHADELAB_API_BEGIN

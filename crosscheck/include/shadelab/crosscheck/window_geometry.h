@@ -14,7 +14,6 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
-
 #include "shadelab/api.h"
 
 SHADELAB_API_BEGIN

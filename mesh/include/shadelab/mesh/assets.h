@@ -8,7 +8,6 @@
 #include <string>
 #include <vector>
 
-
 #include "shadelab/api.h"
 
 SHADELAB_API_BEGIN

@@ -18,7 +18,6 @@
 #include <type_traits>
 #include <vector>
 
-
 #include "shadelab/api.h"
 
 SHADELAB_API_BEGIN

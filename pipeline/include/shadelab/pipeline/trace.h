@@ -58,8 +58,8 @@ struct FragmentTrace {
   // The float path, as the fragment stage computed it.
   std::array<float, 3> screen_barycentric{};       // b_i = edge_i * (1 / twice_area)
   std::array<float, 3> perspective_barycentric{};  // b_i / w_i, normalized
-  bool interpolated = false;  // perspective weights and frag_w computed (past early depth)
-  std::vector<Qualifier> qualifier;                // per varying component, after overrides
+  bool interpolated = false;           // perspective weights and frag_w computed (past early depth)
+  std::vector<Qualifier> qualifier;    // per varying component, after overrides
   std::vector<float> vertex_varyings;  // 3 x components: at the set-up vertices, vertex-major
   std::vector<float> varyings;         // interpolated (empty when the shader did not run)
   float frag_w = 0;                    // gl_FragCoord.w, the interpolated 1 / w

@@ -7,7 +7,6 @@
 #include <variant>
 #include <vector>
 
-
 #include "shadelab/api.h"
 
 SHADELAB_API_BEGIN

@@ -13,7 +13,6 @@
 #include <cmath>
 #include <cstdint>
 
-
 #include "shadelab/api.h"
 
 SHADELAB_API_BEGIN
