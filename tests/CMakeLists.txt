@@ -2,9 +2,12 @@ find_package(GTest CONFIG REQUIRED)
 include(GoogleTest)
 
 # One executable per area, so ctest runs them in parallel and a failure names its area.
-# shadelab_test(NAME [LABELS label] [LIBS targets...]): tests/NAME.cpp as one executable,
-# its tests labelled NAME unless a label is given. The label "threading" marks the tests
-# the ThreadSanitizer stage runs.
+# shadelab_test(NAME [LABELS label] [COST seconds] [LIBS targets...]): tests/NAME.cpp as one
+# executable, its tests labelled NAME unless a label is given. The label "threading" marks
+# the tests the ThreadSanitizer stage runs. COST is about the longest of its tests' seconds
+# under AddressSanitizer: ctest starts the costliest tests first, but on a clean clone it
+# has no record of their times and would start them in the order they are declared, so
+# the cross-check's (151 s) began last and ran on one core while the other idled.
 #
 # GoogleTest and the pipeline's headers are the same in every test, and parsing them was
 # about 40 % of a test's compile (g++ -ftime-report): shadelab_test_headers compiles them
@@ -23,7 +26,7 @@ target_precompile_headers(shadelab_test_headers PRIVATE <gtest/gtest.h> <gmock/g
                           [["shadelab/shaders/unlit.h"]])
 
 function(shadelab_test name)
-  cmake_parse_arguments(ARG "" "" "LABELS;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "COST" "LABELS;LIBS" ${ARGN})
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE shadelab::core shadelab::shaders shadelab::mesh
                         ${ARG_LIBS} GTest::gtest_main shadelab_options)
@@ -36,7 +39,11 @@ function(shadelab_test name)
   if(ARG_LABELS)
     set(label ${ARG_LABELS})
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
+  set(cost 0)
+  if(ARG_COST)
+    set(cost ${ARG_COST})
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label} COST ${cost})
 endfunction()
 
 shadelab_test(test_fill_rule)
@@ -44,13 +51,13 @@ shadelab_test(test_interpolation)
 shadelab_test(test_provoking_vertex)
 shadelab_test(test_clipping)
 shadelab_test(test_fragment_ops)
-shadelab_test(test_determinism LABELS threading)
+shadelab_test(test_determinism LABELS threading COST 35)
 shadelab_test(test_threading LABELS threading)
 shadelab_test(test_bad_input)
 shadelab_test(test_statistics)
 shadelab_test(test_trace)
 shadelab_test(test_shaders LIBS shadelab::scene)  # the built-in shaders' draws (built_in_draws.h)
-shadelab_test(test_mesh)
+shadelab_test(test_mesh COST 10)
 shadelab_test(test_scene_file LIBS shadelab::scene)
 # The import's child process is tested through its internal header, which only a static
 # build links (a shared library exports the public API alone).
@@ -59,7 +66,7 @@ if(NOT BUILD_SHARED_LIBS)
   target_include_directories(test_resources PRIVATE ${PROJECT_SOURCE_DIR}/mesh/src)
 endif()
 shadelab_test(test_raycast LIBS shadelab::crosscheck)
-shadelab_test(test_crosscheck LIBS shadelab::crosscheck)
+shadelab_test(test_crosscheck COST 150 LIBS shadelab::crosscheck)
 target_compile_definitions(test_crosscheck PRIVATE
   SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")
 shadelab_test(test_gallery LIBS shadelab::scene)
@@ -72,7 +79,7 @@ if(NOT SHADELAB_SANITIZE)
   find_program(SHADELAB_DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
   add_test(NAME bench_report
            COMMAND ${SHADELAB_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_report.py)
-  set_tests_properties(bench_report PROPERTIES LABELS bench_report TIMEOUT 300)
+  set_tests_properties(bench_report PROPERTIES LABELS bench_report TIMEOUT 300 COST 35)
 endif()
 
 # Image files are read back with OpenImageIO.
@@ -81,7 +88,7 @@ pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 shadelab_test(test_output_variables LIBS shadelab::scene PkgConfig::OIIO)
 if(TARGET shadelab)
   # The command line, run as a program.
-  shadelab_test(test_cli LIBS shadelab::scene shadelab::crosscheck PkgConfig::OIIO)
+  shadelab_test(test_cli COST 10 LIBS shadelab::scene shadelab::crosscheck PkgConfig::OIIO)
   target_compile_definitions(test_cli PRIVATE SHADELAB_COMMAND="$<TARGET_FILE:shadelab>"
     SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")
   add_dependencies(test_cli shadelab)
@@ -102,7 +109,7 @@ if(TARGET shadelab)
   endif()
   # Every loader and command over the broken inputs of data/bad_input.
   find_package(nlohmann_json CONFIG REQUIRED)
-  shadelab_test(test_bad_input_catalogue LIBS shadelab::scene nlohmann_json::nlohmann_json)
+  shadelab_test(test_bad_input_catalogue COST 60 LIBS shadelab::scene nlohmann_json::nlohmann_json)
   target_compile_definitions(test_bad_input_catalogue PRIVATE
     SHADELAB_COMMAND="$<TARGET_FILE:shadelab>"
     SHADELAB_BAD_INPUT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/bad_input")

@@ -8,8 +8,8 @@
 #
 # Usage: tools/fuzz.sh [SECONDS] [TARGET...]   (targets: fuzz_scene_file fuzz_mesh fuzz_rasterizer)
 #        tools/fuzz.sh --ci
-# --ci (the test command's): a fixed seed and a fixed number of inputs per target (about 20 s
-# each here), so that CI replays the same inputs on every run and a finding there is one a
+# --ci (the test command's): a fixed seed and a fixed number of inputs per target (80 s in
+# all here), so that CI replays the same inputs on every run and a finding there is one a
 # developer reproduces; longer, randomly seeded runs are for developers.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -30,7 +30,8 @@ mkdir -p "$findings"
 for target in "${targets[@]}"; do
   limits=(-max_total_time="$seconds")
   if $ci; then
-    # About 20 s of inputs each on the workplace machine, at most 120 s on a slower one.
+    # 36, 3 and 41 s on the workplace machine (-O1; from an empty scratch corpus, as on a
+    # clean clone), at most 120 s each on a slower one.
     declare -A ci_runs=([fuzz_scene_file]=150000 [fuzz_mesh]=3000 [fuzz_rasterizer]=5000)
     limits=(-seed=20261213 -runs="${ci_runs[$target]}" -max_total_time=120)
   fi
