@@ -61,12 +61,6 @@ class GeometryIndex {
   std::map<uint32_t, const DrawGeometry*> by_id_;
 };
 
-WindowTriangle window_triangle(const DrawGeometry& draw, uint32_t primitive) {
-  const std::array<uint32_t, 3>& corner = draw.triangles[primitive];
-  return WindowTriangle(draw.window,
-                        {draw.clip[corner[0]], draw.clip[corner[1]], draw.clip[corner[2]]});
-}
-
 // The signed distance in pixels from the pixel centre to the boundary of the part of the
 // triangle the view volume keeps: positive inside, negative outside, the smallest over its
 // three edges and the lines where the near and far planes cut its plane (window_geometry.h:

@@ -573,12 +573,4 @@ glm::dvec3 RayCaster::hit_barycentrics(const PreparedDraw& draw, const RayHit& h
   return lambda / (lambda[0] + lambda[1] + lambda[2]);
 }
 
-glm::dvec3 RayCaster::plane_barycentrics(const PreparedDraw& draw, uint32_t triangle, double x,
-                                         double y) {
-  const std::array<uint32_t, 3>& corner = draw.triangles[triangle];
-  return WindowTriangle(draw.window,
-                        {draw.clip[corner[0]], draw.clip[corner[1]], draw.clip[corner[2]]})
-      .barycentrics(x, y);
-}
-
 }  // namespace shadelab::crosscheck

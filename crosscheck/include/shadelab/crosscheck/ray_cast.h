@@ -228,10 +228,6 @@ class RayCaster {
                    uint64_t& culled) const;
   void release_scene();
 
-  // The perspective-correct barycentrics of the ray through window position (x, y) on the
-  // plane of triangle t, for helper lanes, lanes past the triangle and displaced samples.
-  static glm::dvec3 plane_barycentrics(const PreparedDraw& draw, uint32_t triangle, double x,
-                                       double y);
   // Embree's (u, v) on triangle t -> perspective-correct barycentrics.
   glm::dvec3 hit_barycentrics(const PreparedDraw& draw, const RayHit& hit) const;
 
@@ -394,6 +390,10 @@ void RayCaster::shade_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
       // the sample shift diagonally, for snap_sensitivity: their outputs are never written.
       const double h = draw.sample_shift;
       constexpr std::array<std::array<double, 2>, 4> kShift{{{0, 0}, {1, 1}, {1, -1}, {-1, -1}}};
+      // The primitive's plane: its barycentrics at (x, y) are the perspective-correct ones of
+      // the ray through (x, y), for helper lanes, lanes past the triangle and displaced
+      // samples. Built once for the quad's lanes (the displaced quads' twelve always use it).
+      const WindowTriangle plane = window_triangle(draw, primitive);
       std::array<glm::dvec3, kBatchLanes> lambda;
       uint16_t live = 0;
       bool front_facing = false;
@@ -410,7 +410,7 @@ void RayCaster::shade_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
           front_facing = hit->front_facing;
           live |= uint16_t(1u << lane);
         } else {
-          lambda[lane] = plane_barycentrics(draw, primitive, x, y);
+          lambda[lane] = plane.barycentrics(x, y);
         }
       }
 

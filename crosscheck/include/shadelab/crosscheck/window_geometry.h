@@ -9,6 +9,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
@@ -56,6 +57,16 @@ struct WindowTriangle {
     return l / sum;
   }
 };
+
+// Triangle `primitive` of a draw that keeps its clip-space vertices by vertex id (`clip`),
+// each triangle's vertex ids (`triangles`) and its viewport (`window`): the ray cast's
+// prepared draw and the geometry it hands the comparison.
+template <class Draw>
+WindowTriangle window_triangle(const Draw& draw, uint32_t primitive) {
+  const std::array<uint32_t, 3>& corner = draw.triangles[primitive];
+  return WindowTriangle(draw.window,
+                        {draw.clip[corner[0]], draw.clip[corner[1]], draw.clip[corner[2]]});
+}
 
 }  // namespace shadelab::crosscheck
 
