@@ -5,9 +5,11 @@ include(GoogleTest)
 # shadelab_test(NAME [LABELS label] [COST seconds] [LIBS targets...]): tests/NAME.cpp as one
 # executable, its tests labelled NAME unless a label is given. The label "threading" marks
 # the tests the ThreadSanitizer stage runs. COST is about the longest of its tests' seconds
-# under AddressSanitizer: ctest starts the costliest tests first, but on a clean clone it
-# has no record of their times and would start them in the order they are declared, so
-# the cross-check's (151 s) began last and ran on one core while the other idled.
+# under AddressSanitizer (bench_report's, which runs only in Release, its seconds there),
+# set by hand from this VM's times: ctest starts the costliest tests first, but on a clean
+# clone it has no record of their times and would start them in the order they are
+# declared, so the cross-check's (151 s) began last and ran on one core while the other
+# idled.
 #
 # GoogleTest and the pipeline's headers are the same in every test, and parsing them was
 # about 40 % of a test's compile (g++ -ftime-report): shadelab_test_headers compiles them

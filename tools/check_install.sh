@@ -21,7 +21,8 @@ mkdir -p "$work"
 echo "== install-check: shared build into $prefix =="
 # -O1: this checks the package's shape, not its speed, and it compiles the libraries and
 # the command a second time, after the test builds.
-cmake -S . -B "$work/build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DBUILD_SHARED_LIBS=ON \
+cmake -S . -B "$work/build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" -DBUILD_SHARED_LIBS=ON \
   -DSHADELAB_BUILD_TESTS=OFF -DSHADELAB_BUILD_BENCH=OFF -DSHADELAB_BUILD_EXAMPLES=OFF \
   -DCMAKE_INSTALL_PREFIX="$prefix" > "$work/configure.log"
 cmake --build "$work/build" --parallel "$jobs"
