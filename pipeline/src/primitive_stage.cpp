@@ -76,70 +76,114 @@ void load_clip_vertex(const ShadedVertices& shaded, uint32_t vertex, ClipVertex&
 // Measured on the dragon (bench/).
 constexpr uint32_t kPrefetchVerticesAhead = 8;
 
-// One chunk of consecutive primitives: assemble, clip, set up, in primitive order.
+// Keeps lane `lane` of a decided block (decide_setup) when it makes fragments.
+[[gnu::always_inline]] inline void keep_decided(const PrimitiveStageState& state,
+                                                const SetupLanes<kSetupLanes>& lanes, uint32_t lane,
+                                                std::array<const WindowVertex*, 3> window,
+                                                std::array<const float*, 3> varyings,
+                                                const float* provoking_varyings,
+                                                uint32_t primitive_id, TileBins& bins,
+                                                PrimitiveCounters& counters) {
+  const SetupResult result = SetupResult(lanes.result[lane]);
+  count_setup(result, counters);
+  if (result != SetupResult::Rasterize) return;
+  const size_t index = bins.triangles.size();
+  store_setup(state.setup, lanes, lane, window, varyings, provoking_varyings, primitive_id,
+              bins.triangles.emplace_back(), bins.bounds.emplace_back(),
+              bins.interpolation_of(index));
+}
+
+// One chunk of consecutive primitives: assemble, clip, set up, in primitive order. Blocks
+// of kSetupLanes primitives are assembled first; those that need no clipping (a mesh's
+// triangles) are decided side by side (decide_setup), then every primitive of the block is
+// kept, clipped or dropped in order.
 template <class VertexOfElement>
 void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shaded,
                    VertexOfElement vertex_of_element, uint32_t begin, uint32_t end, TileBins& bins,
                    PrimitiveCounters& counters) {
-  for (uint32_t primitive = begin; primitive < end; ++primitive) {
-    if (primitive + kPrefetchVerticesAhead < end) {
-      const AssembledTriangle ahead = assemble_triangle(state.topology, state.provoking_vertex,
-                                                        primitive + kPrefetchVerticesAhead);
-      for (int k = 0; k < 3; ++k) {
-        const uint32_t v = vertex_of_element(ahead.element[k]);
-        __builtin_prefetch(&shaded.clip_code[v]);
-        // A vertex's window position and varyings may each straddle two cache lines.
-        __builtin_prefetch(&shaded.window[v]);
-        __builtin_prefetch(&shaded.window[v].valid);
-        const float* varyings = shaded.varyings_of(v);
-        __builtin_prefetch(varyings);
-        if (shaded.components > 0) __builtin_prefetch(varyings + shaded.components - 1);
+  for (uint32_t block = begin; block < end; block += kSetupLanes) {
+    const uint32_t count = std::min(kSetupLanes, end - block);
+    std::array<std::array<uint32_t, 3>, kSetupLanes> vertex;
+    std::array<uint32_t, kSetupLanes> provoking;
+    std::array<uint8_t, kSetupLanes> any_code, all_codes;  // the vertices' codes, or-ed and and-ed
+    // Lanes left invalid (past `count`, or needing the clipper) decide to nothing.
+    SetupLanes<kSetupLanes> lanes;
+    for (uint32_t k = 0; k < count; ++k) {
+      const uint32_t primitive = block + k;
+      if (primitive + kPrefetchVerticesAhead < end) {
+        const AssembledTriangle ahead = assemble_triangle(state.topology, state.provoking_vertex,
+                                                          primitive + kPrefetchVerticesAhead);
+        for (int i = 0; i < 3; ++i) {
+          const uint32_t v = vertex_of_element(ahead.element[i]);
+          __builtin_prefetch(&shaded.clip_code[v]);
+          // A vertex's window position and varyings may each straddle two cache lines.
+          __builtin_prefetch(&shaded.window[v]);
+          __builtin_prefetch(&shaded.window[v].valid);
+          const float* varyings = shaded.varyings_of(v);
+          __builtin_prefetch(varyings);
+          if (shaded.components > 0) __builtin_prefetch(varyings + shaded.components - 1);
+        }
       }
+      const AssembledTriangle tri =
+          assemble_triangle(state.topology, state.provoking_vertex, primitive);
+      for (int i = 0; i < 3; ++i) vertex[k][i] = vertex_of_element(tri.element[i]);
+      provoking[k] = vertex[k][tri.provoking];
+      const uint8_t code0 = shaded.clip_code[vertex[k][0]];
+      const uint8_t code1 = shaded.clip_code[vertex[k][1]];
+      const uint8_t code2 = shaded.clip_code[vertex[k][2]];
+      any_code[k] = code0 | code1 | code2;
+      all_codes[k] = code0 & code1 & code2;
+      if (any_code[k] != 0) continue;
+      uint32_t valid = 1;
+      for (int i = 0; i < 3; ++i) {
+        const WindowVertex& w = shaded.window[vertex[k][i]];
+        lanes.x[i][k] = w.x;
+        lanes.y[i][k] = w.y;
+        valid &= uint32_t(w.valid);
+      }
+      lanes.valid[k] = valid;
     }
-    const AssembledTriangle tri =
-        assemble_triangle(state.topology, state.provoking_vertex, primitive);
-    std::array<uint32_t, 3> vertex;
-    for (int k = 0; k < 3; ++k) vertex[k] = vertex_of_element(tri.element[k]);
-    const uint8_t code0 = shaded.clip_code[vertex[0]];
-    const uint8_t code1 = shaded.clip_code[vertex[1]];
-    const uint8_t code2 = shaded.clip_code[vertex[2]];
-    if ((code0 | code1 | code2) & kNonFiniteVertex) {
-      ++counters.nonfinite;
-      continue;
-    }
-    ++counters.clipping_input;
-    const float* provoking_varyings = shaded.varyings_of(vertex[tri.provoking]);
+    decide_setup(state.setup, lanes);
 
-    if ((code0 | code1 | code2) == 0) {
-      ++counters.clipping_output;
-      setup_into(state,
-                 {&shaded.window[vertex[0]], &shaded.window[vertex[1]], &shaded.window[vertex[2]]},
-                 {shaded.varyings_of(vertex[0]), shaded.varyings_of(vertex[1]),
-                  shaded.varyings_of(vertex[2])},
-                 provoking_varyings, primitive, bins, counters);
-      continue;
-    }
-    ++counters.clipped;
-    if (code0 & code1 & code2) continue;  // all three outside one plane: nothing is left
+    for (uint32_t k = 0; k < count; ++k) {
+      const uint32_t primitive = block + k;
+      if (any_code[k] & kNonFiniteVertex) {
+        ++counters.nonfinite;
+        continue;
+      }
+      ++counters.clipping_input;
+      const float* provoking_varyings = shaded.varyings_of(provoking[k]);
+      const std::array<uint32_t, 3>& v = vertex[k];
+      if (any_code[k] == 0) {
+        ++counters.clipping_output;
+        keep_decided(state, lanes, k,
+                     {&shaded.window[v[0]], &shaded.window[v[1]], &shaded.window[v[2]]},
+                     {shaded.varyings_of(v[0]), shaded.varyings_of(v[1]), shaded.varyings_of(v[2])},
+                     provoking_varyings, primitive, bins, counters);
+        continue;
+      }
+      ++counters.clipped;
+      if (all_codes[k]) continue;  // all three outside one plane: nothing is left
 
-    ClipVertex a, b, c;
-    load_clip_vertex(shaded, vertex[0], a);
-    load_clip_vertex(shaded, vertex[1], b);
-    load_clip_vertex(shaded, vertex[2], c);
-    ClippedPolygon polygon;
-    clip_triangle(state.clip_planes, a, b, c, shaded.components, state.noperspective, polygon);
-    for (uint32_t k = 1; k + 1 < polygon.vertex_count; ++k) {
-      ++counters.clipping_output;
-      const ClipVertex& v0 = polygon.vertex[0];
-      const ClipVertex& v1 = polygon.vertex[k];
-      const ClipVertex& v2 = polygon.vertex[k + 1];
-      // The clipper's vertices snap through the same to_window() as the vertex stage's.
-      const WindowVertex w0 = to_window(state.setup, v0.position),
-                         w1 = to_window(state.setup, v1.position),
-                         w2 = to_window(state.setup, v2.position);
-      setup_into(state, {&w0, &w1, &w2},
-                 {v0.varyings.data(), v1.varyings.data(), v2.varyings.data()}, provoking_varyings,
-                 primitive, bins, counters);
+      ClipVertex a, b, c;
+      load_clip_vertex(shaded, v[0], a);
+      load_clip_vertex(shaded, v[1], b);
+      load_clip_vertex(shaded, v[2], c);
+      ClippedPolygon polygon;
+      clip_triangle(state.clip_planes, a, b, c, shaded.components, state.noperspective, polygon);
+      for (uint32_t i = 1; i + 1 < polygon.vertex_count; ++i) {
+        ++counters.clipping_output;
+        const ClipVertex& v0 = polygon.vertex[0];
+        const ClipVertex& v1 = polygon.vertex[i];
+        const ClipVertex& v2 = polygon.vertex[i + 1];
+        // The clipper's vertices snap through the same to_window() as the vertex stage's.
+        const WindowVertex w0 = to_window(state.setup, v0.position),
+                           w1 = to_window(state.setup, v1.position),
+                           w2 = to_window(state.setup, v2.position);
+        setup_into(state, {&w0, &w1, &w2},
+                   {v0.varyings.data(), v1.varyings.data(), v2.varyings.data()}, provoking_varyings,
+                   primitive, bins, counters);
+      }
     }
   }
 }

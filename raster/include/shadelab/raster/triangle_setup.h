@@ -131,21 +131,6 @@ struct PixelBounds {
   }
 };
 
-// The pixels whose centres lie within the snapped vertices' bounds, inside `clip`.
-inline PixelRect pixel_bounds(const TriangleSetup& tri, const PixelRect& clip) {
-  const int32_t min_fx = std::min({tri.x[0], tri.x[1], tri.x[2]});
-  const int32_t max_fx = std::max({tri.x[0], tri.x[1], tri.x[2]});
-  const int32_t min_fy = std::min({tri.y[0], tri.y[1], tri.y[2]});
-  const int32_t max_fy = std::max({tri.y[0], tri.y[1], tri.y[2]});
-  // Pixel x's centre is x * 256 + 128: the first centre at or after min is
-  // ceil((min - 128) / 256), the last at or before max is floor((max - 128) / 256);
-  // arithmetic shifts floor, also for the guard band's negative coordinates.
-  return PixelRect{std::max(-((kSubpixelHalf - min_fx) >> kSubpixelBits), clip.min_x),
-                   std::max(-((kSubpixelHalf - min_fy) >> kSubpixelBits), clip.min_y),
-                   std::min((max_fx - kSubpixelHalf) >> kSubpixelBits, clip.max_x),
-                   std::min((max_fy - kSubpixelHalf) >> kSubpixelBits, clip.max_y)};
-}
-
 SetupState make_setup_state(const PipelineState& state, uint32_t framebuffer_width,
                             uint32_t framebuffer_height, uint32_t components,
                             const Qualifier* component_qualifiers);
@@ -186,101 +171,152 @@ inline WindowVertex to_window(const SetupState& state, const glm::vec4& p) {
 }
 
 // A triangle whose bounds hold at most kSampleTestedBounds pixels each way is rasterized at
-// setup: one quad test (covered_samples). CoversNoSample is one that covers none of its
-// samples, and is binned nowhere: on the dragon at 1080p a quarter of the triangles set
-// up are such slivers between pixel centres, and each would otherwise cost a bin entry
-// per tile and a pass of the tile rasterizer. The others keep their coverage
-// (TriangleSetup::small_coverage). Larger triangles are always binned untested, because
-// testing their samples here would be the rasterizer's work done twice.
+// setup: one quad test (quad_lanes_outside on the quad at its bounds' corner). CoversNoSample
+// is one that covers none of its samples, and is binned nowhere: on the dragon at 1080p a
+// quarter of the triangles set up are such slivers between pixel centres, and each would
+// otherwise cost a bin entry per tile and a pass of the tile rasterizer. The others keep
+// their coverage (TriangleSetup::small_coverage). Larger triangles are always binned
+// untested, because testing their samples here would be the rasterizer's work done twice.
 inline constexpr int32_t kSampleTestedBounds = 2;
-static_assert(kSampleTestedBounds <= 2, "covered_samples tests the 2x2 pixels of one quad");
+static_assert(kSampleTestedBounds <= 2, "setup tests the 2x2 pixels of one quad");
 enum class SetupResult : uint8_t { Rasterize, CoversNoSample, Culled, Degenerate, OutsideScissor };
 
-// The pixel centres of `bounds` (at most 2x2 pixels) that pass every edge, the tie rule
-// included, as TriangleSetup::small_coverage keeps them: the rasterizer's quad test
-// (quad_lanes_outside) on the quad at the bounds' corner, whatever its alignment.
-inline uint32_t covered_samples(const TriangleSetup& tri, const PixelRect& bounds) {
-  // Lanes past the bounds are off.
-  uint32_t lanes = (bounds.max_x > bounds.min_x ? 0b1111u : 0b0101u) &
-                   (bounds.max_y > bounds.min_y ? 0b1111u : 0b0011u);
-  const int64_t px = pixel_center_fixed(bounds.min_x), py = pixel_center_fixed(bounds.min_y);
-  for (int e = 0; e < 3; ++e) {
-    const EdgeFunction edge = shadelab::edge(tri, e);
-    lanes &= ~quad_lanes_outside(evaluate_edge(edge, px, py) - edge.min_covered, edge.step_x(),
-                                 edge.step_y());
+// Setup decides for this many triangles side by side: a mesh's triangles need no clipping
+// and are decided in blocks (decide_setup), whose lanes the compiler runs as vector lanes.
+inline constexpr uint32_t kSetupLanes = 8;
+
+// W triangles for decide_setup(), one per lane, as structures of arrays. In: each
+// triangle's window vertices in their facing order and whether all three are valid
+// (WindowVertex::valid). An invalid lane decides to Degenerate, but its coordinates too
+// must lie in the guard band, as to_window()'s 0 for an invalid vertex and the zeros of
+// an unfilled lane do, so that no arithmetic in decide_setup() overflows. Out: everything
+// setup decides from the snapped positions alone.
+template <uint32_t W>
+struct SetupLanes {
+  std::array<std::array<int32_t, W>, 3> x{}, y{};
+  std::array<uint32_t, W> valid{};
+
+  std::array<uint32_t, W> result;  // a SetupResult
+  // The stored order: vertices 1 and 2 trade places where the triangle is clockwise.
+  std::array<std::array<int32_t, W>, 3> stored_x, stored_y;
+  std::array<uint32_t, W> counter_clockwise;          // 1: the facing order was kept
+  std::array<uint32_t, W> flags;                      // TriangleSetup::flags
+  std::array<int64_t, W> twice_area;                  // positive in the stored order
+  std::array<int32_t, W> min_x, min_y, max_x, max_y;  // pixel bounds inside the scissor
+};
+
+// Decides every lane of `t` (SetupLanes). One loop over the lanes without a branch: the
+// culling state is the draw's, and each lane's result is selected, so the loop runs as
+// vector instructions (a mesh's windings, and whether its next triangle covers a sample,
+// are coin tosses a branch would mispredict).
+template <uint32_t W>
+[[gnu::always_inline]] inline void decide_setup(const SetupState& state, SetupLanes<W>& t) {
+  const bool counter_clockwise_is_front = state.front_face == FrontFace::CounterClockwise;
+  const bool cull_front = state.cull == CullMode::Front || state.cull == CullMode::FrontAndBack;
+  const bool cull_back = state.cull == CullMode::Back || state.cull == CullMode::FrontAndBack;
+  const PixelRect clip = state.scissor;
+  for (uint32_t lane = 0; lane < W; ++lane) {
+    const int32_t x0 = t.x[0][lane], x1 = t.x[1][lane], x2 = t.x[2][lane];
+    const int32_t y0 = t.y[0][lane], y1 = t.y[1][lane], y2 = t.y[2][lane];
+    const int64_t twice_signed_area = int64_t(x1 - x0) * (y2 - y0) - int64_t(x2 - x0) * (y1 - y0);
+    const bool counter_clockwise = twice_signed_area > 0;
+    const bool front_facing = counter_clockwise == counter_clockwise_is_front;
+    const bool culled = (front_facing & cull_front) | (!front_facing & cull_back);
+
+    // Stored counter-clockwise: a clockwise triangle's vertices 1 and 2 trade places,
+    // which flips the winding (flat varyings come from the provoking vertex, not from a
+    // position, and are unaffected).
+    const std::array<int32_t, 3> x{x0, counter_clockwise ? x1 : x2, counter_clockwise ? x2 : x1};
+    const std::array<int32_t, 3> y{y0, counter_clockwise ? y1 : y2, counter_clockwise ? y2 : y1};
+    t.twice_area[lane] = counter_clockwise ? twice_signed_area : -twice_signed_area;
+
+    // The pixels whose centres lie within the vertices' bounds, inside the scissor. Pixel
+    // x's centre is x * 256 + 128: the first centre at or after min is
+    // ceil((min - 128) / 256), the last at or before max is floor((max - 128) / 256);
+    // arithmetic shifts floor, also for the guard band's negative coordinates.
+    const int32_t min_fx = std::min(x0, std::min(x1, x2)), max_fx = std::max(x0, std::max(x1, x2));
+    const int32_t min_fy = std::min(y0, std::min(y1, y2)), max_fy = std::max(y0, std::max(y1, y2));
+    const int32_t min_x = std::max(-((kSubpixelHalf - min_fx) >> kSubpixelBits), clip.min_x);
+    const int32_t min_y = std::max(-((kSubpixelHalf - min_fy) >> kSubpixelBits), clip.min_y);
+    const int32_t max_x = std::min((max_fx - kSubpixelHalf) >> kSubpixelBits, clip.max_x);
+    const int32_t max_y = std::min((max_fy - kSubpixelHalf) >> kSubpixelBits, clip.max_y);
+
+    // Edge i runs from vertex i + 1 to vertex i + 2. The tie rule, for a counter-clockwise
+    // triangle (interior on the left of the edge's direction): left edges run downwards
+    // (dy < 0); horizontal edges with the interior above run rightwards (dy == 0, dx > 0).
+    // The small triangle's quad test, at the pixel of its bounds' lower left corner: lanes
+    // past the bounds are off. Every coordinate difference here is below 2^31
+    // (fixed_point.h), so the products are of two int32s.
+    uint32_t flags = front_facing ? TriangleSetup::kFrontFacing : 0u;
+    uint32_t covered = (max_x > min_x ? 0b1111u : 0b0101u) & (max_y > min_y ? 0b1111u : 0b0011u);
+    const int32_t px = min_x * kSubpixelOne + kSubpixelHalf;
+    const int32_t py = min_y * kSubpixelOne + kSubpixelHalf;
+    for (int i = 0; i < 3; ++i) {
+      const int s = (i + 1) % 3, e = (i + 2) % 3;
+      const int32_t dx = x[e] - x[s], dy = y[e] - y[s];
+      const uint32_t inclusive = uint32_t(dy < 0) | (uint32_t(dy == 0) & uint32_t(dx > 0));
+      flags |= inclusive * (uint32_t(TriangleSetup::kInclusiveEdge0) << i);
+      // edge(): a = -dy, b = dx, less min_covered (1 on an exclusive edge).
+      const int64_t value =
+          int64_t(-dy) * (px - x[s]) + int64_t(dx) * (py - y[s]) - int64_t(1u - inclusive);
+      covered &=
+          ~quad_lanes_outside(value, int64_t(-dy) * kSubpixelOne, int64_t(dx) * kSubpixelOne);
+    }
+    // Bitwise, not short-circuit, operators: a branch in the loop would keep it scalar.
+    const bool empty = (min_x > max_x) | (min_y > max_y);
+    const bool small =
+        (max_x - min_x < kSampleTestedBounds) & (max_y - min_y < kSampleTestedBounds);
+    covered = small ? covered : 0u;
+    t.flags[lane] = flags | covered << TriangleSetup::kSmallCoverageShift;
+
+    // The first reason that applies, in the order GL's pipeline meets them.
+    uint32_t result = uint32_t(SetupResult::Rasterize);
+    result = small & (covered == 0) ? uint32_t(SetupResult::CoversNoSample) : result;
+    result = empty ? uint32_t(SetupResult::OutsideScissor) : result;
+    result = culled ? uint32_t(SetupResult::Culled) : result;
+    result = (t.valid[lane] == 0) | (twice_signed_area == 0) ? uint32_t(SetupResult::Degenerate)
+                                                             : result;
+    t.result[lane] = result;
+    t.counter_clockwise[lane] = counter_clockwise;
+    for (int i = 0; i < 3; ++i) {
+      t.stored_x[i][lane] = x[i];
+      t.stored_y[i][lane] = y[i];
+    }
+    t.min_x[lane] = min_x;
+    t.min_y[lane] = min_y;
+    t.max_x[lane] = max_x;
+    t.max_y[lane] = max_y;
   }
-  return lanes;
 }
 
-// Sets up triangle (window[0], window[1], window[2]) in its facing order, `varyings[i]`
-// being vertex i's; flat varyings take `provoking_varyings`. On Rasterize, fills `out`,
-// sets `pixel_rect` to its pixel bounds inside the scissor and writes 3 * components floats at
-// `interpolation`; on any other result `out` means nothing and the rest is untouched.
-// Inline: it runs once per triangle, and as a call in another translation unit its
-// arguments went through the stack, where reloading them stalled on store forwarding (a
-// quarter of the primitive loop's time on the dragon, perf annotate).
-[[gnu::always_inline]] inline SetupResult setup_triangle(
-    const SetupState& state, std::array<const WindowVertex*, 3> window,
-    std::array<const float*, 3> varyings, const float* provoking_varyings, uint32_t primitive_id,
-    TriangleSetup& out, PixelBounds& pixel_rect, float* interpolation) {
-  if (!(uint32_t(window[0]->valid) & uint32_t(window[1]->valid) & uint32_t(window[2]->valid)))
-    return SetupResult::Degenerate;
-  const int64_t twice_signed_area =
-      int64_t(window[1]->x - window[0]->x) * (window[2]->y - window[0]->y) -
-      int64_t(window[2]->x - window[0]->x) * (window[1]->y - window[0]->y);
-  if (twice_signed_area == 0) return SetupResult::Degenerate;
-
-  const bool counter_clockwise = twice_signed_area > 0;
-  const bool front_facing = counter_clockwise == (state.front_face == FrontFace::CounterClockwise);
-  switch (state.cull) {
-    case CullMode::None:
-      break;
-    case CullMode::Front:
-      if (front_facing) return SetupResult::Culled;
-      break;
-    case CullMode::Back:
-      if (!front_facing) return SetupResult::Culled;
-      break;
-    case CullMode::FrontAndBack:
-      return SetupResult::Culled;
-  }
-
-  // Store counter-clockwise: a clockwise triangle's vertices 1 and 2 trade places, which
-  // flips the winding; flat varyings are unaffected because they come from
-  // `provoking_varyings`, not from a position. Selected, not branched on: without culling
-  // the winding of a mesh's next triangle is a coin toss.
+// Completes lane `lane` of `t`, which decide_setup() found to Rasterize: `window` and
+// `varyings` are its vertices in facing order (as `t` got them), flat varyings take
+// `provoking_varyings`. Fills `out` and `pixel_rect`, and writes 3 * components floats at
+// `interpolation`.
+template <uint32_t W>
+[[gnu::always_inline]] inline void store_setup(const SetupState& state, const SetupLanes<W>& t,
+                                               uint32_t lane,
+                                               std::array<const WindowVertex*, 3> window,
+                                               std::array<const float*, 3> varyings,
+                                               const float* provoking_varyings,
+                                               uint32_t primitive_id, TriangleSetup& out,
+                                               PixelBounds& pixel_rect, float* interpolation) {
+  // The stored order, selected rather than branched on (decide_setup).
+  const bool counter_clockwise = t.counter_clockwise[lane];
   const int second = counter_clockwise ? 1 : 2, third = 3 - second;
   const std::array<const WindowVertex*, 3> corner{window[0], window[second], window[third]};
-  varyings = {varyings[0], varyings[second], varyings[third]};
   for (int i = 0; i < 3; ++i) {
-    out.x[i] = corner[i]->x;
-    out.y[i] = corner[i]->y;
+    out.x[i] = t.stored_x[i][lane];
+    out.y[i] = t.stored_y[i][lane];
     out.z[i] = corner[i]->z;
     out.inv_w[i] = corner[i]->inv_w;
   }
-  out.inv_twice_area =
-      float(1.0 / double(counter_clockwise ? twice_signed_area : -twice_signed_area));
+  // Here, not in decide_setup: a division under a condition keeps its loop scalar.
+  out.inv_twice_area = float(1.0 / double(t.twice_area[lane]));
   out.primitive_id = primitive_id;
-  uint32_t flags = front_facing ? TriangleSetup::kFrontFacing : 0;
-  for (int i = 0; i < 3; ++i) {
-    // The tie rule, for edge i of a counter-clockwise triangle (interior on the left of
-    // the edge's direction): left edges run downwards (dy < 0); horizontal edges with the
-    // interior above run rightwards (dy == 0, dx > 0).
-    const int s = (i + 1) % 3, e = (i + 2) % 3;
-    const int32_t dx = out.x[e] - out.x[s], dy = out.y[e] - out.y[s];
-    const uint32_t inclusive = uint32_t(dy < 0) | (uint32_t(dy == 0) & uint32_t(dx > 0));
-    flags |= inclusive * (uint32_t(TriangleSetup::kInclusiveEdge0) << i);
-  }
-  out.flags = uint8_t(flags);
-  const PixelRect bounds = pixel_bounds(out, state.scissor);
-  if (bounds.empty()) return SetupResult::OutsideScissor;
-  if (bounds.max_x - bounds.min_x < kSampleTestedBounds &&
-      bounds.max_y - bounds.min_y < kSampleTestedBounds) {
-    const uint32_t covered = covered_samples(out, bounds);
-    if (covered == 0) return SetupResult::CoversNoSample;
-    out.flags = uint8_t(flags | covered << TriangleSetup::kSmallCoverageShift);
-  }
-  pixel_rect = PixelBounds::of(bounds);
+  out.flags = uint8_t(t.flags[lane]);
+  pixel_rect =
+      PixelBounds::of(PixelRect{t.min_x[lane], t.min_y[lane], t.max_x[lane], t.max_y[lane]});
 
   // Interpolation data: f0, then d1 = f1 - f0 and d2 = f2 - f0, so that a varying whose
   // three values are equal interpolates to exactly f0 (both differences are zero).
@@ -289,8 +325,8 @@ inline uint32_t covered_samples(const TriangleSetup& tri, const PixelRect& bound
   float* d1 = f0 + n;
   float* d2 = d1 + n;
   const float* a0 = varyings[0];
-  const float* a1 = varyings[1];
-  const float* a2 = varyings[2];
+  const float* a1 = varyings[second];
+  const float* a2 = varyings[third];
   for (uint32_t c = 0; c < n; ++c) {
     if (state.qualifier[c] == Qualifier::Flat) {
       f0[c] = provoking_varyings[c];
@@ -302,7 +338,33 @@ inline uint32_t covered_samples(const TriangleSetup& tri, const PixelRect& bound
       d2[c] = a2[c] - a0[c];
     }
   }
-  return SetupResult::Rasterize;
+}
+
+// Sets up one triangle (window[0], window[1], window[2]) in its facing order, `varyings[i]`
+// being vertex i's; flat varyings take `provoking_varyings`: decide_setup() on one lane,
+// then store_setup(). On Rasterize, fills `out`, sets `pixel_rect` to its pixel bounds
+// inside the scissor and writes 3 * components floats at `interpolation`; on any other
+// result `out` means nothing and the rest is untouched. The clipper's triangles come this
+// way; a mesh's go through decide_setup() in blocks.
+inline SetupResult setup_triangle(const SetupState& state,
+                                  std::array<const WindowVertex*, 3> window,
+                                  std::array<const float*, 3> varyings,
+                                  const float* provoking_varyings, uint32_t primitive_id,
+                                  TriangleSetup& out, PixelBounds& pixel_rect,
+                                  float* interpolation) {
+  SetupLanes<1> lane;
+  for (int i = 0; i < 3; ++i) {
+    lane.x[i][0] = window[i]->x;
+    lane.y[i][0] = window[i]->y;
+  }
+  lane.valid[0] =
+      uint32_t(window[0]->valid) & uint32_t(window[1]->valid) & uint32_t(window[2]->valid);
+  decide_setup(state, lane);
+  const SetupResult result = SetupResult(lane.result[0]);
+  if (result == SetupResult::Rasterize)
+    store_setup(state, lane, 0, window, varyings, provoking_varyings, primitive_id, out, pixel_rect,
+                interpolation);
+  return result;
 }
 
 }  // namespace shadelab
