@@ -106,7 +106,8 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
     std::array<std::array<uint32_t, 3>, kSetupLanes> vertex;
     std::array<uint32_t, kSetupLanes> provoking;
     std::array<uint8_t, kSetupLanes> any_code, all_codes;  // the vertices' codes, or-ed and and-ed
-    // Lanes left invalid (past `count`, or needing the clipper) decide to nothing.
+    // Lanes left invalid (past `count`, or needing the clipper) decide to Degenerate and are
+    // never read.
     SetupLanes<kSetupLanes> lanes;
     for (uint32_t k = 0; k < count; ++k) {
       const uint32_t primitive = block + k;

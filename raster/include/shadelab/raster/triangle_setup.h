@@ -271,11 +271,11 @@ template <uint32_t W>
 
     // The first reason that applies, in the order GL's pipeline meets them.
     uint32_t result = uint32_t(SetupResult::Rasterize);
-    result = small & (covered == 0) ? uint32_t(SetupResult::CoversNoSample) : result;
+    result = (small & (covered == 0)) ? uint32_t(SetupResult::CoversNoSample) : result;
     result = empty ? uint32_t(SetupResult::OutsideScissor) : result;
     result = culled ? uint32_t(SetupResult::Culled) : result;
-    result = (t.valid[lane] == 0) | (twice_signed_area == 0) ? uint32_t(SetupResult::Degenerate)
-                                                             : result;
+    result = ((t.valid[lane] == 0) | (twice_signed_area == 0)) ? uint32_t(SetupResult::Degenerate)
+                                                               : result;
     t.result[lane] = result;
     t.counter_clockwise[lane] = counter_clockwise;
     for (int i = 0; i < 3; ++i) {
