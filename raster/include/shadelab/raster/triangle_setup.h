@@ -1,7 +1,8 @@
 // Triangle setup: the hand-off from the geometry front end to the tile rasterizer.
-// Takes: one (possibly clipped) triangle's vertices in window space (to_window(): the
-// viewport transform and snapping) and varyings, its primitive id and provoking vertex's
-// values, and the draw's scissor and culling state.
+// Takes: triangles' vertices in window space (to_window(): the viewport transform and
+// snapping) and varyings, their primitive ids and provoking vertices' values, and the
+// draw's scissor and culling state; a block of up to kSetupLanes unclipped triangles at a
+// time (decide_setup, then store_setup), or one clipped triangle (setup_triangle).
 // Produces: a TriangleSetup (the snapped vertices, facing, the tie rule per edge, depth and
 // 1/w per vertex; edge functions derived from them by edge()), its PixelBounds inside the
 // scissor, and the varyings' interpolation data where the caller keeps them, or the reason
