@@ -633,6 +633,27 @@ TEST(Statistics, SliversBetweenPixelCentresAreRasterizedButNotBinned) {
   EXPECT_GT(covered, 100u);
 }
 
+TEST(Statistics, ASliverWhoseOnlySampleIsPastTheFramebufferIsNotBinned) {
+  // Thin triangles over the right (top) edge of a 10x10 framebuffer: their pixel bounds
+  // are two pixels wide (high) and clamp to one, the last column (row). The only sample
+  // they cover is the clamped-off pixel's, so setup's quad test must leave that lane out
+  // and find them covering nothing: rasterized, binned nowhere, no fragment.
+  const std::array<glm::dvec2, 3> right{{{9.25, 5.0}, {10.75, 5.25}, {10.75, 6.0}}};
+  const std::array<glm::dvec2, 3> top{{{5.0, 9.25}, {5.25, 10.75}, {6.0, 10.75}}};
+  ASSERT_EQ(covered_pixels(right, 16, 16), (std::vector<std::pair<int, int>>{{10, 5}}));
+  ASSERT_EQ(covered_pixels(top, 16, 16), (std::vector<std::pair<int, int>>{{5, 10}}));
+  Renderer renderer({.threads = 1, .tile_size = 64});
+  for (const auto& window : {right, top}) {
+    Framebuffer framebuffer(10, 10);
+    const DrawStatistics stats = testing::draw_counting(
+        renderer, framebuffer,
+        {clip_of(window[0], 10, 10), clip_of(window[1], 10, 10), clip_of(window[2], 10, 10)});
+    EXPECT_EQ(stats.rasterized_primitives, 1u) << window[0].x;
+    EXPECT_EQ(stats.tiles_touched, 0u) << window[0].x;
+    EXPECT_EQ(stats.fragment_shader_invocations, 0u) << window[0].x;
+  }
+}
+
 TEST(Statistics, BinningFindsEveryPixelsTileByIntegerDivision) {
   // Binning places bounds in tiles with TileGrid::tile_of (a reciprocal multiply); it must
   // agree with integer division for every pixel of the largest framebuffer and every tile
