@@ -42,28 +42,6 @@ void count_setup(SetupResult result, PrimitiveCounters& counters) {
   }
 }
 
-// Sets up one triangle (vertices in window space) and keeps it when it makes fragments.
-// Setup writes into the chunk's next slots, which a triangle it does not keep gives back:
-// built elsewhere and copied, the 64-byte triangle was reloaded before its stores landed.
-[[gnu::always_inline]] inline void setup_into(const PrimitiveStageState& state,
-                                              std::array<const WindowVertex*, 3> window,
-                                              std::array<const float*, 3> varyings,
-                                              const float* provoking_varyings,
-                                              uint32_t primitive_id, TileBins& bins,
-                                              PrimitiveCounters& counters) {
-  const size_t index = bins.triangles.size();
-  TriangleSetup& tri = bins.triangles.emplace_back();
-  PixelBounds& bounds = bins.bounds.emplace_back();
-  const SetupResult result =
-      setup_triangle(state.setup, window, varyings, provoking_varyings, primitive_id, tri, bounds,
-                     bins.interpolation_of(index));
-  count_setup(result, counters);
-  if (result != SetupResult::Rasterize) {
-    bins.triangles.pop_back();
-    bins.bounds.pop_back();
-  }
-}
-
 void load_clip_vertex(const ShadedVertices& shaded, uint32_t vertex, ClipVertex& out) {
   out.position = shaded.position_of(vertex);
   const float* source = shaded.varyings_of(vertex);
@@ -76,9 +54,11 @@ void load_clip_vertex(const ShadedVertices& shaded, uint32_t vertex, ClipVertex&
 // Measured on the dragon (bench/).
 constexpr uint32_t kPrefetchVerticesAhead = 8;
 
-// Keeps lane `lane` of a decided block (decide_setup) when it makes fragments.
+// Keeps lane `lane` of a decided block (decide_setup) when it makes fragments: only then
+// does it take the chunk's next slots.
+template <uint32_t W>
 [[gnu::always_inline]] inline void keep_decided(const PrimitiveStageState& state,
-                                                const SetupLanes<kSetupLanes>& lanes, uint32_t lane,
+                                                const SetupLanes<W>& lanes, uint32_t lane,
                                                 std::array<const WindowVertex*, 3> window,
                                                 std::array<const float*, 3> varyings,
                                                 const float* provoking_varyings,
@@ -91,6 +71,21 @@ constexpr uint32_t kPrefetchVerticesAhead = 8;
   store_setup(state.setup, lanes, lane, window, varyings, provoking_varyings, primitive_id,
               bins.triangles.emplace_back(), bins.bounds.emplace_back(),
               bins.interpolation_of(index));
+}
+
+// Sets up one of the clipper's triangles: a block of one lane.
+void setup_clipped(const PrimitiveStageState& state, std::array<const WindowVertex*, 3> window,
+                   std::array<const float*, 3> varyings, const float* provoking_varyings,
+                   uint32_t primitive_id, TileBins& bins, PrimitiveCounters& counters) {
+  SetupLanes<1> lane;
+  for (int i = 0; i < 3; ++i) {
+    lane.x[i][0] = window[i]->x;
+    lane.y[i][0] = window[i]->y;
+  }
+  lane.valid[0] =
+      uint32_t(window[0]->valid) & uint32_t(window[1]->valid) & uint32_t(window[2]->valid);
+  decide_setup(state.setup, lane);
+  keep_decided(state, lane, 0, window, varyings, provoking_varyings, primitive_id, bins, counters);
 }
 
 // One chunk of consecutive primitives: assemble, clip, set up, in primitive order. Blocks
@@ -181,9 +176,9 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
         const WindowVertex w0 = to_window(state.setup, v0.position),
                            w1 = to_window(state.setup, v1.position),
                            w2 = to_window(state.setup, v2.position);
-        setup_into(state, {&w0, &w1, &w2},
-                   {v0.varyings.data(), v1.varyings.data(), v2.varyings.data()}, provoking_varyings,
-                   primitive, bins, counters);
+        setup_clipped(state, {&w0, &w1, &w2},
+                      {v0.varyings.data(), v1.varyings.data(), v2.varyings.data()},
+                      provoking_varyings, primitive, bins, counters);
       }
     }
   }

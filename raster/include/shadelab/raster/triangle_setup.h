@@ -2,7 +2,7 @@
 // Takes: triangles' vertices in window space (to_window(): the viewport transform and
 // snapping) and varyings, their primitive ids and provoking vertices' values, and the
 // draw's scissor and culling state; a block of up to kSetupLanes unclipped triangles at a
-// time (decide_setup, then store_setup), or one clipped triangle (setup_triangle).
+// time (decide_setup, then store_setup); a clipped triangle is a block of one lane.
 // Produces: a TriangleSetup (the snapped vertices, facing, the tie rule per edge, depth and
 // 1/w per vertex; edge functions derived from them by edge()), its PixelBounds inside the
 // scissor, and the varyings' interpolation data where the caller keeps them, or the reason
@@ -339,33 +339,6 @@ template <uint32_t W>
       d2[c] = a2[c] - a0[c];
     }
   }
-}
-
-// Sets up one triangle (window[0], window[1], window[2]) in its facing order, `varyings[i]`
-// being vertex i's; flat varyings take `provoking_varyings`: decide_setup() on one lane,
-// then store_setup(). On Rasterize, fills `out`, sets `pixel_rect` to its pixel bounds
-// inside the scissor and writes 3 * components floats at `interpolation`; on any other
-// result `out` means nothing and the rest is untouched. The clipper's triangles come this
-// way; a mesh's go through decide_setup() in blocks.
-inline SetupResult setup_triangle(const SetupState& state,
-                                  std::array<const WindowVertex*, 3> window,
-                                  std::array<const float*, 3> varyings,
-                                  const float* provoking_varyings, uint32_t primitive_id,
-                                  TriangleSetup& out, PixelBounds& pixel_rect,
-                                  float* interpolation) {
-  SetupLanes<1> lane;
-  for (int i = 0; i < 3; ++i) {
-    lane.x[i][0] = window[i]->x;
-    lane.y[i][0] = window[i]->y;
-  }
-  lane.valid[0] =
-      uint32_t(window[0]->valid) & uint32_t(window[1]->valid) & uint32_t(window[2]->valid);
-  decide_setup(state, lane);
-  const SetupResult result = SetupResult(lane.result[0]);
-  if (result == SetupResult::Rasterize)
-    store_setup(state, lane, 0, window, varyings, provoking_varyings, primitive_id, out, pixel_rect,
-                interpolation);
-  return result;
 }
 
 }  // namespace shadelab
