@@ -73,17 +73,20 @@ def expected_crossover(runs, family, resolution, threads, count):
 
 
 def expected_fit(points):
-    """Least squares y = a + b x by the normal equations; and the largest |y - fit| / fit
-    over the points with x >= 10000."""
-    n = len(points)
-    sum_x = sum(x for x, _ in points)
-    sum_y = sum(y for _, y in points)
-    sum_xx = sum(x * x for x, _ in points)
-    sum_xy = sum(x * y for x, y in points)
-    b = (n * sum_xy - sum_x * sum_y) / (n * sum_xx - sum_x * sum_x)
-    a = (sum_y - b * sum_x) / n
-    deviation = max(abs(y - (a + b * x)) / (a + b * x) for x, y in points if x >= 10000)
-    return a, b, deviation
+    """y = a + b x by the weighted normal equations, weights 1 / y^2 (least squares on the
+    relative residuals), over the points with x >= 10000; the largest |y - fit| / fit over
+    those points; and how many there are."""
+    judged = [(x, y) for x, y in points if x >= 10000 and y > 0]
+    w = [1 / (y * y) for _, y in judged]
+    sum_w = sum(w)
+    sum_x = sum(wi * x for wi, (x, _) in zip(w, judged))
+    sum_y = sum(wi * y for wi, (_, y) in zip(w, judged))
+    sum_xx = sum(wi * x * x for wi, (x, _) in zip(w, judged))
+    sum_xy = sum(wi * x * y for wi, (x, y) in zip(w, judged))
+    b = (sum_w * sum_xy - sum_x * sum_y) / (sum_w * sum_xx - sum_x * sum_x)
+    a = (sum_y - b * sum_x) / sum_w
+    deviation = max(abs(y - (a + b * x)) / (a + b * x) for x, y in judged)
+    return a, b, deviation, len(judged)
 
 
 def scaled_per_fragment_times(document, factor):
@@ -95,18 +98,28 @@ def scaled_per_fragment_times(document, factor):
     return copy
 
 
+STAGE_COUNTERS = ["vertex_ms", "setup_bin_ms", "raster_ms", "shading_ms", "output_ms"]
+
+
+def scaled_stages(entry, factor):
+    return {stage: entry[stage] * factor for stage in STAGE_COUNTERS if stage in entry}
+
+
 def with_repetitions(document):
     """The sample as --benchmark_repetitions=3 would write it, each entry the median of its
-    three repetitions, slower then faster around it (the other way round for per-fragment, so
-    that reading any other repetition moves the crossover), then aggregates that are wrong on
-    purpose, since the report must not read them when there are iterations."""
+    three repetitions by frame time, slower then faster around it (the other way round for
+    per-fragment, so that reading any other repetition moves the crossover), then aggregates
+    that are wrong on purpose, since the report must not read them when there are iterations.
+    The median frame's stage times are 3 times the entry's, and the others' once and half
+    of them: the linearity fit must take each stage's median, which is the entry's."""
     copy = json.loads(json.dumps(document))
     entries = []
     for entry in copy["benchmarks"]:
         scales = (0.8, 1.3) if ".per-fragment/" in entry["name"] else (1.3, 0.8)
         entries += [dict(entry, real_time=entry["real_time"] * scales[0], repetition_index=0),
-                    dict(entry, repetition_index=1),
-                    dict(entry, real_time=entry["real_time"] * scales[1], repetition_index=2)]
+                    dict(entry, **scaled_stages(entry, 3.0), repetition_index=1),
+                    dict(entry, **scaled_stages(entry, 0.5),
+                         real_time=entry["real_time"] * scales[1], repetition_index=2)]
         for statistic, scale in [("median", 5.0), ("mean", 7.0)]:
             entries.append(dict(entry, name=f"{entry['name']}_{statistic}", run_type="aggregate",
                                 aggregate_name=statistic, real_time=entry["real_time"] * scale))
@@ -225,7 +238,7 @@ class BenchReportTest(unittest.TestCase):
                     self.assertIsNone(result["vertices_per_pixel"])
             self.assertIn(f"{cheaper} is cheaper over the whole sweep", readme)
 
-    def test_linearity_fits_equal_closed_form_least_squares(self):
+    def test_linearity_fits_equal_closed_form_relative_least_squares(self):
         summary, _ = self.report("sample")
         fits = {(fit["model"], fit["threads"]): fit for fit in summary["linearity"]}
         models = {model for _, _, model, _, _ in self.runs}
@@ -236,9 +249,9 @@ class BenchReportTest(unittest.TestCase):
                 points = [(entry["vs_invocations"], entry["vertex_ms"]) if per_vertex else
                           (entry["fs_invocations"] + entry["helpers"], entry["shading_ms"])
                           for _, _, m, t, entry in self.runs if m == model and t == threads]
-                a, b, deviation = expected_fit(points)
+                a, b, deviation, judged = expected_fit(points)
                 self.assertEqual(fit["stage"], "vertex" if per_vertex else "shading")
-                self.assertEqual(fit["points"], len(points))
+                self.assertEqual(fit["points"], judged)
                 self.assertLessEqual(abs(fit["ns_per_invocation"] - b * 1e6),
                                      RELATIVE_TOLERANCE * abs(b * 1e6))
                 self.assertLessEqual(abs(fit["intercept_ms"] - a), 1e-9 * max(abs(a), 1e-3))

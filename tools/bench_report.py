@@ -56,6 +56,8 @@ class Run:
     threads: int
     frame_ms: float
     counters: dict  # the entry's finite numeric fields, by name
+    # Per stage time (STAGES), its median over the run's repetitions, for the linearity fit.
+    stage_medians: dict
 
     @property
     def resolution(self):
@@ -136,7 +138,7 @@ def load_runs(path, notes):
                         ((key, finite_float(value)) for key, value in entry.items())
                         if number is not None}
             run = Run(name, match["mesh"], int(match["width"]), int(match["height"]),
-                      match["model"], int(match["threads"]), real_time * unit_ms, counters)
+                      match["model"], int(match["threads"]), real_time * unit_ms, counters, {})
             repetitions.setdefault((run.mesh, run.resolution, run.model, run.threads),
                                    []).append(run)
     if not repetitions:
@@ -144,8 +146,19 @@ def load_runs(path, notes):
                           f"({notes[0]})")
     # With --benchmark_repetitions, the repetition with the median frame time stands for the
     # run: one whole repetition, so its stage times and counters describe the same frames.
-    runs = [sorted(group, key=lambda run: run.frame_ms)[(len(group) - 1) // 2]
-            for group in repetitions.values()]
+    runs = []
+    for group in repetitions.values():
+        run = sorted(group, key=lambda run: run.frame_ms)[(len(group) - 1) // 2]
+        # The fit judges one stage at a time, and the repetition with the median frame can
+        # hold an outlier in a short stage: the frame is mostly other stages, and one sampled
+        # batch that the machine interrupted moves the whole fragment-shading estimate (seen:
+        # shading 0.73, 0.77 and 1.60 ms in three repetitions, the last the median frame).
+        for stage in STAGES:
+            values = sorted(member.counters[stage] for member in group
+                            if stage in member.counters)
+            if len(values) == len(group):
+                run.stage_medians[stage] = values[(len(values) - 1) // 2]
+        runs.append(run)
     for counter in USED_COUNTERS:
         lacking = [run.name for run in runs if counter not in run.counters]
         if lacking:
@@ -240,10 +253,16 @@ def crossover_note(result):
 
 
 def linearity(runs, notes):
-    """Least-squares y = a + b x per model and thread count (FIT_COUNTERS): vertex_ms against
+    """y = a + b x per model and thread count (FIT_COUNTERS): vertex_ms against
     vs_invocations for per-vertex models, shading_ms against fs_invocations + helpers for
-    per-fragment ones.
-    Each fit keeps its (x, y) points under "data" for the plot; summary.json leaves them out."""
+    per-fragment ones. Fitted to the runs the target judges (x >= LINEARITY_MIN_INVOCATIONS)
+    by least squares on the relative residuals (y - a - b x) / y, i.e. weights 1 / y^2: the
+    target is a relative deviation, and the sweep's stage times span four decades. Plain
+    least squares is ruled by the largest runs (5 % of 100 ms outweighs 50 % of 0.5 ms), so
+    its intercept took whatever value those needed, and runs at 16k vertices read -40 % at
+    the same ns per vertex as the 4M-triangle sphere's.
+    Each fit keeps all of the group's (x, y) points under "data" for the plot; summary.json
+    leaves them out."""
     fits = []
     for model, threads in sorted({(run.model, run.threads) for run in runs},
                                  key=lambda key: (model_order(key[0]), key[1])):
@@ -252,32 +271,36 @@ def linearity(runs, notes):
         if stage is None:
             continue  # neither evaluation: no stage whose cost the model decides
         points = [point for point in (stage_point(run, stage) for run in group) if point]
-        if len({x for x, _ in points}) < 2:
+        judged = [(x, y) for x, y in points if x >= LINEARITY_MIN_INVOCATIONS and y > 0]
+        if len({x for x, _ in judged}) < 2:
             invocations, milliseconds = FIT_COUNTERS[stage]
             notes.append(f"{model}, {threads_text(threads)}: fewer than 2 distinct invocation "
-                         f"counts among the runs with {', '.join([*invocations, milliseconds])}; "
-                         "no linearity fit")
+                         f"counts of at least {LINEARITY_MIN_INVOCATIONS} among the runs with "
+                         f"{', '.join([*invocations, milliseconds])}; no linearity fit")
             continue
-        mean_x = sum(x for x, _ in points) / len(points)
-        mean_y = sum(y for _, y in points) / len(points)
-        slope = (sum((x - mean_x) * (y - mean_y) for x, y in points)
-                 / sum((x - mean_x) ** 2 for x, _ in points))
+        weights = [1 / y ** 2 for _, y in judged]
+        total = sum(weights)
+        mean_x = sum(w * x for w, (x, _) in zip(weights, judged)) / total
+        mean_y = sum(w * y for w, (_, y) in zip(weights, judged)) / total
+        slope = (sum(w * (x - mean_x) * (y - mean_y) for w, (x, y) in zip(weights, judged))
+                 / sum(w * (x - mean_x) ** 2 for w, (x, _) in zip(weights, judged)))
         intercept = mean_y - slope * mean_x
-        deviations = [abs(y - (intercept + slope * x)) / (intercept + slope * x) for x, y in points
-                      if x >= LINEARITY_MIN_INVOCATIONS and intercept + slope * x > 0]
+        deviations = [abs(y - (intercept + slope * x)) / (intercept + slope * x) for x, y in judged
+                      if intercept + slope * x > 0]
         fits.append({"model": model, "stage": stage, "threads": threads,
                      "ns_per_invocation": slope * 1e6, "intercept_ms": intercept,
                      "max_relative_deviation": max(deviations, default=None),
-                     "points": len(points), "data": points})
+                     "points": len(judged), "data": points})
     return fits
 
 
 def stage_point(run, stage):
     """(invocations, stage ms) of a run for the linearity fit; None where a counter is missing."""
     invocations, milliseconds = FIT_COUNTERS[stage]
-    if not all(counter in run.counters for counter in [*invocations, milliseconds]):
+    if not all(counter in run.counters for counter in invocations) or \
+            milliseconds not in run.stage_medians:
         return None
-    return sum(run.counters[counter] for counter in invocations), run.counters[milliseconds]
+    return sum(run.counters[counter] for counter in invocations), run.stage_medians[milliseconds]
 
 
 def load_figure_type():
@@ -494,8 +517,9 @@ def readme(path, context, runs, results, fits, images, notes):
                      number(r["triangles_per_pixel"]), number(r["vertices_per_pixel"]),
                      crossover_note(r)] for r in results])
     lines += [*crossover_sentences(results), "", "## Linearity", "",
-              f"Least squares y = a + b x; the deviation is the largest |y − fit| / fit over "
-              f"points with x ≥ {LINEARITY_MIN_INVOCATIONS} invocations (target "
+              f"y = a + b x, fitted to the runs with x ≥ {LINEARITY_MIN_INVOCATIONS} "
+              f"invocations by least squares on the relative residuals (y − fit) / y; the "
+              f"deviation is the largest |y − fit| / fit over those runs (target "
               f"±{LINEARITY_TOLERANCE:.0%}).", ""]
 
     def within(deviation):
