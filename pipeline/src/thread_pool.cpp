@@ -5,7 +5,8 @@
 namespace shadelab {
 
 ThreadPool::ThreadPool(uint32_t threads)
-    : threads_(threads != 0 ? threads : std::max(1u, std::thread::hardware_concurrency())) {
+    : threads_(threads != 0 ? threads : std::max(1u, std::thread::hardware_concurrency())),
+      shares_(std::make_unique<Share[]>(threads_)) {
   workers_.reserve(threads_ - 1);
   for (uint32_t i = 1; i < threads_; ++i) workers_.emplace_back([this, i] { worker_main(i); });
 }
@@ -23,10 +24,17 @@ void ThreadPool::run(size_t count, Invoke invoke, void* context) {
   std::lock_guard serialize(loop_mutex_);
   {
     std::lock_guard lock(mutex_);
-    count_ = count;
     invoke_ = invoke;
     context_ = context;
-    next_index_.store(0, std::memory_order_relaxed);
+    // Thread t's share starts at t * (count / threads) + min(t, count % threads): the first
+    // count % threads shares hold one index more (and nothing can overflow).
+    const size_t size = count / threads_, larger = count % threads_;
+    size_t begin = 0;
+    for (uint32_t thread = 0; thread < threads_; ++thread) {
+      shares_[thread].next.store(begin, std::memory_order_relaxed);
+      begin += size + (thread < larger ? 1 : 0);
+      shares_[thread].end = begin;
+    }
     failed_.store(false, std::memory_order_relaxed);
     error_ = nullptr;
     busy_workers_ = uint32_t(workers_.size());
@@ -42,15 +50,20 @@ void ThreadPool::run(size_t count, Invoke invoke, void* context) {
 }
 
 void ThreadPool::work(uint32_t thread) {
-  for (;;) {
-    const size_t i = next_index_.fetch_add(1, std::memory_order_relaxed);
-    if (i >= count_ || failed_.load(std::memory_order_relaxed)) return;
-    try {
-      invoke_(context_, i, thread);
-    } catch (...) {
-      std::lock_guard lock(mutex_);
-      if (!error_) error_ = std::current_exception();
-      failed_.store(true, std::memory_order_relaxed);
+  // Its own share first, then the others' in turn.
+  for (uint32_t k = 0; k < threads_; ++k) {
+    Share& share = shares_[(thread + k) % threads_];
+    for (;;) {
+      if (failed_.load(std::memory_order_relaxed)) return;
+      const size_t i = share.next.fetch_add(1, std::memory_order_relaxed);
+      if (i >= share.end) break;
+      try {
+        invoke_(context_, i, thread);
+      } catch (...) {
+        std::lock_guard lock(mutex_);
+        if (!error_) error_ = std::current_exception();
+        failed_.store(true, std::memory_order_relaxed);
+      }
     }
   }
 }

@@ -172,9 +172,11 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   tile_counters_.assign(grid.count(), FragmentCounters{});
   const FragmentStage<S> stage(plan.fragment, framebuffer, uniforms);
   const std::span<const TileBins> chunks(chunks_);
-  // Tiles are handed out column by column: the tiles two threads shade at the same time
-  // are then one above the other and touch disjoint memory, never the two sides of one
-  // cache line of a row.
+  // Tiles are handed out column by column: each thread's share (thread_pool.h) is then a
+  // band of whole columns, the same band every frame, so its part of the framebuffer stays
+  // in its caches; and where one thread helps with another's share, the two shade tiles
+  // one above the other, which touch disjoint memory, never the two sides of one cache
+  // line of a row.
   pool_.for_each_index(grid.count(), [&](size_t order) {
     const size_t tile = (order % grid.tiles_y) * grid.tiles_x + order / grid.tiles_y;
     // The tile's pixels inside the draw's viewport and scissor, which bound every fragment.

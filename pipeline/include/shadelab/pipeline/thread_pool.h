@@ -13,6 +13,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <exception>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <type_traits>
@@ -35,7 +36,14 @@ class ThreadPool {
   uint32_t threads() const { return threads_; }
 
   // Calls body(i) for every i in [0, count), each exactly once, in any order and on any
-  // thread of the pool; indices are handed out one at a time, so uneven work balances.
+  // thread of the pool. Each thread takes the indices of its own contiguous share first,
+  // one at a time, then helps with what is left of the others' shares, so uneven work
+  // balances. The shares are the same in every loop of the same count: in a frame loop a
+  // thread keeps touching the same vertices, primitives and tiles, which then stay in its
+  // own caches. Handing out indices from one shared counter moved them between caches
+  // every frame: on this project's AMD EPYC VMs, whose two vCPUs share no last-level cache
+  // (a cache line takes about 225 ns from one to the other), that made a 2-thread vertex
+  // stage 10-45 % slower.
   // A body that takes (i, thread) is also told which thread runs it, 0 to threads() - 1
   // (0 is the calling thread), so it can write to that thread's own storage.
   // Returns when all calls have returned. If a call throws, the remaining indices are
@@ -69,6 +77,14 @@ class ThreadPool {
 
   void run(size_t count, Invoke invoke, void* context);
   void work(uint32_t thread);  // takes indices of the current loop until none is left
+
+  // One thread's share of the current loop: the indices [next, end) not yet taken. Every
+  // thread takes indices through `next`, so each is taken once; a line of its own, so that
+  // a thread taking from its share does not slow down the others'.
+  struct alignas(64) Share {
+    std::atomic<size_t> next{0};
+    size_t end = 0;
+  };
   void worker_main(uint32_t thread);
 
   uint32_t threads_;
@@ -83,10 +99,9 @@ class ThreadPool {
   std::exception_ptr error_;
 
   // The current loop. Written under mutex_ before the loop starts, read by its threads.
-  size_t count_ = 0;
   Invoke invoke_ = nullptr;
   void* context_ = nullptr;
-  std::atomic<size_t> next_index_{0};
+  std::unique_ptr<Share[]> shares_;  // threads_ of them
   std::atomic<bool> failed_{false};
   // Serializes for_each_index calls from different threads on one pool.
   std::mutex loop_mutex_;
