@@ -77,6 +77,7 @@ class ThreadPool {
 
   void run(size_t count, Invoke invoke, void* context);
   void work(uint32_t thread);  // takes indices of the current loop until none is left
+  void worker_main(uint32_t thread);
 
   // One thread's share of the current loop: the indices [next, end) not yet taken. Every
   // thread takes indices through `next`, so each is taken once; a line of its own, so that
@@ -85,7 +86,6 @@ class ThreadPool {
     std::atomic<size_t> next{0};
     size_t end = 0;
   };
-  void worker_main(uint32_t thread);
 
   uint32_t threads_;
   std::vector<std::thread> workers_;
