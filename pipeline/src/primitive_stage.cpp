@@ -78,12 +78,7 @@ void setup_clipped(const PrimitiveStageState& state, std::array<const WindowVert
                    std::array<const float*, 3> varyings, const float* provoking_varyings,
                    uint32_t primitive_id, TileBins& bins, PrimitiveCounters& counters) {
   SetupLanes<1> lane;
-  for (int i = 0; i < 3; ++i) {
-    lane.x[i][0] = window[i]->x;
-    lane.y[i][0] = window[i]->y;
-  }
-  lane.valid[0] =
-      uint32_t(window[0]->valid) & uint32_t(window[1]->valid) & uint32_t(window[2]->valid);
+  lane.load(0, window);
   decide_setup(state.setup, lane);
   keep_decided(state, lane, 0, window, varyings, provoking_varyings, primitive_id, bins, counters);
 }
@@ -130,14 +125,8 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
       any_code[k] = code0 | code1 | code2;
       all_codes[k] = code0 & code1 & code2;
       if (any_code[k] != 0) continue;
-      uint32_t valid = 1;
-      for (int i = 0; i < 3; ++i) {
-        const WindowVertex& w = shaded.window[vertex[k][i]];
-        lanes.x[i][k] = w.x;
-        lanes.y[i][k] = w.y;
-        valid &= uint32_t(w.valid);
-      }
-      lanes.valid[k] = valid;
+      lanes.load(k, {&shaded.window[vertex[k][0]], &shaded.window[vertex[k][1]],
+                     &shaded.window[vertex[k][2]]});
     }
     decide_setup(state.setup, lanes);
 

@@ -197,6 +197,17 @@ struct SetupLanes {
   std::array<std::array<int32_t, W>, 3> x{}, y{};
   std::array<uint32_t, W> valid{};
 
+  // Fills lane `lane` with a triangle's window vertices; it is valid when all three are.
+  void load(uint32_t lane, std::array<const WindowVertex*, 3> window) {
+    uint32_t all_valid = 1;
+    for (int i = 0; i < 3; ++i) {
+      x[i][lane] = window[i]->x;
+      y[i][lane] = window[i]->y;
+      all_valid &= uint32_t(window[i]->valid);
+    }
+    valid[lane] = all_valid;
+  }
+
   std::array<uint32_t, W> result;  // a SetupResult
   // The stored order: vertices 1 and 2 trade places where the triangle is clockwise.
   std::array<std::array<int32_t, W>, 3> stored_x, stored_y;
