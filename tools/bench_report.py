@@ -12,6 +12,7 @@ import argparse
 import json
 import math
 import re
+import statistics
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -154,10 +155,9 @@ def load_runs(path, notes):
         # batch that the machine interrupted moves the whole fragment-shading estimate (seen:
         # shading 0.73, 0.77 and 1.60 ms in three repetitions, the last the median frame).
         for stage in STAGES:
-            values = sorted(member.counters[stage] for member in group
-                            if stage in member.counters)
+            values = [member.counters[stage] for member in group if stage in member.counters]
             if len(values) == len(group):
-                run.stage_medians[stage] = values[(len(values) - 1) // 2]
+                run.stage_medians[stage] = statistics.median_low(values)
         runs.append(run)
     for counter in USED_COUNTERS:
         lacking = [run.name for run in runs if counter not in run.counters]
