@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <iterator>
 #include <limits>
 #include <random>
@@ -38,6 +39,46 @@ struct CountingShader {
   }
   static void fragment(const Fragment<0>&, const Uniforms&, FragmentOutput& out) {
     out.color[0] = glm::vec4(1.0f);
+  }
+};
+
+// CountingShader with `vertex_batch`: counts each lane below `count` as an invocation of
+// its vertex, and counts the batches that break VertexBatch's promises (a count outside
+// 1 to kVertexBatchSize, a padding lane that is not lane 0's vertex).
+struct BatchCountingShader {
+  struct Uniforms {
+    std::atomic<uint32_t>* shaded = nullptr;
+    std::atomic<uint32_t>* broken_batches = nullptr;
+  };
+  static constexpr std::array varyings{Varying{"id", 1, Qualifier::Flat}};
+  static void vertex_batch(const VertexBatch& in, const Uniforms& uniforms,
+                           VertexBatchOutput<1>& out) {
+    bool broken = in.count == 0 || in.count > kVertexBatchSize;
+    for (uint32_t lane = 0; lane < kVertexBatchSize; ++lane) {
+      if (lane < in.count)
+        uniforms.shaded[in.vertex_ids[lane]].fetch_add(1, std::memory_order_relaxed);
+      else
+        broken = broken || in.vertex_ids[lane] != in.vertex_ids[0];
+      out[lane].position = in.lane(lane)[0];
+      out[lane].write(0, float(in.lane(lane).vertex_id()));
+    }
+    if (broken) uniforms.broken_batches->fetch_add(1, std::memory_order_relaxed);
+  }
+  static void fragment(const Fragment<1>& in, const Uniforms&, FragmentOutput& out) {
+    out.color[0] = glm::vec4(in.varying(0), 0.0f, 0.0f, 1.0f);
+  }
+};
+
+// The same shader one vertex at a time.
+struct PerVertexIdShader {
+  struct Uniforms {};
+  static constexpr std::array varyings{Varying{"id", 1, Qualifier::Flat}};
+  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<1>& out) {
+    out.position = in[0];
+    out.write(0, float(in.vertex_id()));
+  }
+  static void fragment(const Fragment<1>& in, const Uniforms&, FragmentOutput& out) {
+    out.color[0] = glm::vec4(in.varying(0), 0.0f, 0.0f, 1.0f);
   }
 };
 
@@ -218,6 +259,61 @@ TEST(Statistics, IndexedDrawsShadeEachReferencedVertexOnce) {
   EXPECT_EQ(stats.vertex_shader_invocations, 3u);
   for (uint32_t v = 0; v < shaded.size(); ++v)
     EXPECT_EQ(shaded[v].load(), v >= 4 && v < 7 ? 1u : 0u) << "vertex " << v;
+}
+
+TEST(Statistics, BatchVertexShadersShadeEachReferencedVertexOnce) {
+  // A 64 x 64 grid of vertices (4096, two vertex-stage tasks of 2048), drawn as the
+  // triangles of every third grid cell, so that the referenced vertices come in runs with
+  // gaps and the batches of each task end part full.
+  constexpr uint32_t kSide = 64;
+  std::vector<glm::vec4> positions;
+  for (uint32_t y = 0; y < kSide; ++y)
+    for (uint32_t x = 0; x < kSide; ++x)
+      positions.push_back({-0.95f + 1.9f * float(x) / float(kSide - 1),
+                           -0.95f + 1.9f * float(y) / float(kSide - 1), 0.0f, 1.0f});
+  std::vector<uint32_t> indices;
+  std::set<uint32_t> referenced;
+  for (uint32_t y = 0; y + 1 < kSide; ++y) {
+    for (uint32_t x = 0; x + 1 < kSide; ++x) {
+      if ((y * kSide + x) % 3 != 0) continue;
+      const uint32_t v = y * kSide + x;
+      for (uint32_t corner : {v, v + 1, v + kSide + 1, v, v + kSide + 1, v + kSide}) {
+        indices.push_back(corner);
+        referenced.insert(corner);
+      }
+    }
+  }
+  ASSERT_LT(referenced.size(), positions.size());
+  ASSERT_NE(referenced.size() % kVertexBatchSize, 0u);
+  const std::vector<float> data = flatten(positions);
+  const VertexAttribute attribute{data, 4};
+  DrawInput input;
+  input.attributes = std::span(&attribute, 1);
+  input.indices = std::span<const uint32_t>(indices);
+  input.count = uint32_t(indices.size());
+  for (uint32_t threads : {1u, 2u}) {
+    Renderer renderer({.threads = threads});
+    std::vector<std::atomic<uint32_t>> shaded(positions.size());
+    std::atomic<uint32_t> broken_batches = 0;
+    Framebuffer batched(96, 96), single(96, 96);
+    const DrawStatistics stats = renderer.draw<BatchCountingShader>(
+        batched, PipelineState{}, input, {shaded.data(), &broken_batches});
+    EXPECT_EQ(stats.vertex_shader_invocations, referenced.size()) << threads << " threads";
+    EXPECT_EQ(broken_batches.load(), 0u) << threads << " threads";
+    for (uint32_t v = 0; v < shaded.size(); ++v)
+      EXPECT_EQ(shaded[v].load(), referenced.count(v) ? 1u : 0u) << "vertex " << v;
+    // Each lane's output reaches its own vertex: the flat ids match the per-vertex shader's,
+    // over the third of the pixels the cells cover.
+    size_t covered = 0;
+    for (size_t p = 0; p < batched.pixel_count(); ++p)
+      covered += batched.color_data()[p].a == 1.0f;  // cleared to alpha 0
+    EXPECT_GT(covered, batched.pixel_count() / 4);
+    renderer.draw<PerVertexIdShader>(single, PipelineState{}, input, {});
+    EXPECT_EQ(std::memcmp(batched.color_data(0), single.color_data(0),
+                          batched.pixel_count() * sizeof(glm::vec4)),
+              0)
+        << threads << " threads";
+  }
 }
 
 TEST(Statistics, UvSphereDrawnIndexedShadesEachMeshVertexOnce) {

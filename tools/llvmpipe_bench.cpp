@@ -86,7 +86,7 @@ void main() {
 }
 )";
 
-// phong_reflection() of shaders/phong.h, shared by both evaluations.
+// PhongModel::shade() of shaders/phong.h, shared by both evaluations.
 constexpr const char* kPhongFunction = R"(
 uniform vec4 light_position;  // eye space
 uniform vec3 La, Ld, Ls;

@@ -12,13 +12,16 @@
 // absent; either one turns early depth testing off, as in GL), `color_outputs` (1 when
 // absent). A shader that wants SIMD speed, or derivatives of arbitrary expressions, defines
 // `fragment_batch(const FragmentBatch<N>&, const Uniforms&, BatchOutput&)` instead of
-// `fragment` and evaluates a batch of 2x2 quads in lockstep, one value per lane.
+// `fragment` and evaluates a batch of 2x2 quads in lockstep, one value per lane. Likewise
+// `vertex_batch(const VertexBatch&, const Uniforms&, VertexBatchOutput<N>&)` instead of
+// `vertex` shades kVertexBatchSize vertices in lockstep.
 #pragma once
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <utility>
 
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
@@ -113,6 +116,25 @@ inline constexpr uint32_t kBatchLanes = 4 * kBatchQuads;
 
 using LaneArray = std::array<float, kBatchLanes>;
 
+// Vertices are shaded kVertexBatchSize at a time by a shader that defines `vertex_batch`:
+// as many as a fragment batch has lanes, so the same SIMD registers (and the same lane
+// helpers) serve both.
+inline constexpr uint32_t kVertexBatchSize = kBatchLanes;
+
+// What a batch vertex shader reads: lane i is the vertex vertex_ids[i]. Lanes from `count`
+// on repeat lane 0's vertex, so that every lane reads a vertex the draw has; what the
+// shader writes for them is dropped.
+struct VertexBatch {
+  std::span<const VertexAttribute> attributes;
+  std::array<uint32_t, kVertexBatchSize> vertex_ids;
+  uint32_t count;  // 1 to kVertexBatchSize
+
+  VertexAttributes lane(uint32_t i) const { return {attributes, vertex_ids[i]}; }
+};
+
+template <uint32_t N>
+using VertexBatchOutput = std::array<VertexOutput<N>, kVertexBatchSize>;
+
 template <uint32_t N>
 struct FragmentBatch {
   alignas(64) std::array<LaneArray, N> varyings;  // varyings[component][lane]
@@ -198,6 +220,18 @@ template <class S>
 inline constexpr uint32_t varying_components_v = total_components(S::varyings);
 
 template <class S>
+concept PerVertexShader = requires(const VertexAttributes& in, const typename S::Uniforms& uniforms,
+                                   VertexOutput<varying_components_v<S>>& out) {
+  S::vertex(in, uniforms, out);
+};
+
+template <class S>
+concept VertexBatchShader = requires(const VertexBatch& in, const typename S::Uniforms& uniforms,
+                                     VertexBatchOutput<varying_components_v<S>>& out) {
+  S::vertex_batch(in, uniforms, out);
+};
+
+template <class S>
 concept PerFragmentShader = requires(const Fragment<varying_components_v<S>>& in,
                                      const typename S::Uniforms& uniforms, FragmentOutput& out) {
   S::fragment(in, uniforms, out);
@@ -216,12 +250,64 @@ constexpr uint32_t shader_color_outputs() {
 }
 
 template <class S>
-concept Shader = requires(const VertexAttributes& in, const typename S::Uniforms& uniforms,
-                          VertexOutput<varying_components_v<S>>& out) {
-  S::vertex(in, uniforms, out);
+concept Shader = (PerVertexShader<S> ||
+                  VertexBatchShader<S>)&&(PerFragmentShader<S> ||
+                                          PerBatchShader<S>)&&(varying_components_v<S> <=
+                                                               kMaxVaryingComponents) &&
+                 (shader_color_outputs<S>() <= kMaxColorAttachments);
+
+// Runs S's vertex shader on the vertices add() is given: each at once with `vertex`, or
+// kVertexBatchSize at a time with `vertex_batch` (the one used when a shader has both),
+// flush() shading a partial batch. Each shaded vertex goes to done(vertex_id, output), in
+// the order the vertices were added. The rasterizer's vertex stage and the ray caster both
+// shade through it, so a vertex gets the same values on both paths.
+template <class S, class Done>
+class VertexInvocations {
+ public:
+  static constexpr uint32_t N = varying_components_v<S>;
+
+  VertexInvocations(std::span<const VertexAttribute> attributes,
+                    const typename S::Uniforms& uniforms, Done done)
+      : uniforms_(uniforms), done_(std::move(done)) {
+    batch_.attributes = attributes;
+    batch_.count = 0;
+  }
+
+  void add(uint32_t vertex_id) {
+    if constexpr (VertexBatchShader<S>) {
+      batch_.vertex_ids[batch_.count++] = vertex_id;
+      if (batch_.count == kVertexBatchSize) flush();
+    } else {
+      VertexOutput<N> out;
+      S::vertex(VertexAttributes(batch_.attributes, vertex_id), uniforms_, out);
+      done_(vertex_id, out);
+    }
+  }
+
+  void flush() {
+    if constexpr (VertexBatchShader<S>) {
+      if (batch_.count == 0) return;
+      for (uint32_t lane = batch_.count; lane < kVertexBatchSize; ++lane)
+        batch_.vertex_ids[lane] = batch_.vertex_ids[0];
+      VertexBatchOutput<N> out;
+      S::vertex_batch(batch_, uniforms_, out);
+      for (uint32_t lane = 0; lane < batch_.count; ++lane)
+        done_(batch_.vertex_ids[lane], out[lane]);
+      batch_.count = 0;
+    }
+  }
+
+ private:
+  const typename S::Uniforms& uniforms_;
+  Done done_;
+  VertexBatch batch_;
+};
+
+template <class S, class Done>
+VertexInvocations<S, Done> vertex_invocations(std::span<const VertexAttribute> attributes,
+                                              const typename S::Uniforms& uniforms, Done done) {
+  return {attributes, uniforms, std::move(done)};
 }
-&&(PerFragmentShader<S> || PerBatchShader<S>)&&(varying_components_v<S> <= kMaxVaryingComponents) &&
-    (shader_color_outputs<S>() <= kMaxColorAttachments);
 
 template <class S>
 constexpr bool shader_discards() {

@@ -87,22 +87,24 @@ uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input,
     const uint32_t begin = uint32_t(task * kVerticesPerTask);
     const uint32_t stop = std::min(end, begin + kVerticesPerTask);
     uint64_t count = 0;
-    for (uint32_t v = begin; v < stop; ++v) {
-      if (!shaded.is_referenced(v)) continue;
-      VertexOutput<N> out;
-      S::vertex(VertexAttributes(input.attributes, v), uniforms, out);
-      shaded.position[v] = out.position;
-      const glm::vec4& p = out.position;
-      const bool finite =
-          std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.w);
-      const uint8_t code = finite ? uint8_t(clip_outcode(*post.clip_planes, p)) : kNonFiniteVertex;
-      shaded.clip_code[v] = code;
-      if (code == 0) shaded.window[v] = to_window(*post.setup, p);
-      if constexpr (N > 0)
-        std::copy(out.varyings.begin(), out.varyings.end(),
-                  shaded.varyings.begin() + size_t(v) * N);
-      ++count;
-    }
+    auto shader = vertex_invocations<S>(
+        input.attributes, uniforms, [&](uint32_t v, const VertexOutput<N>& out) {
+          shaded.position[v] = out.position;
+          const glm::vec4& p = out.position;
+          const bool finite =
+              std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.w);
+          const uint8_t code =
+              finite ? uint8_t(clip_outcode(*post.clip_planes, p)) : kNonFiniteVertex;
+          shaded.clip_code[v] = code;
+          if (code == 0) shaded.window[v] = to_window(*post.setup, p);
+          if constexpr (N > 0)
+            std::copy(out.varyings.begin(), out.varyings.end(),
+                      shaded.varyings.begin() + size_t(v) * N);
+          ++count;
+        });
+    for (uint32_t v = begin; v < stop; ++v)
+      if (shaded.is_referenced(v)) shader.add(v);
+    shader.flush();
     invocations[task] = count;
   });
   uint64_t total = 0;

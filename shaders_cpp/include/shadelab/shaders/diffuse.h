@@ -7,9 +7,6 @@
 // are). Attribute 0: object-space position (xyz); attribute 1: object-space normal (xyz).
 #pragma once
 
-#include <algorithm>
-
-#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 #include "shadelab/api.h"
@@ -22,18 +19,7 @@ SHADELAB_API_BEGIN
 
 namespace shadelab::shaders {
 
-// The diffusely reflected light at eye-space `position` with unit normal `n`, in float.
-inline glm::vec3 diffuse_reflection(const PointLight& light, const PhongMaterial& material,
-                                    const glm::vec3& position, const glm::vec3& n) {
-  const glm::vec3 s = glm::normalize(glm::vec3(light.position) - position);
-  return light.Ld * material.Kd * std::max(glm::dot(s, n), 0.0f);
-}
-
 struct DiffuseModel {
-  static glm::vec3 shade(const ShadingUniforms& u, const glm::vec3& position, const glm::vec3& n) {
-    return diffuse_reflection(u.light, u.material, position, n);
-  }
-
   struct BatchConstants {
     explicit BatchConstants(const ShadingUniforms& u)
         : light(Vec3Lanes::broadcast(glm::vec3(u.light.position))),

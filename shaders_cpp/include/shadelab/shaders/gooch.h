@@ -13,9 +13,6 @@
 // object-space normal (xyz).
 #pragma once
 
-#include <algorithm>
-
-#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 #include "shadelab/api.h"
@@ -28,26 +25,7 @@ SHADELAB_API_BEGIN
 
 namespace shadelab::shaders {
 
-// The Gooch colour at eye-space `position` with unit normal `n`, in float.
-inline glm::vec3 gooch_shading(const PointLight& light, const PhongMaterial& material,
-                               const GoochParameters& gooch, const glm::vec3& position,
-                               const glm::vec3& n) {
-  const glm::vec3 s = glm::normalize(glm::vec3(light.position) - position);
-  const float t = (1.0f + glm::dot(n, s)) / 2.0f;
-  const glm::vec3 cool = gooch.cool + gooch.alpha * material.Kd;
-  const glm::vec3 warm = gooch.warm + gooch.beta * material.Kd;
-  const glm::vec3 color = t * warm + (1.0f - t) * cool;
-  if (!gooch.highlight) return color;
-  const glm::vec3 v = glm::normalize(-position);
-  const float s_h = std::clamp(100.0f * glm::dot(glm::reflect(-s, n), v) - 97.0f, 0.0f, 1.0f);
-  return s_h * gooch.highlight_color + (1.0f - s_h) * color;
-}
-
 struct GoochModel {
-  static glm::vec3 shade(const ShadingUniforms& u, const glm::vec3& position, const glm::vec3& n) {
-    return gooch_shading(u.light, u.material, u.gooch, position, n);
-  }
-
   struct BatchConstants {
     explicit BatchConstants(const ShadingUniforms& u)
         : light(Vec3Lanes::broadcast(glm::vec3(u.light.position))),

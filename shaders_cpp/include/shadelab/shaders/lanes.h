@@ -4,6 +4,7 @@
 // batch's varyings and stores to its colour outputs.
 #pragma once
 
+#include <array>
 #include <cstdint>
 
 #include <glm/vec3.hpp>
@@ -76,6 +77,13 @@ template <uint32_t N>
 Vec3Lanes load_vec3_lanes(const FragmentBatch<N>& batch, uint32_t offset, uint32_t r) {
   return {load_lanes(batch.varyings[offset], r), load_lanes(batch.varyings[offset + 1], r),
           load_lanes(batch.varyings[offset + 2], r)};
+}
+
+// Stores a 3-vector register to lanes r * kLaneWidth onwards of three lane arrays.
+inline void store_vec3_lanes(std::array<LaneArray, 3>& values, uint32_t r, const Vec3Lanes& v) {
+  v.x.store_aligned(values[0].data() + r * kLaneWidth);
+  v.y.store_aligned(values[1].data() + r * kLaneWidth);
+  v.z.store_aligned(values[2].data() + r * kLaneWidth);
 }
 
 // Writes (rgb, alpha) of register `r`'s lanes to colour output `attachment`.

@@ -4,7 +4,11 @@
 //   - PerVertexLighting (Gouraud shading): the vertex shader evaluates the model and the
 //     colour varying carries the result, with the qualifier the shader is instantiated
 //     with. Two-sided, it evaluates the model with n and with -n (the cookbook's
-//     FrontColor and BackColor) and each fragment takes the one its face needs.
+//     FrontColor and BackColor) and each fragment takes the one its face needs. It shades
+//     a batch of vertices at a time (`vertex_batch`), evaluating the model on registers of
+//     vertex lanes: the same code, and so the same values, as a fragment at the same
+//     position and normal gets per fragment; and no branch on what a vertex's light is,
+//     so a vertex costs the same whichever way the mesh's normals point.
 //   - PerFragmentLighting: the vertex shader passes the eye-space position and normal on,
 //     and each fragment renormalizes the interpolated normal (reversed on back faces when
 //     two-sided) and evaluates the model, a SIMD register of lanes at a time.
@@ -29,15 +33,13 @@ SHADELAB_API_BEGIN
 
 namespace shadelab::shaders {
 
-// A reflection model, evaluated at an eye-space position with a unit eye-space normal:
-// in float for a vertex, and on a register of fragment lanes with BatchConstants, the
-// uniform values it needs broadcast to lanes once per fragment batch.
+// A reflection model, evaluated at eye-space positions with unit eye-space normals, a
+// register of lanes (vertices or fragments) at a time, with BatchConstants: the uniform
+// values it needs, broadcast to lanes once per batch.
 template <class M>
 concept ReflectionModel =
     std::constructible_from<typename M::BatchConstants, const ShadingUniforms&> &&
-    requires(const ShadingUniforms& uniforms, const glm::vec3& v,
-             const typename M::BatchConstants& constants, const Vec3Lanes& lanes) {
-  { M::shade(uniforms, v, v) } -> std::same_as<glm::vec3>;
+    requires(const typename M::BatchConstants& constants, const Vec3Lanes& lanes) {
   { M::shade(constants, lanes, lanes) } -> std::same_as<Vec3Lanes>;
 };
 
@@ -74,12 +76,34 @@ struct PerVertexLighting {
   static constexpr uint32_t kComponents = total_components(varyings);
   static constexpr uint32_t kFrontColor = component_offset(varyings, 0);
 
-  static void vertex(const VertexAttributes& in, const Uniforms& u,
-                     VertexOutput<kComponents>& out) {
-    const EyeSpaceVertex eye = transform_vertex(in, u, out, normal_attribute);
-    out.write(kFrontColor, Model::shade(u, eye.position, eye.normal));
-    if constexpr (sides == Sides::Two)
-      out.write(component_offset(varyings, 1), Model::shade(u, eye.position, -eye.normal));
+  static void vertex_batch(const VertexBatch& in, const Uniforms& u,
+                           VertexBatchOutput<kComponents>& out) {
+    // The eye-space positions and normals by component and lane, as registers load them.
+    alignas(64) std::array<LaneArray, 6> eye;
+    for (uint32_t lane = 0; lane < kVertexBatchSize; ++lane) {
+      const EyeSpaceVertex vertex = transform_vertex(in.lane(lane), u, out[lane], normal_attribute);
+      for (int c = 0; c < 3; ++c) {
+        eye[c][lane] = vertex.position[c];
+        eye[3 + c][lane] = vertex.normal[c];
+      }
+    }
+    const typename Model::BatchConstants constants(u);
+    alignas(64) std::array<LaneArray, 3> front, back;
+    for (uint32_t reg = 0; reg < kVertexBatchSize / kLaneWidth; ++reg) {
+      const Vec3Lanes position{load_lanes(eye[0], reg), load_lanes(eye[1], reg),
+                               load_lanes(eye[2], reg)};
+      const Vec3Lanes normal{load_lanes(eye[3], reg), load_lanes(eye[4], reg),
+                             load_lanes(eye[5], reg)};
+      store_vec3_lanes(front, reg, Model::shade(constants, position, normal));
+      if constexpr (sides == Sides::Two)
+        store_vec3_lanes(back, reg, Model::shade(constants, position, -normal));
+    }
+    for (uint32_t lane = 0; lane < in.count; ++lane) {
+      for (uint32_t c = 0; c < 3; ++c) out[lane].write(kFrontColor + c, front[c][lane]);
+      if constexpr (sides == Sides::Two)
+        for (uint32_t c = 0; c < 3; ++c)
+          out[lane].write(component_offset(varyings, 1) + c, back[c][lane]);
+    }
   }
   static void fragment(const Fragment<kComponents>& in, const Uniforms&, FragmentOutput& out) {
     uint32_t offset = kFrontColor;

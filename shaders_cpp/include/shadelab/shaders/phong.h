@@ -8,10 +8,6 @@
 // Attribute 0: object-space position (xyz); attribute 1: object-space normal (xyz).
 #pragma once
 
-#include <algorithm>
-#include <cmath>
-
-#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
@@ -25,29 +21,7 @@ SHADELAB_API_BEGIN
 
 namespace shadelab::shaders {
 
-// The reflected light at eye-space `position` with unit normal `n`, in float: what the
-// per-vertex shaders compute at each vertex.
-inline glm::vec3 phong_reflection(const PointLight& light, const PhongMaterial& material,
-                                  const LightingTerms& terms, const glm::vec3& position,
-                                  const glm::vec3& n) {
-  glm::vec3 color(0.0f);
-  if (terms.ambient) color = light.La * material.Ka;
-  const glm::vec3 s = glm::normalize(glm::vec3(light.position) - position);
-  const float s_dot_n = glm::dot(s, n);
-  if (terms.diffuse) color += light.Ld * material.Kd * std::max(s_dot_n, 0.0f);
-  if (terms.specular && s_dot_n > 0.0f) {
-    const glm::vec3 v = glm::normalize(-position);
-    const glm::vec3 r = glm::reflect(-s, n);
-    color += light.Ls * material.Ks * std::pow(std::max(glm::dot(r, v), 0.0f), material.shininess);
-  }
-  return color;
-}
-
 struct PhongModel {
-  static glm::vec3 shade(const ShadingUniforms& u, const glm::vec3& position, const glm::vec3& n) {
-    return phong_reflection(u.light, u.material, u.terms, position, n);
-  }
-
   struct BatchConstants {
     explicit BatchConstants(const ShadingUniforms& u)
         : light(Vec3Lanes::broadcast(glm::vec3(u.light.position))),
@@ -60,8 +34,9 @@ struct PhongModel {
     Lanes shininess;
     LightingTerms terms;
   };
-  // phong_reflection() on a register of lanes. The terms switch per batch, not per lane,
-  // so a term that is off costs nothing.
+  // The model on a register of lanes. The terms switch per batch, not per lane, so a term
+  // that is off costs nothing; the highlight is computed on every lane and kept where the
+  // surface faces the light.
   static Vec3Lanes shade(const BatchConstants& k, const Vec3Lanes& position, const Vec3Lanes& n) {
     const Lanes zero(0.0f);
     Vec3Lanes color{zero, zero, zero};
