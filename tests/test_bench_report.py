@@ -110,15 +110,16 @@ def with_repetitions(document):
     three repetitions by frame time, slower then faster around it (the other way round for
     per-fragment, so that reading any other repetition moves the crossover), then aggregates
     that are wrong on purpose, since the report must not read them when there are iterations.
-    The median frame's stage times are 3 times the entry's, and the others' once and half
-    of them: the linearity fit must take each stage's median, which is the entry's."""
+    The median frame's stage times are 3 times the entry's, and the others' once and twice
+    them: the linearity fit must take each stage's minimum, which is the entry's (its
+    median is twice the entry's)."""
     copy = json.loads(json.dumps(document))
     entries = []
     for entry in copy["benchmarks"]:
         scales = (0.8, 1.3) if ".per-fragment/" in entry["name"] else (1.3, 0.8)
         entries += [dict(entry, real_time=entry["real_time"] * scales[0], repetition_index=0),
                     dict(entry, **scaled_stages(entry, 3.0), repetition_index=1),
-                    dict(entry, **scaled_stages(entry, 0.5),
+                    dict(entry, **scaled_stages(entry, 2.0),
                          real_time=entry["real_time"] * scales[1], repetition_index=2)]
         for statistic, scale in [("median", 5.0), ("mean", 7.0)]:
             entries.append(dict(entry, name=f"{entry['name']}_{statistic}", run_type="aggregate",

@@ -12,7 +12,6 @@ import argparse
 import json
 import math
 import re
-import statistics
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -57,8 +56,8 @@ class Run:
     threads: int
     frame_ms: float
     counters: dict  # the entry's finite numeric fields, by name
-    # Per stage time (STAGES), its median over the run's repetitions, for the linearity fit.
-    stage_medians: dict
+    # Per stage time (STAGES), its minimum over the run's repetitions, for the linearity fit.
+    stage_minima: dict
 
     @property
     def resolution(self):
@@ -150,14 +149,18 @@ def load_runs(path, notes):
     runs = []
     for group in repetitions.values():
         run = sorted(group, key=lambda run: run.frame_ms)[(len(group) - 1) // 2]
-        # The fit judges one stage at a time, and the repetition with the median frame can
-        # hold an outlier in a short stage: the frame is mostly other stages, and one sampled
-        # batch that the machine interrupted moves the whole fragment-shading estimate (seen:
-        # shading 0.73, 0.77 and 1.60 ms in three repetitions, the last the median frame).
+        # The fit judges one stage at a time, by its fastest repetition. A shared machine's
+        # noise only ever adds time: a slow spell, or an interrupt in one of the batches the
+        # stage split samples, which moves a whole short stage (seen: shading 0.73, 0.77 and
+        # 1.60 ms in three repetitions, the last the median frame). The vertex stage does not
+        # depend on the resolution, so a mesh's four resolutions measure one cost twelve
+        # times: on the EPYC VM the dragon's Phong per-vertex repetitions took 32.7 to
+        # 34.4 ns per vertex, or 48.7 to 49.6 ns in a slow spell; and the median of 3 was a
+        # slow spell's (over 40 ns) for 4 of the 8 meshes, at one resolution or more.
         for stage in STAGES:
             values = [member.counters[stage] for member in group if stage in member.counters]
             if len(values) == len(group):
-                run.stage_medians[stage] = statistics.median_low(values)
+                run.stage_minima[stage] = min(values)
         runs.append(run)
     for counter in USED_COUNTERS:
         lacking = [run.name for run in runs if counter not in run.counters]
@@ -298,9 +301,9 @@ def stage_point(run, stage):
     """(invocations, stage ms) of a run for the linearity fit; None where a counter is missing."""
     invocations, milliseconds = FIT_COUNTERS[stage]
     if not all(counter in run.counters for counter in invocations) or \
-            milliseconds not in run.stage_medians:
+            milliseconds not in run.stage_minima:
         return None
-    return sum(run.counters[counter] for counter in invocations), run.stage_medians[milliseconds]
+    return sum(run.counters[counter] for counter in invocations), run.stage_minima[milliseconds]
 
 
 def load_figure_type():
