@@ -18,6 +18,7 @@
 #include <glm/vec2.hpp>
 
 #include "shadelab/mesh/procedural.h"
+#include "shadelab/pipeline/vertex_stage.h"
 #include "shadelab/raster/tile_bins.h"
 #include "test_support.h"
 
@@ -66,6 +67,14 @@ struct BatchCountingShader {
   }
   static void fragment(const Fragment<1>& in, const Uniforms&, FragmentOutput& out) {
     out.color[0] = glm::vec4(in.varying(0), 0.0f, 0.0f, 1.0f);
+  }
+};
+
+// Both entry points, which disagree: the pipeline must run vertex_batch.
+struct BothEntryPointsShader : BatchCountingShader {
+  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<1>& out) {
+    out.position = in[0];
+    out.write(0, -1.0f);
   }
 };
 
@@ -262,10 +271,10 @@ TEST(Statistics, IndexedDrawsShadeEachReferencedVertexOnce) {
 }
 
 TEST(Statistics, BatchVertexShadersShadeEachReferencedVertexOnce) {
-  // A 64 x 64 grid of vertices (4096, two vertex-stage tasks of 2048), drawn as the
-  // triangles of every third grid cell, so that the referenced vertices come in runs with
-  // gaps and the batches of each task end part full.
-  constexpr uint32_t kSide = 64;
+  // A 60 x 60 grid of vertices (3600: two vertex-stage tasks), drawn as the triangles of
+  // the cells in every third column, so that each row's referenced vertices come in runs
+  // of two with gaps between, and each task's last batch is part full (checked below).
+  constexpr uint32_t kSide = 60;
   std::vector<glm::vec4> positions;
   for (uint32_t y = 0; y < kSide; ++y)
     for (uint32_t x = 0; x < kSide; ++x)
@@ -275,7 +284,7 @@ TEST(Statistics, BatchVertexShadersShadeEachReferencedVertexOnce) {
   std::set<uint32_t> referenced;
   for (uint32_t y = 0; y + 1 < kSide; ++y) {
     for (uint32_t x = 0; x + 1 < kSide; ++x) {
-      if ((y * kSide + x) % 3 != 0) continue;
+      if (x % 3 != 0) continue;
       const uint32_t v = y * kSide + x;
       for (uint32_t corner : {v, v + 1, v + kSide + 1, v, v + kSide + 1, v + kSide}) {
         indices.push_back(corner);
@@ -284,7 +293,11 @@ TEST(Statistics, BatchVertexShadersShadeEachReferencedVertexOnce) {
     }
   }
   ASSERT_LT(referenced.size(), positions.size());
-  ASSERT_NE(referenced.size() % kVertexBatchSize, 0u);
+  ASSERT_GT(positions.size(), kVerticesPerTask);
+  const size_t in_first_task =
+      size_t(std::distance(referenced.begin(), referenced.lower_bound(uint32_t(kVerticesPerTask))));
+  ASSERT_NE(in_first_task % kVertexBatchSize, 0u);
+  ASSERT_NE((referenced.size() - in_first_task) % kVertexBatchSize, 0u);
   const std::vector<float> data = flatten(positions);
   const VertexAttribute attribute{data, 4};
   DrawInput input;
@@ -303,14 +316,24 @@ TEST(Statistics, BatchVertexShadersShadeEachReferencedVertexOnce) {
     for (uint32_t v = 0; v < shaded.size(); ++v)
       EXPECT_EQ(shaded[v].load(), referenced.count(v) ? 1u : 0u) << "vertex " << v;
     // Each lane's output reaches its own vertex: the flat ids match the per-vertex shader's,
-    // over the third of the pixels the cells cover.
+    // over the pixels the cells cover (about 30 %: a third of the columns, 95 % of the
+    // width and height).
     size_t covered = 0;
     for (size_t p = 0; p < batched.pixel_count(); ++p)
       covered += batched.color_data()[p].a == 1.0f;  // cleared to alpha 0
-    EXPECT_GT(covered, batched.pixel_count() / 4);
+    EXPECT_GT(covered, batched.pixel_count() / 5);
     renderer.draw<PerVertexIdShader>(single, PipelineState{}, input, {});
     EXPECT_EQ(std::memcmp(batched.color_data(0), single.color_data(0),
                           batched.pixel_count() * sizeof(glm::vec4)),
+              0)
+        << threads << " threads";
+    // With both entry points, vertex_batch runs (vertex would write -1).
+    Framebuffer both(96, 96);
+    std::vector<std::atomic<uint32_t>> shaded_again(positions.size());
+    renderer.draw<BothEntryPointsShader>(both, PipelineState{}, input,
+                                         {shaded_again.data(), &broken_batches});
+    EXPECT_EQ(std::memcmp(both.color_data(0), single.color_data(0),
+                          both.pixel_count() * sizeof(glm::vec4)),
               0)
         << threads << " threads";
   }

@@ -150,11 +150,12 @@ def load_runs(path, notes):
     for group in repetitions.values():
         run = sorted(group, key=lambda run: run.frame_ms)[(len(group) - 1) // 2]
         # The fit judges one stage at a time, by its fastest repetition. A shared machine's
-        # noise only ever adds time: a slow spell, or an interrupt in one of the batches the
-        # stage split samples, which moves a whole short stage (seen: shading 0.73, 0.77 and
-        # 1.60 ms in three repetitions, the last the median frame). The vertex stage does not
-        # depend on the resolution, so a mesh's four resolutions measure one cost twelve
-        # times: on the EPYC VM the dragon's Phong per-vertex repetitions took 32.7 to
+        # noise adds time far more often than it takes any away: a slow spell, or an
+        # interrupt in one of the batches the stage split samples, which moves a whole short
+        # stage (seen: shading 0.73, 0.77 and 1.60 ms in three repetitions, the last the
+        # median frame). The vertex stage does not depend on the resolution, so a mesh's four
+        # resolutions measure one cost 4 x 3 times in a sweep of three repetitions: on the
+        # EPYC VM the dragon's Phong per-vertex repetitions took 32.7 to
         # 34.4 ns per vertex, or 48.7 to 49.6 ns in a slow spell; and the median of 3 was a
         # slow spell's (over 40 ns) for 4 of the 8 meshes, at one resolution or more.
         for stage in STAGES:
@@ -520,7 +521,8 @@ def readme(path, context, runs, results, fits, images, notes):
                      number(r["triangles_per_pixel"]), number(r["vertices_per_pixel"]),
                      crossover_note(r)] for r in results])
     lines += [*crossover_sentences(results), "", "## Linearity", "",
-              f"y = a + b x, fitted to the runs with x ≥ {LINEARITY_MIN_INVOCATIONS} "
+              f"y = a + b x, y being each run's fastest repetition of the stage, fitted to "
+              f"the runs with x ≥ {LINEARITY_MIN_INVOCATIONS} "
               f"invocations by least squares on the relative residuals (y − fit) / y; the "
               f"deviation is the largest |y − fit| / fit over those runs (target "
               f"±{LINEARITY_TOLERANCE:.0%}).", ""]

@@ -260,15 +260,15 @@ RayCastStatistics RayCaster::draw(RayCastTarget& target, const PipelineState& st
   const size_t vertex_count = draw.vertex_ids.size();
   pool_.for_each_index((vertex_count + 1023) / 1024, [&](size_t task) {
     const size_t end = std::min(vertex_count, (task + 1) * 1024);
-    auto shader = vertex_invocations<S>(input.attributes, uniforms,
-                                        [&](uint32_t v, const VertexOutput<N>& out) {
-                                          draw.clip[v] = glm::dvec4(out.position);
-                                          if constexpr (N > 0)
-                                            std::copy(out.varyings.begin(), out.varyings.end(),
-                                                      draw.varyings.begin() + size_t(v) * N);
-                                        });
-    for (size_t i = task * 1024; i < end; ++i) shader.add(draw.vertex_ids[i]);
-    shader.flush();
+    auto vertex_shader = vertex_shader_runner<S>(
+        input.attributes, uniforms, [&](uint32_t v, const VertexOutput<N>& out) {
+          draw.clip[v] = glm::dvec4(out.position);
+          if constexpr (N > 0)
+            std::copy(out.varyings.begin(), out.varyings.end(),
+                      draw.varyings.begin() + size_t(v) * N);
+        });
+    for (size_t i = task * 1024; i < end; ++i) vertex_shader.add(draw.vertex_ids[i]);
+    vertex_shader.flush();
   });
   const auto build_start = Clock::now();
   stats.vertex_ns = uint64_t((build_start - vertex_start).count());

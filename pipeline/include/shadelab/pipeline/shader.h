@@ -250,10 +250,14 @@ constexpr uint32_t shader_color_outputs() {
 }
 
 template <class S>
-concept Shader = (PerVertexShader<S> ||
-                  VertexBatchShader<S>)&&(PerFragmentShader<S> ||
-                                          PerBatchShader<S>)&&(varying_components_v<S> <=
-                                                               kMaxVaryingComponents) &&
+concept HasVertexShader = PerVertexShader<S> || VertexBatchShader<S>;
+
+template <class S>
+concept HasFragmentShader = PerFragmentShader<S> || PerBatchShader<S>;
+
+template <class S>
+concept Shader = HasVertexShader<S> && HasFragmentShader<S> &&
+                 (varying_components_v<S> <= kMaxVaryingComponents) &&
                  (shader_color_outputs<S>() <= kMaxColorAttachments);
 
 // Runs S's vertex shader on the vertices add() is given: each at once with `vertex`, or
@@ -262,12 +266,12 @@ concept Shader = (PerVertexShader<S> ||
 // the order the vertices were added. The rasterizer's vertex stage and the ray caster both
 // shade through it, so a vertex gets the same values on both paths.
 template <class S, class Done>
-class VertexInvocations {
+class VertexShaderRunner {
  public:
   static constexpr uint32_t N = varying_components_v<S>;
 
-  VertexInvocations(std::span<const VertexAttribute> attributes,
-                    const typename S::Uniforms& uniforms, Done done)
+  VertexShaderRunner(std::span<const VertexAttribute> attributes,
+                     const typename S::Uniforms& uniforms, Done done)
       : uniforms_(uniforms), done_(std::move(done)) {
     batch_.attributes = attributes;
     batch_.count = 0;
@@ -304,8 +308,8 @@ class VertexInvocations {
 };
 
 template <class S, class Done>
-VertexInvocations<S, Done> vertex_invocations(std::span<const VertexAttribute> attributes,
-                                              const typename S::Uniforms& uniforms, Done done) {
+VertexShaderRunner<S, Done> vertex_shader_runner(std::span<const VertexAttribute> attributes,
+                                                 const typename S::Uniforms& uniforms, Done done) {
   return {attributes, uniforms, std::move(done)};
 }
 

@@ -72,7 +72,8 @@ inline constexpr uint32_t kVerticesPerTask = 2048;
 void mark_referenced_vertices(ThreadPool& pool, uint64_t draw_id, const DrawInput& input,
                               uint32_t vertex_count, uint32_t components, ShadedVertices& shaded);
 
-// Runs S::vertex on every referenced vertex, then classifies its position against the
+// Runs S's vertex shader (`vertex` or `vertex_batch`, through VertexShaderRunner) on every
+// referenced vertex, then classifies its position against the
 // clip planes and, when inside them, transforms it to the window; returns the number of
 // invocations.
 template <class S>
@@ -87,7 +88,7 @@ uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input,
     const uint32_t begin = uint32_t(task * kVerticesPerTask);
     const uint32_t stop = std::min(end, begin + kVerticesPerTask);
     uint64_t count = 0;
-    auto shader = vertex_invocations<S>(
+    auto vertex_shader = vertex_shader_runner<S>(
         input.attributes, uniforms, [&](uint32_t v, const VertexOutput<N>& out) {
           shaded.position[v] = out.position;
           const glm::vec4& p = out.position;
@@ -103,8 +104,8 @@ uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input,
           ++count;
         });
     for (uint32_t v = begin; v < stop; ++v)
-      if (shaded.is_referenced(v)) shader.add(v);
-    shader.flush();
+      if (shaded.is_referenced(v)) vertex_shader.add(v);
+    vertex_shader.flush();
     invocations[task] = count;
   });
   uint64_t total = 0;

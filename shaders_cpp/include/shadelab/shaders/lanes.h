@@ -1,7 +1,8 @@
-// A fragment batch's lanes as SIMD registers (xsimd), for shaders that evaluate a batch
-// in lockstep through `fragment_batch`: one instruction shades several fragments. Only
-// what the shaders here need: a float per lane, a 3-vector of them, loads from the
-// batch's varyings and stores to its colour outputs.
+// A batch's lanes as SIMD registers (xsimd), for shaders that evaluate a batch in lockstep
+// through `fragment_batch` or `vertex_batch`: one instruction shades several fragments or
+// vertices. Only what the shaders here need: a float per lane, a 3-vector of them, loads
+// from lane arrays and a fragment batch's varyings, stores to lane arrays and to a
+// fragment batch's colour outputs.
 #pragma once
 
 #include <array>
@@ -32,6 +33,8 @@ namespace shadelab::shaders {
 using Lanes = xsimd::batch<float>;
 inline constexpr uint32_t kLaneWidth = uint32_t(Lanes::size);
 static_assert(kBatchLanes % kLaneWidth == 0, "a batch must be a whole number of registers");
+static_assert(kVertexBatchSize % kLaneWidth == 0,
+              "a vertex batch must be a whole number of registers");
 
 struct Vec3Lanes {
   Lanes x, y, z;

@@ -78,18 +78,21 @@ struct PerVertexLighting {
 
   static void vertex_batch(const VertexBatch& in, const Uniforms& u,
                            VertexBatchOutput<kComponents>& out) {
+    // The registers that hold a vertex: lanes past `count` in them are padding (lane 0's
+    // vertex again), shaded and dropped; registers past them are skipped.
+    const uint32_t lanes = (in.count + kLaneWidth - 1) / kLaneWidth * kLaneWidth;
     // The eye-space positions and normals by component and lane, as registers load them.
     alignas(64) std::array<LaneArray, 6> eye;
-    for (uint32_t lane = 0; lane < kVertexBatchSize; ++lane) {
+    for (uint32_t lane = 0; lane < lanes; ++lane) {
       const EyeSpaceVertex vertex = transform_vertex(in.lane(lane), u, out[lane], normal_attribute);
-      for (int c = 0; c < 3; ++c) {
+      for (uint32_t c = 0; c < 3; ++c) {
         eye[c][lane] = vertex.position[c];
         eye[3 + c][lane] = vertex.normal[c];
       }
     }
     const typename Model::BatchConstants constants(u);
     alignas(64) std::array<LaneArray, 3> front, back;
-    for (uint32_t reg = 0; reg < kVertexBatchSize / kLaneWidth; ++reg) {
+    for (uint32_t reg = 0; reg < lanes / kLaneWidth; ++reg) {
       const Vec3Lanes position{load_lanes(eye[0], reg), load_lanes(eye[1], reg),
                                load_lanes(eye[2], reg)};
       const Vec3Lanes normal{load_lanes(eye[3], reg), load_lanes(eye[4], reg),
