@@ -6,7 +6,8 @@
 RESULTS.json is the benchmark's --benchmark_out_format=json output. REPORT_DIR receives
 README.md (the numbers, with the plots embedded), summary.json (the same numbers, for tests
 and other programs) and the PNG plots. docs/benchmarks.md says how to read them.
-Needs matplotlib (Debian: python3-matplotlib, which brings python3-numpy).
+Needs numpy and matplotlib (Debian: python3-numpy and python3-matplotlib, which
+tools/setup.sh installs).
 """
 import argparse
 import json
@@ -15,6 +16,8 @@ import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy
 
 PROGRAM = "bench_report"
 # sweep/<mesh>/<W>x<H>/<model>/threads:<n>/real_time; an aggregate appends "_<statistic>",
@@ -155,9 +158,9 @@ def load_runs(path, notes):
         # stage (seen: shading 0.73, 0.77 and 1.60 ms in three repetitions, the last the
         # median frame). The vertex stage does not depend on the resolution, so a mesh's four
         # resolutions measure one cost 4 x 3 times in a sweep of three repetitions: on the
-        # EPYC VM the dragon's Phong per-vertex repetitions took 32.7 to
-        # 34.4 ns per vertex, or 48.7 to 49.6 ns in a slow spell; and the median of 3 was a
-        # slow spell's (over 40 ns) for 4 of the 8 meshes, at one resolution or more.
+        # EPYC VM the dragon's Phong per-vertex repetitions took 32.7 to 34.4 ns per vertex,
+        # or 48.7 to 49.6 ns in a slow spell; and the median of 3 was a slow spell's (over
+        # 40 ns) for 4 of the 8 meshes, at one resolution or more.
         for stage in STAGES:
             values = [member.counters[stage] for member in group if stage in member.counters]
             if len(values) == len(group):
@@ -282,13 +285,9 @@ def linearity(runs, notes):
                          f"counts of at least {LINEARITY_MIN_INVOCATIONS} among the runs with "
                          f"{', '.join([*invocations, milliseconds])}; no linearity fit")
             continue
-        weights = [1 / y ** 2 for _, y in judged]
-        total = sum(weights)
-        mean_x = sum(w * x for w, (x, _) in zip(weights, judged)) / total
-        mean_y = sum(w * y for w, (_, y) in zip(weights, judged)) / total
-        slope = (sum(w * (x - mean_x) * (y - mean_y) for w, (x, y) in zip(weights, judged))
-                 / sum(w * (x - mean_x) ** 2 for w, (x, _) in zip(weights, judged)))
-        intercept = mean_y - slope * mean_x
+        # polyfit minimizes the sum of (w (y - fit))^2: w = 1 / y makes it relative.
+        xs, ys = (numpy.array(values, dtype=float) for values in zip(*judged))
+        slope, intercept = (float(c) for c in numpy.polyfit(xs, ys, 1, w=1 / ys))
         deviations = [abs(y - (intercept + slope * x)) / (intercept + slope * x) for x, y in judged
                       if intercept + slope * x > 0]
         fits.append({"model": model, "stage": stage, "threads": threads,

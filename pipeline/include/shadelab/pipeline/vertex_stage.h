@@ -73,9 +73,8 @@ void mark_referenced_vertices(ThreadPool& pool, uint64_t draw_id, const DrawInpu
                               uint32_t vertex_count, uint32_t components, ShadedVertices& shaded);
 
 // Runs S's vertex shader (`vertex` or `vertex_batch`, through VertexShaderRunner) on every
-// referenced vertex, then classifies its position against the
-// clip planes and, when inside them, transforms it to the window; returns the number of
-// invocations.
+// referenced vertex, then classifies its position against the clip planes and, when inside
+// them, transforms it to the window; returns the number of invocations.
 template <class S>
 uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input,
                         const typename S::Uniforms& uniforms, const VertexPostTransform& post,

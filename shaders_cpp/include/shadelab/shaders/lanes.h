@@ -76,10 +76,14 @@ inline Lanes load_lanes(const LaneArray& values, uint32_t r) {
   return Lanes::load_aligned(values.data() + r * kLaneWidth);
 }
 
+// Register `r` of three consecutive lane arrays, x, y and z.
+inline Vec3Lanes load_vec3_lanes(const LaneArray* xyz, uint32_t r) {
+  return {load_lanes(xyz[0], r), load_lanes(xyz[1], r), load_lanes(xyz[2], r)};
+}
+
 template <uint32_t N>
 Vec3Lanes load_vec3_lanes(const FragmentBatch<N>& batch, uint32_t offset, uint32_t r) {
-  return {load_lanes(batch.varyings[offset], r), load_lanes(batch.varyings[offset + 1], r),
-          load_lanes(batch.varyings[offset + 2], r)};
+  return load_vec3_lanes(&batch.varyings[offset], r);
 }
 
 // Stores a 3-vector register to lanes r * kLaneWidth onwards of three lane arrays.

@@ -93,10 +93,8 @@ struct PerVertexLighting {
     const typename Model::BatchConstants constants(u);
     alignas(64) std::array<LaneArray, 3> front, back;
     for (uint32_t reg = 0; reg < lanes / kLaneWidth; ++reg) {
-      const Vec3Lanes position{load_lanes(eye[0], reg), load_lanes(eye[1], reg),
-                               load_lanes(eye[2], reg)};
-      const Vec3Lanes normal{load_lanes(eye[3], reg), load_lanes(eye[4], reg),
-                             load_lanes(eye[5], reg)};
+      const Vec3Lanes position = load_vec3_lanes(&eye[0], reg);
+      const Vec3Lanes normal = load_vec3_lanes(&eye[3], reg);
       store_vec3_lanes(front, reg, Model::shade(constants, position, normal));
       if constexpr (sides == Sides::Two)
         store_vec3_lanes(back, reg, Model::shade(constants, position, -normal));
