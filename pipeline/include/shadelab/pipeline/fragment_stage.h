@@ -66,6 +66,27 @@ inline uint64_t cycle_count() {
 #endif
 }
 
+// cycle_count() once every instruction before it has executed: RDTSCP waits for them, RDTSC
+// does not, and is read as soon as it is issued, up to a reorder buffer of work ahead of the
+// instructions before it. The split's laps end with it, so that a lap ends when its stage's
+// work is done: with RDTSC, the shading's long dependency chains (a division for the
+// perspective weights, square roots and divisions to normalize) ran on past the lap's end
+// and were counted in the stages after it. Measured (Phong per fragment, 1 thread, EPYC
+// VM): RDTSC laps gave shading 2.1 to 2.9 ns per lane, depending on the scene, less than the
+// 2.9 to 3.4 ns per lane that running the shader a second time on each batch added to the
+// frame (five scenes); RDTSCP laps give 6.2 to 7.9 ns on every mesh and resolution of the
+// sweep, and the frame time is unchanged (bench_pipeline). It is how a
+// profiler that samples at retirement attributes time: a stage's latency that other work
+// could have overlapped is the stage's. Elsewhere, steady_clock, which orders nothing.
+inline uint64_t cycle_count_after_earlier_instructions() {
+#if defined(__x86_64__) || defined(__i386__)
+  unsigned processor_id;  // what RDTSCP also reads (IA32_TSC_AUX); not used
+  return __rdtscp(&processor_id);
+#else
+  return cycle_count();
+#endif
+}
+
 // The stage-time split samples one batch in this many. Reading the counter four times per
 // batch costs about 50 ns, 3.5 % of the overdraw frame when one batch in 8 is sampled
 // (measured, bench_pipeline); one in 32 costs under 1 %, and still samples 65k batches of
@@ -108,13 +129,15 @@ struct FragmentCounters {
 };
 
 // Times the parts of one sampled batch: each lap() adds the cycles since the last to a
-// counter. Does nothing for a batch that is not sampled.
+// counter, each mark taken once the work before it has executed. Does nothing for a batch
+// that is not sampled.
 class BatchTimer {
  public:
-  explicit BatchTimer(bool on) : on_(on), mark_(on ? cycle_count() : 0) {}
+  explicit BatchTimer(bool on)
+      : on_(on), mark_(on ? cycle_count_after_earlier_instructions() : 0) {}
   void lap(uint64_t& into) {
     if (!on_) return;
-    const uint64_t now = cycle_count();
+    const uint64_t now = cycle_count_after_earlier_instructions();
     into += now - mark_;
     mark_ = now;
   }

@@ -49,8 +49,10 @@ struct DrawStatistics {
   uint64_t setup_and_binning_ns = 0;
   uint64_t raster_and_fragment_ns = 0;
   // raster_and_fragment_ns split in three, in proportion to the threads' time in each as
-  // sampled on one batch of quads in 32 (fragment_stage.h): an estimate, good to a few
-  // percent on a frame of thousands of batches. The three add up to raster_and_fragment_ns.
+  // sampled on one batch of quads in 32 (fragment_stage.h), each time stamp taken once the
+  // work before it has executed (a stage's latency is its own, as a profiler sampling at
+  // retirement counts it): an estimate, good to a few percent on a frame of thousands of
+  // batches. The three add up to raster_and_fragment_ns.
   uint64_t rasterization_ns = 0;     // coverage, quads, barycentrics and depth
   uint64_t fragment_shading_ns = 0;  // interpolation and the fragment shader, helpers included
   uint64_t output_ns = 0;            // per-fragment operations: depth tests, blending, writes
