@@ -74,7 +74,7 @@ inline uint64_t cycle_count() {
 // and were counted in the stages after it. Measured (Phong per fragment, 1 thread, EPYC
 // VM): RDTSC laps gave shading 2.1 to 2.9 ns per lane, depending on the scene, less than the
 // 2.9 to 3.4 ns per lane that running the shader a second time on each batch added to the
-// frame (five scenes); RDTSCP laps give 6.2 to 7.9 ns on every mesh and resolution of the
+// frame (five scenes); RDTSCP laps give 6.1 to 7.1 ns on every mesh and resolution of the
 // sweep, and the frame time is unchanged (bench_pipeline). It is how a
 // profiler that samples at retirement attributes time: a stage's latency that other work
 // could have overlapped is the stage's. Elsewhere, steady_clock, which orders nothing.
