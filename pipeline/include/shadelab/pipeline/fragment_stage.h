@@ -75,9 +75,9 @@ inline uint64_t cycle_count() {
 // VM): RDTSC laps gave shading 2.1 to 2.9 ns per lane, depending on the scene, less than the
 // 2.9 to 3.4 ns per lane that running the shader a second time on each batch added to the
 // frame (five scenes); RDTSCP laps give 6.1 to 7.1 ns on every mesh and resolution of the
-// sweep, and the frame time is unchanged (bench_pipeline). It is how a
-// profiler that samples at retirement attributes time: a stage's latency that other work
-// could have overlapped is the stage's. Elsewhere, steady_clock, which orders nothing.
+// sweep, and the frame time is unchanged (bench_pipeline). It is how a profiler that
+// samples at retirement attributes time: a stage's latency that other work could have
+// overlapped is the stage's. Elsewhere, steady_clock, which orders nothing.
 inline uint64_t cycle_count_after_earlier_instructions() {
 #if defined(__x86_64__) || defined(__i386__)
   unsigned processor_id;  // what RDTSCP also reads (IA32_TSC_AUX); not used
@@ -89,8 +89,9 @@ inline uint64_t cycle_count_after_earlier_instructions() {
 
 // The stage-time split samples one batch in this many. Reading the counter four times per
 // batch costs about 50 ns, 3.5 % of the overdraw frame when one batch in 8 is sampled
-// (measured, bench_pipeline); one in 32 costs under 1 %, and still samples 65k batches of
-// that frame and 10k of the dragon's, enough for a split good to a few percent.
+// (measured with RDTSC, bench_pipeline; the RDTSCP laps measured no slower); one in 32
+// costs under 1 %, and still samples 65k batches of that frame and 10k of the dragon's,
+// enough for a split good to a few percent.
 inline constexpr uint64_t kTimedBatchInterval = 32;
 
 struct FragmentCounters {
