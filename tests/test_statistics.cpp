@@ -332,6 +332,7 @@ TEST(Statistics, BatchVertexShadersShadeEachReferencedVertexOnce) {
     std::vector<std::atomic<uint32_t>> shaded_again(positions.size());
     renderer.draw<BothEntryPointsShader>(both, PipelineState{}, input,
                                          {shaded_again.data(), &broken_batches});
+    EXPECT_EQ(broken_batches.load(), 0u) << threads << " threads";
     EXPECT_EQ(std::memcmp(both.color_data(0), single.color_data(0),
                           both.pixel_count() * sizeof(glm::vec4)),
               0)

@@ -70,14 +70,11 @@ inline uint64_t cycle_count() {
 // does not, and is read as soon as it is issued, up to a reorder buffer of work ahead of the
 // instructions before it. The split's laps end with it, so that a lap ends when its stage's
 // work is done: with RDTSC, the shading's long dependency chains (a division for the
-// perspective weights, square roots and divisions to normalize) ran on past the lap's end
-// and were counted in the stages after it. Measured (Phong per fragment, 1 thread, EPYC
-// VM): RDTSC laps gave shading 2.1 to 2.9 ns per lane, depending on the scene, less than the
-// 2.9 to 3.4 ns per lane that running the shader a second time on each batch added to the
-// frame (five scenes); RDTSCP laps give 6.1 to 7.1 ns on every mesh and resolution of the
-// sweep, and the frame time is unchanged (bench_pipeline). It is how a profiler that
-// samples at retirement attributes time: a stage's latency that other work could have
-// overlapped is the stage's. Elsewhere, steady_clock, which orders nothing.
+// perspective weights, square roots and divisions to normalize) ran on past the lap's end,
+// were counted in the stages after it, and shading's cost per lane depended on the scene
+// (docs/benchmarks.md has the figures). It is how a profiler that samples at retirement
+// attributes time: a stage's latency that other work could have overlapped is the stage's.
+// Elsewhere, steady_clock, which orders nothing.
 inline uint64_t cycle_count_after_earlier_instructions() {
 #if defined(__x86_64__) || defined(__i386__)
   unsigned processor_id;  // what RDTSCP also reads (IA32_TSC_AUX); not used
