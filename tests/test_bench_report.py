@@ -89,6 +89,24 @@ def expected_fit(points):
     return a, b, deviation, len(judged)
 
 
+def line_within(judged, deviation):
+    """Whether some line a + b x has every judged (x, y) within the relative deviation:
+    y / (1 + deviation) <= a + b x <= y / (1 - deviation). The lines that do form a convex
+    polygon in (a, b), bounded since the x differ, so it has a corner where two of the
+    constraints' boundaries cross when it is not empty: every crossing is tried."""
+    bounds = [(x, y / (1 + deviation), y / (1 - deviation)) for x, y in judged]
+    boundaries = [(x, value) for x, low, high in bounds for value in (low, high)]
+    for i, (x1, c1) in enumerate(boundaries):
+        for x2, c2 in boundaries[i + 1:]:
+            if x1 == x2:
+                continue
+            b = (c2 - c1) / (x2 - x1)
+            a = c1 - b * x1
+            if all(low * (1 - 1e-12) <= a + b * x <= high * (1 + 1e-12) for x, low, high in bounds):
+                return True
+    return False
+
+
 def scaled_per_fragment_times(document, factor):
     """A copy of the sample with every per-fragment frame time multiplied by factor."""
     copy = json.loads(json.dumps(document))
@@ -139,6 +157,18 @@ def aggregates_only(document):
     return copy
 
 
+def with_one_slow_run(document):
+    """The sample with the bunny's diffuse per-fragment shading at 256x256 made slower, 1.2
+    times on 1 thread and 1.45 times on 2: a run off the line in the middle of the sweep, as
+    the dragon's levels are in a real one. On 1 thread the least-squares line misses it by
+    20 % and the narrowest band is 12 %; on 2 threads both are over 15 % (36 % and 18 %)."""
+    copy = json.loads(json.dumps(document))
+    for entry in copy["benchmarks"]:
+        if entry["name"].startswith("sweep/bunny/256x256/diffuse.per-fragment/"):
+            entry["shading_ms"] *= 1.2 if "/threads:1/" in entry["name"] else 1.45
+    return copy
+
+
 def without_counters(document):
     """The sample without covered_pixels for the bunny and without helpers anywhere."""
     copy = json.loads(json.dumps(document))
@@ -161,7 +191,9 @@ class BenchReportTest(unittest.TestCase):
                     "per_vertex_cheaper": scaled_per_fragment_times(cls.document, 100.0),
                     "repetitions": with_repetitions(cls.document),
                     "aggregates_only": aggregates_only(cls.document),
+                    "one_slow_run": with_one_slow_run(cls.document),
                     "missing_counters": without_counters(cls.document)}
+        cls.documents = {"sample": cls.document, **variants}
         for name, variant in variants.items():
             inputs[name] = folder / f"{name}.json"
             inputs[name].write_text(json.dumps(variant))
@@ -258,6 +290,41 @@ class BenchReportTest(unittest.TestCase):
                 self.assertLessEqual(abs(fit["intercept_ms"] - a), 1e-9 * max(abs(a), 1e-3))
                 self.assertLessEqual(abs(fit["max_relative_deviation"] - deviation),
                                      RELATIVE_TOLERANCE * deviation)
+
+    def test_narrowest_band_is_the_smallest_any_line_reaches(self):
+        for name in ["sample", "one_slow_run"]:
+            summary, _ = self.report(name)
+            runs = sweep_iterations(self.documents[name])
+            for fit in summary["linearity"]:
+                with self.subTest(variant=name, model=fit["model"], threads=fit["threads"]):
+                    per_vertex = fit["stage"] == "vertex"
+                    judged = [(x, y) for x, y in (
+                        (entry["vs_invocations"], entry["vertex_ms"]) if per_vertex else
+                        (entry["fs_invocations"] + entry["helpers"], entry["shading_ms"])
+                        for _, _, m, t, entry in runs
+                        if m == fit["model"] and t == fit["threads"]) if x >= 10000]
+                    band = fit["band"]
+                    a, b = band["intercept_ms"], band["ns_per_invocation"] * 1e-6
+                    reached = max(abs(y - (a + b * x)) / (a + b * x) for x, y in judged)
+                    self.assertLessEqual(abs(reached - band["deviation"]),
+                                         RELATIVE_TOLERANCE * band["deviation"])
+                    self.assertTrue(line_within(judged, band["deviation"] * (1 + 1e-6)))
+                    self.assertFalse(line_within(judged, band["deviation"] * (1 - 1e-6)))
+                    self.assertLessEqual(band["deviation"], fit["max_relative_deviation"])
+
+    def test_verdict_is_the_narrowest_band(self):
+        summary, readme = self.report("one_slow_run")
+        fits = {fit["threads"]: fit for fit in summary["linearity"]
+                if fit["model"] == "diffuse.per-fragment"}
+        self.assertGreater(fits[1]["max_relative_deviation"], 0.15)
+        self.assertLess(fits[1]["band"]["deviation"], 0.15)
+        self.assertGreater(fits[2]["band"]["deviation"], 0.15)
+        for threads, verdict in [(1, "yes"), (2, "**no**")]:
+            fit = fits[threads]
+            self.assertIn(f"| diffuse.per-fragment | shading | {threads} | "
+                          f"{fit['band']['ns_per_invocation']:.3g} | "
+                          f"{fit['band']['intercept_ms']:.4f} | "
+                          f"±{fit['band']['deviation']:.1%} | {verdict} |", readme)
 
     def test_median_repetition_or_median_aggregate_stands_for_a_run(self):
         sample, _ = self.report("sample")

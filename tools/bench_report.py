@@ -267,7 +267,8 @@ def linearity(runs, notes):
     target is a relative deviation, and the sweep's stage times span four decades. Plain
     least squares is ruled by the largest runs (5 % of 100 ms outweighs 50 % of 0.5 ms), so
     its intercept took whatever value those needed, and runs at 16k vertices read -40 % at
-    the same ns per vertex as the 4M-triangle sphere's.
+    the same ns per vertex as the 4M-triangle sphere's. Each fit also has its narrowest
+    band (narrowest_band), by which the target is judged.
     Each fit keeps all of the group's (x, y) points under "data" for the plot; summary.json
     leaves them out."""
     fits = []
@@ -290,11 +291,61 @@ def linearity(runs, notes):
         slope, intercept = (float(c) for c in numpy.polyfit(xs, ys, 1, w=1 / ys))
         deviations = [abs(y - (intercept + slope * x)) / (intercept + slope * x) for x, y in judged
                       if intercept + slope * x > 0]
+        largest = max(deviations, default=None)
+        band = narrowest_band(xs, ys, largest if len(deviations) == len(judged) else None)
         fits.append({"model": model, "stage": stage, "threads": threads,
                      "ns_per_invocation": slope * 1e6, "intercept_ms": intercept,
-                     "max_relative_deviation": max(deviations, default=None),
+                     "max_relative_deviation": largest, "band": band,
                      "points": len(judged), "data": points})
     return fits
+
+
+def narrowest_band(xs, ys, upper=None):
+    """The line a + b x whose largest relative deviation |y - fit| / fit over the points is
+    the smallest of any line's (the relative Chebyshev fit): {"deviation", "ns_per_invocation",
+    "intercept_ms"}. The target asks whether a stage's cost is within ±15 % of linear, that
+    is whether some line has every run within ±15 % of it; the least-squares line is not
+    that line (it weighs every run, not the farthest), so its largest deviation is never
+    smaller. `upper`: a deviation some line reaches (the least-squares one's), or None.
+    By bisection on the deviation t: a line is within t of every point when
+    y / (1 + t) <= a + b x <= y / (1 - t) for each; for a given b the a that fits exists
+    when g(b) = max(low - b x) - min(high - b x) <= 0, and g is convex (a maximum of lines
+    less a minimum of lines), so a ternary search finds its minimum."""
+    order = numpy.argsort(xs)
+    xs, ys = xs[order], ys[order]
+    span = xs[-1] - xs[0]
+
+    def best_line(t):
+        """(g's minimum, b, a) for deviation t: g <= 0 when a line is within t of all."""
+        low, high = ys / (1 + t), ys / (1 - t)
+        # Any line within t meets the smallest and the largest x's intervals.
+        b_low, b_high = (low[-1] - high[0]) / span, (high[-1] - low[0]) / span
+        gap = lambda b: numpy.max(low - b * xs) - numpy.min(high - b * xs)  # noqa: E731
+        for _ in range(200):
+            third = (b_high - b_low) / 3
+            if gap(b_low + third) <= gap(b_high - third):
+                b_high -= third
+            else:
+                b_low += third
+        b = (b_low + b_high) / 2
+        # The middle of the a that fit, so rounding cannot put the line outside.
+        a = (numpy.max(low - b * xs) + numpy.min(high - b * xs)) / 2
+        return gap(b), b, a
+
+    failing = 0.0
+    fitting = upper if upper is not None and upper < 1 and best_line(upper)[0] <= 0 else 0.999
+    if best_line(fitting)[0] > 0:
+        return None  # no line within 99.9 % of every point, so no band to speak of
+    for _ in range(60):
+        middle = (fitting + failing) / 2
+        if best_line(middle)[0] <= 0:
+            fitting = middle
+        else:
+            failing = middle
+    _, b, a = best_line(fitting)
+    fitted = a + b * xs
+    return {"deviation": float(numpy.max(numpy.abs(ys - fitted) / fitted)),
+            "ns_per_invocation": float(b) * 1e6, "intercept_ms": float(a)}
 
 
 def stage_point(run, stage):
@@ -420,11 +471,12 @@ def plot_thread_scaling(figure_type, runs, resolution, out, notes):
 
 
 def plot_linearity(figure_type, fits, out):
-    """Per stage and thread count, two panels: stage time against invocations with the fitted
-    line (linear axes, where a line looks like one), and each point's deviation from the fit
-    (log x, so the small runs are visible) against the tolerance band. The deviation axis
-    spans twice the tolerance or the largest judged deviation, so the band stays legible
-    however far the smallest, unjudged runs are off."""
+    """Per stage and thread count, two panels: stage time against invocations with the
+    narrowest band's line (solid, the one the target is judged by) and the least-squares one
+    (dotted), on linear axes, where a line looks like one; and each point's deviation from
+    the band's line (log x, so the small runs are visible) against the tolerance. The
+    deviation axis spans twice the tolerance or the largest judged deviation, so the band
+    stays legible however far the smallest, unjudged runs are off."""
     if not fits:
         return None
     thread_counts = sorted({fit["threads"] for fit in fits})
@@ -442,25 +494,34 @@ def plot_linearity(figure_type, fits, out):
                     continue
                 color = f"C{models.index(fit['model'])}"
                 xs, ys = zip(*sorted(fit["data"]))
-                fitted = [fit["intercept_ms"] + fit["ns_per_invocation"] * 1e-6 * x for x in xs]
-                data_axes.plot(xs, ys, "o", color=color, label=f"{fit['model']}: b = "
-                               f"{fit['ns_per_invocation']:.3g} ns, a = {fit['intercept_ms']:.3g} "
-                               f"ms, max deviation {number(fit['max_relative_deviation'], '.1%')}")
-                data_axes.plot([xs[0], xs[-1]], [fitted[0], fitted[-1]], "-", color=color)
+                judged_line = fit["band"] or fit  # no band: no line within 99.9 % of all
+                line = [judged_line["intercept_ms"] + judged_line["ns_per_invocation"] * 1e-6 * x
+                        for x in xs]
+                least_squares = [fit["intercept_ms"] + fit["ns_per_invocation"] * 1e-6 * x
+                                 for x in (xs[0], xs[-1])]
+                band = fit["band"]["deviation"] if fit["band"] else None
+                data_axes.plot(xs, ys, "o", color=color, label=(
+                    f"{fit['model']}: b = {judged_line['ns_per_invocation']:.3g} ns, "
+                    f"a = {judged_line['intercept_ms']:.3g} ms, within ±{number(band, '.1%')}; "
+                    f"least squares: max deviation {number(fit['max_relative_deviation'], '.1%')}"))
+                data_axes.plot([xs[0], xs[-1]], [line[0], line[-1]], "-", color=color)
+                data_axes.plot([xs[0], xs[-1]], least_squares, ":", color=color)
                 deviation_axes.plot(xs, [100 * (y - f) / f if f > 0 else math.nan
-                                         for y, f in zip(ys, fitted)], "o", color=color)
-                if fit["max_relative_deviation"] is not None:
-                    deviation_limit = max(deviation_limit, 110 * fit["max_relative_deviation"])
+                                         for y, f in zip(ys, line)], "o", color=color)
+                if band is not None:
+                    deviation_limit = max(deviation_limit, 110 * band)
             data_axes.set(xlabel=invocations, ylabel=FIT_COUNTERS[stage][1],
-                          title=f"{stage} stage, {threads_text(threads)}: y = a + b x")
+                          title=f"{stage} stage, {threads_text(threads)}: y = a + b x "
+                                "(dotted: least squares)")
             if data_axes.get_legend_handles_labels()[0]:  # a thread count may lack this stage
                 data_axes.legend(fontsize=7)
             for bound in (-100 * LINEARITY_TOLERANCE, 100 * LINEARITY_TOLERANCE):
                 deviation_axes.axhline(bound, color="grey", linestyle=":")
             deviation_axes.axvline(LINEARITY_MIN_INVOCATIONS, color="grey", linestyle="--")
-            deviation_axes.set(xscale="log", xlabel=invocations, ylabel="(y − fit) / fit (%)",
+            deviation_axes.set(xscale="log", xlabel=invocations, ylabel="(y − line) / line (%)",
                                ylim=(-deviation_limit, deviation_limit),
-                               title="deviation from the fit (judged right of the dashed line)")
+                               title="deviation from the narrowest band's line (judged right "
+                                     "of the dashed line)")
     return save(figure, None, out, "linearity.png")
 
 
@@ -520,22 +581,33 @@ def readme(path, context, runs, results, fits, images, notes):
                      number(r["triangles_per_pixel"]), number(r["vertices_per_pixel"]),
                      crossover_note(r)] for r in results])
     lines += [*crossover_sentences(results), "", "## Linearity", "",
-              f"y = a + b x, y being each run's fastest repetition of the stage, fitted to "
-              f"the runs with x ≥ {LINEARITY_MIN_INVOCATIONS} "
-              f"invocations by least squares on the relative residuals (y − fit) / y; the "
-              f"deviation is the largest |y − fit| / fit over those runs (target "
-              f"±{LINEARITY_TOLERANCE:.0%}).", ""]
+              f"y = a + b x, y being each run's fastest repetition of the stage, over the runs "
+              f"with x ≥ {LINEARITY_MIN_INVOCATIONS} invocations. The target (±"
+              f"{LINEARITY_TOLERANCE:.0%} of linear) asks whether some line has every run "
+              f"within ±{LINEARITY_TOLERANCE:.0%} of it, so it is judged by the narrowest band: "
+              f"the line whose largest |y − line| / line is the smallest of any line's, and that "
+              f"largest deviation. The least-squares line on the relative residuals "
+              f"(y − fit) / y is shown beside it, with its own largest deviation, which is never "
+              f"smaller: it weighs every run, not the farthest.", ""]
 
-    def within(deviation):
-        if deviation is None:
+    def within(band):
+        if band is None:
             return "—"
-        return "yes" if deviation <= LINEARITY_TOLERANCE else "**no**"
+        return "yes" if band["deviation"] <= LINEARITY_TOLERANCE else "**no**"
 
-    lines += table(["model", "stage", "threads", "b (ns/invocation)", "a (ms)", "max deviation",
-                    f"within ±{LINEARITY_TOLERANCE:.0%}", "points"],
-                   [[f["model"], f["stage"], str(f["threads"]), number(f["ns_per_invocation"]),
-                     number(f["intercept_ms"], ".4f"), number(f["max_relative_deviation"], ".1%"),
-                     within(f["max_relative_deviation"]), str(f["points"])] for f in fits])
+    def band_number(band, key, form):
+        return number(band[key] if band else None, form)
+
+    lines += table(["model", "stage", "threads", "band: b (ns/invocation)", "band: a (ms)",
+                    "narrowest band", f"within ±{LINEARITY_TOLERANCE:.0%}",
+                    "least squares: b", "least squares: a", "its max deviation", "points"],
+                   [[f["model"], f["stage"], str(f["threads"]),
+                     band_number(f["band"], "ns_per_invocation", ".3g"),
+                     band_number(f["band"], "intercept_ms", ".4f"),
+                     ("±" if f["band"] else "") + band_number(f["band"], "deviation", ".1%"),
+                     within(f["band"]),
+                     number(f["ns_per_invocation"]), number(f["intercept_ms"], ".4f"),
+                     number(f["max_relative_deviation"], ".1%"), str(f["points"])] for f in fits])
 
     def helper_ratio(run):
         helpers, fragments = run.counters.get("helpers"), run.counters.get("fs_invocations")
