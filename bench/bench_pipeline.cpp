@@ -59,6 +59,7 @@ void report(benchmark::State& state, const DrawStatistics& last, const DrawStati
   state.counters["raster_ms"] = mean_ms(sum.rasterization_ns);
   state.counters["shading_ms"] = mean_ms(sum.fragment_shading_ns);
   state.counters["output_ms"] = mean_ms(sum.output_ns);
+  state.counters["idle_ms"] = mean_ms(sum.raster_idle_ns);
 }
 
 // One frame's draw: its mesh data, state and uniforms, and which Phong evaluation.

@@ -186,6 +186,7 @@ void run_sweep(benchmark::State& state, SweepMesh& sweep_mesh, Resolution resolu
   c["raster_ms"] = mean_ms(sum.rasterization_ns);
   c["shading_ms"] = mean_ms(sum.fragment_shading_ns);
   c["output_ms"] = mean_ms(sum.output_ns);
+  c["idle_ms"] = mean_ms(sum.raster_idle_ns);
   c["clear_ms"] = mean_ms(clear_ns);
   c["ns_per_vertex"] = last.vertex_shader_invocations ? mean_ms(sum.vertex_stage_ns) * 1e6 /
                                                             double(last.vertex_shader_invocations)

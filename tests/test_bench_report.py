@@ -170,10 +170,12 @@ def with_one_slow_run(document):
 
 
 def without_counters(document):
-    """The sample without covered_pixels for the bunny and without helpers anywhere."""
+    """The sample without covered_pixels for the bunny and without helpers anywhere, and
+    without idle_ms, as results from before the tile pass's idle time was split off."""
     copy = json.loads(json.dumps(document))
     for entry in copy["benchmarks"]:
         entry.pop("helpers", None)
+        entry.pop("idle_ms", None)
         if entry["name"].startswith("sweep/bunny/"):
             entry.pop("covered_pixels", None)
     return copy
@@ -345,6 +347,23 @@ class BenchReportTest(unittest.TestCase):
         self.assertTrue(any("`helpers`" in note for note in summary["notes"]))
         self.assertTrue(any("`covered_pixels`" in note for note in summary["notes"]))
         self.assertIn("## Left out", readme)
+        # idle_ms is optional: no note, and the runs table goes without its column.
+        self.assertFalse(any("idle_ms" in note for note in summary["notes"]))
+        self.assertNotIn("idle_ms", readme)
+
+    def test_runs_table_shows_the_idle_time(self):
+        _, readme = self.report("sample")
+        header = next(line for line in readme.splitlines() if line.startswith("| mesh | model"))
+        columns = [cell.strip() for cell in header.strip("|").split("|")]
+        idle = columns.index("idle_ms")
+        for mesh, resolution, model, threads, entry in self.runs:
+            if resolution != "1920x1080":
+                continue
+            with self.subTest(mesh=mesh, model=model, threads=threads):
+                row = next(line for line in readme.splitlines()
+                           if line.startswith(f"| {mesh} | {model} | {threads} |"))
+                cells = [cell.strip() for cell in row.strip("|").split("|")]
+                self.assertEqual(cells[idle], format(entry["idle_ms"], ".3g"))
 
     def test_bad_input_is_one_line_naming_the_file(self):
         with tempfile.TemporaryDirectory() as folder:

@@ -811,16 +811,17 @@ TEST(Statistics, CountsDoNotDependOnThreadsOrTileSize) {
 }
 
 TEST(Statistics, StageTimesSplitTheRasterTimeWithoutLosingAny) {
-  // The estimated split (rasterization, fragment shading, output) adds up to the measured
-  // raster-and-fragment time exactly, for a draw of many batches, a draw of one, and a
-  // draw that makes no fragment at all (all of it is then rasterization).
+  // The estimated split (rasterization, fragment shading, output, idle) adds up to the
+  // measured raster-and-fragment time exactly, for a draw of many batches, a draw of one,
+  // and a draw that makes no fragment at all (none of it is then shading or output).
   Renderer renderer({.threads = 2, .tile_size = 16});
   for (const uint32_t size : {256u, 2u}) {
     Framebuffer framebuffer(size, size);
     const DrawStatistics stats = testing::draw_counting(renderer, framebuffer, full_screen_quad());
     EXPECT_GT(stats.fragment_shader_invocations, 0u);
-    EXPECT_EQ(stats.rasterization_ns + stats.fragment_shading_ns + stats.output_ns,
-              stats.raster_and_fragment_ns)
+    EXPECT_EQ(
+        stats.rasterization_ns + stats.fragment_shading_ns + stats.output_ns + stats.raster_idle_ns,
+        stats.raster_and_fragment_ns)
         << size;
   }
   Framebuffer framebuffer(64, 64);
@@ -828,7 +829,42 @@ TEST(Statistics, StageTimesSplitTheRasterTimeWithoutLosingAny) {
   const DrawStatistics empty = testing::draw_counting(renderer, framebuffer, off_screen);
   EXPECT_EQ(empty.fragment_shader_invocations, 0u);
   EXPECT_EQ(empty.fragment_shading_ns + empty.output_ns, 0u);
-  EXPECT_EQ(empty.rasterization_ns, empty.raster_and_fragment_ns);
+  EXPECT_EQ(empty.rasterization_ns + empty.raster_idle_ns, empty.raster_and_fragment_ns);
+}
+
+TEST(Statistics, StageSplitGivesTheThreadsIdleTimeItsOwnPart) {
+  // split_raster_time's arithmetic, on counters written by hand. A pass of 500 cycles on 2
+  // threads could have held 1000 cycles of tiles; its tiles took 600, so 40 % of it was
+  // idle. Of the tiles' 600 cycles, the sampled batches (2 of 8, so each stands for 4)
+  // spent 30 shading and 15 on output: 120 and 60 cycles, a fifth and a tenth of 600.
+  FragmentCounters counters;
+  counters.tile_cycles = 600;
+  counters.batches = 8;
+  counters.timed_batches = 2;
+  counters.shading_cycles = 30;
+  counters.output_cycles = 15;
+  DrawStatistics stats;
+  stats.raster_and_fragment_ns = 10000;
+  split_raster_time(counters, 500, 2, stats);
+  EXPECT_EQ(stats.raster_idle_ns, 4000u);
+  EXPECT_EQ(stats.fragment_shading_ns, 1200u);  // 6000 ns of work, a fifth of it
+  EXPECT_EQ(stats.output_ns, 600u);
+  EXPECT_EQ(stats.rasterization_ns, 4200u);
+
+  // On 1 thread the same tiles in a pass of 600 cycles leave nothing idle.
+  split_raster_time(counters, 600, 1, stats);
+  EXPECT_EQ(stats.raster_idle_ns, 0u);
+  EXPECT_EQ(stats.fragment_shading_ns, 2000u);
+  EXPECT_EQ(stats.output_ns, 1000u);
+  EXPECT_EQ(stats.rasterization_ns, 7000u);
+
+  // A pass timed as shorter than its tiles counts as all busy; with no sampled batch the
+  // busy time is all rasterization.
+  counters.timed_batches = 0;
+  split_raster_time(counters, 250, 2, stats);
+  EXPECT_EQ(stats.raster_idle_ns, 0u);
+  EXPECT_EQ(stats.fragment_shading_ns + stats.output_ns, 0u);
+  EXPECT_EQ(stats.rasterization_ns, 10000u);
 }
 
 TEST(Statistics, StatisticsAddUpAcrossDraws) {
@@ -857,7 +893,8 @@ TEST(Statistics, StatisticsAddUpAcrossDraws) {
                                &DrawStatistics::raster_and_fragment_ns,
                                &DrawStatistics::rasterization_ns,
                                &DrawStatistics::fragment_shading_ns,
-                               &DrawStatistics::output_ns};
+                               &DrawStatistics::output_ns,
+                               &DrawStatistics::raster_idle_ns};
   // ... and draw_id, which names a draw rather than counting: a sum keeps the left side's.
   static_assert(sizeof(DrawStatistics) == (std::size(kFields) + 1) * sizeof(uint64_t),
                 "a counter was added: list it here");

@@ -28,6 +28,9 @@ NAME_PATTERN = re.compile(r"sweep/(?P<mesh>[^/]+)/(?P<width>\d{1,9})x(?P<height>
                           r"(?:_median)?")
 MS_PER_TIME_UNIT = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
 STAGES = ["vertex_ms", "setup_bin_ms", "raster_ms", "shading_ms", "output_ms"]
+# The tile pass's time outside its tiles (statistics.h); results from before it was split
+# off have none, and their stage bars and tables go without it.
+IDLE = "idle_ms"
 # The counters the report reads; a run without one is left out of what needs it.
 USED_COUNTERS = ["triangles", "vertices", "covered_pixels", "vs_invocations", "fs_invocations",
                  "helpers", *STAGES, "ns_per_vertex", "ns_per_fragment"]
@@ -416,18 +419,20 @@ def plot_costs(figure_type, runs, results, out):
 
 
 def plot_stages(figure_type, runs, resolution, threads, out):
-    """Stacked stage times of every (mesh, model): milliseconds, then shares of the frame."""
+    """Stacked stage times of every (mesh, model), the tile pass's idle time on top where
+    the runs have it: milliseconds, then shares of the frame."""
     chosen = [run for run in runs if run.resolution == resolution and run.threads == threads
               and all(stage in run.counters for stage in STAGES)]
     if not chosen:
         return None
+    parts = [*STAGES, IDLE] if any(IDLE in run.counters for run in chosen) else STAGES
     figure = figure_type(figsize=(max(8, 0.35 * len(chosen)), 10))
     absolute, share = figure.subplots(2, 1, sharex=True)
     positions = range(len(chosen))
-    totals = [sum(run.counters[stage] for stage in STAGES) or 1 for run in chosen]
+    totals = [sum(run.counters.get(part, 0.0) for part in parts) or 1 for run in chosen]
     absolute_bottom, share_bottom = [0.0] * len(chosen), [0.0] * len(chosen)
-    for index, stage in enumerate(STAGES):
-        milliseconds = [run.counters[stage] for run in chosen]
+    for index, stage in enumerate(parts):
+        milliseconds = [run.counters.get(stage, 0.0) for run in chosen]
         shares = [100 * ms / total for ms, total in zip(milliseconds, totals)]
         absolute.bar(positions, milliseconds, bottom=absolute_bottom, color=f"C{index}",
                      label=stage.removesuffix("_ms"))
@@ -613,7 +618,8 @@ def readme(path, context, runs, results, fits, images, notes):
         helpers, fragments = run.counters.get("helpers"), run.counters.get("fs_invocations")
         return number(helpers / fragments if helpers is not None and fragments else None, ".2f")
 
-    per_run = [*STAGES, "ns_per_vertex", "ns_per_fragment"]
+    per_run = [*STAGES, *([IDLE] if any(IDLE in run.counters for run in runs) else []),
+               "ns_per_vertex", "ns_per_fragment"]
     lines += [f"## Runs at {largest}", ""]
     lines += table(["mesh", "model", "threads", "frame ms", *per_run, "helpers/fragments"],
                    [[run.mesh, run.model, str(run.threads), number(run.frame_ms),

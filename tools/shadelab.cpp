@@ -67,6 +67,7 @@ void print_statistics(const DrawStatistics& s) {
   std::printf("  %-28s %.3f ms\n", "  rasterization", ms(s.rasterization_ns));
   std::printf("  %-28s %.3f ms\n", "  fragment shading", ms(s.fragment_shading_ns));
   std::printf("  %-28s %.3f ms\n", "  output", ms(s.output_ns));
+  std::printf("  %-28s %.3f ms\n", "  idle (outside the tiles)", ms(s.raster_idle_ns));
 }
 
 // The built-in shaders and those of the plugins the command line and the scene name.

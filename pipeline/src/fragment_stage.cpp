@@ -64,4 +64,27 @@ glm::vec4 blend_colors(const BlendState& blend, const glm::vec4& source,
   return result;
 }
 
+void split_raster_time(const FragmentCounters& fragments, uint64_t pass_cycles, uint32_t threads,
+                       DrawStatistics& stats) {
+  const uint64_t total = stats.raster_and_fragment_ns;
+  stats.rasterization_ns = total;
+  stats.fragment_shading_ns = stats.output_ns = stats.raster_idle_ns = 0;
+  if (fragments.tile_cycles == 0) return;
+  const double tiles = double(fragments.tile_cycles);
+  const double capacity = double(threads) * double(pass_cycles);
+  // A pass timed as shorter than its tiles (a coarse clock) counts as all busy.
+  const double busy = capacity > tiles ? tiles / capacity : 1.0;
+  const uint64_t working = uint64_t(double(total) * busy);
+  stats.raster_idle_ns = total - working;
+  stats.rasterization_ns = working;
+  if (fragments.timed_batches == 0) return;
+  // The sampled batches stand for all of them.
+  const double per_sample = double(fragments.batches) / double(fragments.timed_batches);
+  const double shading = std::min(tiles, double(fragments.shading_cycles) * per_sample);
+  const double output = std::min(tiles - shading, double(fragments.output_cycles) * per_sample);
+  stats.fragment_shading_ns = uint64_t(double(working) * shading / tiles);
+  stats.output_ns = uint64_t(double(working) * output / tiles);
+  stats.rasterization_ns = working - stats.fragment_shading_ns - stats.output_ns;
+}
+
 }  // namespace shadelab

@@ -283,23 +283,8 @@ DrawStatistics& DrawStatistics::operator+=(const DrawStatistics& other) {
   rasterization_ns += other.rasterization_ns;
   fragment_shading_ns += other.fragment_shading_ns;
   output_ns += other.output_ns;
+  raster_idle_ns += other.raster_idle_ns;
   return *this;
-}
-
-void Renderer::split_raster_time(const FragmentCounters& fragments, DrawStatistics& stats) {
-  const uint64_t total = stats.raster_and_fragment_ns;
-  if (fragments.tile_cycles == 0 || fragments.timed_batches == 0) {
-    stats.rasterization_ns = total;
-    return;
-  }
-  // The sampled batches stand for all of them.
-  const double per_sample = double(fragments.batches) / double(fragments.timed_batches);
-  const double tiles = double(fragments.tile_cycles);
-  const double shading = std::min(tiles, double(fragments.shading_cycles) * per_sample);
-  const double output = std::min(tiles - shading, double(fragments.output_cycles) * per_sample);
-  stats.fragment_shading_ns = uint64_t(double(total) * shading / tiles);
-  stats.output_ns = uint64_t(double(total) * output / tiles);
-  stats.rasterization_ns = total - stats.fragment_shading_ns - stats.output_ns;
 }
 
 }  // namespace shadelab

@@ -28,6 +28,7 @@
 #include "shadelab/pipeline/framebuffer.h"
 #include "shadelab/pipeline/shader.h"
 #include "shadelab/pipeline/state.h"
+#include "shadelab/pipeline/statistics.h"
 #include "shadelab/pipeline/trace.h"
 #include "shadelab/raster/triangle_setup.h"
 
@@ -125,6 +126,14 @@ struct FragmentCounters {
     return *this;
   }
 };
+
+// Splits stats.raster_and_fragment_ns, the tile pass's wall time, into its four parts
+// (statistics.h). `pass_cycles`: the pass's wall time in cycle_count() units; `threads`:
+// how many threads could take a tile (the pool's, at most one per tile). The threads'
+// busy share is their tiles' cycles over threads x pass_cycles; each stage gets the busy
+// time in proportion to its sampled cycles, scaled up by batches / timed_batches.
+void split_raster_time(const FragmentCounters& fragments, uint64_t pass_cycles, uint32_t threads,
+                       DrawStatistics& stats);
 
 // Times the parts of one sampled batch: each lap() adds the cycles since the last to a
 // counter, each mark taken once the work before it has executed. Does nothing for a batch

@@ -122,9 +122,6 @@ class Renderer {
   void complete_trace(uint64_t draw_id, const PipelineState& state, const DrawInput& input,
                       std::vector<std::vector<FragmentTrace>>& tile_traces, DrawTrace& trace) const;
 
-  // Splits the draw's rasterization-and-fragments time by the tiles' sampled stage times.
-  static void split_raster_time(const FragmentCounters& fragments, DrawStatistics& stats);
-
   using Clock = std::chrono::steady_clock;
   static uint64_t elapsed_ns(Clock::time_point from, Clock::time_point to) {
     return uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(to - from).count());
@@ -177,6 +174,7 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   // in its caches; and where one thread helps with another's share, the two shade tiles
   // one above the other, which touch disjoint memory, never the two sides of one cache
   // line of a row.
+  const uint64_t pass_start = cycle_count();
   pool_.for_each_index(grid.count(), [&](size_t order) {
     const size_t tile = (order % grid.tiles_y) * grid.tiles_x + order / grid.tiles_y;
     // The tile's pixels inside the draw's viewport and scissor, which bound every fragment.
@@ -201,6 +199,7 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
     counters.tile_cycles = cycle_count() - tile_start;
     tile_counters_[tile] = counters;
   });
+  const uint64_t pass_cycles = cycle_count() - pass_start;
   const auto raster_end = Clock::now();
   if (trace) complete_trace(draw_id, state, input, tile_traces, *trace);
 
@@ -226,7 +225,10 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   stats.vertex_stage_ns = elapsed_ns(vertex_start, setup_start);
   stats.setup_and_binning_ns = elapsed_ns(setup_start, raster_start);
   stats.raster_and_fragment_ns = elapsed_ns(raster_start, raster_end);
-  split_raster_time(fragments, stats);
+  // for_each_index runs a loop of one index on the calling thread alone.
+  const uint32_t tile_threads =
+      grid.count() <= 1 ? 1u : uint32_t(std::min<size_t>(pool_.threads(), grid.count()));
+  split_raster_time(fragments, pass_cycles, tile_threads, stats);
   return stats;
 }
 

@@ -48,14 +48,20 @@ struct DrawStatistics {
   uint64_t vertex_stage_ns = 0;
   uint64_t setup_and_binning_ns = 0;
   uint64_t raster_and_fragment_ns = 0;
-  // raster_and_fragment_ns split in three, in proportion to the threads' time in each as
-  // sampled on one batch of quads in 32 (fragment_stage.h), each time stamp taken once the
-  // work before it has executed (a stage's latency is its own, as a profiler sampling at
-  // retirement counts it): an estimate, good to a few percent on a frame of thousands of
-  // batches. The three add up to raster_and_fragment_ns.
+  // raster_and_fragment_ns split in four (split_raster_time, fragment_stage.h). The threads
+  // that had tiles to work on share the tile pass's wall time: what they spent on tiles
+  // goes to the three stages, in proportion to each stage's time as sampled on one batch
+  // of quads in 32, each time stamp taken once the work before it has executed (a stage's
+  // latency is its own, as a profiler sampling at retirement counts it): an estimate,
+  // good to a few percent on a frame of thousands of batches. The rest is idle. Each is
+  // an average over those threads, so on n threads a stage's time is its thread time / n,
+  // and load imbalance shows as idle rather than as every stage running slower. The four
+  // add up to raster_and_fragment_ns.
   uint64_t rasterization_ns = 0;     // coverage, quads, barycentrics and depth
   uint64_t fragment_shading_ns = 0;  // interpolation and the fragment shader, helpers included
   uint64_t output_ns = 0;            // per-fragment operations: depth tests, blending, writes
+  uint64_t raster_idle_ns = 0;       // outside the tiles: waiting for another thread's
+                                     // last tiles, being woken, taking the next tile
 
   DrawStatistics& operator+=(const DrawStatistics& other);
 };
