@@ -15,6 +15,7 @@
 #include <OpenImageIO/imagebuf.h>
 #include <nlohmann/json.hpp>
 
+#include "shadelab/scene/plugin.h"
 #include "shadelab/scene/render.h"
 #include "shadelab/scene/scene_file.h"
 
@@ -241,7 +242,11 @@ TEST_F(CommandLine, BrokenPluginsAreRefusedWithTheReason) {
       {scene.string(), "toon.json: cannot load the plugin: "},
       {SHADELAB_PLUGIN_NO_ENTRY_POINT,
        ": not a shadelab plugin: it has no shadelab_plugin_entry entry point"},
-      {SHADELAB_PLUGIN_WRONG_ABI, ": built for plugin ABI 2; this shadelab"},
+      // The broken plugin claims the ABI after this one (tests/plugins/broken_plugins.cpp).
+      {SHADELAB_PLUGIN_WRONG_ABI, ": built for plugin ABI " +
+                                      std::to_string(scene::kPluginAbiVersion + 1) +
+                                      "; this shadelab (" SHADELAB_VERSION_STRING ") loads ABI " +
+                                      std::to_string(scene::kPluginAbiVersion)},
       {SHADELAB_PLUGIN_NAME_CLASH,
        ": plugin \"clashing names\": shader \"phong.per-fragment\" is already registered"},
   };

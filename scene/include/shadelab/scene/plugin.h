@@ -31,7 +31,8 @@ namespace shadelab::scene {
 // pipeline's templates and ShaderProgram touch. Bumped with every change to that layout;
 // load_plugin also requires the same shadelab major and minor version, since before 1.0 a
 // minor version may change any of it.
-inline constexpr uint32_t kPluginAbiVersion = 1;
+// 2: DrawStatistics (which a plugin's draws return) gained raster_idle_ns.
+inline constexpr uint32_t kPluginAbiVersion = 2;
 
 // The entry point's name, as SHADELAB_PLUGIN defines it.
 inline constexpr const char* kPluginEntryPoint = "shadelab_plugin_entry";
