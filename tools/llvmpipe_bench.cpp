@@ -462,10 +462,16 @@ int main(int argc, char** argv) {
 
   // BM_DragonFrame: the camera of ../shared/assets/README.md, which frames the dragon.
   std::optional<sl::Mesh> dragon;
-  if (const std::optional<std::filesystem::path> path = sl::find_dragon("full"))
-    dragon = sl::load_mesh(*path);
-  else
+  if (const std::optional<std::filesystem::path> path = sl::find_dragon("full")) {
+    try {
+      dragon = sl::load_mesh(*path);
+    } catch (const std::exception& error) {
+      std::fprintf(stderr, "llvmpipe_bench: %s\n", error.what());
+      return 1;
+    }
+  } else {
     std::printf("the dragon is not fetched (tools/fetch_dragon.sh): its cases are skipped\n");
+  }
   if (dragon) {
     const glm::mat4 view =
         glm::lookAt(glm::vec3(0, 0.12f, 0.25f), glm::vec3(0, 0.12f, 0), glm::vec3(0, 1, 0));
