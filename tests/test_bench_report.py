@@ -169,6 +169,28 @@ def with_one_slow_run(document):
     return copy
 
 
+def with_noisy_vertex_stage(document):
+    """The sample with every vertex stage at 1920x1080 taking 1.4 times as long: the same work
+    at two resolutions then differs by about 40 %, more than the ±15 % the target allows,
+    as on a machine whose speed changes between runs."""
+    copy = json.loads(json.dumps(document))
+    for entry in copy["benchmarks"]:
+        if "/1920x1080/" in entry["name"]:
+            entry["vertex_ms"] *= 1.4
+    return copy
+
+
+def expected_vertex_stage_spread(runs):
+    """The vertex stage's spread between resolutions written again: per mesh, model and thread
+    count with at least 10000 vertex invocations, max / min - 1 of its vertex_ms over the
+    resolutions; returns the sorted spreads."""
+    groups = {}
+    for mesh, _, model, threads, entry in runs:
+        if entry["vs_invocations"] >= 10000:
+            groups.setdefault((mesh, model, threads), []).append(entry["vertex_ms"])
+    return sorted(max(times) / min(times) - 1 for times in groups.values() if len(times) > 1)
+
+
 def without_counters(document):
     """The sample without covered_pixels for the bunny and without helpers anywhere, and
     without idle_ms, as results from before the tile pass's idle time was split off."""
@@ -194,6 +216,7 @@ class BenchReportTest(unittest.TestCase):
                     "repetitions": with_repetitions(cls.document),
                     "aggregates_only": aggregates_only(cls.document),
                     "one_slow_run": with_one_slow_run(cls.document),
+                    "noisy_vertex_stage": with_noisy_vertex_stage(cls.document),
                     "missing_counters": without_counters(cls.document)}
         cls.documents = {"sample": cls.document, **variants}
         for name, variant in variants.items():
@@ -327,6 +350,21 @@ class BenchReportTest(unittest.TestCase):
                           f"{fit['band']['ns_per_invocation']:.3g} | "
                           f"{fit['band']['intercept_ms']:.4f} | "
                           f"±{fit['band']['deviation']:.1%} | {verdict} |", readme)
+
+    def test_vertex_stage_spread_is_the_noise_and_says_when_it_is_too_large(self):
+        for name, too_noisy in [("sample", False), ("noisy_vertex_stage", True)]:
+            with self.subTest(variant=name):
+                summary, readme = self.report(name)
+                spreads = expected_vertex_stage_spread(sweep_iterations(self.documents[name]))
+                spread = summary["vertex_stage_spread"]
+                median = (spreads[(len(spreads) - 1) // 2] + spreads[len(spreads) // 2]) / 2
+                self.assertEqual(spread["groups"], len(spreads))
+                self.assertLessEqual(abs(spread["median"] - median), RELATIVE_TOLERANCE * median)
+                self.assertLessEqual(abs(spread["largest"] - spreads[-1]),
+                                     RELATIVE_TOLERANCE * spreads[-1])
+                self.assertEqual(median > 0.15, too_noisy)
+                self.assertIn(f"by a median of {median:.1%} (at most {spreads[-1]:.1%}: ", readme)
+                self.assertEqual("**This sweep cannot judge ±15%**" in readme, too_noisy)
 
     def test_median_repetition_or_median_aggregate_stands_for_a_run(self):
         sample, _ = self.report("sample")

@@ -303,6 +303,31 @@ def linearity(runs, notes):
     return fits
 
 
+def vertex_stage_spread(runs):
+    """The machine's noise, read off the vertex stage, which does the same work at every
+    resolution: per mesh, model and thread count with runs of at least
+    LINEARITY_MIN_INVOCATIONS vertex invocations at two resolutions or more, how far its
+    slowest resolution's fastest vertex stage (the time the fit reads) exceeds its fastest
+    resolution's, max / min - 1. The median and the largest of those spreads, with where
+    the largest was; None without such a group. Where the median exceeds the tolerance,
+    the same work measured twice differs by more than the target allows, so the sweep
+    cannot judge it (seen on a VM that ran at two speeds, docs/benchmarks.md)."""
+    groups = {}
+    for run in runs:
+        vertex = run.stage_minima.get("vertex_ms")
+        if vertex and vertex > 0 and \
+                run.counters.get("vs_invocations", 0) >= LINEARITY_MIN_INVOCATIONS:
+            groups.setdefault((run.mesh, run.model, run.threads), []).append(vertex)
+    spreads = sorted((max(times) / min(times) - 1, key) for key, times in groups.items()
+                     if len(times) >= 2)
+    if not spreads:
+        return None
+    largest, (mesh, model, threads) = spreads[-1]
+    return {"median": float(numpy.median([spread for spread, _ in spreads])),
+            "largest": largest, "largest_at": f"{mesh}, {model}, {threads_text(threads)}",
+            "groups": len(spreads)}
+
+
 def narrowest_band(xs, ys, upper=None):
     """The line a + b x whose largest relative deviation |y - fit| / fit over the points is
     the smallest of any line's (the relative Chebyshev fit): {"deviation", "ns_per_invocation",
@@ -569,7 +594,7 @@ def crossover_sentences(results):
     return sentences
 
 
-def readme(path, context, runs, results, fits, images, notes):
+def readme(path, context, runs, results, fits, spread, images, notes):
     largest = largest_resolution(runs)
     machine = (f"{context.get('host_name', 'an unknown host')} ({context.get('num_cpus', '?')} "
                f"CPUs at {context.get('mhz_per_cpu', '?')} MHz)")
@@ -603,6 +628,18 @@ def readme(path, context, runs, results, fits, images, notes):
     def band_number(band, key, form):
         return number(band[key] if band else None, form)
 
+    if spread:
+        lines += [f"Noise: the vertex stage does the same work at every resolution, yet a mesh's "
+                  f"fastest vertex stage differs between its resolutions by a median of "
+                  f"{spread['median']:.1%} (at most {spread['largest']:.1%}: "
+                  f"{spread['largest_at']}) over {spread['groups']} meshes × models × thread "
+                  f"counts. Deviations from linear up to about that are this machine's noise.",
+                  ""]
+        if spread["median"] > LINEARITY_TOLERANCE:
+            lines += [f"**This sweep cannot judge ±{LINEARITY_TOLERANCE:.0%}**: in half of the "
+                      f"groups or more, the same work measured at two resolutions differs by "
+                      f"more than that, so a cost exactly linear would read as off the line. "
+                      f"Run it again on a quieter machine (docs/benchmarks.md).", ""]
     lines += table(["model", "stage", "threads", "band: b (ns/invocation)", "band: a (ms)",
                     "narrowest band", f"within ±{LINEARITY_TOLERANCE:.0%}",
                     "least squares: b", "least squares: a", "its max deviation", "points"],
@@ -637,6 +674,7 @@ def write_report(path, out):
     context, runs = load_runs(path, notes)
     results = crossovers(runs, notes)
     fits = linearity(runs, notes)
+    spread = vertex_stage_spread(runs)
     figure_type = load_figure_type()
     if out.exists() and not out.is_dir():
         raise ReportError(f"{out}: not a folder, so it cannot hold the report")
@@ -654,9 +692,10 @@ def write_report(path, out):
         summary = {"crossovers": results,
                    "linearity": [{key: value for key, value in fit.items() if key != "data"}
                                  for fit in fits],
-                   "runs": len(runs), "notes": notes}
+                   "vertex_stage_spread": spread, "runs": len(runs), "notes": notes}
         (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-        (out / "README.md").write_text(readme(path, context, runs, results, fits, images, notes),
+        (out / "README.md").write_text(readme(path, context, runs, results, fits, spread, images,
+                                              notes),
                                        encoding="utf-8")
     except OSError as error:
         raise ReportError(f"{error.filename or out}: cannot write: {error.strerror}") from None
