@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include <OpenImageIO/imagebuf.h>
@@ -432,6 +433,51 @@ TEST_F(CommandLine, ProbeBadInputAndEmptyPixels) {
   EXPECT_EQ(empty.status, 0) << empty.output;
   EXPECT_NE(empty.output.find("no draw generated a fragment at this pixel"), std::string::npos)
       << empty.output;
+}
+
+// The value printed after `label` on a --stats line ("  label   value[ ms]"), or -1.
+double stats_value(const std::string& output, const std::string& label) {
+  std::istringstream lines(output);
+  for (std::string line; std::getline(lines, line);) {
+    const size_t at = line.find(label);
+    if (at == std::string::npos || line.find_first_not_of(' ') != at) continue;
+    std::istringstream rest(line.substr(at + label.size()));
+    double value;
+    if (rest >> value) return value;
+  }
+  return -1.0;
+}
+
+TEST_F(CommandLine, StatsPrintTheDrawsCountsAndTheTimeSplitThatAddsUp) {
+  // A torus of 8 rings and 6 sides: 48 vertices and 96 triangles (procedural.h), so the
+  // indexed draw submits 288 vertices and shades each of the 48 once.
+  const fs::path scene = write("torus.json", R"({
+    "resolution": [64, 48],
+    "camera": {"eye": [0, 2, 4], "target": [0, 0, 0], "fovy": 40},
+    "lights": [{"Position": [2, 3, 4]}],
+    "objects": [{"mesh": {"procedural": "torus", "major_radius": 1, "minor_radius": 0.3,
+                          "rings": 8, "sides": 6},
+                 "shader": {"name": "diffuse"}}]
+  })");
+  const RunResult result =
+      run("render " + scene.string() + " -o " + (folder_ / "t.png").string() + " --stats");
+  ASSERT_EQ(result.status, 0) << result.output;
+  EXPECT_EQ(stats_value(result.output, "vertices submitted"), 288) << result.output;
+  EXPECT_EQ(stats_value(result.output, "primitives submitted"), 96) << result.output;
+  EXPECT_EQ(stats_value(result.output, "vertex shader invocations"), 48) << result.output;
+  EXPECT_GT(stats_value(result.output, "fragment shader invocations"), 0) << result.output;
+  // The tile pass's four parts, each printed to the microsecond, add up to the pass.
+  const double pass = stats_value(result.output, "rasterization and fragments");
+  const double parts[] = {
+      stats_value(result.output, "rasterization"), stats_value(result.output, "fragment shading"),
+      stats_value(result.output, "output"), stats_value(result.output, "idle (outside the tiles)")};
+  double sum = 0;
+  for (const double part : parts) {
+    EXPECT_GE(part, 0) << result.output;
+    sum += part;
+  }
+  EXPECT_GT(pass, 0) << result.output;
+  EXPECT_NEAR(sum, pass, 0.0025) << result.output;  // five roundings of at most 0.0005 ms
 }
 
 TEST_F(CommandLine, ShadersListsEveryRegisteredName) {

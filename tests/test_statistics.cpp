@@ -867,6 +867,16 @@ TEST(Statistics, StageSplitGivesTheThreadsIdleTimeItsOwnPart) {
   EXPECT_EQ(stats.rasterization_ns, 10000u);
 }
 
+TEST(Statistics, TilePassThreadsAreThoseThatCouldTakeATile) {
+  // The pool's threads, at most one per tile; a single tile runs on the calling thread.
+  EXPECT_EQ(tile_pass_threads(2, 1), 1u);
+  EXPECT_EQ(tile_pass_threads(2, 0), 1u);
+  EXPECT_EQ(tile_pass_threads(2, 4), 2u);
+  EXPECT_EQ(tile_pass_threads(8, 3), 3u);
+  EXPECT_EQ(tile_pass_threads(1, 135), 1u);
+  EXPECT_EQ(tile_pass_threads(16, 135), 16u);
+}
+
 TEST(Statistics, StatisticsAddUpAcrossDraws) {
   // operator+= sums every field (a frame's total is the sum of its draws).
   using Field = uint64_t DrawStatistics::*;

@@ -294,8 +294,14 @@ def linearity(runs, notes):
         slope, intercept = (float(c) for c in numpy.polyfit(xs, ys, 1, w=1 / ys))
         deviations = [abs(y - (intercept + slope * x)) / (intercept + slope * x) for x, y in judged
                       if intercept + slope * x > 0]
-        largest = max(deviations, default=None)
-        band = narrowest_band(xs, ys, largest if len(deviations) == len(judged) else None)
+        # Where the line is 0 or below at a run, its relative deviation there is unbounded:
+        # no largest deviation, rather than the largest of the others.
+        largest = max(deviations) if len(deviations) == len(judged) else None
+        if largest is None:
+            notes.append(f"{model}, {threads_text(threads)}: the least-squares line is 0 or "
+                         f"below at {len(judged) - len(deviations)} of its runs; no largest "
+                         "deviation for it")
+        band = narrowest_band(xs, ys, largest)
         fits.append({"model": model, "stage": stage, "threads": threads,
                      "ns_per_invocation": slope * 1e6, "intercept_ms": intercept,
                      "max_relative_deviation": largest, "band": band,
@@ -621,9 +627,8 @@ def readme(path, context, runs, results, fits, spread, images, notes):
               f"smaller: it weighs every run, not the farthest.", ""]
 
     def within(band):
-        if band is None:
-            return "—"
-        return "yes" if band["deviation"] <= LINEARITY_TOLERANCE else "**no**"
+        # No band: no line keeps every run within 99.9 % (narrowest_band), the worst case.
+        return "yes" if band and band["deviation"] <= LINEARITY_TOLERANCE else "**no**"
 
     def band_number(band, key, form):
         return number(band[key] if band else None, form)

@@ -135,6 +135,13 @@ struct FragmentCounters {
 void split_raster_time(const FragmentCounters& fragments, uint64_t pass_cycles, uint32_t threads,
                        DrawStatistics& stats);
 
+// split_raster_time's `threads` for a pass of `tiles` tiles on a pool of `pool_threads`:
+// one per tile at most, and one for a single tile, which ThreadPool::for_each_index runs
+// on the calling thread alone.
+inline uint32_t tile_pass_threads(uint32_t pool_threads, uint64_t tiles) {
+  return tiles <= 1 ? 1u : uint32_t(std::clamp<uint64_t>(tiles, 1, std::max(1u, pool_threads)));
+}
+
 // Times the parts of one sampled batch: each lap() adds the cycles since the last to a
 // counter, each mark taken once the work before it has executed. Does nothing for a batch
 // that is not sampled.

@@ -164,6 +164,9 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   const PrimitiveCounters primitives =
       run_primitive_stage(pool_, plan.primitive, input, shaded_, chunks_);
   const auto raster_start = Clock::now();
+  // The pass in cycle_count() units, from where raster_and_fragment_ns starts: what is not
+  // in a tile (the counters' reset, the fragment stage's set-up, the threads' waits) is idle.
+  const uint64_t pass_start = cycle_count();
 
   const TileGrid& grid = plan.primitive.grid;
   tile_counters_.assign(grid.count(), FragmentCounters{});
@@ -174,7 +177,6 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   // in its caches; and where one thread helps with another's share, the two shade tiles
   // one above the other, which touch disjoint memory, never the two sides of one cache
   // line of a row.
-  const uint64_t pass_start = cycle_count();
   pool_.for_each_index(grid.count(), [&](size_t order) {
     const size_t tile = (order % grid.tiles_y) * grid.tiles_x + order / grid.tiles_y;
     // The tile's pixels inside the draw's viewport and scissor, which bound every fragment.
@@ -225,10 +227,8 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   stats.vertex_stage_ns = elapsed_ns(vertex_start, setup_start);
   stats.setup_and_binning_ns = elapsed_ns(setup_start, raster_start);
   stats.raster_and_fragment_ns = elapsed_ns(raster_start, raster_end);
-  // for_each_index runs a loop of one index on the calling thread alone.
-  const uint32_t tile_threads =
-      grid.count() <= 1 ? 1u : uint32_t(std::min<size_t>(pool_.threads(), grid.count()));
-  split_raster_time(fragments, pass_cycles, tile_threads, stats);
+  split_raster_time(fragments, pass_cycles, tile_pass_threads(pool_.threads(), grid.count()),
+                    stats);
   return stats;
 }
 

@@ -60,8 +60,9 @@ struct DrawStatistics {
   uint64_t rasterization_ns = 0;     // coverage, quads, barycentrics and depth
   uint64_t fragment_shading_ns = 0;  // interpolation and the fragment shader, helpers included
   uint64_t output_ns = 0;            // per-fragment operations: depth tests, blending, writes
-  uint64_t raster_idle_ns = 0;       // outside the tiles: waiting for another thread's
-                                     // last tiles, being woken, taking the next tile
+  uint64_t raster_idle_ns = 0;       // outside the tiles: setting up the pass, waiting for
+                                     // another thread's last tiles, being woken, taking
+                                     // the next tile
 
   DrawStatistics& operator+=(const DrawStatistics& other);
 };
