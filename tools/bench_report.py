@@ -320,10 +320,9 @@ def vertex_stage_spread(runs):
     cannot judge it (seen on a VM that ran at two speeds, docs/benchmarks.md)."""
     groups = {}
     for run in runs:
-        vertex = run.stage_minima.get("vertex_ms")
-        if vertex and vertex > 0 and \
-                run.counters.get("vs_invocations", 0) >= LINEARITY_MIN_INVOCATIONS:
-            groups.setdefault((run.mesh, run.model, run.threads), []).append(vertex)
+        point = stage_point(run, "vertex")
+        if point and point[0] >= LINEARITY_MIN_INVOCATIONS and point[1] > 0:
+            groups.setdefault((run.mesh, run.model, run.threads), []).append(point[1])
     spreads = sorted((max(times) / min(times) - 1, key) for key, times in groups.items()
                      if len(times) >= 2)
     if not spreads:

@@ -401,12 +401,9 @@ bool check_gl(const char* where) {
   return false;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const std::optional<Options> parsed = parse_options(argc, argv);
-  if (!parsed) return 1;
-  const Options& options = *parsed;
+// Every case, with the options read. Throws what the library throws (shadelab::Error for a
+// dragon file that cannot be loaded), which main reports.
+int run_cases(const Options& options) {
   // Before Mesa is loaded, so its first allocation already sees the setting (see the top
   // of the file).
   if (!options.default_malloc) {
@@ -462,16 +459,10 @@ int main(int argc, char** argv) {
 
   // BM_DragonFrame: the camera of ../shared/assets/README.md, which frames the dragon.
   std::optional<sl::Mesh> dragon;
-  if (const std::optional<std::filesystem::path> path = sl::find_dragon("full")) {
-    try {
-      dragon = sl::load_mesh(*path);
-    } catch (const std::exception& error) {
-      std::fprintf(stderr, "llvmpipe_bench: %s\n", error.what());
-      return 1;
-    }
-  } else {
+  if (const std::optional<std::filesystem::path> path = sl::find_dragon("full"))
+    dragon = sl::load_mesh(*path);
+  else
     std::printf("the dragon is not fetched (tools/fetch_dragon.sh): its cases are skipped\n");
-  }
   if (dragon) {
     const glm::mat4 view =
         glm::lookAt(glm::vec3(0, 0.12f, 0.25f), glm::vec3(0, 0.12f, 0), glm::vec3(0, 1, 0));
@@ -555,4 +546,17 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
   }
   return check_gl("at the end") ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::optional<Options> parsed = parse_options(argc, argv);
+  if (!parsed) return 1;
+  try {
+    return run_cases(*parsed);
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "llvmpipe_bench: %s\n", error.what());
+    return 1;
+  }
 }

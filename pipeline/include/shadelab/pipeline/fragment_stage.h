@@ -139,7 +139,7 @@ void split_raster_time(const FragmentCounters& fragments, uint64_t pass_cycles, 
 // one per tile at most, and one for a single tile, which ThreadPool::for_each_index runs
 // on the calling thread alone.
 inline uint32_t tile_pass_threads(uint32_t pool_threads, uint64_t tiles) {
-  return tiles <= 1 ? 1u : uint32_t(std::clamp<uint64_t>(tiles, 1, std::max(1u, pool_threads)));
+  return tiles <= 1 ? 1u : uint32_t(std::min<uint64_t>(tiles, std::max(1u, pool_threads)));
 }
 
 // Times the parts of one sampled batch: each lap() adds the cycles since the last to a
