@@ -181,6 +181,7 @@ void run_sweep(benchmark::State& state, SweepMesh& sweep_mesh, Resolution resolu
   c["vs_invocations"] = double(last.vertex_shader_invocations);
   c["fs_invocations"] = double(last.fragment_shader_invocations);
   c["helpers"] = double(last.helper_invocations);
+  c["multi_triangle_lanes"] = double(last.multi_triangle_batch_lanes);
   c["vertex_ms"] = mean_ms(sum.vertex_stage_ns);
   c["setup_bin_ms"] = mean_ms(sum.setup_and_binning_ns);
   c["raster_ms"] = mean_ms(sum.rasterization_ns);

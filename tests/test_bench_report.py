@@ -180,6 +180,54 @@ def with_noisy_vertex_stage(document):
     return copy
 
 
+# The per-fragment shading of with_batch_kinds: a ms, b1 and b2 ms per lane in batches of
+# one triangle and of several.
+BATCH_KIND_COSTS = (0.01, 4e-6, 6e-6)
+
+
+def with_batch_kinds(document):
+    """The sample with multi_triangle_lanes on every entry (the share of lanes shaded in
+    batches of several triangles growing as the mesh's triangles shrink on screen) and the
+    per-fragment shading times made a + b1 x1 + b2 x2 (BATCH_KIND_COSTS) over each run's
+    lanes of the two kinds, times 0.94 to 1.06 in turn (per-fragment run by run) so that no
+    fit is exact."""
+    copy = json.loads(json.dumps(document))
+    a, b_one, b_multi = BATCH_KIND_COSTS
+    per_fragment = 0
+    for entry in copy["benchmarks"]:
+        if not entry["name"].startswith("sweep/"):
+            continue  # the sample's one other benchmark, which the report does not read
+        lanes = entry["fs_invocations"] + entry["helpers"]
+        pixels_per_triangle = entry["covered_pixels"] / entry["triangles"]
+        entry["multi_triangle_lanes"] = float(round(lanes / (1 + pixels_per_triangle / 8)))
+        if ".per-fragment/" in entry["name"]:
+            multi = entry["multi_triangle_lanes"]
+            entry["shading_ms"] = (a + b_one * (lanes - multi) + b_multi * multi) * \
+                (1 + 0.03 * (per_fragment % 5 - 2))
+            per_fragment += 1
+    return copy
+
+
+def expected_batch_kind_fit(rows):
+    """y = a + b1 x1 + b2 x2 over rows (x1, x2, y) by the normal equations, weights 1 / y^2,
+    solved by Cramer's rule; with the largest |y - fit| / fit."""
+    columns = [lambda r: 1.0, lambda r: r[0], lambda r: r[1]]
+    normal = [[sum(f(r) * g(r) / r[2] ** 2 for r in rows) for g in columns] for f in columns]
+    right = [sum(f(r) * r[2] / r[2] ** 2 for r in rows) for f in columns]
+
+    def determinant(m):
+        return (m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]))
+
+    whole = determinant(normal)
+    a, b_one, b_multi = (determinant([[right[i] if j == k else normal[i][j] for j in range(3)]
+                                      for i in range(3)]) / whole for k in range(3))
+    deviation = max(abs(y - (a + b_one * x1 + b_multi * x2)) / (a + b_one * x1 + b_multi * x2)
+                    for x1, x2, y in rows)
+    return a, b_one, b_multi, deviation
+
+
 def expected_vertex_stage_spread(runs):
     """The vertex stage's spread between resolutions written again: per mesh, model and thread
     count with at least 10000 vertex invocations, max / min - 1 of its vertex_ms over the
@@ -217,6 +265,7 @@ class BenchReportTest(unittest.TestCase):
                     "aggregates_only": aggregates_only(cls.document),
                     "one_slow_run": with_one_slow_run(cls.document),
                     "noisy_vertex_stage": with_noisy_vertex_stage(cls.document),
+                    "batch_kinds": with_batch_kinds(cls.document),
                     "missing_counters": without_counters(cls.document)}
         cls.documents = {"sample": cls.document, **variants}
         for name, variant in variants.items():
@@ -350,6 +399,35 @@ class BenchReportTest(unittest.TestCase):
                           f"{fit['band']['ns_per_invocation']:.3g} | "
                           f"{fit['band']['intercept_ms']:.4f} | "
                           f"±{fit['band']['deviation']:.1%} | {verdict} |", readme)
+
+    def test_shading_by_batch_kind_equals_the_normal_equations(self):
+        summary, readme = self.report("batch_kinds")
+        runs = sweep_iterations(self.documents["batch_kinds"])
+        shading = [fit for fit in summary["linearity"] if fit["stage"] == "shading"]
+        self.assertEqual(len(shading), 4)
+        for fit in shading:
+            with self.subTest(model=fit["model"], threads=fit["threads"]):
+                rows = [(entry["fs_invocations"] + entry["helpers"] -
+                         entry["multi_triangle_lanes"], entry["multi_triangle_lanes"],
+                         entry["shading_ms"]) for _, _, model, threads, entry in runs
+                        if model == fit["model"] and threads == fit["threads"]
+                        and entry["fs_invocations"] + entry["helpers"] >= 10000]
+                a, b_one, b_multi, deviation = expected_batch_kind_fit(rows)
+                kind = fit["by_batch_kind"]
+                for key, expected in [("intercept_ms", a), ("ns_per_lane_one_triangle", b_one * 1e6),
+                                      ("ns_per_lane_multi_triangle", b_multi * 1e6),
+                                      ("max_relative_deviation", deviation)]:
+                    self.assertLessEqual(abs(kind[key] - expected), 1e-7 * abs(expected), key)
+                # Near the costs the variant was made of, which one line cannot fit.
+                self.assertLess(abs(kind["ns_per_lane_one_triangle"] - 4.0), 0.5)
+                self.assertLess(abs(kind["ns_per_lane_multi_triangle"] - 6.0), 0.5)
+                self.assertIn(f"| {fit['model']} | {fit['threads']} | "
+                              f"{kind['ns_per_lane_one_triangle']:.3g} | "
+                              f"{kind['ns_per_lane_multi_triangle']:.3g} | ", readme)
+        # Results without the counter have no split by kind, and no table of it.
+        sample, sample_readme = self.report("sample")
+        self.assertTrue(all(fit["by_batch_kind"] is None for fit in sample["linearity"]))
+        self.assertNotIn("b1: one triangle", sample_readme)
 
     def test_vertex_stage_spread_is_the_noise_and_says_when_it_is_too_large(self):
         for name, too_noisy in [("sample", False), ("noisy_vertex_stage", True)]:

@@ -714,6 +714,43 @@ TEST(Statistics, TilesTouchedBySmallTriangles) {
   }
 }
 
+TEST(Statistics, MultiTriangleBatchLanesAreThoseOfBatchesOfSeveralTriangles) {
+  // A batch takes up to 4 quads in primitive order and is shaded per quad when its quads
+  // come from more than one triangle. One 16x16 tile.
+  Renderer renderer({.threads = 1, .tile_size = 16});
+  {
+    // One triangle over the lower-right half: every batch is of its quads alone.
+    Framebuffer framebuffer(16, 16);
+    const DrawStatistics stats = testing::draw_counting(
+        renderer, framebuffer,
+        {clip_of({0, 0}, 16, 16), clip_of({16, 0}, 16, 16), clip_of({16, 16}, 16, 16)});
+    EXPECT_GT(stats.fragment_shader_invocations, 0u);
+    EXPECT_EQ(stats.multi_triangle_batch_lanes, 0u);
+  }
+  // Then a small triangle around the lower-left pixel centre of each of the first `count`
+  // quads (row by row): one fragment and three helpers each, no two on one pixel, so the
+  // batches are the quads four at a time, of four triangles each, but for the last one
+  // when count % 4 == 1: a batch of one quad is one triangle's.
+  const struct {
+    uint32_t count;
+    uint64_t multi_lanes;
+  } cases[] = {{64, 256}, {63, 252}, {62, 248}, {61, 240}, {1, 0}};
+  for (const auto& c : cases) {
+    std::vector<glm::vec4> triangles;
+    for (uint32_t quad = 0; quad < c.count; ++quad) {
+      const glm::dvec2 centre(2 * (quad % 8) + 0.5, 2 * (quad / 8) + 0.5);
+      for (const glm::dvec2 offset :
+           {glm::dvec2(-0.25, -0.25), glm::dvec2(0.5, -0.25), glm::dvec2(-0.25, 0.5)})
+        triangles.push_back(clip_of(centre + offset, 16, 16));
+    }
+    Framebuffer framebuffer(16, 16);
+    const DrawStatistics stats = testing::draw_counting(renderer, framebuffer, triangles);
+    EXPECT_EQ(stats.fragment_shader_invocations, c.count) << c.count;
+    EXPECT_EQ(stats.helper_invocations, 3u * c.count) << c.count;
+    EXPECT_EQ(stats.multi_triangle_batch_lanes, c.multi_lanes) << c.count;
+  }
+}
+
 TEST(Statistics, SliversBetweenPixelCentresAreRasterizedButNotBinned) {
   // Random triangles with vertices on a quarter-pixel grid spanning at most 2x2 pixels, in
   // one 64-pixel tile: their samples often lie exactly on an edge or a vertex. Setup tests
@@ -898,6 +935,7 @@ TEST(Statistics, StatisticsAddUpAcrossDraws) {
                                &DrawStatistics::late_depth_rejects,
                                &DrawStatistics::discarded_fragments,
                                &DrawStatistics::samples_passed,
+                               &DrawStatistics::multi_triangle_batch_lanes,
                                &DrawStatistics::vertex_stage_ns,
                                &DrawStatistics::setup_and_binning_ns,
                                &DrawStatistics::raster_and_fragment_ns,

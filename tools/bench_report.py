@@ -44,6 +44,10 @@ FIT_COUNTERS = {"vertex": (["vs_invocations"], "vertex_ms"),
 # from linear is judged only at and above it.
 LINEARITY_MIN_INVOCATIONS = 10000
 LINEARITY_TOLERANCE = 0.15  # the issue's "within ±15 % of linear over the sweep"
+# The lanes shaded in batches of quads from several triangles (statistics.h's
+# multi_triangle_batch_lanes), which cost more per lane than a batch of one triangle's.
+# Results from before the counter have none, and their fits go without the split by kind.
+MULTI_TRIANGLE_LANES = "multi_triangle_lanes"
 EVALUATION_COLORS = {"per-vertex": "C0", "per-fragment": "C3"}
 
 
@@ -305,8 +309,40 @@ def linearity(runs, notes):
         fits.append({"model": model, "stage": stage, "threads": threads,
                      "ns_per_invocation": slope * 1e6, "intercept_ms": intercept,
                      "max_relative_deviation": largest, "band": band,
+                     "by_batch_kind": by_batch_kind(group) if stage == "shading" else None,
                      "points": len(judged), "data": points})
     return fits
+
+
+def by_batch_kind(group):
+    """Why the shading's cost per lane moves with the triangles' size: y = a + b1 x1 + b2 x2,
+    x1 the lanes shaded in batches of one triangle's quads and x2 those in batches of
+    several triangles' (MULTI_TRIANGLE_LANES), by least squares on the relative residuals
+    as linearity's line, over the same runs. {"ns_per_lane_one_triangle",
+    "ns_per_lane_multi_triangle", "intercept_ms", "max_relative_deviation"}; None where a
+    run lacks the counter or the runs do not tell the two apart (all of one kind, say).
+    It explains the deviation from one line; the target is still judged by that line."""
+    rows = []
+    for run in group:
+        point = stage_point(run, "shading")
+        if not point or point[0] < LINEARITY_MIN_INVOCATIONS or point[1] <= 0:
+            continue
+        if MULTI_TRIANGLE_LANES not in run.counters:
+            return None
+        multi = run.counters[MULTI_TRIANGLE_LANES]
+        rows.append((point[0] - multi, multi, point[1]))
+    if len(rows) < 3:
+        return None
+    one, multi, ys = (numpy.array(column, dtype=float) for column in zip(*rows))
+    design = numpy.column_stack([numpy.ones_like(ys), one, multi]) / ys[:, None]
+    if numpy.linalg.matrix_rank(design) < 3:
+        return None
+    (a, b_one, b_multi), *_ = numpy.linalg.lstsq(design, numpy.ones_like(ys), rcond=None)
+    fitted = a + b_one * one + b_multi * multi
+    return {"ns_per_lane_one_triangle": float(b_one) * 1e6,
+            "ns_per_lane_multi_triangle": float(b_multi) * 1e6, "intercept_ms": float(a),
+            "max_relative_deviation": float(numpy.max(numpy.abs(ys - fitted) / fitted))
+            if numpy.all(fitted > 0) else None}
 
 
 def vertex_stage_spread(runs):
@@ -654,6 +690,26 @@ def readme(path, context, runs, results, fits, spread, images, notes):
                      within(f["band"]),
                      number(f["ns_per_invocation"]), number(f["intercept_ms"], ".4f"),
                      number(f["max_relative_deviation"], ".1%"), str(f["points"])] for f in fits])
+
+    kinds = [f for f in fits if f.get("by_batch_kind")]
+    if kinds:
+        lines += ["", "The shading's cost per lane by the kind of batch it was shaded in "
+                  "(a batch of quads from several triangles reads each quad's triangle data "
+                  "and spreads it over the quad's lanes; one of one triangle's quads reads it "
+                  "once): y = a + b1 x1 + b2 x2, x1 and x2 the lanes of each kind "
+                  f"(`{MULTI_TRIANGLE_LANES}`), fitted as the line is. Where b2 exceeds b1, "
+                  "the cost per lane rises as the triangles shrink, and no one line fits "
+                  "large and small triangles alike.", ""]
+        lines += table(["model", "threads", "b1: one triangle (ns/lane)",
+                        "b2: several (ns/lane)", "b2 / b1", "a (ms)", "max deviation"],
+                       [[f["model"], str(f["threads"]),
+                         number(k["ns_per_lane_one_triangle"]),
+                         number(k["ns_per_lane_multi_triangle"]),
+                         number(k["ns_per_lane_multi_triangle"] / k["ns_per_lane_one_triangle"]
+                                if k["ns_per_lane_one_triangle"] > 0 else None, ".2f"),
+                         number(k["intercept_ms"], ".4f"),
+                         number(k["max_relative_deviation"], ".1%")]
+                        for f in kinds for k in [f["by_batch_kind"]]])
 
     def helper_ratio(run):
         helpers, fragments = run.counters.get("helpers"), run.counters.get("fs_invocations")

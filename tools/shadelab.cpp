@@ -61,6 +61,7 @@ void print_statistics(const DrawStatistics& s) {
   line("late depth rejects", s.late_depth_rejects);
   line("discarded fragments", s.discarded_fragments);
   line("samples passed", s.samples_passed);
+  line("multi-triangle batch lanes", s.multi_triangle_batch_lanes);
   std::printf("  %-28s %.3f ms\n", "vertex stage", ms(s.vertex_stage_ns));
   std::printf("  %-28s %.3f ms\n", "setup and binning", ms(s.setup_and_binning_ns));
   std::printf("  %-28s %.3f ms\n", "rasterization and fragments", ms(s.raster_and_fragment_ns));

@@ -277,6 +277,7 @@ DrawStatistics& DrawStatistics::operator+=(const DrawStatistics& other) {
   late_depth_rejects += other.late_depth_rejects;
   discarded_fragments += other.discarded_fragments;
   samples_passed += other.samples_passed;
+  multi_triangle_batch_lanes += other.multi_triangle_batch_lanes;
   vertex_stage_ns += other.vertex_stage_ns;
   setup_and_binning_ns += other.setup_and_binning_ns;
   raster_and_fragment_ns += other.raster_and_fragment_ns;

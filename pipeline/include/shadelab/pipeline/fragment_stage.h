@@ -99,6 +99,7 @@ struct FragmentCounters {
   uint64_t late_depth_rejects = 0;
   uint64_t discarded = 0;
   uint64_t samples_passed = 0;
+  uint64_t multi_triangle_batch_lanes = 0;
   // Stage times (cycle_count() units): all of the tile's rasterization and shading, and,
   // in the sampled batches, what went to fragment shading (interpolation and the shader)
   // and to per-fragment operations (depth tests, blending, writes).
@@ -118,6 +119,7 @@ struct FragmentCounters {
     late_depth_rejects += other.late_depth_rejects;
     discarded += other.discarded;
     samples_passed += other.samples_passed;
+    multi_triangle_batch_lanes += other.multi_triangle_batch_lanes;
     batches += other.batches;
     timed_batches += other.timed_batches;
     tile_cycles += other.tile_cycles;
@@ -474,6 +476,7 @@ class FragmentStage {
       active_quads += (live >> (4 * quad)) & 0xFu ? 1 : 0;
     counters.invocations += shaded;
     counters.helpers += 4 * active_quads - shaded;
+    if constexpr (!kOneTriangle) counters.multi_triangle_batch_lanes += 4 * active_quads;
 
     if constexpr (shader_discards<S>()) {
       const uint16_t discarded = live & out.discard_mask;

@@ -224,6 +224,7 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   stats.late_depth_rejects = fragments.late_depth_rejects;
   stats.discarded_fragments = fragments.discarded;
   stats.samples_passed = fragments.samples_passed;
+  stats.multi_triangle_batch_lanes = fragments.multi_triangle_batch_lanes;
   stats.vertex_stage_ns = elapsed_ns(vertex_start, setup_start);
   stats.setup_and_binning_ns = elapsed_ns(setup_start, raster_start);
   stats.raster_and_fragment_ns = elapsed_ns(raster_start, raster_end);

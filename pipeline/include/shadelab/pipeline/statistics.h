@@ -1,6 +1,7 @@
 // Per-draw counters, after GL_ARB_pipeline_statistics_query, plus the counters a person
 // debugging a draw asks for next. All counts are exact and independent of thread count
-// and tile size, except tiles_touched (which counts tiles) and the stage times.
+// and tile size, except tiles_touched (which counts tiles), multi_triangle_batch_lanes
+// (a batch of quads never spans two tiles) and the stage times.
 #pragma once
 
 #include <cstdint>
@@ -43,6 +44,13 @@ struct DrawStatistics {
   uint64_t late_depth_rejects = 0;   // samples that failed the depth test after shading
   uint64_t discarded_fragments = 0;  // samples the fragment shader discarded
   uint64_t samples_passed = 0;       // GL_SAMPLES_PASSED: fragments that reached the framebuffer
+  // Of fragment_shader_invocations + helper_invocations, those shaded in a batch of quads
+  // from more than one triangle (fragment_stage.h): each quad's triangle data is read and
+  // spread over its four lanes, where a batch of one triangle's quads reads it once. Such
+  // lanes cost more to shade (docs/benchmarks.md has the figures), so the cost per lane
+  // rises as triangles shrink to a quad or less. Depends on the tile size as well as the
+  // scene: a batch ends at its tile's edge.
+  uint64_t multi_triangle_batch_lanes = 0;
 
   // Wall-clock time of each stage, in nanoseconds (cheap enough to leave on).
   uint64_t vertex_stage_ns = 0;

@@ -32,7 +32,8 @@ namespace shadelab::scene {
 // load_plugin also requires the same shadelab major and minor version, since before 1.0 a
 // minor version may change any of it.
 // 2: DrawStatistics (which a plugin's draws return) gained raster_idle_ns.
-inline constexpr uint32_t kPluginAbiVersion = 2;
+// 3: DrawStatistics gained multi_triangle_batch_lanes.
+inline constexpr uint32_t kPluginAbiVersion = 3;
 
 // The entry point's name, as SHADELAB_PLUGIN defines it.
 inline constexpr const char* kPluginEntryPoint = "shadelab_plugin_entry";
