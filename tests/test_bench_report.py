@@ -208,6 +208,16 @@ def with_batch_kinds(document):
     return copy
 
 
+def with_one_kind_of_batch(document):
+    """with_batch_kinds with every lane in batches of one triangle: the two kinds cannot be
+    told apart, so there is no split by kind."""
+    copy = with_batch_kinds(document)
+    for entry in copy["benchmarks"]:
+        if entry["name"].startswith("sweep/"):
+            entry["multi_triangle_lanes"] = 0.0
+    return copy
+
+
 def expected_batch_kind_fit(rows):
     """y = a + b1 x1 + b2 x2 over rows (x1, x2, y) by the normal equations, weights 1 / y^2,
     solved by Cramer's rule; with the largest |y - fit| / fit."""
@@ -266,6 +276,7 @@ class BenchReportTest(unittest.TestCase):
                     "one_slow_run": with_one_slow_run(cls.document),
                     "noisy_vertex_stage": with_noisy_vertex_stage(cls.document),
                     "batch_kinds": with_batch_kinds(cls.document),
+                    "one_kind_of_batch": with_one_kind_of_batch(cls.document),
                     "missing_counters": without_counters(cls.document)}
         cls.documents = {"sample": cls.document, **variants}
         for name, variant in variants.items():
@@ -418,16 +429,22 @@ class BenchReportTest(unittest.TestCase):
                                       ("ns_per_lane_multi_triangle", b_multi * 1e6),
                                       ("max_relative_deviation", deviation)]:
                     self.assertLessEqual(abs(kind[key] - expected), 1e-7 * abs(expected), key)
-                # Near the costs the variant was made of, which one line cannot fit.
+                # Near the costs the variant was made of, which one line fits worse.
                 self.assertLess(abs(kind["ns_per_lane_one_triangle"] - 4.0), 0.5)
                 self.assertLess(abs(kind["ns_per_lane_multi_triangle"] - 6.0), 0.5)
+                self.assertGreater(fit["max_relative_deviation"], 2 * deviation)
                 self.assertIn(f"| {fit['model']} | {fit['threads']} | "
                               f"{kind['ns_per_lane_one_triangle']:.3g} | "
                               f"{kind['ns_per_lane_multi_triangle']:.3g} | ", readme)
-        # Results without the counter have no split by kind, and no table of it.
-        sample, sample_readme = self.report("sample")
-        self.assertTrue(all(fit["by_batch_kind"] is None for fit in sample["linearity"]))
-        self.assertNotIn("b1: one triangle", sample_readme)
+        # Results without the counter have no split by kind, and no table of it, silently;
+        # results whose lanes are all of one kind have none either, and a note says why.
+        for name, notes in [("sample", 0), ("one_kind_of_batch", 4)]:
+            with self.subTest(variant=name):
+                summary, readme = self.report(name)
+                self.assertTrue(all(fit["by_batch_kind"] is None for fit in summary["linearity"]))
+                self.assertNotIn("b1: one triangle", readme)
+                self.assertEqual(sum("no split of the shading by kind of batch" in note
+                                     for note in summary["notes"]), notes)
 
     def test_vertex_stage_spread_is_the_noise_and_says_when_it_is_too_large(self):
         for name, too_noisy in [("sample", False), ("noisy_vertex_stage", True)]:

@@ -142,7 +142,8 @@ std::vector<glm::vec4> full_screen_quad() {
   return {{-1, -1, 0, 1}, {1, -1, 0, 1}, {1, 1, 0, 1}, {-1, -1, 0, 1}, {1, 1, 0, 1}, {-1, 1, 0, 1}};
 }
 
-// The counters that must not depend on threads or tiles (all but tiles_touched and times).
+// The counters that must not depend on threads or tiles (all but tiles_touched,
+// multi_triangle_batch_lanes and the times).
 std::vector<uint64_t> exact_counters(const DrawStatistics& s) {
   return {s.vertices_submitted,
           s.primitives_submitted,
@@ -715,8 +716,8 @@ TEST(Statistics, TilesTouchedBySmallTriangles) {
 }
 
 TEST(Statistics, MultiTriangleBatchLanesAreThoseOfBatchesOfSeveralTriangles) {
-  // A batch takes up to 4 quads in primitive order and is shaded per quad when its quads
-  // come from more than one triangle. One 16x16 tile.
+  // A batch takes up to 4 quads in primitive order; when they come from more than one
+  // triangle, each lane is shaded with its own quad's triangle data. One 16x16 tile.
   Renderer renderer({.threads = 1, .tile_size = 16});
   {
     // One triangle over the lower-right half: every batch is of its quads alone.
@@ -727,17 +728,30 @@ TEST(Statistics, MultiTriangleBatchLanesAreThoseOfBatchesOfSeveralTriangles) {
     EXPECT_GT(stats.fragment_shader_invocations, 0u);
     EXPECT_EQ(stats.multi_triangle_batch_lanes, 0u);
   }
-  // Then a small triangle around the lower-left pixel centre of each of the first `count`
-  // quads (row by row): one fragment and three helpers each, no two on one pixel, so the
-  // batches are the quads four at a time, of four triangles each, but for the last one
-  // when count % 4 == 1: a batch of one quad is one triangle's.
+  // Then small triangles, each around the lower-left pixel centre of a quad (quad q at
+  // (2 (q % 8), 2 (q / 8))): one fragment and three helpers each. Quads 0 to count - 1:
+  // no two on one pixel, so the batches are the quads four at a time, of four triangles
+  // each, but for the last one when count % 4 == 1: a batch of one quad is one triangle's.
+  // A triangle on a pixel the batch already covers ships the batch first: {0, 0} is two
+  // batches of one triangle; {0, 1, 0} is {0, 1}, of two, then {0}.
+  const auto first_quads = [](uint32_t count) {
+    std::vector<uint32_t> quads(count);
+    for (uint32_t q = 0; q < count; ++q) quads[q] = q;
+    return quads;
+  };
   const struct {
-    uint32_t count;
+    std::vector<uint32_t> quads;
     uint64_t multi_lanes;
-  } cases[] = {{64, 256}, {63, 252}, {62, 248}, {61, 240}, {1, 0}};
+  } cases[] = {{first_quads(64), 256},
+               {first_quads(63), 252},
+               {first_quads(62), 248},
+               {first_quads(61), 240},
+               {{0}, 0},
+               {{0, 0}, 0},
+               {{0, 1, 0}, 8}};
   for (const auto& c : cases) {
     std::vector<glm::vec4> triangles;
-    for (uint32_t quad = 0; quad < c.count; ++quad) {
+    for (const uint32_t quad : c.quads) {
       const glm::dvec2 centre(2 * (quad % 8) + 0.5, 2 * (quad / 8) + 0.5);
       for (const glm::dvec2 offset :
            {glm::dvec2(-0.25, -0.25), glm::dvec2(0.5, -0.25), glm::dvec2(-0.25, 0.5)})
@@ -745,9 +759,10 @@ TEST(Statistics, MultiTriangleBatchLanesAreThoseOfBatchesOfSeveralTriangles) {
     }
     Framebuffer framebuffer(16, 16);
     const DrawStatistics stats = testing::draw_counting(renderer, framebuffer, triangles);
-    EXPECT_EQ(stats.fragment_shader_invocations, c.count) << c.count;
-    EXPECT_EQ(stats.helper_invocations, 3u * c.count) << c.count;
-    EXPECT_EQ(stats.multi_triangle_batch_lanes, c.multi_lanes) << c.count;
+    const uint64_t count = c.quads.size();
+    EXPECT_EQ(stats.fragment_shader_invocations, count) << count << " triangles";
+    EXPECT_EQ(stats.helper_invocations, 3 * count) << count << " triangles";
+    EXPECT_EQ(stats.multi_triangle_batch_lanes, c.multi_lanes) << count << " triangles";
   }
 }
 

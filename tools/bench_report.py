@@ -48,6 +48,11 @@ LINEARITY_TOLERANCE = 0.15  # the issue's "within ±15 % of linear over the swee
 # multi_triangle_batch_lanes), which cost more per lane than a batch of one triangle's.
 # Results from before the counter have none, and their fits go without the split by kind.
 MULTI_TRIANGLE_LANES = "multi_triangle_lanes"
+# The split by kind fits three numbers, so it needs a run more than that to have a
+# deviation at all, and two runs with a share of each kind for b1 and b2 not to rest on a
+# sliver of one run's lanes.
+BATCH_KIND_MIN_RUNS = 4
+BATCH_KIND_MIN_SHARE = 0.1
 EVALUATION_COLORS = {"per-vertex": "C0", "per-fragment": "C3"}
 
 
@@ -309,19 +314,24 @@ def linearity(runs, notes):
         fits.append({"model": model, "stage": stage, "threads": threads,
                      "ns_per_invocation": slope * 1e6, "intercept_ms": intercept,
                      "max_relative_deviation": largest, "band": band,
-                     "by_batch_kind": by_batch_kind(group) if stage == "shading" else None,
+                     "by_batch_kind": by_batch_kind(group, f"{model}, {threads_text(threads)}",
+                                                    notes) if stage == "shading" else None,
                      "points": len(judged), "data": points})
     return fits
 
 
-def by_batch_kind(group):
-    """Why the shading's cost per lane moves with the triangles' size: y = a + b1 x1 + b2 x2,
-    x1 the lanes shaded in batches of one triangle's quads and x2 those in batches of
-    several triangles' (MULTI_TRIANGLE_LANES), by least squares on the relative residuals
-    as linearity's line, over the same runs. {"ns_per_lane_one_triangle",
-    "ns_per_lane_multi_triangle", "intercept_ms", "max_relative_deviation"}; None where a
-    run lacks the counter or the runs do not tell the two apart (all of one kind, say).
-    It explains the deviation from one line; the target is still judged by that line."""
+def by_batch_kind(group, label, notes):
+    """A model of why the shading's cost per lane moves with the triangles' size:
+    y = a + b1 x1 + b2 x2, x1 the lanes shaded in batches of one triangle's quads and x2
+    those in batches of several triangles' (MULTI_TRIANGLE_LANES), by least squares on the
+    relative residuals as linearity's line, over the same runs. {"ns_per_lane_one_triangle",
+    "ns_per_lane_multi_triangle", "intercept_ms", "max_relative_deviation"}. None, silently,
+    where a run lacks the counter (results from before it); None with a note where the runs
+    cannot tell the two kinds apart: fewer than BATCH_KIND_MIN_RUNS runs, or fewer than two
+    with at least BATCH_KIND_MIN_SHARE of their lanes of each kind. The regression cannot
+    tell the batch kind from other costs that grow with the number of small triangles (their
+    data missing the caches): b2 - b1 is what lanes of several triangles cost more, all of
+    it charged to the kind of batch. The target is still judged by the one line."""
     rows = []
     for run in group:
         point = stage_point(run, "shading")
@@ -331,12 +341,18 @@ def by_batch_kind(group):
             return None
         multi = run.counters[MULTI_TRIANGLE_LANES]
         rows.append((point[0] - multi, multi, point[1]))
-    if len(rows) < 3:
+    telling = 0
+    if rows:
+        one, multi, ys = (numpy.array(column, dtype=float) for column in zip(*rows))
+        share = BATCH_KIND_MIN_SHARE * (one + multi)
+        telling = min(numpy.count_nonzero(one >= share), numpy.count_nonzero(multi >= share))
+    if len(rows) < BATCH_KIND_MIN_RUNS or telling < 2:
+        notes.append(f"{label}: {len(rows)} runs, {telling} of them with at least "
+                     f"{BATCH_KIND_MIN_SHARE:.0%} of their lanes of each kind of batch; no "
+                     f"split of the shading by kind of batch (it needs {BATCH_KIND_MIN_RUNS} "
+                     "runs, two of them with both kinds)")
         return None
-    one, multi, ys = (numpy.array(column, dtype=float) for column in zip(*rows))
     design = numpy.column_stack([numpy.ones_like(ys), one, multi]) / ys[:, None]
-    if numpy.linalg.matrix_rank(design) < 3:
-        return None
     (a, b_one, b_multi), *_ = numpy.linalg.lstsq(design, numpy.ones_like(ys), rcond=None)
     fitted = a + b_one * one + b_multi * multi
     return {"ns_per_lane_one_triangle": float(b_one) * 1e6,
@@ -698,8 +714,11 @@ def readme(path, context, runs, results, fits, spread, images, notes):
                   "and spreads it over the quad's lanes; one of one triangle's quads reads it "
                   "once): y = a + b1 x1 + b2 x2, x1 and x2 the lanes of each kind "
                   f"(`{MULTI_TRIANGLE_LANES}`), fitted as the line is. Where b2 exceeds b1, "
-                  "the cost per lane rises as the triangles shrink, and no one line fits "
-                  "large and small triangles alike.", ""]
+                  "the cost per lane rises as the triangles shrink, which one line cannot "
+                  "follow. A model, not a measurement of each kind: b2 − b1 also takes "
+                  "whatever else grows with the number of small triangles (their data "
+                  "missing the caches). Its largest deviation against the band's says how "
+                  "much of the deviation from one line it accounts for.", ""]
         lines += table(["model", "threads", "b1: one triangle (ns/lane)",
                         "b2: several (ns/lane)", "b2 / b1", "a (ms)", "max deviation"],
                        [[f["model"], str(f["threads"]),

@@ -119,6 +119,7 @@ void random_draw(FuzzedDataProvider& input) {
   check(s.fragment_shader_invocations + s.early_depth_rejects == covered);
   check(s.samples_passed <= s.fragment_shader_invocations);
   check(s.helper_invocations <= 3 * s.fragment_shader_invocations);
+  check(s.multi_triangle_batch_lanes <= s.fragment_shader_invocations + s.helper_invocations);
   uint64_t overdraw = 0;
   for (size_t p = 0; p < framebuffer.pixel_count(); ++p) overdraw += framebuffer.overdraw_data()[p];
   check(overdraw == covered);

@@ -469,7 +469,8 @@ class FragmentStage {
     timer.lap(counters.shading_cycles);
     // Helpers are the other lanes of quads that have a live lane; a quad the early depth
     // test emptied is shaded only because it shares the batch, and is not counted, so the
-    // counts do not depend on how quads were batched.
+    // counts do not depend on how quads were batched (but for multi_triangle_batch_lanes,
+    // which counts by batch).
     const int shaded = std::popcount(unsigned(live));
     int active_quads = 0;
     for (uint32_t quad = 0; quad < batch.quad_count; ++quad)
