@@ -208,13 +208,14 @@ def with_batch_kinds(document):
     return copy
 
 
-def with_one_kind_of_batch(document):
-    """with_batch_kinds with every lane in batches of one triangle: the two kinds cannot be
-    told apart, so there is no split by kind."""
+def with_one_share_of_batch_kinds(document):
+    """with_batch_kinds with half of every run's lanes in batches of several triangles: the
+    two kinds are proportional in every run, so they cannot be told apart and there is no
+    split by kind."""
     copy = with_batch_kinds(document)
     for entry in copy["benchmarks"]:
         if entry["name"].startswith("sweep/"):
-            entry["multi_triangle_lanes"] = 0.0
+            entry["multi_triangle_lanes"] = (entry["fs_invocations"] + entry["helpers"]) / 2
     return copy
 
 
@@ -276,7 +277,7 @@ class BenchReportTest(unittest.TestCase):
                     "one_slow_run": with_one_slow_run(cls.document),
                     "noisy_vertex_stage": with_noisy_vertex_stage(cls.document),
                     "batch_kinds": with_batch_kinds(cls.document),
-                    "one_kind_of_batch": with_one_kind_of_batch(cls.document),
+                    "one_share_of_batch_kinds": with_one_share_of_batch_kinds(cls.document),
                     "missing_counters": without_counters(cls.document)}
         cls.documents = {"sample": cls.document, **variants}
         for name, variant in variants.items():
@@ -428,17 +429,21 @@ class BenchReportTest(unittest.TestCase):
                 for key, expected in [("intercept_ms", a), ("ns_per_lane_one_triangle", b_one * 1e6),
                                       ("ns_per_lane_multi_triangle", b_multi * 1e6),
                                       ("max_relative_deviation", deviation)]:
-                    self.assertLessEqual(abs(kind[key] - expected), 1e-7 * abs(expected), key)
+                    self.assertLessEqual(abs(kind[key] - expected), 1e-7 * abs(expected) + 1e-12,
+                                         key)
                 # Near the costs the variant was made of, which one line fits worse.
                 self.assertLess(abs(kind["ns_per_lane_one_triangle"] - 4.0), 0.5)
                 self.assertLess(abs(kind["ns_per_lane_multi_triangle"] - 6.0), 0.5)
-                self.assertGreater(fit["max_relative_deviation"], 2 * deviation)
+                self.assertGreater(fit["max_relative_deviation"], deviation + 0.05)
                 self.assertIn(f"| {fit['model']} | {fit['threads']} | "
                               f"{kind['ns_per_lane_one_triangle']:.3g} | "
                               f"{kind['ns_per_lane_multi_triangle']:.3g} | ", readme)
+                self.assertIn(f"| {kind['max_relative_deviation']:.1%} | "
+                              f"{fit['max_relative_deviation']:.1%} |", readme)
         # Results without the counter have no split by kind, and no table of it, silently;
-        # results whose lanes are all of one kind have none either, and a note says why.
-        for name, notes in [("sample", 0), ("one_kind_of_batch", 4)]:
+        # results whose runs all have one share of each kind have none either, and a note
+        # says why, once per shading fit.
+        for name, notes in [("sample", 0), ("one_share_of_batch_kinds", 4)]:
             with self.subTest(variant=name):
                 summary, readme = self.report(name)
                 self.assertTrue(all(fit["by_batch_kind"] is None for fit in summary["linearity"]))

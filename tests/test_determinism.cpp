@@ -7,7 +7,6 @@
 
 #include <atomic>
 #include <cstring>
-#include <map>
 #include <random>
 #include <thread>
 #include <vector>
@@ -103,20 +102,20 @@ TEST(Determinism, BitIdenticalAcrossThreadCountsAndTileSizes) {
   ASSERT_GT(reference.stats.clipped_primitives, 0u) << "the scene should exercise the clipper";
   ASSERT_GT(reference.stats.multi_triangle_batch_lanes, 0u);
 
-  // The lanes shaded in batches of several triangles depend on the tile size (a batch ends
-  // at its tile's edge), not on the thread count.
-  std::map<uint32_t, uint64_t> multi_triangle_lanes;
-  for (uint32_t threads : {1u, 2u, 4u, 8u}) {
-    for (uint32_t tile_size : {8u, 24u, 64u, 256u}) {
+  for (uint32_t tile_size : {8u, 24u, 64u, 256u}) {
+    // The lanes shaded in batches of several triangles depend on the tile size (a batch
+    // ends at its tile's edge), not on the thread count: 1 thread's, at this tile size.
+    uint64_t multi_triangle_lanes = 0;
+    for (uint32_t threads : {1u, 2u, 4u, 8u}) {
       SCOPED_TRACE(::testing::Message() << threads << " threads, tile size " << tile_size);
       const Images images = render_scene({.threads = threads, .tile_size = tile_size});
-      const uint64_t multi_lanes = images.stats.multi_triangle_batch_lanes;
-      EXPECT_EQ(multi_triangle_lanes.try_emplace(tile_size, multi_lanes).first->second,
-                multi_lanes);  // the first thread count's, at this tile size
+      if (threads == 1) multi_triangle_lanes = images.stats.multi_triangle_batch_lanes;
+      EXPECT_EQ(images.stats.multi_triangle_batch_lanes, multi_triangle_lanes);
       EXPECT_TRUE(same_bytes(images.color, reference.color));
       EXPECT_TRUE(same_bytes(images.depth, reference.depth));
       EXPECT_TRUE(same_bytes(images.primitive_id, reference.primitive_id));
-      // Every other counter but the tile count and the timings is independent of the tiling.
+      // The other counters, but for the tile count and the timings, do not depend on the
+      // tiling at all.
       EXPECT_EQ(images.stats.fragment_shader_invocations,
                 reference.stats.fragment_shader_invocations);
       EXPECT_EQ(images.stats.helper_invocations, reference.stats.helper_invocations);

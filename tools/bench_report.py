@@ -49,10 +49,11 @@ LINEARITY_TOLERANCE = 0.15  # the issue's "within ±15 % of linear over the swee
 # Results from before the counter have none, and their fits go without the split by kind.
 MULTI_TRIANGLE_LANES = "multi_triangle_lanes"
 # The split by kind fits three numbers, so it needs a run more than that to have a
-# deviation at all, and two runs with a share of each kind for b1 and b2 not to rest on a
-# sliver of one run's lanes.
+# deviation at all, and runs whose shares of the two kinds differ: with one share for
+# every run, x1 and x2 are proportional and b1 and b2 cannot be told apart (and with
+# shares a sliver apart, they rest on that sliver).
 BATCH_KIND_MIN_RUNS = 4
-BATCH_KIND_MIN_SHARE = 0.1
+BATCH_KIND_MIN_SHARE_SPAN = 0.1
 EVALUATION_COLORS = {"per-vertex": "C0", "per-fragment": "C3"}
 
 
@@ -321,17 +322,16 @@ def linearity(runs, notes):
 
 
 def by_batch_kind(group, label, notes):
-    """A model of why the shading's cost per lane moves with the triangles' size:
-    y = a + b1 x1 + b2 x2, x1 the lanes shaded in batches of one triangle's quads and x2
-    those in batches of several triangles' (MULTI_TRIANGLE_LANES), by least squares on the
-    relative residuals as linearity's line, over the same runs. {"ns_per_lane_one_triangle",
+    """A model of why the shading's cost per lane moves with the triangles' size
+    (docs/benchmarks.md, "Shading by the kind of batch"): y = a + b1 x1 + b2 x2, x1 the
+    lanes shaded in batches of one triangle's quads and x2 those in batches of several
+    triangles' (MULTI_TRIANGLE_LANES), by least squares on the relative residuals as
+    linearity's line, over the same runs. {"ns_per_lane_one_triangle",
     "ns_per_lane_multi_triangle", "intercept_ms", "max_relative_deviation"}. None, silently,
     where a run lacks the counter (results from before it); None with a note where the runs
-    cannot tell the two kinds apart: fewer than BATCH_KIND_MIN_RUNS runs, or fewer than two
-    with at least BATCH_KIND_MIN_SHARE of their lanes of each kind. The regression cannot
-    tell the batch kind from other costs that grow with the number of small triangles (their
-    data missing the caches): b2 - b1 is what lanes of several triangles cost more, all of
-    it charged to the kind of batch. The target is still judged by the one line."""
+    cannot tell the two kinds apart (fewer than BATCH_KIND_MIN_RUNS runs, or shares of x2
+    in the lanes that span less than BATCH_KIND_MIN_SHARE_SPAN). The largest deviation is
+    None, with a note, where the fit is 0 or below at a run."""
     rows = []
     for run in group:
         point = stage_point(run, "shading")
@@ -339,26 +339,30 @@ def by_batch_kind(group, label, notes):
             continue
         if MULTI_TRIANGLE_LANES not in run.counters:
             return None
-        multi = run.counters[MULTI_TRIANGLE_LANES]
+        multi = min(max(run.counters[MULTI_TRIANGLE_LANES], 0.0), point[0])
         rows.append((point[0] - multi, multi, point[1]))
-    telling = 0
+    span = 0.0
     if rows:
         one, multi, ys = (numpy.array(column, dtype=float) for column in zip(*rows))
-        share = BATCH_KIND_MIN_SHARE * (one + multi)
-        telling = min(numpy.count_nonzero(one >= share), numpy.count_nonzero(multi >= share))
-    if len(rows) < BATCH_KIND_MIN_RUNS or telling < 2:
-        notes.append(f"{label}: {len(rows)} runs, {telling} of them with at least "
-                     f"{BATCH_KIND_MIN_SHARE:.0%} of their lanes of each kind of batch; no "
-                     f"split of the shading by kind of batch (it needs {BATCH_KIND_MIN_RUNS} "
-                     "runs, two of them with both kinds)")
+        shares = multi / (one + multi)
+        span = float(shares.max() - shares.min())
+    if len(rows) < BATCH_KIND_MIN_RUNS or span < BATCH_KIND_MIN_SHARE_SPAN:
+        notes.append(f"{label}: {len(rows)} runs, whose shares of lanes in batches of several "
+                     f"triangles span {span:.0%}; no split of the shading by kind of batch (it "
+                     f"needs {BATCH_KIND_MIN_RUNS} runs whose shares span "
+                     f"{BATCH_KIND_MIN_SHARE_SPAN:.0%} or more)")
         return None
     design = numpy.column_stack([numpy.ones_like(ys), one, multi]) / ys[:, None]
     (a, b_one, b_multi), *_ = numpy.linalg.lstsq(design, numpy.ones_like(ys), rcond=None)
     fitted = a + b_one * one + b_multi * multi
+    largest = float(numpy.max(numpy.abs(ys - fitted) / fitted)) if numpy.all(fitted > 0) else None
+    if largest is None:
+        notes.append(f"{label}: the split by kind of batch is 0 or below at "
+                     f"{int(numpy.count_nonzero(fitted <= 0))} of its runs; no largest "
+                     "deviation for it")
     return {"ns_per_lane_one_triangle": float(b_one) * 1e6,
             "ns_per_lane_multi_triangle": float(b_multi) * 1e6, "intercept_ms": float(a),
-            "max_relative_deviation": float(numpy.max(numpy.abs(ys - fitted) / fitted))
-            if numpy.all(fitted > 0) else None}
+            "max_relative_deviation": largest}
 
 
 def vertex_stage_spread(runs):
@@ -713,21 +717,23 @@ def readme(path, context, runs, results, fits, spread, images, notes):
                   "(a batch of quads from several triangles reads each quad's triangle data "
                   "and spreads it over the quad's lanes; one of one triangle's quads reads it "
                   "once): y = a + b1 x1 + b2 x2, x1 and x2 the lanes of each kind "
-                  f"(`{MULTI_TRIANGLE_LANES}`), fitted as the line is. Where b2 exceeds b1, "
-                  "the cost per lane rises as the triangles shrink, which one line cannot "
-                  "follow. A model, not a measurement of each kind: b2 − b1 also takes "
-                  "whatever else grows with the number of small triangles (their data "
-                  "missing the caches). Its largest deviation against the band's says how "
-                  "much of the deviation from one line it accounts for.", ""]
+                  f"(`{MULTI_TRIANGLE_LANES}`), fitted as the least-squares line is. Where b2 "
+                  "exceeds b1, the cost per lane rises as the triangles shrink, which one line "
+                  "cannot follow. A model, not a measurement of each kind: b2 − b1 also takes "
+                  "whatever else grows with the number of small triangles. Its largest "
+                  "deviation against the least-squares line's says how much of the deviation "
+                  "from one line it accounts for (docs/benchmarks.md).", ""]
         lines += table(["model", "threads", "b1: one triangle (ns/lane)",
-                        "b2: several (ns/lane)", "b2 / b1", "a (ms)", "max deviation"],
+                        "b2: several (ns/lane)", "b2 / b1", "a (ms)", "max deviation",
+                        "least-squares line's"],
                        [[f["model"], str(f["threads"]),
                          number(k["ns_per_lane_one_triangle"]),
                          number(k["ns_per_lane_multi_triangle"]),
                          number(k["ns_per_lane_multi_triangle"] / k["ns_per_lane_one_triangle"]
                                 if k["ns_per_lane_one_triangle"] > 0 else None, ".2f"),
                          number(k["intercept_ms"], ".4f"),
-                         number(k["max_relative_deviation"], ".1%")]
+                         number(k["max_relative_deviation"], ".1%"),
+                         number(f["max_relative_deviation"], ".1%")]
                         for f in kinds for k in [f["by_batch_kind"]]])
 
     def helper_ratio(run):

@@ -120,6 +120,7 @@ void random_draw(FuzzedDataProvider& input) {
   check(s.samples_passed <= s.fragment_shader_invocations);
   check(s.helper_invocations <= 3 * s.fragment_shader_invocations);
   check(s.multi_triangle_batch_lanes <= s.fragment_shader_invocations + s.helper_invocations);
+  check(s.multi_triangle_batch_lanes % 4 == 0);  // whole quads
   uint64_t overdraw = 0;
   for (size_t p = 0; p < framebuffer.pixel_count(); ++p) overdraw += framebuffer.overdraw_data()[p];
   check(overdraw == covered);

@@ -45,11 +45,9 @@ struct DrawStatistics {
   uint64_t discarded_fragments = 0;  // samples the fragment shader discarded
   uint64_t samples_passed = 0;       // GL_SAMPLES_PASSED: fragments that reached the framebuffer
   // Of fragment_shader_invocations + helper_invocations, those shaded in a batch of quads
-  // from more than one triangle (fragment_stage.h): each quad's triangle data is read and
-  // spread over its four lanes, where a batch of one triangle's quads reads it once. Such
-  // lanes cost more to shade (docs/benchmarks.md has the figures), so the cost per lane
-  // rises as triangles shrink to a quad or less. Depends on the tile size as well as the
-  // scene: a batch ends at its tile's edge.
+  // from more than one triangle (fragment_stage.h), which cost more per lane than a batch
+  // of one triangle's (docs/benchmarks.md, "Shading by the kind of batch"). Depends on the
+  // tile size as well as the scene: a batch ends at its tile's edge.
   uint64_t multi_triangle_batch_lanes = 0;
 
   // Wall-clock time of each stage, in nanoseconds (cheap enough to leave on).
