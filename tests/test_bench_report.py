@@ -219,6 +219,16 @@ def with_one_share_of_batch_kinds(document):
     return copy
 
 
+def with_batch_kind_lanes_out_of_range(document):
+    """with_batch_kinds with the bunny's diffuse per-fragment run at 1920x1080 on 1 thread
+    counting more lanes in batches of several triangles than it shaded in all."""
+    copy = with_batch_kinds(document)
+    for entry in copy["benchmarks"]:
+        if entry["name"].startswith("sweep/bunny/1920x1080/diffuse.per-fragment/threads:1/"):
+            entry["multi_triangle_lanes"] = entry["fs_invocations"] + entry["helpers"] + 4
+    return copy
+
+
 def expected_batch_kind_fit(rows):
     """y = a + b1 x1 + b2 x2 over rows (x1, x2, y) by the normal equations, weights 1 / y^2,
     solved by Cramer's rule; with the largest |y - fit| / fit."""
@@ -278,6 +288,8 @@ class BenchReportTest(unittest.TestCase):
                     "noisy_vertex_stage": with_noisy_vertex_stage(cls.document),
                     "batch_kinds": with_batch_kinds(cls.document),
                     "one_share_of_batch_kinds": with_one_share_of_batch_kinds(cls.document),
+                    "batch_kind_lanes_out_of_range":
+                        with_batch_kind_lanes_out_of_range(cls.document),
                     "missing_counters": without_counters(cls.document)}
         cls.documents = {"sample": cls.document, **variants}
         for name, variant in variants.items():
@@ -426,7 +438,8 @@ class BenchReportTest(unittest.TestCase):
                         and entry["fs_invocations"] + entry["helpers"] >= 10000]
                 a, b_one, b_multi, deviation = expected_batch_kind_fit(rows)
                 kind = fit["by_batch_kind"]
-                for key, expected in [("intercept_ms", a), ("ns_per_lane_one_triangle", b_one * 1e6),
+                for key, expected in [("intercept_ms", a),
+                                      ("ns_per_lane_one_triangle", b_one * 1e6),
                                       ("ns_per_lane_multi_triangle", b_multi * 1e6),
                                       ("max_relative_deviation", deviation)]:
                     self.assertLessEqual(abs(kind[key] - expected), 1e-7 * abs(expected) + 1e-12,
@@ -450,6 +463,18 @@ class BenchReportTest(unittest.TestCase):
                 self.assertNotIn("b1: one triangle", readme)
                 self.assertEqual(sum("no split of the shading by kind of batch" in note
                                      for note in summary["notes"]), notes)
+
+    def test_batch_kind_lanes_out_of_range_are_said_and_not_fitted(self):
+        summary, _ = self.report("batch_kind_lanes_out_of_range")
+        kinds = {(fit["model"], fit["threads"]): fit["by_batch_kind"]
+                 for fit in summary["linearity"] if fit["stage"] == "shading"}
+        self.assertIsNone(kinds.pop(("diffuse.per-fragment", 1)))
+        self.assertTrue(all(kind is not None for kind in kinds.values()))
+        self.assertEqual([note for note in summary["notes"] if "outside 0 to" in note],
+                         ["diffuse.per-fragment, 1 thread: `multi_triangle_lanes` is outside 0 "
+                          "to the run's lanes in 1 of its runs (first: "
+                          "`sweep/bunny/1920x1080/diffuse.per-fragment/threads:1/real_time`); no "
+                          "split of the shading by kind of batch"])
 
     def test_vertex_stage_spread_is_the_noise_and_says_when_it_is_too_large(self):
         for name, too_noisy in [("sample", False), ("noisy_vertex_stage", True)]:

@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -466,14 +465,22 @@ TEST_F(CommandLine, StatsPrintTheDrawsCountsAndTheTimeSplitThatAddsUp) {
   EXPECT_EQ(stats_value(result.output, "vertices submitted"), 288) << result.output;
   EXPECT_EQ(stats_value(result.output, "primitives submitted"), 96) << result.output;
   EXPECT_EQ(stats_value(result.output, "vertex shader invocations"), 48) << result.output;
-  EXPECT_GT(stats_value(result.output, "fragment shader invocations"), 0) << result.output;
-  // Lanes come four to a quad, and those in batches of several triangles are some of them.
-  const double lanes = stats_value(result.output, "fragment shader invocations") +
-                       stats_value(result.output, "helper invocations");
-  const double multi_lanes = stats_value(result.output, "multi-triangle batch lanes");
-  EXPECT_GE(multi_lanes, 0) << result.output;
-  EXPECT_LE(multi_lanes, lanes) << result.output;
-  EXPECT_EQ(std::fmod(multi_lanes, 4.0), 0.0) << result.output;
+  // The fragment counts are the library's for the same scene, drawn with the command's
+  // tile size (the default); they do not depend on its thread count.
+  const scene::Scene parsed = scene::load_scene(scene);
+  Renderer renderer({.threads = 1});
+  scene::SceneMeshes meshes = scene::build_meshes(parsed);
+  const DrawStatistics reference = scene::render_scene(parsed, renderer, meshes).statistics;
+  ASSERT_GT(reference.fragment_shader_invocations, 0u);
+  ASSERT_GT(reference.multi_triangle_batch_lanes, 0u);
+  EXPECT_EQ(stats_value(result.output, "fragment shader invocations"),
+            double(reference.fragment_shader_invocations))
+      << result.output;
+  EXPECT_EQ(stats_value(result.output, "helper invocations"), double(reference.helper_invocations))
+      << result.output;
+  EXPECT_EQ(stats_value(result.output, "multi-triangle batch lanes"),
+            double(reference.multi_triangle_batch_lanes))
+      << result.output;
   // The tile pass's four parts, each printed to the microsecond, add up to the pass.
   const double pass = stats_value(result.output, "rasterization and fragments");
   const double parts[] = {

@@ -291,8 +291,12 @@ def linearity(runs, notes):
         stage = {"per-vertex": "vertex", "per-fragment": "shading"}.get(group[0].evaluation)
         if stage is None:
             continue  # neither evaluation: no stage whose cost the model decides
-        points = [point for point in (stage_point(run, stage) for run in group) if point]
-        judged = [(x, y) for x, y in points if x >= LINEARITY_MIN_INVOCATIONS and y > 0]
+        measured = [(run, point) for run, point in
+                    ((run, stage_point(run, stage)) for run in group) if point]
+        points = [point for _, point in measured]
+        judged_runs = [(run, x, y) for run, (x, y) in measured
+                       if x >= LINEARITY_MIN_INVOCATIONS and y > 0]
+        judged = [(x, y) for _, x, y in judged_runs]
         if len({x for x, _ in judged}) < 2:
             invocations, milliseconds = FIT_COUNTERS[stage]
             notes.append(f"{model}, {threads_text(threads)}: fewer than 2 distinct invocation "
@@ -302,52 +306,57 @@ def linearity(runs, notes):
         # polyfit minimizes the sum of (w (y - fit))^2: w = 1 / y makes it relative.
         xs, ys = (numpy.array(values, dtype=float) for values in zip(*judged))
         slope, intercept = (float(c) for c in numpy.polyfit(xs, ys, 1, w=1 / ys))
-        deviations = [abs(y - (intercept + slope * x)) / (intercept + slope * x) for x, y in judged
-                      if intercept + slope * x > 0]
-        # Where the line is 0 or below at a run, its relative deviation there is unbounded:
-        # no largest deviation, rather than the largest of the others.
-        largest = max(deviations) if len(deviations) == len(judged) else None
+        fitted = intercept + slope * xs
+        largest = largest_relative_deviation(ys, fitted)
         if largest is None:
             notes.append(f"{model}, {threads_text(threads)}: the least-squares line is 0 or "
-                         f"below at {len(judged) - len(deviations)} of its runs; no largest "
-                         "deviation for it")
+                         f"below at {int(numpy.count_nonzero(fitted <= 0))} of its runs; no "
+                         "largest deviation for it")
         band = narrowest_band(xs, ys, largest)
         fits.append({"model": model, "stage": stage, "threads": threads,
                      "ns_per_invocation": slope * 1e6, "intercept_ms": intercept,
                      "max_relative_deviation": largest, "band": band,
-                     "by_batch_kind": by_batch_kind(group, f"{model}, {threads_text(threads)}",
-                                                    notes) if stage == "shading" else None,
+                     "by_batch_kind": by_batch_kind(judged_runs, f"{model}, "
+                                                    f"{threads_text(threads)}", notes)
+                     if stage == "shading" else None,
                      "points": len(judged), "data": points})
     return fits
 
 
-def by_batch_kind(group, label, notes):
+def largest_relative_deviation(ys, fitted):
+    """max |y - fit| / fit over the points; None where the fit is 0 or below at one of them,
+    where the relative deviation is unbounded, rather than the largest of the others."""
+    return float(numpy.max(numpy.abs(ys - fitted) / fitted)) if numpy.all(fitted > 0) else None
+
+
+def by_batch_kind(judged, label, notes):
     """A model of why the shading's cost per lane moves with the triangles' size
     (docs/benchmarks.md, "Shading by the kind of batch"): y = a + b1 x1 + b2 x2, x1 the
     lanes shaded in batches of one triangle's quads and x2 those in batches of several
     triangles' (MULTI_TRIANGLE_LANES), by least squares on the relative residuals as
-    linearity's line, over the same runs. {"ns_per_lane_one_triangle",
-    "ns_per_lane_multi_triangle", "intercept_ms", "max_relative_deviation"}. None, silently,
-    where a run lacks the counter (results from before it); None with a note where the runs
-    cannot tell the two kinds apart (fewer than BATCH_KIND_MIN_RUNS runs, or shares of x2
-    in the lanes that span less than BATCH_KIND_MIN_SHARE_SPAN). The largest deviation is
-    None, with a note, where the fit is 0 or below at a run."""
-    rows = []
-    for run in group:
-        point = stage_point(run, "shading")
-        if not point or point[0] < LINEARITY_MIN_INVOCATIONS or point[1] <= 0:
-            continue
-        if MULTI_TRIANGLE_LANES not in run.counters:
-            return None
-        multi = min(max(run.counters[MULTI_TRIANGLE_LANES], 0.0), point[0])
-        rows.append((point[0] - multi, multi, point[1]))
-    span = 0.0
-    if rows:
-        one, multi, ys = (numpy.array(column, dtype=float) for column in zip(*rows))
-        shares = multi / (one + multi)
-        span = float(shares.max() - shares.min())
-    if len(rows) < BATCH_KIND_MIN_RUNS or span < BATCH_KIND_MIN_SHARE_SPAN:
-        notes.append(f"{label}: {len(rows)} runs, whose shares of lanes in batches of several "
+    linearity's line, over the runs it judged: `judged`, (run, lanes, shading ms) each.
+    {"ns_per_lane_one_triangle", "ns_per_lane_multi_triangle", "intercept_ms",
+    "max_relative_deviation"}. None, silently, where a run lacks the counter (results from
+    before it); None with a note where a run's counter is outside 0 to its lanes, or where
+    the runs cannot tell the two kinds apart (fewer than BATCH_KIND_MIN_RUNS runs, or shares
+    of x2 in the lanes that span less than BATCH_KIND_MIN_SHARE_SPAN). The largest
+    deviation is None, with a note, where the fit is 0 or below at a run."""
+    if not all(MULTI_TRIANGLE_LANES in run.counters for run, _, _ in judged):
+        return None
+    outside = [run.name for run, lanes, _ in judged
+               if not 0 <= run.counters[MULTI_TRIANGLE_LANES] <= lanes]
+    if outside:
+        notes.append(f"{label}: `{MULTI_TRIANGLE_LANES}` is outside 0 to the run's lanes in "
+                     f"{len(outside)} of its runs (first: `{outside[0]}`); no split of the "
+                     "shading by kind of batch")
+        return None
+    multi, lanes, ys = (numpy.array(column, dtype=float) for column in
+                        zip(*((run.counters[MULTI_TRIANGLE_LANES], lanes, y)
+                              for run, lanes, y in judged)))
+    one = lanes - multi
+    span = float(numpy.ptp(multi / lanes))
+    if len(judged) < BATCH_KIND_MIN_RUNS or span < BATCH_KIND_MIN_SHARE_SPAN:
+        notes.append(f"{label}: {len(judged)} runs, whose shares of lanes in batches of several "
                      f"triangles span {span:.0%}; no split of the shading by kind of batch (it "
                      f"needs {BATCH_KIND_MIN_RUNS} runs whose shares span "
                      f"{BATCH_KIND_MIN_SHARE_SPAN:.0%} or more)")
@@ -355,7 +364,7 @@ def by_batch_kind(group, label, notes):
     design = numpy.column_stack([numpy.ones_like(ys), one, multi]) / ys[:, None]
     (a, b_one, b_multi), *_ = numpy.linalg.lstsq(design, numpy.ones_like(ys), rcond=None)
     fitted = a + b_one * one + b_multi * multi
-    largest = float(numpy.max(numpy.abs(ys - fitted) / fitted)) if numpy.all(fitted > 0) else None
+    largest = largest_relative_deviation(ys, fitted)
     if largest is None:
         notes.append(f"{label}: the split by kind of batch is 0 or below at "
                      f"{int(numpy.count_nonzero(fitted <= 0))} of its runs; no largest "
