@@ -12,6 +12,7 @@
 #include "shadelab/pipeline/renderer.h"
 #include "shadelab/pipeline/types.h"
 #include "shadelab/raster/fixed_point.h"
+#include "shadelab/raster/triangle_setup.h"
 
 namespace shadelab::crosscheck {
 namespace {
@@ -293,18 +294,7 @@ PreparedDraw RayCaster::prepare(const Framebuffer& framebuffer, const PipelineSt
   draw.depth_far = depth_far;
   draw.depth_min = std::min(depth_near, depth_far);
   draw.depth_max = std::max(depth_near, depth_far);
-  PixelRect& rect = draw.rect;
-  rect = {
-      std::max(viewport.x, 0), std::max(viewport.y, 0),
-      int32_t(std::min<int64_t>(int64_t(viewport.x) + viewport.width, framebuffer.width()) - 1),
-      int32_t(std::min<int64_t>(int64_t(viewport.y) + viewport.height, framebuffer.height()) - 1)};
-  if (state.scissor) {
-    const ScissorRect& s = *state.scissor;
-    rect.min_x = std::max(rect.min_x, s.x);
-    rect.min_y = std::max(rect.min_y, s.y);
-    rect.max_x = int32_t(std::min<int64_t>(rect.max_x, int64_t(s.x) + s.width - 1));
-    rect.max_y = int32_t(std::min<int64_t>(rect.max_y, int64_t(s.y) + s.height - 1));
-  }
+  draw.rect = draw_pixel_rect(viewport, state.scissor, framebuffer.width(), framebuffer.height());
 
   // Culling, facing and the per-fragment operations.
   const CullMode cull = state.rasterizer.cull;

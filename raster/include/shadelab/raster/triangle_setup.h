@@ -18,6 +18,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <utility>
 
 #include <glm/vec4.hpp>
@@ -98,6 +99,12 @@ struct PixelRect {
   int32_t min_x, min_y, max_x, max_y;  // inclusive; empty when min > max
   bool empty() const { return min_x > max_x || min_y > max_y; }
 };
+
+// The pixels a draw may write: its viewport (given in pixels, the framebuffer's size for
+// GL's default already resolved), the scissor where it has one, and the framebuffer,
+// intersected. Empty where they do not meet.
+PixelRect draw_pixel_rect(const Viewport& viewport, const std::optional<ScissorRect>& scissor,
+                          uint32_t framebuffer_width, uint32_t framebuffer_height);
 
 // What setup needs from the draw, decided once per draw.
 struct SetupState {
