@@ -25,7 +25,6 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "dragon_frame.h"
-#include "shadelab/crosscheck/flush_denormals.h"
 #include "shadelab/crosscheck/ray_cast.h"
 #include "shadelab/mesh/assets.h"
 #include "shadelab/mesh/load_mesh.h"
@@ -197,10 +196,8 @@ uint64_t trace_streams(ThreadPool& pool, RTCScene scene, const PrimaryRays& rays
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-    {
-      const crosscheck::FlushDenormals flush;
-      rtcIntersect1M(scene, &context, stream.data(), count, sizeof(RTCRayHit));
-    }
+    // A pool thread: flush-to-zero and denormals-are-zero, as Embree asks, are set.
+    rtcIntersect1M(scene, &context, stream.data(), count, sizeof(RTCRayHit));
     block_hits[block] =
         uint32_t(std::count_if(stream.begin(), stream.begin() + count, [](const RTCRayHit& r) {
           return r.hit.geomID != RTC_INVALID_GEOMETRY_ID;

@@ -1045,5 +1045,53 @@ TEST(FragmentOps, WidestFramebufferDrawsAtItsFarEnd) {
   }
 }
 
+// ---- Denormals ----
+
+// Products of two uniforms, each below FLT_MIN: a flat varying from the vertex stage, the
+// same product in the fragment stage, and twice a denormal uniform (an input denormal).
+struct DenormalShader {
+  struct Uniforms {
+    float small = 1e-20f;     // small * small = 1e-40 is below FLT_MIN (1.2e-38)
+    float denormal = 1e-40f;  // itself below FLT_MIN
+  };
+  static constexpr std::array<Varying, 1> varyings{{{"product", 1, Qualifier::Flat}}};
+  static void vertex(const VertexAttributes& in, const Uniforms& uniforms, VertexOutput<1>& out) {
+    out.position = in[0];
+    out.varyings[0] = uniforms.small * uniforms.small;
+  }
+  static void fragment(const Fragment<1>& in, const Uniforms& uniforms, FragmentOutput& out) {
+    out.color[0] =
+        glm::vec4(in.varying(0), uniforms.small * uniforms.small, uniforms.denormal * 2.0f, 1.0f);
+  }
+};
+
+TEST(FragmentOps, DenormalsAreFlushedToZeroInEveryStageAsLlvmpipeDoes) {
+  // llvmpipe's rasterizer threads and its draw module set flush-to-zero and
+  // denormals-are-zero; so does every stage here, on every thread count.
+  DenormalShader::Uniforms uniforms;
+  // The same arithmetic on this thread, with IEEE denormals: what the draw would give
+  // without the flush, so the test sees the difference.
+  const volatile float small = uniforms.small, denormal = uniforms.denormal;
+  ASSERT_EQ(std::fpclassify(small * small), FP_SUBNORMAL);
+  ASSERT_EQ(std::fpclassify(denormal * 2.0f), FP_SUBNORMAL);
+#if defined(__SSE__) || defined(__x86_64__)
+  for (uint32_t threads : {1u, 2u}) {
+    Renderer renderer({.threads = threads});
+    Framebuffer framebuffer(4, 4);
+    framebuffer.clear_color(glm::vec4(7.0f));
+    draw_positions<DenormalShader>(renderer, framebuffer, full_screen_quad(), PipelineState{},
+                                   uniforms);
+    for (uint32_t y = 0; y < 4; ++y)
+      for (uint32_t x = 0; x < 4; ++x)
+        EXPECT_EQ(framebuffer.color(x, y), glm::vec4(0.0f, 0.0f, 0.0f, 1.0f))
+            << "pixel (" << x << ", " << y << "), " << threads << " threads";
+  }
+  // The calling thread computes with IEEE denormals again after the draws.
+  EXPECT_EQ(std::fpclassify(small * small), FP_SUBNORMAL);
+#else
+  GTEST_SKIP() << "denormals are flushed on x86 only";
+#endif
+}
+
 }  // namespace
 }  // namespace shadelab

@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstring>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -92,6 +94,45 @@ std::vector<glm::vec4> render_sphere(Renderer& renderer, float offset) {
   const DrawInput input = indexed_draw(attributes, sphere.indices);
   renderer.draw<shaders::PhongPerFragmentShader<>>(framebuffer, state, input, uniforms);
   return {framebuffer.color_data(), framebuffer.color_data() + framebuffer.pixel_count()};
+}
+
+TEST(ThreadPool, LoopBodiesFlushDenormalsAndTheCallerGetsItsModeBack) {
+#if defined(__SSE__) || defined(__x86_64__)
+  constexpr unsigned kFlushBits = FlushDenormals::kFlushToZero | FlushDenormals::kDenormalsAreZero;
+  // The control bits: the low six are sticky exception flags, which the IEEE products
+  // below raise on this thread.
+  constexpr unsigned kControlBits = ~0x3Fu;
+  const unsigned caller_mode = _mm_getcsr() & kControlBits;
+  ASSERT_EQ(caller_mode & kFlushBits, 0u) << "the test thread starts with IEEE denormals";
+  const volatile float small = 1e-20f;  // small * small = 1e-40, below FLT_MIN
+  ASSERT_EQ(std::fpclassify(small * small), FP_SUBNORMAL);
+  for (uint32_t threads : {1u, 2u, 3u}) {
+    ThreadPool pool(threads);
+    for (size_t count : {size_t(1), size_t(64)}) {
+      std::vector<unsigned> mode(count);
+      std::vector<float> product(count, -1.0f);
+      pool.for_each_index(count, [&](size_t i) {
+        mode[i] = _mm_getcsr() & kFlushBits;
+        product[i] = small * small;
+      });
+      for (size_t i = 0; i < count; ++i) {
+        EXPECT_EQ(mode[i], kFlushBits) << "index " << i << ", " << threads << " threads";
+        EXPECT_EQ(product[i], 0.0f) << "index " << i << ", " << threads << " threads";
+      }
+      EXPECT_EQ(_mm_getcsr() & kControlBits, caller_mode)
+          << threads << " threads, " << count << " indices";
+    }
+    // A loop that throws puts the caller's mode back too.
+    EXPECT_THROW(pool.for_each_index(8,
+                                     [](size_t i) {
+                                       if (i == 0) throw std::runtime_error("index 0");
+                                     }),
+                 std::runtime_error);
+    EXPECT_EQ(_mm_getcsr() & kControlBits, caller_mode) << threads << " threads, after a throw";
+  }
+#else
+  GTEST_SKIP() << "denormals are flushed on x86 only";
+#endif
 }
 
 TEST(Concurrency, RenderersOnSeveralThreadsMatchOneRendererAlone) {

@@ -7,7 +7,6 @@
 #include <sstream>
 #include <string>
 
-#include "shadelab/crosscheck/flush_denormals.h"
 #include "shadelab/pipeline/primitive_assembly.h"
 #include "shadelab/pipeline/renderer.h"
 #include "shadelab/pipeline/types.h"
@@ -502,10 +501,8 @@ void RayCaster::trace_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
     rtcInitIntersectContext(&context.embree);
     context.embree.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     context.hits = &out;
-    {
-      const FlushDenormals flush;
-      rtcIntersect1M(embree_->scene, &context.embree, stream.data(), count, sizeof(RTCRayHit));
-    }
+    // On a pool thread, so with the flush-to-zero and denormals-are-zero Embree asks for.
+    rtcIntersect1M(embree_->scene, &context.embree, stream.data(), count, sizeof(RTCRayHit));
     culled += context.culled;
     if (!draw.every_hit) {
       // At most one hit per ray, in ray order already.

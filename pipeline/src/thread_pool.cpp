@@ -41,7 +41,10 @@ void ThreadPool::run(size_t count, Invoke invoke, void* context) {
     ++generation_;
   }
   loop_started_.notify_all();
-  work(0);
+  {
+    const FlushDenormals flush;
+    work(0);
+  }
   std::unique_lock lock(mutex_);
   // Every worker joins every loop before it is over, so none can still be reading this
   // loop's state when the next one is set up.
@@ -69,6 +72,8 @@ void ThreadPool::work(uint32_t thread) {
 }
 
 void ThreadPool::worker_main(uint32_t thread) {
+  // A worker runs nothing but loop bodies: its mode is set once, for its life.
+  const FlushDenormals flush;
   uint64_t joined = 0;
   for (;;) {
     {

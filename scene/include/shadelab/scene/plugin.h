@@ -33,7 +33,9 @@ namespace shadelab::scene {
 // minor version may change any of it.
 // 2: DrawStatistics (which a plugin's draws return) gained raster_idle_ns.
 // 3: DrawStatistics gained multi_triangle_batch_lanes.
-inline constexpr uint32_t kPluginAbiVersion = 3;
+// 4: ThreadPool::for_each_index, inline in a plugin's draws, flushes denormals (a plugin
+//    built before would shade its draws on one thread with IEEE denormals).
+inline constexpr uint32_t kPluginAbiVersion = 4;
 
 // The entry point's name, as SHADELAB_PLUGIN defines it.
 inline constexpr const char* kPluginEntryPoint = "shadelab_plugin_entry";
