@@ -1048,7 +1048,8 @@ TEST(FragmentOps, WidestFramebufferDrawsAtItsFarEnd) {
 // ---- Denormals ----
 
 // Products of two uniforms, each below FLT_MIN: a flat varying from the vertex stage, the
-// same product in the fragment stage, and twice a denormal uniform (an input denormal).
+// same product in the fragment stage, and a denormal uniform scaled up to a normal float
+// (1e-10 with IEEE denormals; 0 where denormal inputs read as 0).
 struct DenormalShader {
   struct Uniforms {
     float small = 1e-20f;     // small * small = 1e-40 is below FLT_MIN (1.2e-38)
@@ -1061,35 +1062,41 @@ struct DenormalShader {
   }
   static void fragment(const Fragment<1>& in, const Uniforms& uniforms, FragmentOutput& out) {
     out.color[0] =
-        glm::vec4(in.varying(0), uniforms.small * uniforms.small, uniforms.denormal * 2.0f, 1.0f);
+        glm::vec4(in.varying(0), uniforms.small * uniforms.small, uniforms.denormal * 1e30f, 1.0f);
   }
 };
 
 TEST(FragmentOps, DenormalsAreFlushedToZeroInEveryStageAsLlvmpipeDoes) {
   // llvmpipe's rasterizer threads and its draw module set flush-to-zero and
-  // denormals-are-zero; so does every stage here, on every thread count.
+  // denormals-are-zero; so does every stage here, on every thread count. The screen is
+  // 40 x 40 cells of two triangles (9600 vertices: several vertex tasks) on 8-pixel tiles
+  // (25 tiles), so that on 2 threads both threads shade vertices and fragments.
   DenormalShader::Uniforms uniforms;
   // The same arithmetic on this thread, with IEEE denormals: what the draw would give
   // without the flush, so the test sees the difference.
   const volatile float small = uniforms.small, denormal = uniforms.denormal;
   ASSERT_EQ(std::fpclassify(small * small), FP_SUBNORMAL);
-  ASSERT_EQ(std::fpclassify(denormal * 2.0f), FP_SUBNORMAL);
-#if defined(__SSE__) || defined(__x86_64__)
+  ASSERT_EQ(std::fpclassify(denormal * 1e30f), FP_NORMAL);
+#if defined(__SSE_MATH__)
+  constexpr uint32_t kSize = 40;
+  std::vector<glm::vec4> cells;
+  for (uint32_t y = 0; y < kSize; ++y)
+    for (uint32_t x = 0; x < kSize; ++x)
+      append(cells, window_rect(x, y, x + 1, y + 1, 0.5, kSize, kSize));
   for (uint32_t threads : {1u, 2u}) {
-    Renderer renderer({.threads = threads});
-    Framebuffer framebuffer(4, 4);
+    Renderer renderer({.threads = threads, .tile_size = 8});
+    Framebuffer framebuffer(kSize, kSize);
     framebuffer.clear_color(glm::vec4(7.0f));
-    draw_positions<DenormalShader>(renderer, framebuffer, full_screen_quad(), PipelineState{},
-                                   uniforms);
-    for (uint32_t y = 0; y < 4; ++y)
-      for (uint32_t x = 0; x < 4; ++x)
-        EXPECT_EQ(framebuffer.color(x, y), glm::vec4(0.0f, 0.0f, 0.0f, 1.0f))
+    draw_positions<DenormalShader>(renderer, framebuffer, cells, PipelineState{}, uniforms);
+    for (uint32_t y = 0; y < kSize; ++y)
+      for (uint32_t x = 0; x < kSize; ++x)
+        ASSERT_EQ(framebuffer.color(x, y), glm::vec4(0.0f, 0.0f, 0.0f, 1.0f))
             << "pixel (" << x << ", " << y << "), " << threads << " threads";
   }
   // The calling thread computes with IEEE denormals again after the draws.
   EXPECT_EQ(std::fpclassify(small * small), FP_SUBNORMAL);
 #else
-  GTEST_SKIP() << "denormals are flushed on x86 only";
+  GTEST_SKIP() << "the pipeline's floating-point mode is SSE's";
 #endif
 }
 

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <mutex>
@@ -96,42 +97,75 @@ std::vector<glm::vec4> render_sphere(Renderer& renderer, float offset) {
   return {framebuffer.color_data(), framebuffer.color_data() + framebuffer.pixel_count()};
 }
 
-TEST(ThreadPool, LoopBodiesFlushDenormalsAndTheCallerGetsItsModeBack) {
-#if defined(__SSE__) || defined(__x86_64__)
-  constexpr unsigned kFlushBits = FlushDenormals::kFlushToZero | FlushDenormals::kDenormalsAreZero;
-  // The control bits: the low six are sticky exception flags, which the IEEE products
-  // below raise on this thread.
-  constexpr unsigned kControlBits = ~0x3Fu;
-  const unsigned caller_mode = _mm_getcsr() & kControlBits;
-  ASSERT_EQ(caller_mode & kFlushBits, 0u) << "the test thread starts with IEEE denormals";
+TEST(ThreadPool, EveryThreadRunsBodiesInThePipelinesModeAndTheCallerGetsItsOwnBack) {
+#if defined(__SSE_MATH__)
+  using Mode = PipelineFloatMode;
+  // The control bits (rounding, masks, flush); the low six are sticky exception flags.
+  constexpr unsigned kControl = ~Mode::kExceptionFlags & 0xFFFFu;
+  constexpr unsigned kRoundTowardZero = 0x6000u;
+  const unsigned test_mode = _mm_getcsr();
   const volatile float small = 1e-20f;  // small * small = 1e-40, below FLT_MIN
   ASSERT_EQ(std::fpclassify(small * small), FP_SUBNORMAL);
   for (uint32_t threads : {1u, 2u, 3u}) {
     ThreadPool pool(threads);
-    for (size_t count : {size_t(1), size_t(64)}) {
-      std::vector<unsigned> mode(count);
-      std::vector<float> product(count, -1.0f);
-      pool.for_each_index(count, [&](size_t i) {
-        mode[i] = _mm_getcsr() & kFlushBits;
-        product[i] = small * small;
+    for (int loop = 0; loop < 2; ++loop) {
+      // The caller's mode is not the pipeline's: rounding toward zero, IEEE denormals.
+      _mm_setcsr((test_mode & ~Mode::kExceptionFlags) | kRoundTowardZero);
+      const unsigned caller_control = _mm_getcsr() & kControl;
+      // Each thread's first body waits until every thread has one (or 10 s have passed),
+      // so that every thread, the workers too, runs some of the 64.
+      std::atomic<uint32_t> arrived{0};
+      std::vector<std::atomic<int>> started(threads);
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      std::vector<unsigned> control(64), first_control(threads);
+      std::vector<uint32_t> thread_of(64);
+      std::vector<float> first_product(threads, -1.0f);
+      pool.for_each_index(64, [&](size_t i, uint32_t thread) {
+        control[i] = _mm_getcsr() & kControl;
+        thread_of[i] = thread;
+        if (started[thread].exchange(1) == 0) {
+          // The thread's first body: its mode is all the pipeline's, and it flushes.
+          first_control[thread] = control[i];
+          first_product[thread] = small * small;
+          arrived.fetch_add(1);
+          while (arrived.load() < threads && std::chrono::steady_clock::now() < deadline)
+            std::this_thread::yield();
+        }
+        // A body that leaves its thread in another mode: the next loop must not see it.
+        _mm_setcsr(_mm_getcsr() & ~Mode::kFlushToZero);
       });
-      for (size_t i = 0; i < count; ++i) {
-        EXPECT_EQ(mode[i], kFlushBits) << "index " << i << ", " << threads << " threads";
-        EXPECT_EQ(product[i], 0.0f) << "index " << i << ", " << threads << " threads";
+      ASSERT_EQ(arrived.load(), threads) << "every thread took an index";
+      for (uint32_t t = 0; t < threads; ++t) {
+        EXPECT_EQ(first_control[t], Mode::kMode) << "thread " << t << ", " << threads << " threads";
+        EXPECT_EQ(first_product[t], 0.0f) << "thread " << t << ", " << threads << " threads";
       }
-      EXPECT_EQ(_mm_getcsr() & kControlBits, caller_mode)
-          << threads << " threads, " << count << " indices";
+      // The later bodies on a thread ran after one cleared flush-to-zero there; every other
+      // bit is the pipeline's on all of them.
+      for (size_t i = 0; i < 64; ++i)
+        EXPECT_EQ(control[i] & ~Mode::kFlushToZero, Mode::kMode & ~Mode::kFlushToZero)
+            << "index " << i << " on thread " << thread_of[i] << ", " << threads << " threads";
+      EXPECT_EQ(_mm_getcsr() & kControl, caller_control) << threads << " threads, loop " << loop;
     }
-    // A loop that throws puts the caller's mode back too.
+    // A loop that throws gives the caller its mode back too.
+    _mm_setcsr(test_mode & ~Mode::kExceptionFlags);
     EXPECT_THROW(pool.for_each_index(8,
                                      [](size_t i) {
                                        if (i == 0) throw std::runtime_error("index 0");
                                      }),
                  std::runtime_error);
-    EXPECT_EQ(_mm_getcsr() & kControlBits, caller_mode) << threads << " threads, after a throw";
+    EXPECT_EQ(_mm_getcsr() & kControl, test_mode & kControl) << threads << " threads, a throw";
   }
+  // The exception flags a loop raises on the calling thread stay raised: one thread, so
+  // the flushed product (underflow, inexact) is computed here.
+  _mm_setcsr(test_mode & ~Mode::kExceptionFlags);
+  ThreadPool one(1);
+  volatile float product = 1.0f;
+  one.for_each_index(1, [&](size_t) { product = small * small; });
+  EXPECT_EQ(product, 0.0f);
+  EXPECT_NE(_mm_getcsr() & 0x0010u, 0u) << "the underflow flag is kept";
+  _mm_setcsr(test_mode);
 #else
-  GTEST_SKIP() << "denormals are flushed on x86 only";
+  GTEST_SKIP() << "the pipeline's floating-point mode is SSE's";
 #endif
 }
 

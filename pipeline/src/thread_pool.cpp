@@ -42,7 +42,7 @@ void ThreadPool::run(size_t count, Invoke invoke, void* context) {
   }
   loop_started_.notify_all();
   {
-    const FlushDenormals flush;
+    const PipelineFloatMode mode;
     work(0);
   }
   std::unique_lock lock(mutex_);
@@ -72,8 +72,6 @@ void ThreadPool::work(uint32_t thread) {
 }
 
 void ThreadPool::worker_main(uint32_t thread) {
-  // A worker runs nothing but loop bodies: its mode is set once, for its life.
-  const FlushDenormals flush;
   uint64_t joined = 0;
   for (;;) {
     {
@@ -82,7 +80,11 @@ void ThreadPool::worker_main(uint32_t thread) {
       if (stopping_) return;
       joined = generation_;
     }
-    work(thread);
+    {
+      // Set for every loop, as on the calling thread: a body may have changed it.
+      const PipelineFloatMode mode;
+      work(thread);
+    }
     {
       std::lock_guard lock(mutex_);
       --busy_workers_;

@@ -44,6 +44,7 @@
 
 #include "shadelab/api.h"
 #include "shadelab/crosscheck/window_geometry.h"
+#include "shadelab/pipeline/denormals.h"
 #include "shadelab/pipeline/fragment_stage.h"
 #include "shadelab/pipeline/framebuffer.h"
 #include "shadelab/pipeline/shader.h"
@@ -249,6 +250,9 @@ RayCastStatistics RayCaster::draw(RayCastTarget& target, const PipelineState& st
                                   const DrawInput& input, const typename S::Uniforms& uniforms,
                                   const RayCastDrawSettings& settings, DrawGeometry* geometry) {
   constexpr uint32_t N = varying_components_v<S>;
+  // Building the scene and recording hits run on this thread: in the rasterizer's mode, as
+  // the pool's loops.
+  const PipelineFloatMode mode;
   RayCastStatistics stats;
   const auto vertex_start = Clock::now();
   PreparedDraw draw = prepare(target.framebuffer, state, input, S::varyings, N,

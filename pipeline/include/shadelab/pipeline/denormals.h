@@ -1,12 +1,14 @@
-// Denormal floats, flushed to zero while the pipeline computes, as llvmpipe computes: its
-// rasterizer threads and its draw module set flush-to-zero and denormals-are-zero (GL
-// leaves denormals to the implementation; D3D10 requires the flush). Results below
-// FLT_MIN become 0, and denormal inputs read as 0. The pool (thread_pool.h) runs every
-// loop body under it, which is every stage of a draw and the ray caster's tracing and
-// shading (Embree asks the same of the threads that trace).
+// The floating-point mode the pipeline computes in: round to nearest, every exception
+// masked, and denormal floats flushed to zero, as llvmpipe computes (its rasterizer threads
+// and its draw module set flush-to-zero and denormals-are-zero; GL leaves denormals to the
+// implementation, D3D10 requires the flush). Results below FLT_MIN become 0 and denormal
+// inputs read as 0. One fixed mode, not the caller's with bits added: the pool's workers
+// and the calling thread share a draw's work, and must compute alike for the images to be
+// the same on every thread count. The pool (thread_pool.h) runs every loop body in it, and
+// Renderer::draw and RayCaster::draw their own work on the calling thread.
 #pragma once
 
-#if defined(__SSE__) || defined(__x86_64__)
+#if defined(__SSE_MATH__)
 #include <xmmintrin.h>
 #endif
 
@@ -16,30 +18,35 @@ SHADELAB_API_BEGIN
 
 namespace shadelab {
 
-// Sets flush-to-zero and denormals-are-zero for this thread for its scope, and puts the
-// thread's previous mode back after it. On targets other than x86 it does nothing, and
-// denormals stay IEEE there (README, "GL rules").
-class FlushDenormals {
+// Puts this thread in the pipeline's mode for its scope, then back in its own mode, keeping
+// the exception flags raised meanwhile (they are sticky: a caller testing them after a draw
+// sees the draw's too). Where float arithmetic is not SSE (targets other than x86, or x87
+// math) it does nothing, and denormals stay IEEE (README, "GL rules").
+class PipelineFloatMode {
  public:
-#if defined(__SSE__) || defined(__x86_64__)
-  FlushDenormals() : saved_(_mm_getcsr()) {
-    _mm_setcsr(saved_ | kFlushToZero | kDenormalsAreZero);
-  }
-  ~FlushDenormals() {
-    _mm_setcsr(saved_);
-  }
-
-  // The MXCSR bits.
+#if defined(__SSE_MATH__)
+  // MXCSR bits: the six sticky exception flags, the six exception masks, and the two that
+  // flush. Rounding bits 0 are round to nearest.
+  static constexpr unsigned kExceptionFlags = 0x003Fu;
+  static constexpr unsigned kExceptionMasks = 0x1F80u;
   static constexpr unsigned kFlushToZero = 0x8000u;
   static constexpr unsigned kDenormalsAreZero = 0x0040u;
+  static constexpr unsigned kMode = kExceptionMasks | kFlushToZero | kDenormalsAreZero;
+
+  PipelineFloatMode() : saved_(_mm_getcsr()) {
+    _mm_setcsr(kMode | (saved_ & kExceptionFlags));
+  }
+  ~PipelineFloatMode() {
+    _mm_setcsr(saved_ | (_mm_getcsr() & kExceptionFlags));
+  }
 #else
-  FlushDenormals() = default;
+  PipelineFloatMode() = default;
 #endif
-  FlushDenormals(const FlushDenormals&) = delete;
-  FlushDenormals& operator=(const FlushDenormals&) = delete;
+  PipelineFloatMode(const PipelineFloatMode&) = delete;
+  PipelineFloatMode& operator=(const PipelineFloatMode&) = delete;
 
  private:
-#if defined(__SSE__) || defined(__x86_64__)
+#if defined(__SSE_MATH__)
   unsigned saved_;
 #endif
 };

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "shadelab/api.h"
+#include "shadelab/pipeline/denormals.h"
 #include "shadelab/pipeline/fragment_stage.h"
 #include "shadelab/pipeline/framebuffer.h"
 #include "shadelab/pipeline/primitive_stage.h"
@@ -142,6 +143,9 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
                               const DrawInput& input, const typename S::Uniforms& uniforms,
                               DrawTrace* trace) {
   std::lock_guard lock(mutex_);
+  // The draw's own work on this thread (its constants, the pass's split) computes as the
+  // pool's loops do.
+  const PipelineFloatMode mode;
   const uint64_t draw_id = next_draw_id_++;
   const ShaderInterface shader = describe_shader<S>();
   DrawPlan plan = plan_draw(draw_id, framebuffer, state, input, shader);

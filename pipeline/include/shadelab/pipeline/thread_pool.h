@@ -47,8 +47,9 @@ class ThreadPool {
   // stage 10-45 % slower.
   // A body that takes (i, thread) is also told which thread runs it, 0 to threads() - 1
   // (0 is the calling thread), so it can write to that thread's own storage.
-  // Every call runs with denormals flushed to zero (FlushDenormals, pipeline/denormals.h),
-  // as llvmpipe's threads compute; the calling thread's mode is back as it was on return.
+  // Every call runs in the pipeline's floating-point mode (PipelineFloatMode,
+  // pipeline/denormals.h: denormals flushed, as llvmpipe's threads compute), on every
+  // thread; the calling thread's own mode is back on return.
   // Returns when all calls have returned. If a call throws, the remaining indices are
   // skipped and the first exception is rethrown here; the pool stays usable.
   template <class Body>
@@ -56,7 +57,7 @@ class ThreadPool {
     using BodyType = std::remove_reference_t<Body>;
     constexpr bool kWantsThread = std::is_invocable_v<BodyType&, size_t, uint32_t>;
     if (threads_ == 1 || count <= 1) {
-      const FlushDenormals flush;
+      const PipelineFloatMode mode;
       for (size_t i = 0; i < count; ++i) {
         if constexpr (kWantsThread)
           body(i, 0u);

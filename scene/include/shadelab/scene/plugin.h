@@ -33,8 +33,9 @@ namespace shadelab::scene {
 // minor version may change any of it.
 // 2: DrawStatistics (which a plugin's draws return) gained raster_idle_ns.
 // 3: DrawStatistics gained multi_triangle_batch_lanes.
-// 4: ThreadPool::for_each_index, inline in a plugin's draws, flushes denormals (a plugin
-//    built before would shade its draws on one thread with IEEE denormals).
+// 4: Renderer::draw and ThreadPool::for_each_index, inline in a plugin's draws, set the
+//    pipeline's floating-point mode (a plugin built before would compute a loop of one
+//    index, and every loop on one thread, with IEEE denormals).
 inline constexpr uint32_t kPluginAbiVersion = 4;
 
 // The entry point's name, as SHADELAB_PLUGIN defines it.
