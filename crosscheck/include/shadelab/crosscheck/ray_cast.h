@@ -44,7 +44,7 @@
 
 #include "shadelab/api.h"
 #include "shadelab/crosscheck/window_geometry.h"
-#include "shadelab/pipeline/denormals.h"
+#include "shadelab/pipeline/float_mode.h"
 #include "shadelab/pipeline/fragment_stage.h"
 #include "shadelab/pipeline/framebuffer.h"
 #include "shadelab/pipeline/shader.h"

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/denormals.h"
+#include "shadelab/pipeline/float_mode.h"
 #include "shadelab/pipeline/fragment_stage.h"
 #include "shadelab/pipeline/framebuffer.h"
 #include "shadelab/pipeline/primitive_stage.h"
