@@ -415,22 +415,26 @@ class FragmentStage {
         }
       }
       // Otherwise per component: each lane's f0, d1 = f1 - f0 and d2 = f2 - f0 from its
-      // triangle.
+      // triangle. A flat component needs only f0, and is done before d1 and d2 are read:
+      // read ahead of that test, they were loaded as scalars and spread with shuffles,
+      // where now each is a broadcast load. On AVX2 the shuffles were what limited these
+      // batches: 3 to 5 % off their shading (docs/benchmarks.md).
       for (uint32_t c = 0; c < N && !kOneTriangle; ++c) {
         LaneArray& out = in.varyings[c];
-        alignas(64) LaneArray f0, d1, d2;
-        for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
-          const float* data = interpolation[quad];
-          for (uint32_t i = 0; i < 4; ++i) {
-            f0[4 * quad + i] = data[c];
-            d1[4 * quad + i] = data[N + c];
-            d2[4 * quad + i] = data[2 * N + c];
-          }
-        }
         const InterpolationMode mode = state_.mode[c];
+        alignas(64) LaneArray f0, d1, d2;
+        for (uint32_t quad = 0; quad < kBatchQuads; ++quad)
+          for (uint32_t i = 0; i < 4; ++i) f0[4 * quad + i] = interpolation[quad][c];
         if (mode == InterpolationMode::Flat) {
           out = f0;
           continue;
+        }
+        for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+          const float* data = interpolation[quad];
+          for (uint32_t i = 0; i < 4; ++i) {
+            d1[4 * quad + i] = data[N + c];
+            d2[4 * quad + i] = data[2 * N + c];
+          }
         }
         const LaneArray& w1 = mode == InterpolationMode::Smooth ? p1 : b1;
         const LaneArray& w2 = mode == InterpolationMode::Smooth ? p2 : b2;
