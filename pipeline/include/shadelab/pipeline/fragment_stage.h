@@ -418,7 +418,7 @@ class FragmentStage {
       // triangle. A flat component needs only f0, and is done before d1 and d2 are read:
       // read ahead of that test, they were loaded as scalars and spread with shuffles,
       // where now each is a broadcast load. On AVX2 the shuffles were what limited these
-      // batches: 3 to 5 % off their shading (docs/benchmarks.md).
+      // batches: 2 to 5 % off their shading (docs/benchmarks.md).
       for (uint32_t c = 0; c < N && !kOneTriangle; ++c) {
         LaneArray& out = in.varyings[c];
         const InterpolationMode mode = state_.mode[c];
