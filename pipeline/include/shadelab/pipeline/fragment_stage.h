@@ -416,9 +416,9 @@ class FragmentStage {
       }
       // Otherwise per component: each lane's f0, d1 = f1 - f0 and d2 = f2 - f0 from its
       // triangle. A flat component needs only f0, and is done before d1 and d2 are read:
-      // read ahead of that test, they were loaded as scalars and spread with shuffles,
-      // where now each is a broadcast load. On AVX2 the shuffles were what limited these
-      // batches: 2 to 5 % off their shading (docs/benchmarks.md).
+      // read ahead of that test, GCC loads them as scalars and spreads each with a
+      // shuffle; read after it, each is a broadcast load. On AVX2 the shuffles are what
+      // limit these batches (2 to 5 % of their shading, docs/benchmarks.md).
       for (uint32_t c = 0; c < N && !kOneTriangle; ++c) {
         LaneArray& out = in.varyings[c];
         const InterpolationMode mode = state_.mode[c];
