@@ -102,7 +102,7 @@ TEST(ThreadPool, EveryThreadRunsBodiesInThePipelinesModeAndTheCallerGetsItsOwnBa
   using Mode = PipelineFloatMode;
   // The control bits (rounding, masks, flush); the low six are sticky exception flags.
   constexpr unsigned kControl = ~Mode::kExceptionFlags & 0xFFFFu;
-  constexpr unsigned kRoundTowardZero = 0x6000u;
+  constexpr unsigned kRoundTowardZero = _MM_ROUND_TOWARD_ZERO;
   const unsigned test_mode = _mm_getcsr();
   const volatile float small = 1e-20f;  // small * small = 1e-40, below FLT_MIN
   ASSERT_EQ(std::fpclassify(small * small), FP_SUBNORMAL);
@@ -162,7 +162,7 @@ TEST(ThreadPool, EveryThreadRunsBodiesInThePipelinesModeAndTheCallerGetsItsOwnBa
   volatile float product = 1.0f;
   one.for_each_index(1, [&](size_t) { product = small * small; });
   EXPECT_EQ(product, 0.0f);
-  EXPECT_NE(_mm_getcsr() & 0x0010u, 0u) << "the underflow flag is kept";
+  EXPECT_NE(_mm_getcsr() & _MM_EXCEPT_UNDERFLOW, 0u) << "the underflow flag is kept";
   _mm_setcsr(test_mode);
 #else
   GTEST_SKIP() << "the pipeline's floating-point mode is SSE's";

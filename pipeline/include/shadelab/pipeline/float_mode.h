@@ -9,6 +9,7 @@
 #pragma once
 
 #if defined(__SSE_MATH__)
+#include <pmmintrin.h>  // _MM_DENORMALS_ZERO_ON
 #include <xmmintrin.h>
 #endif
 
@@ -27,10 +28,10 @@ class PipelineFloatMode {
 #if defined(__SSE_MATH__)
   // MXCSR bits: the six sticky exception flags, the six exception masks, and the two that
   // flush. Rounding bits 0 are round to nearest.
-  static constexpr unsigned kExceptionFlags = 0x003Fu;
-  static constexpr unsigned kExceptionMasks = 0x1F80u;
-  static constexpr unsigned kFlushToZero = 0x8000u;
-  static constexpr unsigned kDenormalsAreZero = 0x0040u;
+  static constexpr unsigned kExceptionFlags = _MM_EXCEPT_MASK;
+  static constexpr unsigned kExceptionMasks = _MM_MASK_MASK;
+  static constexpr unsigned kFlushToZero = _MM_FLUSH_ZERO_ON;
+  static constexpr unsigned kDenormalsAreZero = _MM_DENORMALS_ZERO_ON;
   static constexpr unsigned kMode = kExceptionMasks | kFlushToZero | kDenormalsAreZero;
 
   PipelineFloatMode() : saved_(_mm_getcsr()) {
