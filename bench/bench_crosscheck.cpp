@@ -185,7 +185,7 @@ PrimaryRays primary_rays(const glm::dmat4& inverse_projection) {
 }
 
 // Traces every block as one coherent stream; returns the rays that hit.
-uint64_t trace_streams(ThreadPool& pool, RTCScene scene, const PrimaryRays& rays) {
+uint64_t trace_streams(Renderer& pool, RTCScene scene, const PrimaryRays& rays) {
   std::vector<uint32_t> block_hits(rays.blocks());
   pool.for_each_index(rays.blocks(), [&](size_t block) {
     // Embree overwrites the rays it traces (tfar, hit), so each pass traces fresh copies.
@@ -224,7 +224,7 @@ void BM_EmbreeCoherentStreams(benchmark::State& state, const std::string& level)
     return;
   }
   const PrimaryRays rays = primary_rays(ray_cast_settings(frame).inverse_projection);
-  ThreadPool pool(kThreads);
+  Renderer pool({.threads = kThreads});
   // One untimed pass first, so the BVH is in memory before the first timed one.
   uint64_t hits = trace_streams(pool, scene.scene(), rays);
   for (auto _ : state) hits = trace_streams(pool, scene.scene(), rays);
@@ -242,7 +242,7 @@ void run_ray_cast(benchmark::State& state, const std::string& level, bool cull_b
   const DragonFrame frame = dragon_frame(*mesh, cull_back);
   const crosscheck::RayCastDrawSettings settings = ray_cast_settings(frame);
   Renderer renderer({.threads = kThreads});
-  crosscheck::RayCaster caster(renderer.thread_pool());
+  crosscheck::RayCaster caster(renderer);
   crosscheck::RayCastTarget target(kWidth, kHeight);
   // One untimed draw first: the first touches the target's and Embree's memory for the
   // first time.
@@ -285,7 +285,7 @@ void BM_RayCastVsRaster(benchmark::State& state, const std::string& level) {
   const DragonFrame frame = dragon_frame(*mesh, false);
   const crosscheck::RayCastDrawSettings settings = ray_cast_settings(frame);
   Renderer renderer({.threads = kThreads});
-  crosscheck::RayCaster caster(renderer.thread_pool());
+  crosscheck::RayCaster caster(renderer);
   Framebuffer framebuffer(kWidth, kHeight);
   crosscheck::RayCastTarget target(kWidth, kHeight);
   auto raster = [&] {

@@ -3,6 +3,7 @@
 add_library(shadelab_core
   src/clipping.cpp
   src/fragment_stage.cpp
+  src/kernel.cpp
   src/framebuffer.cpp
   src/memory_budget.cpp
   src/primitive_stage.cpp

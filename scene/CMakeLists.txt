@@ -8,12 +8,8 @@ find_package(nlohmann_json CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
-# The built-in shaders' draws are four files, one per lighting model and one for the debug
-# views, so that a build compiles them side by side (built_in_draws.h).
 add_library(shadelab_scene src/scene_file.cpp src/shader_registry.cpp src/render.cpp
-            src/image_io.cpp src/plugin.cpp src/built_in_draws_diffuse.cpp
-            src/built_in_draws_phong.cpp src/built_in_draws_gooch.cpp
-            src/built_in_draws_debug_views.cpp)
+            src/image_io.cpp src/plugin.cpp)
 add_library(shadelab::scene ALIAS shadelab_scene)
 target_include_directories(shadelab_scene PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                            $<INSTALL_INTERFACE:include>)

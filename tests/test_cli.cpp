@@ -19,6 +19,7 @@
 #include "shadelab/scene/plugin.h"
 #include "shadelab/scene/render.h"
 #include "shadelab/scene/scene_file.h"
+#include "shadelab/shaders/unlit.h"
 
 namespace shadelab {
 namespace {
@@ -232,6 +233,43 @@ TEST_F(CommandLine, PluginShadersAreUsedByNameFromTheCommandLineOrTheScene) {
   EXPECT_NE(result.output.find("phong.per-fragment\n"), std::string::npos) << result.output;
 }
 
+// The plugin's kernel is drawn by the library on both paths: rasterized and ray cast, the
+// toon sphere passes the cross-check, and the probe shows its pixel's fragment with the
+// toon shader's colour (Kd * Ld * 1 = 0.8 at the centre, which faces the light).
+TEST_F(CommandLine, PluginShadersAreCrossCheckedAndProbed) {
+  const fs::path scene = write("toon.json", kToonSphere);
+  const fs::path report = folder_ / "toon-report.json";
+  const std::string plugin = SHADELAB_EXAMPLE_PLUGIN;
+  RunResult result =
+      run("crosscheck " + scene.string() + " --json " + report.string() + " --plugin " + plugin);
+  ASSERT_EQ(result.status, 0) << result.output;
+  std::ifstream in(report);
+  const nlohmann::json json = nlohmann::json::parse(in);
+  EXPECT_TRUE(json["passed"].get<bool>());
+  EXPECT_EQ(json["draws"][0]["shader"], "example.toon");
+  EXPECT_GT(json["compared_pixels"].get<uint64_t>(), 1000u);
+  EXPECT_GT(json["draws"][0]["samples_passed"].get<uint64_t>(), 1000u);
+
+  result = run("probe " + scene.string() + " --pixel 32,32 --json --plugin " + plugin);
+  ASSERT_EQ(result.status, 0) << result.output;
+  const nlohmann::json probe = nlohmann::json::parse(result.output);
+  const nlohmann::json& fragments = probe["draws"][0]["fragments"];
+  ASSERT_FALSE(fragments.empty()) << result.output;
+  bool written = false;
+  for (const nlohmann::json& fragment : fragments) {
+    if (!fragment["written"].get<bool>()) continue;
+    written = true;
+    EXPECT_FLOAT_EQ(fragment["shader_color"][0].get<float>(), 0.8f);
+    EXPECT_EQ(fragment["varyings"].size(), 6u);  // eye_position and eye_normal
+  }
+  EXPECT_TRUE(written) << result.output;
+  // Without the plugin its name is unknown to both commands.
+  result = run("crosscheck " + scene.string());
+  EXPECT_EQ(result.status, 1);
+  EXPECT_NE(result.output.find("unknown shader \"example.toon\""), std::string::npos)
+      << result.output;
+}
+
 TEST_F(CommandLine, BrokenPluginsAreRefusedWithTheReason) {
   const fs::path scene = write("toon.json", kToonSphere);
   const std::string out = (folder_ / "out.png").string();
@@ -250,6 +288,11 @@ TEST_F(CommandLine, BrokenPluginsAreRefusedWithTheReason) {
                                       std::to_string(scene::kPluginAbiVersion)},
       {SHADELAB_PLUGIN_NAME_CLASH,
        ": plugin \"clashing names\": shader \"phong.per-fragment\" is already registered"},
+      {SHADELAB_PLUGIN_WRONG_UNIFORMS,
+       ": plugin \"other uniforms\": shader \"unlit.constant\" reads " +
+           std::to_string(sizeof(shaders::ConstantColorShader::Uniforms)) +
+           " bytes of uniforms; a scene's shaders read shaders::ShadingUniforms (" +
+           std::to_string(sizeof(shaders::ShadingUniforms)) + " bytes)"},
   };
   for (const Case& c : cases) {
     const RunResult result =
@@ -368,6 +411,42 @@ TEST_F(CommandLine, CrosscheckBadInputIsOneLineAndExitOne) {
     EXPECT_NE(result.output.find(c.expected), std::string::npos)
         << c.arguments << "\nexpected: " << c.expected << "\ngot: " << result.output;
     EXPECT_EQ(std::count(result.output.begin(), result.output.end(), '\n'), 1) << result.output;
+  }
+}
+
+// A flat varying's three vertex values are the vertices' own (the same as the smooth
+// draw's of the same scene shows), and the probe names the one taken: the provoking
+// vertex's, which is the fragment's value.
+TEST_F(CommandLine, ProbeShowsAFlatVaryingsThreeRealVertexValues) {
+  const std::string scene =
+      std::string(SHADELAB_GALLERY_SCENES) + "/21-flat-bunny-last-provoking-vertex.json";
+  const auto written_fragment = [&](const std::string& extra) {
+    const RunResult result = run("probe " + scene + " --pixel 256,300 --json" + extra);
+    EXPECT_EQ(result.status, 0) << result.output;
+    const nlohmann::json json = nlohmann::json::parse(result.output);
+    for (const nlohmann::json& f : json["draws"][0]["fragments"])
+      if (f["written"].get<bool>()) return f;
+    ADD_FAILURE() << "no fragment written at the pixel";
+    return nlohmann::json();
+  };
+  const nlohmann::json flat = written_fragment("");
+  const nlohmann::json smooth = written_fragment(" --set objects[0].shader.flat=false");
+  ASSERT_EQ(flat["primitive_id"], smooth["primitive_id"]);
+  ASSERT_EQ(flat["varyings"].size(), 3u);
+  // The last vertex provokes: the set-up vertex that is element 2 of the primitive.
+  int provoking_setup = -1;
+  for (int v = 0; v < 3; ++v)
+    if (flat["setup_vertices"][v] == flat["provoking"]) provoking_setup = v;
+  ASSERT_GE(provoking_setup, 0);
+  for (size_t c = 0; c < 3; ++c) {
+    const nlohmann::json& varying = flat["varyings"][c];
+    EXPECT_EQ(varying["qualifier"], "flat");
+    EXPECT_EQ(varying["vertices"], smooth["varyings"][c]["vertices"]) << varying.dump();
+    EXPECT_EQ(varying["taken_from"].get<int>(), provoking_setup);
+    EXPECT_EQ(varying["value"], varying["vertices"][provoking_setup]);
+    // The three are different colours: a real triple, not one value three times.
+    EXPECT_NE(varying["vertices"][0], varying["vertices"][1]);
+    EXPECT_EQ(smooth["varyings"][c]["taken_from"], nullptr);
   }
 }
 

@@ -59,8 +59,8 @@ TEST(RayCast, BarycentricsAndDepthMatchTheProjectedTriangleInDouble) {
     const glm::dmat4 projection =
         through_projection ? glm::dmat4(glm::perspective(glm::radians(50.0), 1.2, 0.5, 20.0))
                            : glm::dmat4(1.0);
-    ThreadPool pool(2);
-    RayCaster caster(pool);
+    Renderer renderer({.threads = 2});
+    RayCaster caster(renderer);
     RayCastTarget target(width, height);
     PipelineState state;
     state.depth.test = true;  // GL writes depth only with the test on
@@ -120,8 +120,8 @@ TEST(RayCast, CullingAndFacingFollowTheWindingOnScreen) {
   const std::vector<glm::vec4> right = rect(32, 64, true);
   clip.insert(clip.end(), right.begin(), right.end());
   const ScalarDraw draw(clip);
-  ThreadPool pool(1);
-  RayCaster caster(pool);
+  Renderer renderer({.threads = 1});
+  RayCaster caster(renderer);
   struct Case {
     CullMode cull;
     FrontFace front;
@@ -193,8 +193,8 @@ TEST(RayCast, EveryHitModeAppliesDepthFunctionsAndBlendingInPrimitiveOrder) {
     state.depth.func = c.func;
     state.blend.enabled = c.blend;
     state.blend.src_rgb = state.blend.dst_rgb = BlendFactor::One;
-    ThreadPool pool(2);
-    RayCaster caster(pool);
+    Renderer renderer({.threads = 2});
+    RayCaster caster(renderer);
     RayCastTarget target(width, height);
     target.framebuffer.clear_color(glm::vec4(0.0f));
     target.framebuffer.clear_depth(0.6f);
@@ -212,8 +212,8 @@ TEST(RayCast, EveryHitModeAppliesDepthFunctionsAndBlendingInPrimitiveOrder) {
 TEST(RayCast, NearestHitModeIsChosenOnlyWhenOnlyTheNearestCanShow) {
   const ScalarDraw draw({clip_from_window(0, 0, 0.5, 1, 8, 8), clip_from_window(8, 0, 0.5, 1, 8, 8),
                          clip_from_window(0, 8, 0.5, 1, 8, 8)});
-  ThreadPool pool(1);
-  RayCaster caster(pool);
+  Renderer renderer({.threads = 1});
+  RayCaster caster(renderer);
   auto every_hit = [&](PipelineState state) {
     RayCastTarget target(8, 8);
     return caster.draw<FacingShader>(target, state, draw.input, {}, {}).every_hit;
@@ -250,8 +250,8 @@ TEST(RayCast, ImagesAreBitIdenticalForEveryThreadCount) {
   const ScalarDraw draw(clip, values);
   std::vector<glm::vec4> reference;
   for (const uint32_t threads : {1u, 2u, 4u}) {
-    ThreadPool pool(threads);
-    RayCaster caster(pool);
+    Renderer renderer({.threads = threads});
+    RayCaster caster(renderer);
     RayCastTarget target(width, height);
     caster.draw<ThreeQualifierShader>(target, PipelineState{}, draw.input, {}, {});
     const std::vector<glm::vec4> pixels(target.framebuffer.color_data(),
@@ -264,14 +264,14 @@ TEST(RayCast, ImagesAreBitIdenticalForEveryThreadCount) {
 }
 
 TEST(RayCast, BadInputIsAClearError) {
-  ThreadPool pool(1);
+  Renderer renderer({.threads = 1});
   // A device Embree refuses.
   EXPECT_NE(error_message([&] {
-              RayCaster caster(pool, {.embree_config = "threads=abc"});
+              RayCaster caster(renderer, {.embree_config = "threads=abc"});
             }).find("Embree: cannot create a device"),
             std::string::npos);
 
-  RayCaster caster(pool);
+  RayCaster caster(renderer);
   RayCastTarget target(8, 8);
   // An index past the vertices.
   {

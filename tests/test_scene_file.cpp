@@ -15,6 +15,8 @@
 #include "shadelab/scene/scene_file.h"
 #include "shadelab/scene/shader_registry.h"
 #include "shadelab/shaders/debug_views.h"
+#include "shadelab/shaders/unlit.h"
+#include "test_support.h"
 
 namespace shadelab::scene {
 namespace {
@@ -274,9 +276,18 @@ TEST(ShaderRegistry, UnknownNameListsTheKnownOnes) {
 
 TEST(ShaderRegistry, NameClashIsAnError) {
   ShaderRegistry registry;
-  registry.add(std::make_unique<ShaderProgramFor<shaders::DepthShader>>("depth"));
-  EXPECT_THROW(registry.add(std::make_unique<ShaderProgramFor<shaders::DepthShader>>("depth")),
-               Error);
+  registry.add(ShaderProgram("depth", shader_kernel<shaders::DepthShader>()));
+  EXPECT_THROW(registry.add(ShaderProgram("depth", shader_kernel<shaders::DepthShader>())), Error);
+}
+
+// A scene's shaders read ShadingUniforms: a kernel of other uniforms is refused by name.
+TEST(ShaderRegistry, KernelOfOtherUniformsIsAnError) {
+  const std::string message = testing::error_message(
+      [] { ShaderProgram("unlit", shader_kernel<shaders::ConstantColorShader>()); });
+  EXPECT_EQ(message, "shader \"unlit\" reads " +
+                         std::to_string(sizeof(shaders::ConstantColorShader::Uniforms)) +
+                         " bytes of uniforms; a scene's shaders read shaders::ShadingUniforms (" +
+                         std::to_string(sizeof(shaders::ShadingUniforms)) + " bytes)");
 }
 
 TEST(RenderScene, UnknownShaderAndUnknownVaryingAreErrorsBeforeDrawing) {

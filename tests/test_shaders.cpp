@@ -29,7 +29,6 @@
 #include <glm/vec4.hpp>
 
 #include "reference_window.h"
-#include "shadelab/scene/built_in_draws.h"  // the built-in shaders' draws, compiled once
 #include "shadelab/shadelab.h"
 #include "shadelab/shaders/debug_views.h"
 #include "shadelab/shaders/diffuse.h"

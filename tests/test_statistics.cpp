@@ -18,6 +18,7 @@
 #include <glm/vec2.hpp>
 
 #include "shadelab/mesh/procedural.h"
+#include "shadelab/pipeline/fragment_stage.h"
 #include "shadelab/pipeline/vertex_stage.h"
 #include "shadelab/raster/tile_bins.h"
 #include "test_support.h"

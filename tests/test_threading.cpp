@@ -14,6 +14,8 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "shadelab/mesh/procedural.h"
+#include "shadelab/pipeline/float_mode.h"
+#include "shadelab/pipeline/thread_pool.h"
 #include "shadelab/shaders/phong.h"
 #include "test_support.h"
 

@@ -225,9 +225,16 @@ TEST(Trace, NearPlaneClippingShowsTheNewVerticesValues) {
                                    : new_values[1];
         EXPECT_NEAR(smooth, nearest, 2e-6 * nearest);
       }
-      // Flat after clipping: the provoking vertex's value at every set-up vertex.
-      EXPECT_EQ(f.vertex_varyings[size_t(v) * 3 + 2], 2.0f);
+      // Flat: a primitive's vertex shows its own value; a new vertex carries the
+      // provoking vertex's, which is what every piece takes.
+      EXPECT_EQ(f.vertex_varyings[size_t(v) * 3 + 2],
+                f.setup_vertex[v] >= 0 ? values[size_t(f.setup_vertex[v])] : 2.0f);
     }
+    // The flat value is taken at the provoking vertex (element 0) where the piece has it,
+    // else at a new vertex; the exact reference takes it there too.
+    const int taken = f.setup_vertex[size_t(provoking_setup_vertex(f))];
+    EXPECT_TRUE(taken == 0 || taken < 0) << taken;
+    EXPECT_EQ(exact_reference(f).varyings[2], 2.0);
     if (f.shaded) {
       EXPECT_EQ(f.varyings[2], 2.0f);
     }

@@ -99,7 +99,8 @@ int render(const std::string& scene_path, const std::string& output, std::vector
 
   const scene::ShaderRegistry registry = shaders_of(plugins, &scene);
   Renderer renderer({.threads = scene.threads,
-                     .tile_size = scene.tile_size ? scene.tile_size : kDefaultTileSize});
+                     .tile_size = scene.tile_size ? scene.tile_size : kDefaultTileSize,
+                     .time_stages = stats});
   const bool progress = !quiet && isatty(STDERR_FILENO);
   const std::filesystem::path output_path = output;
   const auto start = std::chrono::steady_clock::now();
@@ -167,6 +168,7 @@ constexpr int kCrosscheckFailed = 2;
 struct CrosscheckOptions {
   std::string scene_path;
   std::vector<std::string> sets;
+  std::vector<std::string> plugins;
   crosscheck::Tolerance tolerance;
   std::string heatmap, json;
   int threads = -1;
@@ -186,9 +188,8 @@ int crosscheck_command(CrosscheckOptions options, const MeshLoadOptions& mesh_lo
     if (!folder.empty() && !std::filesystem::is_directory(folder))
       throw Error(options.json + ": the report's folder " + folder.string() + " does not exist");
   }
-  // The scene's plugins load as render loads them, so a broken one is the same error here,
-  // though the ray cast knows the built-in shaders only (docs/crosscheck.md).
-  scene::scene_registry(scene);
+  // Plugins load as render loads them: their shaders are cast like the built-in ones.
+  const scene::ShaderRegistry registry = shaders_of(options.plugins, &scene);
   Renderer renderer({.threads = scene.threads,
                      .tile_size = scene.tile_size ? scene.tile_size : kDefaultTileSize});
   scene::SceneMeshes meshes = scene::build_meshes(scene);
@@ -198,7 +199,8 @@ int crosscheck_command(CrosscheckOptions options, const MeshLoadOptions& mesh_lo
       progress ? scene::Progress([](std::string_view line) {
         std::fprintf(stderr, "  %.*s\n", int(line.size()), line.data());
       })
-               : scene::Progress());
+               : scene::Progress(),
+      nullptr, registry);
   if (!options.heatmap.empty())
     scene::write_color_image(crosscheck::heat_map(result.comparison), options.heatmap);
   if (!options.json.empty()) {
@@ -213,7 +215,7 @@ int crosscheck_command(CrosscheckOptions options, const MeshLoadOptions& mesh_lo
 struct ProbeOptions {
   std::string scene_path;
   std::string pixel;  // "X,Y", image coordinates
-  std::vector<std::string> sets, varyings;
+  std::vector<std::string> sets, varyings, plugins;
   bool json = false;
 };
 
@@ -224,11 +226,11 @@ int probe_command(const ProbeOptions& options, const MeshLoadOptions& mesh_loadi
     throw Error("--pixel " + options.pixel + ": expected X,Y (image coordinates, e.g. 120,80)");
   scene::Scene scene = scene::load_scene(options.scene_path, options.sets);
   scene.mesh_loading = mesh_loading;
-  scene::scene_registry(scene);  // as in crosscheck_command
+  const scene::ShaderRegistry registry = shaders_of(options.plugins, &scene);
   Renderer renderer({.threads = scene.threads,
                      .tile_size = scene.tile_size ? scene.tile_size : kDefaultTileSize});
   scene::SceneMeshes meshes = scene::build_meshes(scene);
-  crosscheck::ProbeResult probe = crosscheck::probe_scene(scene, renderer, meshes, x, y);
+  crosscheck::ProbeResult probe = crosscheck::probe_scene(scene, renderer, meshes, x, y, registry);
   nlohmann::json json = crosscheck::probe_json(scene, probe);
   if (!options.varyings.empty()) {
     // Only the named varyings (a name covers its components: "eye_normal" -> .x, .y, .z).
@@ -361,6 +363,8 @@ int main(int argc, char** argv) {
   crosscheck_command_line->add_option("--heatmap", check.heatmap,
                                       "Heat map of the differences (PNG)");
   crosscheck_command_line->add_option("--json", check.json, "Report (JSON)");
+  crosscheck_command_line->add_option("--plugin", check.plugins,
+                                      "Load shaders from a plugin (docs/api.md)");
   crosscheck_command_line->add_option("--set", check.sets, "Override a scene field: key.path=value")
       ->type_name("KEY=VALUE");
   crosscheck_command_line->add_option("--threads", check.threads,
@@ -378,6 +382,8 @@ int main(int argc, char** argv) {
   probe_command_line->add_flag("--json", probe.json, "Print the history as JSON (docs/probe.md)");
   probe_command_line->add_option("--varying", probe.varyings, "Show only this varying")
       ->type_name("NAME");
+  probe_command_line->add_option("--plugin", probe.plugins,
+                                 "Load shaders from a plugin (docs/api.md)");
   probe_command_line->add_option("--set", probe.sets, "Override a scene field: key.path=value")
       ->type_name("KEY=VALUE");
 

@@ -55,6 +55,10 @@ json fragment_json(const FragmentTrace& f, const std::vector<std::string>& names
                      {f.vertex_varyings[c], f.vertex_varyings[components + c],
                       f.vertex_varyings[2 * components + c]}},
                     {"exact", exact.varyings[c]}};
+    // A flat varying takes one vertex's value: which one the user debugging the provoking
+    // vertex asks first.
+    varying["taken_from"] =
+        f.qualifier[c] == Qualifier::Flat ? json(provoking_setup_vertex(f)) : json(nullptr);
     if (c < f.varyings.size()) {
       varying["value"] = f.varyings[c];
       varying["error_ulps"] = exact.error_ulps[c];
@@ -112,7 +116,7 @@ json fragment_json(const FragmentTrace& f, const std::vector<std::string>& names
 }  // namespace
 
 ProbeResult probe_scene(const scene::Scene& scene, Renderer& renderer, scene::SceneMeshes& meshes,
-                        uint32_t image_x, uint32_t image_y) {
+                        uint32_t image_x, uint32_t image_y, const scene::ShaderRegistry& registry) {
   if (image_x >= scene.width || image_y >= scene.height)
     throw Error(scene.source + ": pixel (" + std::to_string(image_x) + ", " +
                 std::to_string(image_y) + ") is outside the " + std::to_string(scene.width) + "x" +
@@ -120,14 +124,13 @@ ProbeResult probe_scene(const scene::Scene& scene, Renderer& renderer, scene::Sc
   const int32_t window_x = int32_t(image_x), window_y = int32_t(scene.height - 1 - image_y);
   const TraceRequest request{{window_x, window_y, window_x, window_y}};
   std::vector<std::vector<std::string>> component_names;
-  for (const scene::ShaderProgram* program :
-       scene::object_programs(scene, scene::ShaderRegistry::built_in()))
+  for (const scene::ShaderProgram* program : scene::object_programs(scene, registry))
     component_names.push_back(varying_component_names(program->varyings()));
   return ProbeResult{image_x,
                      image_y,
                      window_x,
                      window_y,
-                     crosscheck_scene(scene, renderer, meshes, Tolerance{}, {}, &request),
+                     crosscheck_scene(scene, renderer, meshes, Tolerance{}, {}, &request, registry),
                      std::move(component_names)};
 }
 
@@ -200,10 +203,13 @@ std::string probe_text(const scene::Scene& scene, const ProbeResult& probe, cons
           << f["screen_barycentrics"]["exact"].dump() << ")\n";
       out << "    perspective barycentrics " << f["perspective_barycentrics"]["float"].dump()
           << " (double " << f["perspective_barycentrics"]["double"].dump() << ")\n";
-      for (const json& v : f["varyings"])
+      for (const json& v : f["varyings"]) {
         out << "    " << v["name"].get<std::string>() << " (" << v["qualifier"].get<std::string>()
-            << "): vertices " << v["vertices"].dump() << " -> " << v["value"] << " (double "
-            << v["exact"] << ", " << v["error_ulps"] << " ulp)\n";
+            << "): vertices " << v["vertices"].dump() << " -> " << v["value"];
+        if (!v["taken_from"].is_null())
+          out << " (vertex " << v["taken_from"] << "'s, the provoking vertex's value)";
+        out << " (double " << v["exact"] << ", " << v["error_ulps"] << " ulp)\n";
+      }
       out << "    depth " << f["depth"] << " vs stored " << f["stored_depth"] << ": "
           << f["depth_test"].get<std::string>() << (f["discarded"].get<bool>() ? ", discarded" : "")
           << "; shader colour " << f["shader_color"].dump()

@@ -10,34 +10,8 @@
 #include <glm/gtc/matrix_inverse.hpp>
 #include <nlohmann/json.hpp>
 
-#include "shadelab/scene/built_in_shaders.h"
-
 namespace shadelab::crosscheck {
 namespace {
-
-template <Shader S>
-class RayCastProgramFor final : public RayCastProgram {
- public:
-  RayCastStatistics draw(RayCaster& caster, RayCastTarget& target, const PipelineState& state,
-                         const DrawInput& input, const shaders::ShadingUniforms& uniforms,
-                         const RayCastDrawSettings& settings,
-                         DrawGeometry* geometry) const override {
-    return caster.draw<S>(target, state, input, uniforms, settings, geometry);
-  }
-};
-
-using ProgramMap = std::map<std::string, std::unique_ptr<RayCastProgram>, std::less<>>;
-
-const ProgramMap& built_in_programs() {
-  static const ProgramMap programs = [] {
-    ProgramMap map;
-    scene::for_each_built_in_shader([&]<class S>(std::string name, scene::ProgramTraits) {
-      map.emplace(std::move(name), std::make_unique<RayCastProgramFor<S>>());
-    });
-    return map;
-  }();
-  return programs;
-}
 
 double elapsed_ms(std::chrono::steady_clock::time_point from) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - from).count();
@@ -49,22 +23,11 @@ double ms(uint64_t ns) {
 
 }  // namespace
 
-const RayCastProgram& ray_cast_program(std::string_view name) {
-  const ProgramMap& programs = built_in_programs();
-  const auto found = programs.find(name);
-  if (found == programs.end())
-    throw Error("the ray cast has no program for shader \"" + std::string(name) + "\"");
-  return *found->second;
-}
-
 SceneCrosscheck crosscheck_scene(const scene::Scene& scene, Renderer& renderer,
                                  scene::SceneMeshes& meshes, const Tolerance& tolerance,
-                                 const scene::Progress& progress, const TraceRequest* trace) {
-  const scene::ShaderRegistry& registry = scene::ShaderRegistry::built_in();
+                                 const scene::Progress& progress, const TraceRequest* trace,
+                                 const scene::ShaderRegistry& registry) {
   const std::vector<const scene::ShaderProgram*> programs = scene::object_programs(scene, registry);
-  std::vector<const RayCastProgram*> casts;
-  for (const scene::ShaderProgram* program : programs)
-    casts.push_back(&ray_cast_program(program->name()));
 
   auto start = std::chrono::steady_clock::now();
   SceneCrosscheck result{
@@ -85,7 +48,7 @@ SceneCrosscheck crosscheck_scene(const scene::Scene& scene, Renderer& renderer,
   framebuffer.clear_depth(1.0f);
   framebuffer.clear_primitive_id(kNoPrimitive);
   framebuffer.clear_draw_id(kNoDraw);
-  RayCaster caster(renderer.thread_pool());
+  RayCaster caster(renderer);
   const glm::dmat4 inverse_projection = glm::inverse(glm::dmat4(scene.camera.projection));
   result.geometry.resize(scene.objects.size());
   for (size_t i = 0; i < scene.objects.size(); ++i) {
@@ -95,9 +58,10 @@ SceneCrosscheck crosscheck_scene(const scene::Scene& scene, Renderer& renderer,
     const std::vector<VertexAttribute> attributes = mesh.attributes();
     const uint32_t draw_id = uint32_t(result.raster.per_object[i].draw_id);
     std::vector<PixelHit> hits;
-    const RayCastStatistics statistics = casts[i]->draw(
-        caster, result.ray, scene::object_state(scene, object, *programs[i]),
-        indexed_draw(attributes, mesh.indices), scene::object_uniforms(scene, object),
+    const shaders::ShadingUniforms uniforms = scene::object_uniforms(scene, object);
+    const RayCastStatistics statistics = caster.draw(
+        result.ray, scene::object_state(scene, object, *programs[i]),
+        indexed_draw(attributes, mesh.indices), programs[i]->kernel(), UniformBlock::of(uniforms),
         {inverse_projection, draw_id, trace, &hits}, &result.geometry[i]);
     result.objects.push_back(
         {object.name, programs[i]->name(), draw_id, statistics, std::move(hits)});

@@ -4,9 +4,10 @@
 //   shadelab render scene.json --plugin ./libexample_toon_plugin.so
 //   with  "shader": {"name": "example.toon"}  in the scene, or  "plugins": [...]  in it.
 //
-// ShaderProgramFor<ToonShader> instantiates the whole pipeline here, in the plugin, so the
-// shader runs as fast as a built-in one. It takes the scene's ShadingUniforms (camera,
-// light, material), as every shader a scene can name does.
+// shader_kernel<ToonShader>() instantiates the shader's own loops here, in the plugin, so it
+// runs as fast as a built-in one; the library draws the kernel, cross-checks it and probes
+// it like any other. It takes the scene's ShadingUniforms (camera, light, material), as
+// every shader a scene can name does.
 #include <array>
 #include <cmath>
 #include <memory>
@@ -48,16 +49,16 @@ struct ToonShader {
   }
 };
 
-void register_toon_shaders(shadelab::scene::ShaderRegistry& registry) {
-  using shadelab::scene::ShaderProgramFor;
-  registry.add(std::make_unique<ShaderProgramFor<ToonShader>>("example.toon"));
-  // A built-in shader type under a name of the plugin's: the pipeline instantiated here
-  // draws it, so comparing it with the built-in "phong.per-fragment" on the same scene
-  // measures what a plugin's draw costs against a built-in's.
-  registry.add(std::make_unique<ShaderProgramFor<shadelab::shaders::PhongPerFragmentShader<>>>(
-      "example.phong-per-fragment"));
-}
+// A built-in shader type under a name of the plugin's too: its kernel compiled here, so
+// comparing it with the built-in "phong.per-fragment" on the same scene measures what a
+// plugin's draw costs against a built-in's.
+const shadelab::scene::PluginShader kShaders[] = {
+    {"example.toon", &shadelab::shader_kernel<ToonShader>(), {}},
+    {"example.phong-per-fragment",
+     &shadelab::shader_kernel<shadelab::shaders::PhongPerFragmentShader<>>(),
+     {}},
+};
 
 }  // namespace
 
-SHADELAB_PLUGIN("shadelab example: toon", register_toon_shaders)
+SHADELAB_PLUGIN("shadelab example: toon", kShaders)

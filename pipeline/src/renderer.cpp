@@ -1,16 +1,70 @@
+// The draw: validates it and decides its per-draw state once (plan_draw), then runs the
+// stages in order on the renderer's threads: the vertex stage, the primitive stage
+// (assembly, clipping, setup, binning), the tile pass (rasterization and the fragment
+// stage), and completes the trace and the statistics.
 #include "shadelab/pipeline/renderer.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <mutex>
 #include <sstream>
 #include <variant>
+#include <vector>
 
+#include "shadelab/pipeline/float_mode.h"
+#include "shadelab/pipeline/fragment_stage.h"
 #include "shadelab/pipeline/primitive_assembly.h"
+#include "shadelab/pipeline/primitive_stage.h"
+#include "shadelab/pipeline/thread_pool.h"
+#include "shadelab/pipeline/vertex_stage.h"
 #include "shadelab/raster/fixed_point.h"
+#include "shadelab/raster/tile_rasterizer.h"
 
 namespace shadelab {
 
+// Everything decided once per draw, after validation.
+struct DrawPlan {
+  uint32_t vertex_count = 0;
+  PrimitiveStageState primitive;
+  FragmentState fragment;
+};
+
+struct Renderer::Impl {
+  explicit Impl(const RendererOptions& options)
+      : pool(options.threads), tile_size(options.tile_size), time_stages(options.time_stages) {}
+
+  DrawPlan plan_draw(uint64_t draw_id, const Framebuffer& framebuffer, const PipelineState& state,
+                     const DrawInput& input, const ShaderKernel& kernel) const;
+  // The tiles, each rasterized and shaded by one thread; fills tile_counters and returns
+  // the pass's cycle_count() span.
+  uint64_t run_tile_pass(const DrawPlan& plan, Framebuffer& framebuffer, const ShaderKernel& kernel,
+                         const void* uniforms, DrawTrace* trace,
+                         std::vector<std::vector<FragmentTrace>>& tile_traces);
+  // Orders a traced draw's records and adds what only the draw knows: the vertices each
+  // primitive came from, the provoking one, which set-up vertices the clipper made, and
+  // the vertex shader's own values at the others.
+  void complete_trace(uint64_t draw_id, const PipelineState& state, const DrawInput& input,
+                      std::vector<std::vector<FragmentTrace>>& tile_traces, DrawTrace& trace) const;
+
+  ThreadPool pool;
+  uint32_t tile_size;
+  bool time_stages;
+  std::mutex mutex;
+  uint64_t next_draw_id = 0;
+  // Scratch reused from draw to draw, so a steady frame loop allocates nothing.
+  ShadedVertices shaded;
+  std::vector<TileBins> chunks;
+  std::vector<FragmentCounters> tile_counters;
+};
+
 namespace {
+
+using Clock = std::chrono::steady_clock;
+
+uint64_t elapsed_ns(Clock::time_point from, Clock::time_point to) {
+  return uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(to - from).count());
+}
 
 // glViewport's bounds: GL_MAX_VIEWPORT_DIMS for the size, and GL's viewport bounds range
 // [-32768, 32767] for the offset; together they keep the viewport inside the guard band.
@@ -90,25 +144,159 @@ Viewport resolve_viewport(uint64_t draw_id, const Viewport& requested,
   return viewport;
 }
 
+// The qualifier of every varying component: as the kernel declares it, then the draw's
+// overrides.
+std::array<Qualifier, kMaxVaryingComponents> resolve_qualifiers(uint64_t draw_id,
+                                                                const PipelineState& state,
+                                                                const ShaderKernel& kernel) {
+  std::array<Qualifier, kMaxVaryingComponents> qualifier{};
+  std::array<uint32_t, kMaxVaryingComponents> first_component{};
+  uint32_t component = 0;
+  for (uint32_t i = 0; i < kernel.varying_count; ++i) {
+    first_component[i] = component;
+    for (uint32_t c = 0; c < kernel.varyings[i].components; ++c)
+      qualifier[component++] = kernel.varyings[i].qualifier;
+  }
+  for (const QualifierOverride& change : state.qualifier_overrides) {
+    if (change.varying >= kernel.varying_count)
+      fail(draw_id, "qualifier override names varying ", change.varying,
+           " but the shader declares ", kernel.varying_count, " varyings");
+    for (uint32_t c = 0; c < kernel.varyings[change.varying].components; ++c)
+      qualifier[first_component[change.varying] + c] = change.qualifier;
+  }
+  return qualifier;
+}
+
+// The state resolved as GL resolves it: the viewport's default, the depth range clamped.
+PipelineState resolve_state(uint64_t draw_id, const PipelineState& state,
+                            const Framebuffer& framebuffer) {
+  PipelineState resolved = state;
+  resolved.viewport = resolve_viewport(draw_id, state.viewport, framebuffer);
+  // glDepthRangef clamps both values to [0, 1].
+  for (float* value : {&resolved.depth_range.near_value, &resolved.depth_range.far_value}) {
+    if (!std::isfinite(*value)) fail(draw_id, "depth range value ", *value, " is not finite");
+    *value = std::clamp(*value, 0.0f, 1.0f);
+  }
+  if (state.scissor && (state.scissor->width < 0 || state.scissor->height < 0))
+    fail(draw_id, "scissor size ", state.scissor->width, "x", state.scissor->height,
+         " is negative");
+  return resolved;
+}
+
+FragmentState make_fragment_state(const PipelineState& state, const Framebuffer& framebuffer,
+                                  const ShaderKernel& kernel,
+                                  const std::array<Qualifier, kMaxVaryingComponents>& qualifier,
+                                  uint64_t draw_id) {
+  FragmentState fragment;
+  fragment.depth_test = state.depth.test && framebuffer.has_depth();
+  // GL writes depth only while the depth test is enabled.
+  fragment.depth_write = fragment.depth_test && state.depth.write;
+  fragment.depth_func = state.depth.func;
+  fragment.discards = kernel.discards;
+  fragment.writes_depth = kernel.writes_depth;
+  fragment.early_depth = fragment.depth_test && !kernel.discards && !kernel.writes_depth;
+  fragment.depth_min = std::min(state.depth_range.near_value, state.depth_range.far_value);
+  fragment.depth_max = std::max(state.depth_range.near_value, state.depth_range.far_value);
+  fragment.blend = state.blend;
+  fragment.color_mask = state.color_mask;
+  fragment.color_attachments =
+      state.color_mask.none()
+          ? 0
+          : std::min(kernel.color_outputs, framebuffer.layout().color_attachments);
+  fragment.write_primitive_id = framebuffer.has_primitive_id();
+  fragment.draw_id = uint32_t(draw_id);
+  for (uint32_t c = 0; c < kernel.components; ++c) {
+    switch (qualifier[c]) {
+      case Qualifier::Smooth:
+        fragment.mode[c] = InterpolationMode::Smooth;
+        fragment.any_perspective = true;
+        break;
+      case Qualifier::NoPerspective:
+        fragment.mode[c] = InterpolationMode::NoPerspective;
+        break;
+      case Qualifier::Flat:
+        fragment.mode[c] = InterpolationMode::Flat;
+        break;
+    }
+  }
+  return fragment;
+}
+
+void check_uniforms(uint64_t draw_id, const ShaderKernel& kernel, const UniformBlock& uniforms) {
+  if (uniforms.size != kernel.uniforms_size)
+    fail(draw_id, "the shader reads ", kernel.uniforms_size, " bytes of uniforms but the draw ",
+         "passes ", uniforms.size);
+  if (!uniforms.data && uniforms.size > 0) fail(draw_id, "the draw's uniforms are null");
+}
+
+// The pixels of `tile` inside the draw's viewport and scissor, which bound every fragment.
+PixelRect tile_pixels(const TileGrid& grid, uint32_t tile, const Framebuffer& framebuffer,
+                      const PixelRect& scissor) {
+  const PixelRect whole = tile_rect(grid, tile, framebuffer.width(), framebuffer.height());
+  return {std::max(whole.min_x, scissor.min_x), std::max(whole.min_y, scissor.min_y),
+          std::min(whole.max_x, scissor.max_x), std::min(whole.max_y, scissor.max_y)};
+}
+
+bool meets(const PixelRect& a, const PixelRect& b) {
+  return a.min_x <= b.max_x && a.max_x >= b.min_x && a.min_y <= b.max_y && a.max_y >= b.min_y;
+}
+
+void add_counters(const PrimitiveCounters& primitives, const FragmentCounters& fragments,
+                  DrawStatistics& stats) {
+  stats.primitives_submitted = primitives.primitives_submitted;
+  stats.clipping_input_primitives = primitives.clipping_input;
+  stats.clipping_output_primitives = primitives.clipping_output;
+  stats.clipped_primitives = primitives.clipped;
+  stats.nonfinite_primitives = primitives.nonfinite;
+  stats.culled_primitives = primitives.culled;
+  stats.degenerate_primitives = primitives.degenerate;
+  stats.outside_scissor_primitives = primitives.outside_scissor;
+  stats.rasterized_primitives = primitives.rasterized;
+  stats.tiles_touched = primitives.tiles_touched;
+  stats.fragment_shader_invocations = fragments.invocations;
+  stats.helper_invocations = fragments.helpers;
+  stats.early_depth_rejects = fragments.early_depth_rejects;
+  stats.late_depth_rejects = fragments.late_depth_rejects;
+  stats.discarded_fragments = fragments.discarded;
+  stats.samples_passed = fragments.samples_passed;
+  stats.multi_triangle_batch_lanes = fragments.multi_triangle_batch_lanes;
+}
+
 }  // namespace
 
-Renderer::Renderer(RendererOptions options)
-    : pool_(options.threads), tile_size_(options.tile_size) {
-  if (tile_size_ < kMinTileSize || tile_size_ > kMaxTileSize || tile_size_ % 2 != 0) {
+Renderer::Renderer(RendererOptions options) {
+  if (options.tile_size < kMinTileSize || options.tile_size > kMaxTileSize ||
+      options.tile_size % 2 != 0) {
     std::ostringstream message;
     message << "tile size " << options.tile_size << " is not an even number from " << kMinTileSize
             << " to " << kMaxTileSize;
     throw Error(message.str());
   }
+  impl_ = std::make_unique<Impl>(options);
+}
+
+Renderer::~Renderer() = default;
+
+uint32_t Renderer::threads() const {
+  return impl_->pool.threads();
+}
+
+uint32_t Renderer::tile_size() const {
+  return impl_->tile_size;
+}
+
+void Renderer::for_each_index(size_t count, void (*invoke)(void* context, size_t index),
+                              void* context) {
+  impl_->pool.for_each_index(count, [&](size_t i) { invoke(context, i); });
 }
 
 void Renderer::clear(Framebuffer& framebuffer, const ClearValues& values) {
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(impl_->mutex);
   // Bands of rows, a few per thread, so the stores spread over all threads.
   const uint32_t height = framebuffer.height();
   const uint32_t bands = std::min(height, 4 * threads());
   const size_t width = framebuffer.width();
-  pool_.for_each_index(bands, [&](size_t band) {
+  impl_->pool.for_each_index(bands, [&](size_t band) {
     const size_t begin = width * (height * band / bands);
     const size_t end = width * (height * (band + 1) / bands);
     if (values.color) {
@@ -135,39 +323,111 @@ void Renderer::clear(Framebuffer& framebuffer, const ClearValues& values) {
   });
 }
 
-DrawPlan Renderer::plan_draw(uint64_t draw_id, const Framebuffer& framebuffer,
-                             const PipelineState& state, const DrawInput& input,
-                             const ShaderInterface& shader) const {
+DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& state,
+                              const DrawInput& input, const ShaderKernel& kernel,
+                              UniformBlock uniforms, DrawTrace* trace) {
+  Impl& r = *impl_;
+  std::lock_guard lock(r.mutex);
+  // The draw's own work on this thread (its constants, the pass's split) computes as the
+  // pool's loops do.
+  const PipelineFloatMode mode;
+  const uint64_t draw_id = r.next_draw_id++;
+  check_kernel(kernel, "draw " + std::to_string(draw_id));
+  check_uniforms(draw_id, kernel, uniforms);
+  DrawPlan plan = r.plan_draw(draw_id, framebuffer, state, input, kernel);
+  std::vector<std::vector<FragmentTrace>> tile_traces;
+  if (trace) {
+    plan.fragment.trace = &trace->request;
+    tile_traces.resize(plan.primitive.grid.count());
+  }
+
+  DrawStatistics stats;
+  stats.draw_id = draw_id;
+  stats.vertices_submitted = input.count;
+  const auto vertex_start = Clock::now();
+  mark_referenced_vertices(r.pool, draw_id, input, plan.vertex_count, kernel.components, r.shaded);
+  stats.vertex_shader_invocations =
+      shade_vertices(r.pool, input, kernel, uniforms.data,
+                     {&plan.primitive.clip_planes, &plan.primitive.setup}, r.shaded);
+  const auto setup_start = Clock::now();
+  const PrimitiveCounters primitives =
+      run_primitive_stage(r.pool, plan.primitive, input, r.shaded, r.chunks);
+  const auto raster_start = Clock::now();
+  const uint64_t pass_cycles =
+      r.run_tile_pass(plan, framebuffer, kernel, uniforms.data, trace, tile_traces);
+  const auto raster_end = Clock::now();
+  if (trace) r.complete_trace(draw_id, state, input, tile_traces, *trace);
+
+  FragmentCounters fragments;
+  for (const FragmentCounters& tile : r.tile_counters) fragments += tile;
+  add_counters(primitives, fragments, stats);
+  stats.vertex_stage_ns = elapsed_ns(vertex_start, setup_start);
+  stats.setup_and_binning_ns = elapsed_ns(setup_start, raster_start);
+  stats.raster_and_fragment_ns = elapsed_ns(raster_start, raster_end);
+  split_raster_time(fragments, pass_cycles,
+                    tile_pass_threads(r.pool.threads(), plan.primitive.grid.count()), stats);
+  return stats;
+}
+
+uint64_t Renderer::Impl::run_tile_pass(const DrawPlan& plan, Framebuffer& framebuffer,
+                                       const ShaderKernel& kernel, const void* uniforms,
+                                       DrawTrace* trace,
+                                       std::vector<std::vector<FragmentTrace>>& tile_traces) {
+  // The pass in cycle_count() units, from where raster_and_fragment_ns starts: what is not
+  // in a tile (the counters' reset, the stages' set-up, the threads' waits) is idle.
+  const uint64_t pass_start = cycle_count();
+  const TileGrid& grid = plan.primitive.grid;
+  tile_counters.assign(grid.count(), FragmentCounters{});
+  const FragmentStage<kPlainFragments> plain(plan.fragment, framebuffer, kernel, uniforms);
+  const FragmentStage<kInstrumentedFragments> instrumented(plan.fragment, framebuffer, kernel,
+                                                           uniforms);
+  const bool instrument_all =
+      FragmentStage<kInstrumentedFragments>::needed(plan.fragment, framebuffer);
+  const std::span<const TileBins> bins(chunks);
+  // Tiles are handed out column by column: each thread's share (thread_pool.h) is then a
+  // band of whole columns, the same band every frame, so its part of the framebuffer stays
+  // in its caches; and where one thread helps with another's share, the two shade tiles
+  // one above the other, which touch disjoint memory, never the two sides of one cache
+  // line of a row.
+  pool.for_each_index(grid.count(), [&](size_t order) {
+    const uint32_t tile = uint32_t((order % grid.tiles_y) * grid.tiles_x + order / grid.tiles_y);
+    const PixelRect rect = tile_pixels(grid, tile, framebuffer, plan.primitive.setup.scissor);
+    // Counted locally and stored once: neighbouring tiles' counters share cache lines,
+    // and updating them in place from two threads would serialize the threads.
+    FragmentCounters counters;
+    counters.timing_phase = tile;  // phases 0, 1, ..., 31, 0, ... across the tiles
+    // Only tiles that meet the traced pixels trace: the others run as an untraced draw.
+    std::vector<FragmentTrace>* traces =
+        trace && meets(rect, trace->request.pixels) ? &tile_traces[tile] : nullptr;
+    const uint64_t tile_start = time_stages ? cycle_count() : 0;
+    if (traces || instrument_all) {
+      auto shade = [&](QuadBatch& batch) { instrumented.shade_batch(batch, counters, traces); };
+      rasterize_tile(tile, rect, bins, shade);
+    } else {
+      auto shade = [&](QuadBatch& batch) { plain.shade_batch(batch, counters, nullptr); };
+      rasterize_tile(tile, rect, bins, shade);
+    }
+    if (time_stages) counters.tile_cycles = cycle_count() - tile_start;
+    tile_counters[tile] = counters;
+  });
+  return cycle_count() - pass_start;
+}
+
+DrawPlan Renderer::Impl::plan_draw(uint64_t draw_id, const Framebuffer& framebuffer,
+                                   const PipelineState& state, const DrawInput& input,
+                                   const ShaderKernel& kernel) const {
   DrawPlan plan;
   plan.vertex_count = validate_vertex_input(draw_id, input);
-
-  PipelineState resolved = state;
-  resolved.viewport = resolve_viewport(draw_id, state.viewport, framebuffer);
-  // glDepthRangef clamps both values to [0, 1].
-  for (float* value : {&resolved.depth_range.near_value, &resolved.depth_range.far_value}) {
-    if (!std::isfinite(*value)) fail(draw_id, "depth range value ", *value, " is not finite");
-    *value = std::clamp(*value, 0.0f, 1.0f);
-  }
-  if (state.scissor && (state.scissor->width < 0 || state.scissor->height < 0))
-    fail(draw_id, "scissor size ", state.scissor->width, "x", state.scissor->height,
-         " is negative");
-
-  std::array<Qualifier, kMaxVaryingComponents> qualifier = shader.component_qualifier;
-  for (const QualifierOverride& change : state.qualifier_overrides) {
-    if (change.varying >= shader.varying_count)
-      fail(draw_id, "qualifier override names varying ", change.varying,
-           " but the shader declares ", shader.varying_count, " varyings");
-    const uint32_t first = shader.varying_first_component[change.varying];
-    for (uint32_t c = 0; c < shader.varying_components[change.varying]; ++c)
-      qualifier[first + c] = change.qualifier;
-  }
+  const PipelineState resolved = resolve_state(draw_id, state, framebuffer);
+  const std::array<Qualifier, kMaxVaryingComponents> qualifier =
+      resolve_qualifiers(draw_id, state, kernel);
 
   PrimitiveStageState& primitive = plan.primitive;
   primitive.topology = state.topology;
   primitive.provoking_vertex = state.provoking_vertex;
   primitive.setup = make_setup_state(resolved, framebuffer.width(), framebuffer.height(),
-                                     shader.components, qualifier.data());
-  primitive.grid = make_tile_grid(framebuffer.width(), framebuffer.height(), tile_size_);
+                                     kernel.components, qualifier.data());
+  primitive.grid = make_tile_grid(framebuffer.width(), framebuffer.height(), tile_size);
   // Guard-band planes: the NDC x (y) at which window x (y) reaches +-kGuardBandPixels.
   const SetupState& setup = primitive.setup;
   primitive.clip_planes =
@@ -176,45 +436,18 @@ DrawPlan Renderer::plan_draw(uint64_t draw_id, const Framebuffer& framebuffer,
                        (-kGuardBandPixels - setup.viewport_offset_y) / setup.viewport_scale_y,
                        (kGuardBandPixels - setup.viewport_offset_y) / setup.viewport_scale_y);
   primitive.noperspective.fill(false);
-  for (uint32_t c = 0; c < shader.components; ++c)
+  for (uint32_t c = 0; c < kernel.components; ++c)
     primitive.noperspective[c] = qualifier[c] == Qualifier::NoPerspective;
 
-  FragmentState& fragment = plan.fragment;
-  fragment.depth_test = state.depth.test && framebuffer.has_depth();
-  // GL writes depth only while the depth test is enabled.
-  fragment.depth_write = fragment.depth_test && state.depth.write;
-  fragment.depth_func = state.depth.func;
-  fragment.early_depth = fragment.depth_test && !shader.discards && !shader.writes_depth;
-  fragment.depth_min = std::min(resolved.depth_range.near_value, resolved.depth_range.far_value);
-  fragment.depth_max = std::max(resolved.depth_range.near_value, resolved.depth_range.far_value);
-  fragment.blend = state.blend;
-  fragment.color_mask = state.color_mask;
-  fragment.color_attachments =
-      state.color_mask.none()
-          ? 0
-          : std::min(shader.color_outputs, framebuffer.layout().color_attachments);
-  fragment.write_primitive_id = framebuffer.has_primitive_id();
-  fragment.draw_id = uint32_t(draw_id);
-  for (uint32_t c = 0; c < shader.components; ++c) {
-    switch (qualifier[c]) {
-      case Qualifier::Smooth:
-        fragment.mode[c] = InterpolationMode::Smooth;
-        fragment.any_perspective = true;
-        break;
-      case Qualifier::NoPerspective:
-        fragment.mode[c] = InterpolationMode::NoPerspective;
-        break;
-      case Qualifier::Flat:
-        fragment.mode[c] = InterpolationMode::Flat;
-        break;
-    }
-  }
+  plan.fragment = make_fragment_state(resolved, framebuffer, kernel, qualifier, draw_id);
+  plan.fragment.time_stages = time_stages;
   return plan;
 }
 
-void Renderer::complete_trace(uint64_t draw_id, const PipelineState& state, const DrawInput& input,
-                              std::vector<std::vector<FragmentTrace>>& tile_traces,
-                              DrawTrace& trace) const {
+void Renderer::Impl::complete_trace(uint64_t draw_id, const PipelineState& state,
+                                    const DrawInput& input,
+                                    std::vector<std::vector<FragmentTrace>>& tile_traces,
+                                    DrawTrace& trace) const {
   std::vector<FragmentTrace>& out = trace.fragments;
   const size_t first = out.size();
   for (std::vector<FragmentTrace>& tile : tile_traces)
@@ -242,18 +475,25 @@ void Renderer::complete_trace(uint64_t draw_id, const PipelineState& state, cons
                                              : uint32_t(position);
     }
     // A set-up vertex is one of the primitive's when it snapped to the same point; the
-    // clipper's new vertices lie elsewhere (on the clip planes).
+    // clipper's new vertices lie elsewhere (on the clip planes). Those that are the
+    // primitive's get the vertex shader's values, flat components included.
     fragment.clipped = false;
+    const uint32_t components = shaded.components;
     for (int v = 0; v < 3; ++v) {
       fragment.setup_vertex[v] = -1;
       for (int k = 0; k < 3; ++k) {
         const uint32_t id = fragment.vertex_index[k];
-        if (shaded_.clip_code[id] != 0) continue;
-        const WindowVertex& window = shaded_.window[id];
+        if (shaded.clip_code[id] != 0) continue;
+        const WindowVertex& window = shaded.window[id];
         if (window.x == fragment.fixed_x[v] && window.y == fragment.fixed_y[v])
           fragment.setup_vertex[v] = k;
       }
-      if (fragment.setup_vertex[v] < 0) fragment.clipped = true;
+      if (fragment.setup_vertex[v] < 0) {
+        fragment.clipped = true;
+        continue;
+      }
+      const float* values = shaded.varyings_of(fragment.vertex_index[fragment.setup_vertex[v]]);
+      std::copy(values, values + components, fragment.vertex_varyings.begin() + v * components);
     }
   }
 }

@@ -40,6 +40,15 @@ int64_t ulp_distance(float a, float b) {
   return distance < 0 ? -distance : distance;
 }
 
+int provoking_setup_vertex(const FragmentTrace& fragment) {
+  for (int v = 0; v < 3; ++v)
+    if (fragment.setup_vertex[v] == int(fragment.provoking)) return v;
+  // Clipped away: every vertex the clipper made carries the provoking value.
+  for (int v = 0; v < 3; ++v)
+    if (fragment.setup_vertex[v] < 0) return v;
+  return 0;
+}
+
 ExactReference exact_reference(const FragmentTrace& fragment) {
   ExactReference reference;
   reference.numerator = fragment.edge;
@@ -72,7 +81,7 @@ ExactReference exact_reference(const FragmentTrace& fragment) {
           value += reference.screen_barycentric[i] * fragment.vertex_varyings[i * components + c];
         break;
       case Qualifier::Flat:
-        value = fragment.vertex_varyings[c];
+        value = fragment.vertex_varyings[provoking_setup_vertex(fragment) * components + c];
         break;
     }
     reference.varyings.push_back(value);

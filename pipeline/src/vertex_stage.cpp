@@ -1,5 +1,6 @@
 #include "shadelab/pipeline/vertex_stage.h"
 
+#include <cmath>
 #include <limits>
 #include <sstream>
 #include <variant>
@@ -62,7 +63,53 @@ void mark_indexed(ThreadPool& pool, uint64_t draw_id, std::span<const Index> ind
   });
 }
 
+// Classifies the batch's shaded vertices against the clip planes, and transforms those
+// inside them to the window.
+void post_transform(const VertexBatch& batch, const VertexPostTransform& post,
+                    ShadedVertices& shaded) {
+  for (uint32_t lane = 0; lane < batch.count; ++lane) {
+    const uint32_t v = batch.vertex_ids[lane];
+    const glm::vec4& p = shaded.position[v];
+    const bool finite =
+        std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.w);
+    const uint8_t code = finite ? uint8_t(clip_outcode(*post.clip_planes, p)) : kNonFiniteVertex;
+    shaded.clip_code[v] = code;
+    if (code == 0) shaded.window[v] = to_window(*post.setup, p);
+  }
+}
+
 }  // namespace
+
+uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input, const ShaderKernel& kernel,
+                        const void* uniforms, const VertexPostTransform& post,
+                        ShadedVertices& shaded) {
+  const uint32_t end = shaded.vertex_end;
+  const size_t tasks = (size_t(end) + kVerticesPerTask - 1) / kVerticesPerTask;
+  std::vector<uint64_t> invocations(tasks, 0);
+  const VertexKernelOutput out{shaded.position.data(), shaded.varyings.data()};
+  pool.for_each_index(tasks, [&](size_t task) {
+    const uint32_t begin = uint32_t(task * kVerticesPerTask);
+    const uint32_t stop = std::min(end, begin + kVerticesPerTask);
+    uint64_t count = 0;
+    VertexBatch batch{input.attributes, {}, 0};
+    const auto flush = [&] {
+      shade_vertex_batch(kernel, uniforms, batch, out);
+      post_transform(batch, post, shaded);
+      count += batch.count;
+      batch.count = 0;
+    };
+    for (uint32_t v = begin; v < stop; ++v) {
+      if (!shaded.is_referenced(v)) continue;
+      batch.vertex_ids[batch.count++] = v;
+      if (batch.count == kVertexBatchSize) flush();
+    }
+    if (batch.count > 0) flush();
+    invocations[task] = count;
+  });
+  uint64_t total = 0;
+  for (uint64_t n : invocations) total += n;
+  return total;
+}
 
 void mark_referenced_vertices(ThreadPool& pool, uint64_t draw_id, const DrawInput& input,
                               uint32_t vertex_count, uint32_t components, ShadedVertices& shaded) {

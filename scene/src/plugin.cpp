@@ -49,13 +49,19 @@ void load_plugin(const std::filesystem::path& path, ShaderRegistry& registry) {
       info->version_minor != SHADELAB_VERSION_MINOR)
     fail(path, "built against shadelab " + version(info->version_major, info->version_minor) +
                    "; this is " + SHADELAB_VERSION_STRING + ": rebuild the plugin against it");
-  if (!info->register_shaders) fail(path, "the plugin registers no shaders");
+  if (info->shader_count > 0 && !info->shaders) fail(path, "the plugin lists no shaders");
   ShaderRegistry own;
   try {
-    info->register_shaders(own);
+    for (uint32_t i = 0; i < info->shader_count; ++i) {
+      const PluginShader& shader = info->shaders[i];
+      if (!shader.name || !shader.kernel)
+        throw Error("shaders[" + std::to_string(i) + "] has no name or no kernel");
+      own.add(ShaderProgram(shader.name, *shader.kernel, shader.traits));
+    }
     registry.add_all(std::move(own));
   } catch (const Error& error) {
-    fail(path, std::string("plugin \"") + (info->name ? info->name : "") + "\": " + error.what());
+    fail(path, std::string("plugin \"") + printable(info->name ? info->name : "") +
+                   "\": " + error.what());
   }
 }
 

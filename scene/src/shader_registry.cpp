@@ -3,6 +3,7 @@
 
 #include <algorithm>
 
+#include "shadelab/pipeline/shader.h"
 #include "shadelab/pipeline/types.h"
 
 namespace shadelab::scene {
@@ -11,12 +12,21 @@ namespace {
 ShaderRegistry make_built_in() {
   ShaderRegistry registry;
   for_each_built_in_shader([&]<class S>(std::string name, ProgramTraits traits) {
-    registry.add(std::make_unique<ShaderProgramFor<S>>(std::move(name), traits));
+    registry.add(ShaderProgram(std::move(name), shader_kernel<S>(), traits));
   });
   return registry;
 }
 
 }  // namespace
+
+ShaderProgram::ShaderProgram(std::string name, const ShaderKernel& kernel, ProgramTraits traits)
+    : name_(std::move(name)), kernel_(&kernel), traits_(traits) {
+  check_kernel(kernel, "shader \"" + name_ + "\"");
+  if (kernel.uniforms_size != sizeof(shaders::ShadingUniforms))
+    throw Error("shader \"" + name_ + "\" reads " + std::to_string(kernel.uniforms_size) +
+                " bytes of uniforms; a scene's shaders read shaders::ShadingUniforms (" +
+                std::to_string(sizeof(shaders::ShadingUniforms)) + " bytes)");
+}
 
 const ShaderRegistry& ShaderRegistry::built_in() {
   static const ShaderRegistry registry = make_built_in();
@@ -33,15 +43,15 @@ void ShaderRegistry::add_all(ShaderRegistry&& other) {
   programs_.merge(other.programs_);
 }
 
-void ShaderRegistry::add(std::unique_ptr<ShaderProgram> program) {
-  const std::string name = program->name();
+void ShaderRegistry::add(ShaderProgram program) {
+  const std::string name = program.name();
   if (!programs_.emplace(name, std::move(program)).second)
     throw Error("shader \"" + name + "\" is already registered");
 }
 
 const ShaderProgram* ShaderRegistry::find(std::string_view name) const {
   const auto found = programs_.find(name);
-  return found == programs_.end() ? nullptr : found->second.get();
+  return found == programs_.end() ? nullptr : &found->second;
 }
 
 const ShaderProgram& ShaderRegistry::get(std::string_view name) const {

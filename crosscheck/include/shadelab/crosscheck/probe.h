@@ -26,8 +26,10 @@ struct ProbeResult {
 };
 
 // Throws shadelab::Error naming the pixel and the image size when the pixel lies outside.
+// `registry`: where the scene's shader names are looked up.
 ProbeResult probe_scene(const scene::Scene& scene, Renderer& renderer, scene::SceneMeshes& meshes,
-                        uint32_t image_x, uint32_t image_y);
+                        uint32_t image_x, uint32_t image_y,
+                        const scene::ShaderRegistry& registry = scene::ShaderRegistry::built_in());
 
 nlohmann::json probe_json(const scene::Scene& scene, const ProbeResult& probe);
 // The same as readable text, from `json` (probe_json's, possibly filtered).

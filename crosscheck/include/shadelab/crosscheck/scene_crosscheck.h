@@ -3,8 +3,8 @@
 // Takes: a Scene, a Renderer (whose threads the ray cast shares), the tolerances.
 // Produces: both frames, the cast draws' geometry and statistics, the comparison, and the
 // report as JSON.
-// Guarantees: works on every scene the renderer accepts with its built-in shaders (a
-// plugin's shader has no ray-cast program, and its name is an error here); the rays are
+// Guarantees: works on every scene the renderer accepts, with any shader of the registry
+// (built-in, a plugin's, a program's own): both paths draw the shader's kernel; the rays are
 // cast through the scene camera's inverse projection, computed in double precision.
 #pragma once
 
@@ -25,22 +25,6 @@ SHADELAB_API_BEGIN
 
 namespace shadelab::crosscheck {
 
-// A built-in shader behind a virtual ray-cast draw, as scene::ShaderProgram is for raster
-// draws; the ray cast itself is instantiated for the shader type.
-class RayCastProgram {
- public:
-  virtual ~RayCastProgram() = default;
-  virtual RayCastStatistics draw(RayCaster& caster, RayCastTarget& target,
-                                 const PipelineState& state, const DrawInput& input,
-                                 const shaders::ShadingUniforms& uniforms,
-                                 const RayCastDrawSettings& settings,
-                                 DrawGeometry* geometry) const = 0;
-};
-
-// The ray-cast program of a built-in shader by its registry name; throws shadelab::Error
-// for a name it does not know.
-const RayCastProgram& ray_cast_program(std::string_view name);
-
 struct ObjectCast {
   std::string object;  // the object's name
   std::string shader;  // its registry name
@@ -60,11 +44,13 @@ struct SceneCrosscheck {
 };
 
 // `trace`: also trace these pixels: the rasterizer's fragments (raster.traces) and the
-// surfaces the rays found there (ObjectCast::hits).
-SceneCrosscheck crosscheck_scene(const scene::Scene& scene, Renderer& renderer,
-                                 scene::SceneMeshes& meshes, const Tolerance& tolerance,
-                                 const scene::Progress& progress = {},
-                                 const TraceRequest* trace = nullptr);
+// surfaces the rays found there (ObjectCast::hits). `registry`: where the scene's shader
+// names are looked up.
+SceneCrosscheck crosscheck_scene(
+    const scene::Scene& scene, Renderer& renderer, scene::SceneMeshes& meshes,
+    const Tolerance& tolerance, const scene::Progress& progress = {},
+    const TraceRequest* trace = nullptr,
+    const scene::ShaderRegistry& registry = scene::ShaderRegistry::built_in());
 
 // The report (docs/crosscheck.md describes its fields).
 nlohmann::json report_json(const scene::Scene& scene, const SceneCrosscheck& result,

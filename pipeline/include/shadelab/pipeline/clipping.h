@@ -21,7 +21,7 @@
 #include <glm/vec4.hpp>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/shader.h"
+#include "shadelab/pipeline/kernel.h"
 
 SHADELAB_API_BEGIN
 

@@ -1,5 +1,6 @@
-// How a shader is written: a plain, stateless C++ struct that the pipeline instantiates
-// its loops for, so there is no virtual call per vertex or per fragment.
+// How a shader is written in C++: a plain, stateless struct, which shader_kernel<S>() turns
+// into the pipeline's ShaderKernel (kernel.h) by instantiating the shader's own loops, so
+// there is no virtual call per vertex or per fragment.
 //
 //   struct MyShader {
 //     struct Uniforms { glm::mat4 mvp; };
@@ -17,37 +18,20 @@
 // `vertex` shades kVertexBatchSize vertices in lockstep.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <span>
-#include <utility>
+#include <type_traits>
 
-#include <glm/vec2.hpp>
-#include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/framebuffer.h"
-#include "shadelab/pipeline/types.h"
-#include "shadelab/pipeline/vertex_input.h"
+#include "shadelab/pipeline/kernel.h"
 
 SHADELAB_API_BEGIN
 
 namespace shadelab {
-
-// GL_MAX_VERTEX_ATTRIBS (GL 4.6 guarantees 16).
-inline constexpr uint32_t kMaxVertexAttributes = 16;
-// GL_MAX_VERTEX_OUTPUT_COMPONENTS (GL 4.6 guarantees 64): the varying floats per vertex.
-// Bounds the per-vertex storage of the clipper, which works on the stack.
-inline constexpr uint32_t kMaxVaryingComponents = 64;
-
-// One varying as a shader declares it: `components` consecutive floats.
-struct Varying {
-  const char* name;
-  uint32_t components;  // 1 to 4
-  Qualifier qualifier;
-};
 
 template <size_t K>
 constexpr uint32_t total_components(const std::array<Varying, K>& varyings) {
@@ -64,30 +48,6 @@ constexpr uint32_t component_offset(const std::array<Varying, K>& varyings, size
   return offset;
 }
 
-// What a vertex shader reads: the attributes of one vertex. An attribute the draw does not
-// supply reads as GL's current-attribute default (0, 0, 0, 1).
-class VertexAttributes {
- public:
-  VertexAttributes(std::span<const VertexAttribute> attributes, uint32_t vertex_id)
-      : attributes_(attributes), vertex_id_(vertex_id) {}
-
-  glm::vec4 operator[](uint32_t index) const {
-    glm::vec4 value(0.0f, 0.0f, 0.0f, 1.0f);
-    if (index < attributes_.size()) {
-      const VertexAttribute& attribute = attributes_[index];
-      const float* source = attribute.data.data() + size_t(vertex_id_) * attribute.components;
-      for (uint32_t c = 0; c < attribute.components; ++c) value[c] = source[c];
-    }
-    return value;
-  }
-  // gl_VertexID: the vertex's index in the vertex buffers (the index-buffer value).
-  uint32_t vertex_id() const { return vertex_id_; }
-
- private:
-  std::span<const VertexAttribute> attributes_;
-  uint32_t vertex_id_;
-};
-
 template <uint32_t N>
 struct VertexOutput {
   glm::vec4 position{0.0f, 0.0f, 0.0f, 1.0f};  // gl_Position, clip space
@@ -100,41 +60,11 @@ struct VertexOutput {
   }
 };
 
-// Fragments are shaded in batches of up to kBatchQuads 2x2 quads of one draw, laid out
-// for SIMD: every value is an array over the batch's lanes, lane 4 q + i being lane i of
-// quad q. Each quad belongs to one triangle; a batch gathers the quads of consecutive
-// triangles (a mesh's small triangles cover a quad or two each, and a batch of one quad
-// would shade twelve padding lanes), and no pixel is covered by two of its quads (two quads of
-// neighbouring triangles may lie at the same place, each covering its own pixels). Within a quad
-// (window coordinates, y up) lane 0 is (x, y), lane 1 is (x + 1, y), lane 2 is (x, y + 1), lane 3
-// is (x + 1, y + 1), with x and y even. Helper lanes (uncovered, outside the viewport, or rejected
-// by early depth) are shaded like the others so derivatives exist, and are never written; lanes
-// past 4 * quad_count hold copies of lane 0 and are neither counted nor written. 4 quads = 16
-// lanes: one AVX-512 register, or two AVX2 ones, per value.
-inline constexpr uint32_t kBatchQuads = 4;
-inline constexpr uint32_t kBatchLanes = 4 * kBatchQuads;
-
-using LaneArray = std::array<float, kBatchLanes>;
-
-// Vertices are shaded kVertexBatchSize at a time by a shader that defines `vertex_batch`:
-// as many as a fragment batch has lanes, so the same SIMD registers (and the same lane
-// helpers) serve both.
-inline constexpr uint32_t kVertexBatchSize = kBatchLanes;
-
-// What a batch vertex shader reads: lane i is the vertex vertex_ids[i]. Lanes from `count`
-// on repeat lane 0's vertex, so that every lane reads a vertex the draw has; what the
-// shader writes for them is dropped.
-struct VertexBatch {
-  std::span<const VertexAttribute> attributes;
-  std::array<uint32_t, kVertexBatchSize> vertex_ids;
-  uint32_t count;  // 1 to kVertexBatchSize
-
-  VertexAttributes lane(uint32_t i) const { return {attributes, vertex_ids[i]}; }
-};
-
 template <uint32_t N>
 using VertexBatchOutput = std::array<VertexOutput<N>, kVertexBatchSize>;
 
+// What a batch fragment shader reads: the batch's lanes (kernel.h has their layout) with
+// every varying interpolated.
 template <uint32_t N>
 struct FragmentBatch {
   alignas(64) std::array<LaneArray, N> varyings;  // varyings[component][lane]
@@ -163,13 +93,6 @@ constexpr float lane_dfdy(const LaneArray& values, uint32_t lane) {
   const uint32_t column = lane & ~2u;
   return values[column + 2] - values[column];
 }
-
-struct BatchOutput {
-  alignas(64)
-      std::array<std::array<LaneArray, 4>, kMaxColorAttachments> color;  // [output][channel][lane]
-  alignas(64) LaneArray depth;  // gl_FragDepth, read only when the shader writes depth
-  uint16_t discard_mask = 0;    // bit l set: lane l discarded
-};
 
 // One lane of a FragmentBatch, for shaders written per fragment. Derivatives of the
 // interpolated varyings and of gl_FragCoord come from the lane's quad.
@@ -248,71 +171,6 @@ constexpr uint32_t shader_color_outputs() {
   if constexpr (requires { S::color_outputs; }) return S::color_outputs;
   return 1;
 }
-
-template <class S>
-concept HasVertexShader = PerVertexShader<S> || VertexBatchShader<S>;
-
-template <class S>
-concept HasFragmentShader = PerFragmentShader<S> || PerBatchShader<S>;
-
-template <class S>
-concept Shader = HasVertexShader<S> && HasFragmentShader<S> &&
-                 (varying_components_v<S> <= kMaxVaryingComponents) &&
-                 (shader_color_outputs<S>() <= kMaxColorAttachments);
-
-// Runs S's vertex shader on the vertices add() is given: each at once with `vertex`, or
-// kVertexBatchSize at a time with `vertex_batch` (the one used when a shader has both),
-// flush() shading a partial batch. Each shaded vertex goes to done(vertex_id, output), in
-// the order the vertices were added. The rasterizer's vertex stage and the ray caster both
-// shade through it, so a vertex gets the same values on both paths.
-template <class S, class Done>
-class VertexShaderRunner {
- public:
-  static constexpr uint32_t N = varying_components_v<S>;
-
-  VertexShaderRunner(std::span<const VertexAttribute> attributes,
-                     const typename S::Uniforms& uniforms, Done done)
-      : uniforms_(uniforms), done_(std::move(done)) {
-    batch_.attributes = attributes;
-    batch_.count = 0;
-  }
-
-  void add(uint32_t vertex_id) {
-    if constexpr (VertexBatchShader<S>) {
-      batch_.vertex_ids[batch_.count++] = vertex_id;
-      if (batch_.count == kVertexBatchSize) flush();
-    } else {
-      VertexOutput<N> out;
-      S::vertex(VertexAttributes(batch_.attributes, vertex_id), uniforms_, out);
-      done_(vertex_id, out);
-    }
-  }
-
-  void flush() {
-    if constexpr (VertexBatchShader<S>) {
-      if (batch_.count == 0) return;
-      for (uint32_t lane = batch_.count; lane < kVertexBatchSize; ++lane)
-        batch_.vertex_ids[lane] = batch_.vertex_ids[0];
-      VertexBatchOutput<N> out;
-      S::vertex_batch(batch_, uniforms_, out);
-      for (uint32_t lane = 0; lane < batch_.count; ++lane)
-        done_(batch_.vertex_ids[lane], out[lane]);
-      batch_.count = 0;
-    }
-  }
-
- private:
-  const typename S::Uniforms& uniforms_;
-  Done done_;
-  VertexBatch batch_;
-};
-
-template <class S, class Done>
-VertexShaderRunner<S, Done> vertex_shader_runner(std::span<const VertexAttribute> attributes,
-                                                 const typename S::Uniforms& uniforms, Done done) {
-  return {attributes, uniforms, std::move(done)};
-}
-
 template <class S>
 constexpr bool shader_discards() {
   if constexpr (requires { S::discards; }) return S::discards;
@@ -322,6 +180,165 @@ template <class S>
 constexpr bool shader_writes_depth() {
   if constexpr (requires { S::writes_depth; }) return S::writes_depth;
   return false;
+}
+
+template <class S>
+concept HasVertexShader = PerVertexShader<S> || VertexBatchShader<S>;
+
+template <class S>
+concept HasFragmentShader = PerFragmentShader<S> || PerBatchShader<S>;
+
+template <class S>
+concept Shader = HasVertexShader<S> && HasFragmentShader<S> &&
+                 std::is_trivially_copyable_v<typename S::Uniforms> &&
+                 (varying_components_v<S> <= kMaxVaryingComponents) &&
+                 (shader_color_outputs<S>() >= 1) &&
+                 (shader_color_outputs<S>() <= kMaxColorAttachments);
+
+// ---- The kernel of a shader type ----
+
+namespace kernel_detail {
+
+// The interpolation FragmentKernelInput describes, for N components. A batch of one
+// triangle reads the triangle's data once, as scalars the compiler broadcasts; a batch of
+// several spreads each quad's data over its four lanes.
+template <uint32_t N, bool kOneTriangle>
+void interpolate(const FragmentKernelInput& in, std::array<LaneArray, N>& out) {
+  const LaneArray& p1 = *in.perspective_weights[0];
+  const LaneArray& p2 = *in.perspective_weights[1];
+  const LaneArray& b1 = *in.linear_weights[0];
+  const LaneArray& b2 = *in.linear_weights[1];
+  for (uint32_t c = 0; c < N; ++c) {
+    LaneArray& value = out[c];
+    const InterpolationMode mode = in.modes[c];
+    const LaneArray& w1 = mode == InterpolationMode::Smooth ? p1 : b1;
+    const LaneArray& w2 = mode == InterpolationMode::Smooth ? p2 : b2;
+    if constexpr (kOneTriangle) {
+      const float* f0 = in.interpolation[0];
+      if (mode == InterpolationMode::Flat) {
+        value.fill(f0[c]);
+        continue;
+      }
+      // Read once: `value` could alias the data as far as the compiler knows.
+      const float base = f0[c], step1 = f0[N + c], step2 = f0[2 * N + c];
+      for (uint32_t lane = 0; lane < kBatchLanes; ++lane)
+        value[lane] = base + w1[lane] * step1 + w2[lane] * step2;
+    } else {
+      // A flat component needs only f0, and is done before d1 and d2 are read: read ahead
+      // of that test, GCC loads them as scalars and spreads each with a shuffle; read
+      // after it, each is a broadcast load (2 to 5 % of these batches' shading on AVX2).
+      alignas(64) LaneArray f0, d1, d2;
+      for (uint32_t quad = 0; quad < kBatchQuads; ++quad)
+        for (uint32_t i = 0; i < 4; ++i) f0[4 * quad + i] = in.interpolation[quad][c];
+      if (mode == InterpolationMode::Flat) {
+        value = f0;
+        continue;
+      }
+      for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+        const float* data = in.interpolation[quad];
+        for (uint32_t i = 0; i < 4; ++i) {
+          d1[4 * quad + i] = data[N + c];
+          d2[4 * quad + i] = data[2 * N + c];
+        }
+      }
+      for (uint32_t lane = 0; lane < kBatchLanes; ++lane)
+        value[lane] = f0[lane] + w1[lane] * d1[lane] + w2[lane] * d2[lane];
+    }
+  }
+}
+
+// The shader's FragmentBatch: gl_FragCoord from the quads' places, the rest as given, the
+// varyings interpolated or copied.
+template <uint32_t N>
+void fill_batch(const FragmentKernelInput& in, FragmentBatch<N>& batch) {
+  for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+    for (uint32_t i = 0; i < 4; ++i) {
+      batch.frag_x[4 * quad + i] = float(in.quad_x[quad] + int32_t(i & 1)) + 0.5f;
+      batch.frag_y[4 * quad + i] = float(in.quad_y[quad] + int32_t(i >> 1)) + 0.5f;
+    }
+  }
+  batch.frag_z = *in.frag_z;
+  batch.frag_w = *in.frag_w;
+  batch.quad_count = in.quad_count;
+  batch.primitive_id = in.primitive_id;
+  batch.front_facing_mask = in.front_facing_mask;
+  batch.helper_mask = in.helper_mask;
+  if constexpr (N > 0) {
+    if (in.varyings)
+      std::copy(in.varyings, in.varyings + N, batch.varyings.begin());
+    else if (in.one_triangle)
+      interpolate<N, true>(in, batch.varyings);
+    else
+      interpolate<N, false>(in, batch.varyings);
+    if (in.varyings_out) [[unlikely]]
+      std::copy(batch.varyings.begin(), batch.varyings.end(), in.varyings_out);
+  }
+}
+
+template <Shader S>
+void shade_vertices(const void* uniforms, const VertexBatch& in, const VertexKernelOutput& out) {
+  constexpr uint32_t N = varying_components_v<S>;
+  const auto& u = *static_cast<const typename S::Uniforms*>(uniforms);
+  const auto store = [&](uint32_t vertex, const VertexOutput<N>& result) {
+    out.position[vertex] = result.position;
+    if constexpr (N > 0)
+      std::copy(result.varyings.begin(), result.varyings.end(), out.varyings + size_t(vertex) * N);
+  };
+  if constexpr (VertexBatchShader<S>) {
+    VertexBatchOutput<N> results;
+    S::vertex_batch(in, u, results);
+    for (uint32_t lane = 0; lane < in.count; ++lane) store(in.vertex_ids[lane], results[lane]);
+  } else {
+    for (uint32_t lane = 0; lane < in.count; ++lane) {
+      VertexOutput<N> result;
+      S::vertex(in.lane(lane), u, result);
+      store(in.vertex_ids[lane], result);
+    }
+  }
+}
+
+template <Shader S>
+void shade_fragments(const void* uniforms, const FragmentKernelInput& in, BatchOutput& out) {
+  constexpr uint32_t N = varying_components_v<S>;
+  const auto& u = *static_cast<const typename S::Uniforms*>(uniforms);
+  FragmentBatch<N> batch;
+  fill_batch(in, batch);
+  if constexpr (PerBatchShader<S>) {
+    S::fragment_batch(batch, u, out);
+  } else {
+    constexpr uint32_t outputs = shader_color_outputs<S>();
+    for (uint32_t lane = 0; lane < 4 * in.quad_count; ++lane) {
+      FragmentOutput lane_out;
+      S::fragment(Fragment<N>(batch, lane), u, lane_out);
+      for (uint32_t k = 0; k < outputs; ++k)
+        for (int channel = 0; channel < 4; ++channel)
+          out.color[k][channel][lane] = lane_out.color[k][channel];
+      out.depth[lane] = lane_out.depth;
+      if (lane_out.discarded) out.discard_mask |= uint16_t(1u << lane);
+    }
+  }
+}
+
+}  // namespace kernel_detail
+
+// The kernel of shader type S: its vertex and fragment loops, instantiated here.
+template <Shader S>
+inline constexpr ShaderKernel kShaderKernel{
+    .abi_version = kKernelAbiVersion,
+    .varyings = S::varyings.data(),
+    .varying_count = uint32_t(S::varyings.size()),
+    .components = varying_components_v<S>,
+    .color_outputs = shader_color_outputs<S>(),
+    .discards = shader_discards<S>(),
+    .writes_depth = shader_writes_depth<S>(),
+    .uniforms_size = sizeof(typename S::Uniforms),
+    .shade_vertices = &kernel_detail::shade_vertices<S>,
+    .shade_fragments = &kernel_detail::shade_fragments<S>,
+};
+
+template <Shader S>
+constexpr const ShaderKernel& shader_kernel() {
+  return kShaderKernel<S>;
 }
 
 }  // namespace shadelab

@@ -22,9 +22,8 @@
 #include <glm/vec4.hpp>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/shader.h"
+#include "shadelab/pipeline/kernel.h"
 #include "shadelab/pipeline/types.h"
-#include "shadelab/raster/triangle_setup.h"
 
 SHADELAB_API_BEGIN
 
@@ -58,11 +57,15 @@ struct FragmentTrace {
   // The float path, as the fragment stage computed it.
   std::array<float, 3> screen_barycentric{};       // b_i = edge_i * (1 / twice_area)
   std::array<float, 3> perspective_barycentric{};  // b_i / w_i, normalized
-  bool interpolated = false;           // perspective weights and frag_w computed (past early depth)
-  std::vector<Qualifier> qualifier;    // per varying component, after overrides
-  std::vector<float> vertex_varyings;  // 3 x components: at the set-up vertices, vertex-major
-  std::vector<float> varyings;         // interpolated (empty when the shader did not run)
-  float frag_w = 0;                    // gl_FragCoord.w, the interpolated 1 / w
+  bool interpolated = false;         // perspective weights and frag_w computed (past early depth)
+  std::vector<Qualifier> qualifier;  // per varying component, after overrides
+  // 3 x components, vertex-major: at the set-up vertices, the vertex shader's values where
+  // a set-up vertex is one of the primitive's (flat components too: the three real values,
+  // of which the provoking one is taken), the clipped values at a vertex the clipper made
+  // (and there, a flat component's provoking value).
+  std::vector<float> vertex_varyings;
+  std::vector<float> varyings;  // interpolated (empty when the shader did not run)
+  float frag_w = 0;             // gl_FragCoord.w, the interpolated 1 / w
 
   // Per-fragment operations.
   float depth = 0;         // the fragment's depth (gl_FragDepth when written)
@@ -82,6 +85,10 @@ struct FragmentTrace {
   std::array<int, 3> setup_vertex{-1, -1, -1};
   bool clipped = false;  // the set-up triangle is a piece of the clipped primitive
 };
+
+// The set-up vertex whose flat values a fragment takes: the provoking one, or, when the
+// clipper cut it away, one the clipper made (they carry its values).
+int provoking_setup_vertex(const FragmentTrace& fragment);
 
 struct TraceRequest {
   PixelRect pixels{0, 0, -1, -1};  // window coordinates, inclusive

@@ -26,6 +26,12 @@ class Error : public std::runtime_error {
 // make a message that is not text.
 std::string printable(std::string_view text, size_t max_bytes = 64);
 
+// A rectangle of window pixels (x right, y up).
+struct PixelRect {
+  int32_t min_x, min_y, max_x, max_y;  // inclusive; empty when min > max
+  bool empty() const { return min_x > max_x || min_y > max_y; }
+};
+
 enum class Topology : uint8_t {
   TriangleList,   // GL_TRIANGLES
   TriangleStrip,  // GL_TRIANGLE_STRIP

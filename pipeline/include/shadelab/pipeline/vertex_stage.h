@@ -7,8 +7,6 @@
 // index is an error naming the draw, the index position and its value.
 #pragma once
 
-#include <algorithm>
-#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -16,7 +14,7 @@
 
 #include "shadelab/api.h"
 #include "shadelab/pipeline/clipping.h"
-#include "shadelab/pipeline/shader.h"
+#include "shadelab/pipeline/kernel.h"
 #include "shadelab/pipeline/thread_pool.h"
 #include "shadelab/pipeline/vertex_input.h"
 #include "shadelab/raster/triangle_setup.h"
@@ -72,45 +70,12 @@ inline constexpr uint32_t kVerticesPerTask = 2048;
 void mark_referenced_vertices(ThreadPool& pool, uint64_t draw_id, const DrawInput& input,
                               uint32_t vertex_count, uint32_t components, ShadedVertices& shaded);
 
-// Runs S's vertex shader (`vertex` or `vertex_batch`, through VertexShaderRunner) on every
-// referenced vertex, then classifies its position against the clip planes and, when inside
-// them, transforms it to the window; returns the number of invocations.
-template <class S>
-uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input,
-                        const typename S::Uniforms& uniforms, const VertexPostTransform& post,
-                        ShadedVertices& shaded) {
-  constexpr uint32_t N = varying_components_v<S>;
-  const uint32_t end = shaded.vertex_end;
-  const size_t tasks = (size_t(end) + kVerticesPerTask - 1) / kVerticesPerTask;
-  std::vector<uint64_t> invocations(tasks, 0);
-  pool.for_each_index(tasks, [&](size_t task) {
-    const uint32_t begin = uint32_t(task * kVerticesPerTask);
-    const uint32_t stop = std::min(end, begin + kVerticesPerTask);
-    uint64_t count = 0;
-    auto vertex_shader = vertex_shader_runner<S>(
-        input.attributes, uniforms, [&](uint32_t v, const VertexOutput<N>& out) {
-          shaded.position[v] = out.position;
-          const glm::vec4& p = out.position;
-          const bool finite =
-              std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.w);
-          const uint8_t code =
-              finite ? uint8_t(clip_outcode(*post.clip_planes, p)) : kNonFiniteVertex;
-          shaded.clip_code[v] = code;
-          if (code == 0) shaded.window[v] = to_window(*post.setup, p);
-          if constexpr (N > 0)
-            std::copy(out.varyings.begin(), out.varyings.end(),
-                      shaded.varyings.begin() + size_t(v) * N);
-          ++count;
-        });
-    for (uint32_t v = begin; v < stop; ++v)
-      if (shaded.is_referenced(v)) vertex_shader.add(v);
-    vertex_shader.flush();
-    invocations[task] = count;
-  });
-  uint64_t total = 0;
-  for (uint64_t count : invocations) total += count;
-  return total;
-}
+// Runs the kernel's vertex shader on every referenced vertex, kVertexBatchSize at a time,
+// then classifies each position against the clip planes and, when inside them, transforms
+// it to the window; returns the number of invocations.
+uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input, const ShaderKernel& kernel,
+                        const void* uniforms, const VertexPostTransform& post,
+                        ShadedVertices& shaded);
 
 }  // namespace shadelab
 

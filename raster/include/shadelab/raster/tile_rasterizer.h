@@ -1,9 +1,10 @@
 // The tiles: each tile is rasterized by one thread, its triangles in primitive order.
-// Takes: the binned chunks (raster/tile_bins.h) and a fragment stage.
+// Takes: the binned chunks (raster/tile_bins.h) and where quad batches go (a `Shade`
+// callable, shade(QuadBatch&): the fragment stage).
 // Produces: for every triangle in the tile, the 2x2 quads (x, y even) that have a covered
-// sample, with their coverage and exact edge values, handed to the fragment stage in
-// batches of up to kBatchQuads; a batch gathers the quads of consecutive triangles until it
-// is full or the next quad covers a pixel that one of its quads covers.
+// sample, with their coverage and exact edge values, handed on in batches of up to
+// kBatchQuads (raster/quad_batch.h); a batch gathers the quads of consecutive triangles
+// until it is full or the next quad covers a pixel that one of its quads covers.
 // Guarantees: a sample is covered when every edge function at its centre is >= the edge's
 // min_covered (the tie rule): exact integers, so a sample on an edge shared by two
 // triangles is covered by exactly one; only samples inside the triangle's bounds (which
@@ -16,8 +17,8 @@
 #include <span>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/fragment_stage.h"
 #include "shadelab/raster/fixed_point.h"
+#include "shadelab/raster/quad_batch.h"
 #include "shadelab/raster/tile_bins.h"
 
 SHADELAB_API_BEGIN
@@ -27,12 +28,11 @@ namespace shadelab {
 // Adds one quad of `tri` to `batch`: at (x, y), covering `lanes`, with edge values `edge` at
 // lane 0. Shades the batch first when the quad covers a pixel the batch covers (so every
 // pixel sees its fragments in primitive order), and after it when the batch is full.
-template <class Stage>
+template <class Shade>
 void add_quad(const TriangleSetup& tri, const float* interpolation, int32_t x, int32_t y,
-              uint32_t lanes, const std::array<int64_t, 3>& edge, const Stage& stage,
-              QuadBatch& batch, FragmentCounters& counters, std::vector<FragmentTrace>* trace) {
+              uint32_t lanes, const std::array<int64_t, 3>& edge, Shade& shade, QuadBatch& batch) {
   if (batch.covers_pixels_of(x, y, lanes)) {
-    stage.shade_batch(batch, counters, trace);
+    shade(batch);
     batch.clear();
   }
   const uint32_t quad = batch.quad_count++;
@@ -43,7 +43,7 @@ void add_quad(const TriangleSetup& tri, const float* interpolation, int32_t x, i
   batch.coverage |= uint16_t(lanes << (4 * quad));
   for (int e = 0; e < 3; ++e) batch.edge[e][quad] = edge[e];
   if (batch.quad_count == kBatchQuads) {
-    stage.shade_batch(batch, counters, trace);
+    shade(batch);
     batch.clear();
   }
 }
@@ -53,11 +53,10 @@ void add_quad(const TriangleSetup& tri, const float* interpolation, int32_t x, i
 // 4 * row + column from the quad-aligned corner (x0, y0), and kept where they lie in
 // `rect` (a triangle on a tile's edge is binned to each tile it touches). The quads come
 // in the order the general loop visits them, so the batches are the same.
-template <class Stage>
+template <class Shade>
 void rasterize_small_triangle(const TriangleSetup& tri, uint32_t covered, const PixelBounds& bounds,
-                              const PixelRect& rect, const float* interpolation, const Stage& stage,
-                              QuadBatch& batch, FragmentCounters& counters,
-                              std::vector<FragmentTrace>* trace) {
+                              const PixelRect& rect, const float* interpolation, Shade& shade,
+                              QuadBatch& batch) {
   const int32_t x0 = bounds.min_x & ~1, y0 = bounds.min_y & ~1;
   uint32_t pixels = ((covered & 0b0011u) | (covered & 0b1100u) << 2)
                     << (4 * (bounds.min_y - y0) + (bounds.min_x - x0));
@@ -80,23 +79,20 @@ void rasterize_small_triangle(const TriangleSetup& tri, uint32_t covered, const 
       if (!lanes) continue;
       std::array<int64_t, 3> edge;
       for (int e = 0; e < 3; ++e) edge[e] = origin[e] + 2 * i * step_x[e] + 2 * j * step_y[e];
-      add_quad(tri, interpolation, x0 + 2 * i, y0 + 2 * j, lanes, edge, stage, batch, counters,
-               trace);
+      add_quad(tri, interpolation, x0 + 2 * i, y0 + 2 * j, lanes, edge, shade, batch);
     }
   }
 }
 
 // Adds the triangle's quads to `batch` (add_quad).
-template <class Stage>
+template <class Shade>
 void rasterize_triangle(const TriangleSetup& tri, const PixelBounds& bounds,
-                        const float* interpolation, const PixelRect& tile, const Stage& stage,
-                        QuadBatch& batch, FragmentCounters& counters,
-                        std::vector<FragmentTrace>* trace) {
+                        const float* interpolation, const PixelRect& tile, Shade& shade,
+                        QuadBatch& batch) {
   const PixelRect rect = bounds.within(tile);
   if (rect.empty()) return;
   if (const uint32_t covered = tri.small_coverage()) {
-    rasterize_small_triangle(tri, covered, bounds, rect, interpolation, stage, batch, counters,
-                             trace);
+    rasterize_small_triangle(tri, covered, bounds, rect, interpolation, shade, batch);
     return;
   }
   const int32_t quad_x0 = rect.min_x & ~1;
@@ -138,7 +134,7 @@ void rasterize_triangle(const TriangleSetup& tri, const PixelBounds& bounds,
       }
       add_quad(tri, interpolation, x, y, inside,
                {value[0] + min_covered[0], value[1] + min_covered[1], value[2] + min_covered[2]},
-               stage, batch, counters, trace);
+               shade, batch);
     }
     for (int e = 0; e < 3; ++e) row_start[e] += 2 * step_y[e];
   }
@@ -149,12 +145,10 @@ void rasterize_triangle(const TriangleSetup& tri, const PixelBounds& bounds,
 inline constexpr uint32_t kPrefetchTrianglesAhead = 8;
 
 // Rasterizes tile `tile` (pixel rectangle `rect`, inside the draw's scissor): every chunk's row for
-// the tile, chunks in order, so triangles reach the fragment stage in primitive order. `trace`
-// collects the tile's fragment traces when the draw traces.
-template <class Stage>
+// the tile, chunks in order, so triangles reach `shade` in primitive order.
+template <class Shade>
 void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBins> chunks,
-                    const Stage& stage, FragmentCounters& counters,
-                    std::vector<FragmentTrace>* trace = nullptr) {
+                    Shade& shade) {
   QuadBatch batch;
   for (const TileBins& bins : chunks) {
     const uint32_t begin = bins.tile_start[tile], end = bins.tile_start[tile + 1];
@@ -173,11 +167,10 @@ void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBi
       }
       const uint32_t index = bins.entries[k];
       rasterize_triangle(bins.triangles[index], bins.bounds[index],
-                         bins.interpolation.data() + size_t(index) * stride, rect, stage, batch,
-                         counters, trace);
+                         bins.interpolation.data() + size_t(index) * stride, rect, shade, batch);
     }
   }
-  if (batch.quad_count > 0) stage.shade_batch(batch, counters, trace);
+  if (batch.quad_count > 0) shade(batch);
 }
 
 }  // namespace shadelab

@@ -24,7 +24,7 @@
 #include <glm/vec4.hpp>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/shader.h"
+#include "shadelab/pipeline/kernel.h"
 #include "shadelab/pipeline/state.h"
 #include "shadelab/raster/fixed_point.h"
 
@@ -93,12 +93,6 @@ inline EdgeFunction edge(const TriangleSetup& tri, int i) {
   return EdgeFunction{tri.y[s] - tri.y[e], tri.x[e] - tri.x[s], tri.x[s], tri.y[s],
                       (tri.flags & (TriangleSetup::kInclusiveEdge0 << i)) ? 0 : 1};
 }
-
-// The window rectangle a draw may touch: viewport, scissor and framebuffer intersected.
-struct PixelRect {
-  int32_t min_x, min_y, max_x, max_y;  // inclusive; empty when min > max
-  bool empty() const { return min_x > max_x || min_y > max_y; }
-};
 
 // The pixels a draw may write: its viewport (given in pixels, the framebuffer's size for
 // GL's default already resolved), the scissor where it has one, and the framebuffer,

@@ -1,6 +1,5 @@
 // The built-in shaders, each with its registry name and what it needs besides its type,
-// listed once for every registry that instantiates something per shader type: the scene's
-// ShaderRegistry (raster draws) and the cross-check's ray-cast programs.
+// listed once: the scene's ShaderRegistry makes each one's kernel.
 #pragma once
 
 #include <array>

@@ -1,24 +1,31 @@
-// Shader plugins: a shared object, built against an installed shadelab, that defines shaders
-// in C++ and registers them by name, so that scene files and `shadelab render --plugin`
-// use them like the built-in ones. The plugin instantiates the pipeline for its own shader
-// types (ShaderProgramFor<S>), so its shaders run as fast as built-in ones.
+// Shader plugins: a shared object, built against an installed shadelab, that offers shaders
+// by name, so that scene files and `shadelab render --plugin` use them like the built-in
+// ones. What crosses the boundary is plain data behind one C entry point: the plugin's name
+// and a list of shaders, each a name, a kernel (pipeline/kernel.h) and its traits. The
+// kernel runs the plugin's own compiled loops, so its shaders run as fast as built-in ones,
+// and everything else (the pipeline, the ray cast, traces, statistics) is the library's,
+// so a plugin's shaders are drawn, cross-checked and probed like any other.
 //
-// A plugin defines one entry point with SHADELAB_PLUGIN:
+//   const shadelab::scene::PluginShader kShaders[] = {
+//       {"my-shader", &shadelab::shader_kernel<MyShader>(), {}},
+//   };
+//   SHADELAB_PLUGIN("my shaders", kShaders)
 //
-//   void register_my_shaders(shadelab::scene::ShaderRegistry& registry) {
-//     registry.add(std::make_unique<shadelab::scene::ShaderProgramFor<MyShader>>("my-shader"));
-//   }
-//   SHADELAB_PLUGIN("my shaders", register_my_shaders)
-//
-// The entry point returns the plugin's PluginInfo, which load_plugin checks before calling
+// A plugin's kernels read shaders::ShadingUniforms, which a scene fills for every object.
+// The entry point returns the plugin's PluginInfo, which load_plugin checks before using
 // anything else in it.
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
+#include <iterator>
 #include <span>
+#include <type_traits>
 
 #include "shadelab/api.h"
+#include "shadelab/pipeline/kernel.h"
+#include "shadelab/pipeline/shader.h"
+#include "shadelab/scene/built_in_shaders.h"
 #include "shadelab/scene/scene.h"
 #include "shadelab/scene/shader_registry.h"
 #include "shadelab/version.h"
@@ -27,32 +34,39 @@ SHADELAB_API_BEGIN
 
 namespace shadelab::scene {
 
-// What a plugin and the program loading it must agree on: the layout of everything the
-// pipeline's templates and ShaderProgram touch. Bumped with every change to that layout;
-// load_plugin also requires the same shadelab major and minor version, since before 1.0 a
-// minor version may change any of it.
-// 2: DrawStatistics (which a plugin's draws return) gained raster_idle_ns.
-// 3: DrawStatistics gained multi_triangle_batch_lanes.
-// 4: Renderer::draw and ThreadPool::for_each_index, inline in a plugin's draws, set the
-//    pipeline's floating-point mode (a plugin built before would compute a loop of one
-//    index, and every loop on one thread, with IEEE denormals).
-inline constexpr uint32_t kPluginAbiVersion = 4;
+// What a plugin and the program loading it must agree on: the layout of PluginInfo and
+// PluginShader, and the kernel's (kKernelAbiVersion, which every kernel carries too).
+// Bumped with every change to either; load_plugin also requires the same shadelab major
+// and minor version, since before 1.0 a minor version may change any of it.
+// 5: a plugin lists kernels instead of instantiating the pipeline for its shaders.
+inline constexpr uint32_t kPluginAbiVersion = 5;
 
 // The entry point's name, as SHADELAB_PLUGIN defines it.
 inline constexpr const char* kPluginEntryPoint = "shadelab_plugin_entry";
+
+// One shader a plugin offers.
+struct PluginShader {
+  const char* name;
+  const ShaderKernel* kernel;  // reads shaders::ShadingUniforms
+  ProgramTraits traits;
+};
 
 struct PluginInfo {
   uint32_t abi_version;                   // kPluginAbiVersion as the plugin was built
   uint32_t version_major, version_minor;  // the shadelab it was built against
   const char* name;                       // for messages
-  void (*register_shaders)(ShaderRegistry& registry);
+  const PluginShader* shaders;
+  uint32_t shader_count;
 };
 
+static_assert(std::is_standard_layout_v<PluginShader> && std::is_standard_layout_v<PluginInfo>,
+              "a plugin's description crosses its C entry point");
+
 // Loads the plugin at `path` (dlopen) and adds its shaders to `registry`. The shared object
-// stays loaded for the rest of the process: the programs it registered live in its code.
-// Throws shadelab::Error naming the file when it cannot be opened, has no entry point, was
-// built against another ABI or shadelab version, or registers a name `registry` already has
-// (then none of its shaders are added).
+// stays loaded for the rest of the process: the kernels it lists live in its code. Throws
+// shadelab::Error naming the file when it cannot be opened, has no entry point, was built
+// against another ABI or shadelab version, lists a shader whose kernel cannot be drawn, or
+// a name `registry` already has (then none of its shaders are added).
 void load_plugin(const std::filesystem::path& path, ShaderRegistry& registry);
 
 // The built-in shaders and those of every plugin in `plugins`, each file loaded once
@@ -69,13 +83,16 @@ ShaderRegistry scene_registry(const Scene& scene,
 
 SHADELAB_API_END
 
-// Defines the plugin's entry point: `name` (a string) and `register_function`, a
-// void(shadelab::scene::ShaderRegistry&) that adds the plugin's shaders.
-#define SHADELAB_PLUGIN(name, register_function)                                              \
-  extern "C" __attribute__((visibility("default"))) const ::shadelab::scene::PluginInfo*      \
-  shadelab_plugin_entry() {                                                                   \
-    static const ::shadelab::scene::PluginInfo info{                                          \
-        ::shadelab::scene::kPluginAbiVersion, SHADELAB_VERSION_MAJOR, SHADELAB_VERSION_MINOR, \
-        name, register_function};                                                             \
-    return &info;                                                                             \
+// Defines the plugin's entry point: `name` (a string) and `shaders`, an array of
+// PluginShader with static storage.
+#define SHADELAB_PLUGIN(name, shaders)                                                    \
+  extern "C" __attribute__((visibility("default"))) const ::shadelab::scene::PluginInfo*  \
+  shadelab_plugin_entry() {                                                               \
+    static const ::shadelab::scene::PluginInfo info{::shadelab::scene::kPluginAbiVersion, \
+                                                    SHADELAB_VERSION_MAJOR,               \
+                                                    SHADELAB_VERSION_MINOR,               \
+                                                    name,                                 \
+                                                    std::data(shaders),                   \
+                                                    uint32_t(std::size(shaders))};        \
+    return &info;                                                                         \
   }

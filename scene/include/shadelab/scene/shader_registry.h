@@ -1,7 +1,7 @@
 // Shaders by name: the run-time boundary between a scene file, which names a shader, and
-// the pipeline, which is instantiated per shader type at compile time. A ShaderProgram
-// wraps one shader type behind a virtual draw(); the draw itself runs the fully
-// templated pipeline, so a shader chosen by name is as fast as one named in code.
+// the pipeline, which draws a shader's kernel (pipeline/kernel.h). A ShaderProgram is a
+// name, a kernel and what the shader needs besides; the built-in shaders' kernels are
+// compiled into this library, a plugin's into the plugin.
 #pragma once
 
 #include <map>
@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "shadelab/api.h"
+#include "shadelab/pipeline/kernel.h"
 #include "shadelab/pipeline/renderer.h"
-#include "shadelab/scene/built_in_draws.h"
 #include "shadelab/scene/built_in_shaders.h"
 #include "shadelab/scene/scene.h"
 #include "shadelab/shaders/lighting.h"
@@ -22,42 +22,34 @@ SHADELAB_API_BEGIN
 
 namespace shadelab::scene {
 
+// A shader a scene can name. Its kernel reads shaders::ShadingUniforms, which a scene fills
+// for every object; the kernel outlives the program (a built-in's is static, a plugin's
+// lives in the plugin, which stays loaded).
 class ShaderProgram {
  public:
-  virtual ~ShaderProgram() = default;
-  virtual const std::string& name() const = 0;
+  // Throws shadelab::Error naming the shader when the kernel cannot be drawn (check_kernel)
+  // or reads uniforms of another size than ShadingUniforms.
+  ShaderProgram(std::string name, const ShaderKernel& kernel, ProgramTraits traits = {});
+
+  const std::string& name() const { return name_; }
+  const ShaderKernel& kernel() const { return *kernel_; }
   // The shader's declared varyings (overrides in scene files name them).
-  virtual std::span<const Varying> varyings() const = 0;
+  std::span<const Varying> varyings() const { return kernel_->varying_list(); }
   // The shader reads attribute 2, per-corner barycentrics: meshes are drawn unwelded.
-  virtual bool needs_corner_barycentrics() const = 0;
+  bool needs_corner_barycentrics() const { return traits_.corner_barycentrics; }
   // Draw state the shader needs: the overdraw counter adds every fragment, so it blends
   // additively with the depth test off.
-  virtual void adjust_state(PipelineState& state) const = 0;
+  void adjust_state(PipelineState& state) const { apply_traits(traits_, state); }
   // `trace`: record the fragments on trace->request's pixels (pipeline/trace.h), or null.
-  virtual DrawStatistics draw(Renderer& renderer, Framebuffer& framebuffer,
-                              const PipelineState& state, const DrawInput& input,
-                              const shaders::ShadingUniforms& uniforms, DrawTrace* trace) const = 0;
-};
-
-template <Shader S>
-requires std::same_as<typename S::Uniforms, shaders::ShadingUniforms>
-class ShaderProgramFor final : public ShaderProgram {
- public:
-  explicit ShaderProgramFor(std::string name, ProgramTraits traits = {})
-      : name_(std::move(name)), traits_(traits) {}
-
-  const std::string& name() const override { return name_; }
-  std::span<const Varying> varyings() const override { return S::varyings; }
-  bool needs_corner_barycentrics() const override { return traits_.corner_barycentrics; }
-  void adjust_state(PipelineState& state) const override { apply_traits(traits_, state); }
   DrawStatistics draw(Renderer& renderer, Framebuffer& framebuffer, const PipelineState& state,
                       const DrawInput& input, const shaders::ShadingUniforms& uniforms,
-                      DrawTrace* trace) const override {
-    return renderer.draw<S>(framebuffer, state, input, uniforms, trace);
+                      DrawTrace* trace) const {
+    return renderer.draw(framebuffer, state, input, *kernel_, UniformBlock::of(uniforms), trace);
   }
 
  private:
   std::string name_;
+  const ShaderKernel* kernel_;
   ProgramTraits traits_;
 };
 
@@ -71,7 +63,7 @@ class ShaderRegistry {
   static ShaderRegistry with_built_ins();
 
   // Throws shadelab::Error when the name is taken.
-  void add(std::unique_ptr<ShaderProgram> program);
+  void add(ShaderProgram program);
   // Moves every program of `other` here; throws shadelab::Error naming the first name
   // both hold, before moving any.
   void add_all(ShaderRegistry&& other);
@@ -81,7 +73,8 @@ class ShaderRegistry {
   std::vector<std::string> names() const;
 
  private:
-  std::map<std::string, std::unique_ptr<ShaderProgram>, std::less<>> programs_;
+  // Node-based: a program's address stays valid while the registry lives.
+  std::map<std::string, ShaderProgram, std::less<>> programs_;
 };
 
 // The registry name a scene's shader selection stands for: the lighting models are
