@@ -3,10 +3,13 @@
 variants of it: every plot is a PNG; summary.json's crossovers and linearity fits equal the
 values computed here, independently, from the JSON's own numbers; aggregates and missing
 counters are handled; bad input is a one-line error naming the file, with exit status 1.
+On a sparse sweep, its cost plot (drawn by the script loaded as a module) has the crossover's
+dashed line where the two evaluations' plotted curves cross.
 
 Run with the interpreter that has matplotlib (Debian: /usr/bin/python3 with
 python3-matplotlib); the script is run with the same interpreter as this test.
 """
+import importlib.util
 import json
 import math
 import os
@@ -51,10 +54,21 @@ def sweep_iterations(document):
     return runs
 
 
+def loglog_crossing(x0, x1, first, second):
+    """The x where two straight segments in log-log space over [x0, x1] cross, as the cost
+    plots draw them between two spheres: first and second are each (y at x0, y at x1). Each
+    segment is ln y = m ln x + c; the crossing solves m1 u + c1 = m2 u + c2 for u = ln x."""
+    u0, u1 = math.log(x0), math.log(x1)
+    slopes = [(math.log(y1) - math.log(y0)) / (u1 - u0) for y0, y1 in (first, second)]
+    intercepts = [math.log(y0) - m * u0 for (y0, _), m in zip((first, second), slopes)]
+    return math.exp((intercepts[1] - intercepts[0]) / (slopes[0] - slopes[1]))
+
+
 def expected_crossover(runs, family, resolution, threads, count):
     """The crossover (docs/benchmarks.md) written again: spheres sorted by count / covered pixels,
-    d = per-vertex frame time - per-fragment frame time, the last - to + change with no negative
-    d after it, linear in log10(x). Returns (x or None, the sorted x of the spheres)."""
+    the last change from per-vertex slower to per-fragment slower with per-vertex never faster
+    after it, where the two frame times' straight log-log segments cross. Returns (x or None,
+    the sorted x of the spheres)."""
     frame = {(mesh, model): entry for mesh, res, model, t, entry in runs
              if mesh.startswith("sphere-") and res == resolution and t == threads}
     series = []
@@ -62,14 +76,13 @@ def expected_crossover(runs, family, resolution, threads, count):
         per_vertex = frame[(mesh, family + ".per-vertex")]
         per_fragment = frame[(mesh, family + ".per-fragment")]
         series.append((per_vertex[count] / per_vertex["covered_pixels"],
-                       per_vertex["real_time"] - per_fragment["real_time"]))
+                       per_vertex["real_time"], per_fragment["real_time"]))
     series.sort()
-    last_negative = max((i for i, (_, d) in enumerate(series) if d < 0), default=None)
+    last_negative = max((i for i, (_, v, f) in enumerate(series) if v < f), default=None)
     if last_negative is None or last_negative + 1 == len(series):
-        return None, [x for x, _ in series]
-    (x0, d0), (x1, d1) = series[last_negative], series[last_negative + 1]
-    u0, u1 = math.log10(x0), math.log10(x1)
-    return 10 ** (u0 + (u1 - u0) * (0 - d0) / (d1 - d0)), [x for x, _ in series]
+        return None, [x for x, _, _ in series]
+    (x0, v0, f0), (x1, v1, f1) = series[last_negative], series[last_negative + 1]
+    return loglog_crossing(x0, x1, (v0, v1), (f0, f1)), [x for x, _, _ in series]
 
 
 def expected_fit(points):
@@ -272,6 +285,49 @@ def without_counters(document):
     return copy
 
 
+# A sweep as sparse as a new user's first one: Phong at 1280x720 on 2 threads, the sweep's
+# spheres of 16, 64, 256 and 1024 subdivisions (480, 8k, 131k and 2.1M triangles), with
+# (mesh, subdivisions, covered pixels, per-vertex ms, per-fragment ms) each. Between the 8k
+# and the 131k sphere the frame times differ by 4 and 8 ms but by factors of 3 and 1.67, so
+# interpolating the difference and following the plotted log-log segments disagree widely.
+SPARSE_SPHERES = [("sphere-480", 16, 318000, 1.6, 5.5), ("sphere-8k", 64, 329000, 2.0, 6.0),
+                  ("sphere-131k", 256, 329800, 20.0, 12.0),
+                  ("sphere-2m", 1024, 329850, 250.0, 95.0)]
+
+
+def sparse_sweep():
+    """SPARSE_SPHERES as Google Benchmark JSON: frame times and the counts the crossover
+    reads (a UV sphere of n x n has 2 n (n - 1) triangles and n (n - 1) + 2 vertices)."""
+    entries = []
+    for mesh, n, covered, per_vertex, per_fragment in SPARSE_SPHERES:
+        triangles = 2 * n * (n - 1)
+        for evaluation, frame_ms in [("per-vertex", per_vertex), ("per-fragment", per_fragment)]:
+            entries.append({"name": f"sweep/{mesh}/1280x720/phong.{evaluation}/threads:2/"
+                                    "real_time",
+                            "run_type": "iteration", "real_time": frame_ms, "time_unit": "ms",
+                            "triangles": triangles, "vertices": n * (n - 1) + 2,
+                            "covered_pixels": covered})
+    return {"context": {"host_name": "synthetic-sparse-sweep",
+                        "executable": "invented numbers for tests/test_bench_report.py"},
+            "benchmarks": entries}
+
+
+def load_report_module():
+    """tools/bench_report.py as a module, to look at the figures it draws."""
+    spec = importlib.util.spec_from_file_location("bench_report", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def loglog_value(polyline, x):
+    """The y of a polyline drawn on log-log axes at x: straight there between its points."""
+    (x0, y0), (x1, y1) = next(pair for pair in zip(polyline, polyline[1:])
+                              if pair[0][0] <= x <= pair[1][0])
+    fraction = (math.log(x) - math.log(x0)) / (math.log(x1) - math.log(x0))
+    return math.exp(math.log(y0) + fraction * (math.log(y1) - math.log(y0)))
+
+
 class BenchReportTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -290,8 +346,10 @@ class BenchReportTest(unittest.TestCase):
                     "one_share_of_batch_kinds": with_one_share_of_batch_kinds(cls.document),
                     "batch_kind_lanes_out_of_range":
                         with_batch_kind_lanes_out_of_range(cls.document),
-                    "missing_counters": without_counters(cls.document)}
+                    "missing_counters": without_counters(cls.document),
+                    "sparse_sweep": sparse_sweep()}
         cls.documents = {"sample": cls.document, **variants}
+        cls.inputs = inputs
         for name, variant in variants.items():
             inputs[name] = folder / f"{name}.json"
             inputs[name].write_text(json.dumps(variant))
@@ -357,6 +415,48 @@ class BenchReportTest(unittest.TestCase):
                                                  RELATIVE_TOLERANCE * expected)
                         self.assertIn(f"| {family} | {resolution} | {threads} | "
                                       f"{result['triangles_per_pixel']:.3g} |", readme)
+
+    def test_crossover_is_where_the_log_log_segments_cross(self):
+        summary, readme = self.report("sparse_sweep")
+        runs = sweep_iterations(self.documents["sparse_sweep"])
+        (result,) = summary["crossovers"]
+        for count, key in [("triangles", "triangles_per_pixel"),
+                           ("vertices", "vertices_per_pixel")]:
+            with self.subTest(count=count):
+                expected, sphere_x = expected_crossover(runs, "phong", "1280x720", 2, count)
+                self.assertTrue(sphere_x[1] < expected < sphere_x[2])
+                self.assertLessEqual(abs(result[key] - expected), RELATIVE_TOLERANCE * expected)
+        # Interpolating the difference of the frame times in log x would be far off here.
+        (_, n0, c0, v0, f0), (_, n1, c1, v1, f1) = SPARSE_SPHERES[1:3]
+        u0, u1 = math.log10(2 * n0 * (n0 - 1) / c0), math.log10(2 * n1 * (n1 - 1) / c1)
+        by_difference = 10 ** (u0 + (u1 - u0) * (v0 - f0) / ((v0 - f0) - (v1 - f1)))
+        self.assertGreater(result["triangles_per_pixel"], 2 * by_difference)
+        self.assertIn("straight lines in log-log", readme)
+
+    def test_crossover_line_is_where_the_plotted_curves_cross(self):
+        summary, _ = self.report("sparse_sweep")
+        module, figures = load_report_module(), []
+
+        class RecordedFigure(module.load_figure_type()):
+            def __init__(self, *args, **kwargs):
+                super().__init__(*args, **kwargs)
+                figures.append(self)
+
+        notes = []
+        _, runs = module.load_runs(self.inputs["sparse_sweep"], notes)
+        with tempfile.TemporaryDirectory() as out:
+            module.plot_costs(RecordedFigure, runs, module.crossovers(runs, notes), Path(out))
+        (axes,) = figures[0].axes
+        self.assertEqual((axes.get_xscale(), axes.get_yscale()), ("log", "log"))
+        lines = {line.get_label(): line for line in axes.get_lines()}
+        crossover = summary["crossovers"][0]["triangles_per_pixel"]
+        dashed = lines[f"crossover: {crossover:.3g} tri/px"]
+        self.assertEqual((dashed.get_linestyle(), list(dashed.get_xdata())),
+                         ("--", [crossover, crossover]))
+        per_vertex, per_fragment = (loglog_value(lines[evaluation].get_xydata().tolist(),
+                                                 crossover)
+                                    for evaluation in ("per-vertex", "per-fragment"))
+        self.assertLessEqual(abs(per_vertex - per_fragment), RELATIVE_TOLERANCE * per_fragment)
 
     def test_no_sign_change_names_the_cheaper_evaluation(self):
         for name, cheaper in [("per_fragment_cheaper", "per-fragment"),

@@ -203,20 +203,23 @@ def largest_resolution(runs):
 
 
 def sign_change(points):
-    """The x past which d stays >= 0: the last change from d < 0 to d >= 0 with no negative d
-    after it, by linear interpolation of d in log10(x) between its two points; points are
-    (x, d) pairs. Measurement noise can flip d back and forth where the two evaluations cost
-    about the same (a coarse mesh, whose frame time is rasterization); the last change is
-    where per-fragment lighting becomes and stays cheaper. None without such a change.
-    Also returns how many times d changed sign."""
+    """The x past which r stays >= 0: the last change from r < 0 to r >= 0 with no negative r
+    after it, by linear interpolation of r in log10(x) between its two points; points are
+    (x, r) pairs, r = log10(per-vertex frame time) - log10(per-fragment frame time). r is
+    linear in log10(x) exactly where both frame times are straight lines in log-log, as the
+    cost plots draw them between the spheres, so its zero is where the plotted curves cross.
+    Measurement noise can flip r back and forth where the two evaluations cost about the
+    same (a coarse mesh, whose frame time is rasterization); the last change is where
+    per-fragment lighting becomes and stays cheaper. None without such a change. Also
+    returns how many times r changed sign."""
     points = sorted(points)
-    changes = sum(1 for (_, d0), (_, d1) in zip(points, points[1:]) if (d0 < 0) != (d1 < 0))
+    changes = sum(1 for (_, r0), (_, r1) in zip(points, points[1:]) if (r0 < 0) != (r1 < 0))
     crossing = None
-    for (x0, d0), (x1, d1) in zip(points, points[1:]):
-        if d0 < 0 <= d1:
-            fraction = d0 / (d0 - d1)
+    for (x0, r0), (x1, r1) in zip(points, points[1:]):
+        if r0 < 0 <= r1:
+            fraction = r0 / (r0 - r1)
             crossing = 10 ** (math.log10(x0) + fraction * (math.log10(x1) - math.log10(x0)))
-        elif d1 < 0:
+        elif r1 < 0:
             crossing = None  # negative again: an earlier change did not last
     return crossing, changes
 
@@ -243,16 +246,18 @@ def crossovers(runs, notes):
             notes.append(f"{label}: fewer than 2 sphere meshes with both evaluations and "
                          "triangles and covered_pixels; no crossover")
             continue
-        difference = [pv.frame_ms - pf.frame_ms for pv, pf in pairs]
-        triangles, sign_changes = sign_change([(pv.per_covered_pixel("triangles"), d)
-                                               for (pv, _), d in zip(pairs, difference)])
-        vertex_points = [(pv.per_covered_pixel("vertices"), d) for (pv, _), d
-                         in zip(pairs, difference) if pv.per_covered_pixel("vertices")]
+        # The log of the ratio, not the difference: same sign, and its zero in log10(x) is
+        # where the cost plot's log-log segments cross (sign_change).
+        log_ratio = [math.log10(pv.frame_ms) - math.log10(pf.frame_ms) for pv, pf in pairs]
+        triangles, sign_changes = sign_change([(pv.per_covered_pixel("triangles"), r)
+                                               for (pv, _), r in zip(pairs, log_ratio)])
+        vertex_points = [(pv.per_covered_pixel("vertices"), r) for (pv, _), r
+                         in zip(pairs, log_ratio) if pv.per_covered_pixel("vertices")]
         vertices = sign_change(vertex_points)[0] if len(vertex_points) == len(pairs) else None
         cheaper = None
-        if triangles is None and max(difference) < 0:
+        if triangles is None and max(log_ratio) < 0:
             cheaper = "per-vertex"
-        elif triangles is None and min(difference) > 0:
+        elif triangles is None and min(log_ratio) > 0:
             cheaper = "per-fragment"
         results.append({"family": family, "resolution": f"{width}x{height}", "threads": threads,
                         "triangles_per_pixel": triangles, "vertices_per_pixel": vertices,
@@ -675,7 +680,10 @@ def readme(path, context, runs, results, fits, spread, images, notes):
              f"`{context.get('executable', 'unknown')}`.", "",
              "## Crossover", "",
              "Triangles (and vertices) per covered pixel of the sphere series at which "
-             "per-fragment lighting becomes cheaper than per-vertex lighting.", ""]
+             "per-fragment lighting becomes cheaper than per-vertex lighting. Between the two "
+             "spheres around it, both frame times are taken as straight lines in log-log (log "
+             "frame time linear in log density), as the cost plots draw them: the crossover is "
+             "where those two segments cross, the plots' dashed line.", ""]
     lines += table(["family", "resolution", "threads", "triangles/pixel", "vertices/pixel", "note"],
                    [[r["family"], r["resolution"], str(r["threads"]),
                      number(r["triangles_per_pixel"]), number(r["vertices_per_pixel"]),
