@@ -572,6 +572,19 @@ TEST(LoadMesh, GltfAndGlbKeepVerticesIndicesAndNormalsExactly) {
   }
 }
 
+TEST(LoadMesh, GltfBufferUriIsPercentDecoded) {
+  // The URI spells the file name's spaces as %20 (RFC 3986); no file has the encoded name.
+  ASSERT_TRUE(std::filesystem::exists(fixture("quad with spaces.bin")));
+  ASSERT_FALSE(std::filesystem::exists(fixture("quad%20with%20spaces.bin")));
+  for (const bool isolate : {true, false}) {
+    const Mesh mesh = load_mesh(fixture("encoded_uri.gltf"),
+                                {.reference_folders = {}, .isolate_import = isolate});
+    EXPECT_EQ(mesh.positions, kQuadPositions) << "isolated " << isolate;
+    EXPECT_EQ(mesh.normals, kQuadNormals) << "isolated " << isolate;
+    EXPECT_EQ(mesh.indices, (std::vector<uint32_t>{0, 1, 2, 0, 2, 3})) << "isolated " << isolate;
+  }
+}
+
 TEST(LoadMesh, BinaryPlyKeepsNormalsExactlyAndTriangulatesItsQuad) {
   const Mesh mesh = load_mesh(fixture("quad_binary.ply"));
   EXPECT_EQ(mesh.positions, kQuadPositions);
@@ -738,6 +751,35 @@ TEST_F(LoadMeshWrittenFiles, GltfThatAssimpWouldMisread) {
       {"names accessor 3"});
 }
 
+// A one-triangle glTF whose buffer (36 bytes of positions) and second image are the URIs
+// given, spelt into the JSON as they are.
+std::string gltf_triangle(const std::string& buffer_uri, const std::string& image_uri) {
+  std::string text = R"({"asset": {"version": "2.0"},
+    "buffers": [{"uri": "BUFFER", "byteLength": 36}],
+    "images": [{"uri": "wood.png"}, {"uri": "IMAGE"}],
+    "bufferViews": [{"buffer": 0, "byteLength": 36}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+    "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0})";
+  text.replace(text.find("BUFFER"), 6, buffer_uri);
+  text.replace(text.find("IMAGE"), 5, image_uri);
+  return text;
+}
+
+TEST_F(LoadMeshWrittenFiles, GltfUrisWithBadPercentEncodingsAreRefused) {
+  int file = 0;
+  // '%' must be followed by two hexadecimal digits (RFC 3986, section 2.1).
+  for (const std::string uri : {"tri%zz.bin", "tri%.bin", "tri.bin%", "tri%2.bin", "%g0tri.bin"})
+    expect_load_error(
+        write("percent_" + std::to_string(file++) + ".gltf", gltf_triangle(uri, "wood.png")),
+        {"buffers[0].uri '" + uri + "'", "percent-encoding"});
+  expect_load_error(write("percent_image.gltf", gltf_triangle("tri.bin", "wood%2x.png")),
+                    {"images[1].uri 'wood%2x.png'", "percent-encoding"});
+  // A NUL byte cannot be part of a file name; Assimp would cut the name there.
+  expect_load_error(write("percent_nul.gltf", gltf_triangle("tri.bin%00.png", "wood.png")),
+                    {"buffers[0].uri 'tri.bin%00.png'", "NUL"});
+}
+
 // ---- The dragon (tools/fetch_dragon.sh) ----
 
 // A PLY's first and last face lines' indices and its element counts, read as text.
@@ -858,6 +900,38 @@ TEST(LoadMeshReferences, FilesOutsideTheModelsFolderAreRefused) {
   expect_load_error(write(folder / "up.gltf", up), {"outside.bin", "outside the model's folder"});
   expect_load_error(write(folder / "absolute.gltf", absolute),
                     {"could not open referenced file", "outside.bin"});
+  std::filesystem::remove_all(root);
+}
+
+TEST(LoadMeshReferences, PercentEncodedEscapesAreRefusedNamingTheField) {
+  // model/ holds the models; outside.bin, a triangle's positions, sits beside it, outside.
+  const std::filesystem::path root =
+      std::filesystem::path(::testing::TempDir()) / "shadelab_test_mesh_encoded_references";
+  const std::filesystem::path folder = root / "model";
+  std::filesystem::remove_all(root);
+  std::filesystem::create_directories(folder);
+  const std::vector<float> triangle = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  const std::string bytes(reinterpret_cast<const char*>(triangle.data()),
+                          triangle.size() * sizeof(float));
+  std::ofstream(root / "outside.bin", std::ios::binary) << bytes;
+  std::ofstream(folder / "inside.bin", std::ios::binary) << bytes;
+  auto write = [&](const std::string& name, const std::string& buffer, const std::string& image) {
+    std::ofstream(folder / name, std::ios::binary) << gltf_triangle(buffer, image);
+    return folder / name;
+  };
+  // Each decodes to ../outside.bin: '.' and '/' spelt in either case, or only the '/'.
+  int file = 0;
+  for (const std::string uri : {"%2e%2e%2foutside.bin", "%2E%2E%2Foutside.bin", "..%2foutside.bin",
+                                "sub%2f..%2f..%2foutside.bin"})
+    expect_load_error(write("escape_" + std::to_string(file++) + ".gltf", uri, "wood.png"),
+                      {"buffers[0].uri '" + uri + "'", "outside the model's folder"});
+  expect_load_error(write("escape_image.gltf", "inside.bin", "..%2Fwood.png"),
+                    {"images[1].uri '..%2Fwood.png'", "outside the model's folder"});
+  // Where the caller allows the folder above, the same reference is read from there.
+  const Mesh allowed = load_mesh(write("allowed.gltf", "..%2foutside.bin", "wood.png"),
+                                 {.reference_folders = {root}});
+  EXPECT_EQ(allowed.positions, triangle);
+  EXPECT_EQ(allowed.indices, (std::vector<uint32_t>{0, 1, 2}));
   std::filesystem::remove_all(root);
 }
 

@@ -1,5 +1,6 @@
 // The pre-import checks of file_checks.h. They parse structure only: counts, indices,
-// lengths and whether a token looks like a number. Values are Assimp's to read.
+// lengths and whether a token looks like a number. Values are Assimp's to read; glTF URIs
+// are decoded here, as Assimp 5.2.5 does not decode them.
 #include "file_checks.h"
 
 #include <array>
@@ -448,6 +449,38 @@ std::optional<uint64_t> unsigned_member(const json& object, const char* key) {
   return found->get<uint64_t>();
 }
 
+int hex_digit(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+
+// RFC 3986, section 2.1: "%" HEXDIG HEXDIG is the byte it spells, every other character
+// itself. Neither nlohmann-json nor Assimp 5.2.5 has a decoder to call.
+std::string percent_decoded(const std::string& name, const std::string& field,
+                            std::string_view uri) {
+  std::string decoded;
+  decoded.reserve(uri.size());
+  for (size_t i = 0; i < uri.size(); ++i) {
+    if (uri[i] != '%') {
+      decoded += uri[i];
+      continue;
+    }
+    const int high = i + 2 < uri.size() ? hex_digit(uri[i + 1]) : -1;
+    const int low = i + 2 < uri.size() ? hex_digit(uri[i + 2]) : -1;
+    if (high < 0 || low < 0)
+      fail(name, field, " '", printable(uri), "' is not a valid URI: the '%' at offset ", i,
+           " is not followed by two hexadecimal digits (RFC 3986 percent-encoding)");
+    decoded += char(high * 16 + low);
+    i += 2;
+  }
+  // Assimp passes names on as C strings, which would end at the NUL.
+  if (decoded.find('\0') != std::string::npos)
+    fail(name, field, " '", printable(uri), "' holds a NUL byte, which no file name can");
+  return decoded;
+}
+
 }  // namespace
 
 FileFacts check_gltf(std::string_view text, const std::string& name) {
@@ -536,6 +569,19 @@ FileFacts check_gltf(std::string_view text, const std::string& name) {
       facts.primitive_triangles.push_back(triangles);
       facts.triangles += triangles;
       facts.vertices += accessor_count(where + ".attributes.POSITION", *position);
+    }
+  }
+  for (const char* key : {"buffers", "images"}) {
+    const json& entries = member_array(key);
+    for (size_t i = 0; i < entries.size(); ++i) {
+      const auto uri = entries[i].find("uri");  // end() for an entry that is not an object
+      if (uri == entries[i].end()) continue;
+      const std::string field = std::string(key) + "[" + std::to_string(i) + "].uri";
+      if (!uri->is_string()) fail(name, field, " is not a string");
+      const std::string& spelt = uri->get_ref<const std::string&>();
+      // Embedded data, which Assimp recognizes by this prefix (glTFCommon's ParseDataURI).
+      if (spelt.starts_with("data:")) continue;
+      facts.references.push_back({field, spelt, percent_decoded(name, field, spelt)});
     }
   }
   return facts;

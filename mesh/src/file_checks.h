@@ -30,6 +30,15 @@ template <class... Parts>
   throw Error(message.str());
 }
 
+// A file a glTF document names by URI: buffers[i].uri or images[i].uri, data: URIs aside.
+struct GltfReference {
+  std::string field;  // "buffers[0].uri"
+  std::string uri;    // as the file spells it
+  // The URI percent-decoded (RFC 3986, section 2.1): the file's name relative to the
+  // model's folder. Assimp 5.2.5 opens the URI as spelt, without decoding it.
+  std::string path;
+};
+
 struct FileFacts {
   uint64_t triangles = 0;  // n - 2 per n-sided face, over the whole file
   // The vertices Assimp makes of the file before load_mesh merges any: PLY's vertex
@@ -39,6 +48,8 @@ struct FileFacts {
   // glTF only: the triangles of each primitive, in the order meshes[i].primitives[j],
   // which is the order of Assimp's meshes.
   std::vector<uint64_t> primitive_triangles;
+  // glTF only: the files the document names, for load_mesh to confine and to give Assimp.
+  std::vector<GltfReference> references;
 };
 
 // `name` is how messages name the file. Each throws shadelab::Error on the first problem.
@@ -52,7 +63,8 @@ FileFacts check_obj(std::string_view text, const std::string& name);
 // faces of >= 3 vertices with indices below the vertex count.
 FileFacts check_ply(std::string_view bytes, const std::string& name);
 // glTF 2.0 JSON: well-formed, nested at most kMaxJsonNesting deep, version 2.x, triangle
-// primitives whose accessors exist.
+// primitives whose accessors exist, buffer and image URIs that are strings with valid
+// percent-encodings and no NUL byte.
 FileFacts check_gltf(std::string_view json, const std::string& name);
 // GLB: a version 2 header whose length is the file's, chunks inside the file, the first
 // one JSON (checked as check_gltf does).

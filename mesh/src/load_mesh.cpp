@@ -277,67 +277,128 @@ void validate(const Mesh& mesh, const std::string& name) {
            " vertices");
 }
 
-// Assimp's file access, confined to the model's folder and the folders the caller allows:
-// Assimp opens whatever a model names (glTF buffer and image URIs, an OBJ's mtllib),
-// `../` and absolute paths included. A file outside them is neither opened nor reported as
-// existing, and the first such reference is kept for the error load_mesh then raises.
+// The folders a model's references may lie in: its own and those the caller allows.
+class ReferenceFolders {
+ public:
+  ReferenceFolders(const std::filesystem::path& model,
+                   const std::vector<std::filesystem::path>& also_allowed,
+                   const std::string& name) {
+    const std::optional<std::filesystem::path> resolved = resolve(model);
+    if (!resolved) fail(name, "the model's folder cannot be resolved");
+    folders_.push_back(resolved->parent_path());
+    for (const std::filesystem::path& folder : also_allowed) {
+      const std::optional<std::filesystem::path> allowed = resolve(folder);
+      if (!allowed)
+        fail(name, "the allowed reference folder ", printable(folder.string(), 400),
+             " cannot be resolved");
+      folders_.push_back(*allowed);
+    }
+  }
+
+  // `file` absolute, with `..` and links resolved as far as it exists; none when that fails
+  // (a folder that cannot be searched, a loop of links).
+  static std::optional<std::filesystem::path> resolve(const std::filesystem::path& file) {
+    std::error_code error;
+    const std::filesystem::path absolute = std::filesystem::absolute(file, error);
+    if (error) return std::nullopt;
+    std::filesystem::path resolved = std::filesystem::weakly_canonical(absolute, error);
+    if (error) return std::nullopt;
+    return resolved;
+  }
+
+  // Inside a folder: the folder is a prefix of the path, component by component.
+  bool contain(const std::filesystem::path& resolved) const {
+    for (const std::filesystem::path& folder : folders_) {
+      const auto [folder_end, unused] =
+          std::mismatch(folder.begin(), folder.end(), resolved.begin(), resolved.end());
+      if (folder_end == folder.end() || folder == folder.root_path()) return true;
+    }
+    return false;
+  }
+
+ private:
+  std::vector<std::filesystem::path> folders_;
+};
+
+constexpr const char* kOutsideTheFolder =
+    "which is outside the model's folder: load_mesh reads only files beside the model unless "
+    "allowed (MeshLoadOptions::reference_folders, shadelab --allow-references)";
+
+// The name Assimp's glTF importer opens a reference by: the model's name up to its last
+// separator, then the reference (glTFCommon::getCurrentAssetDir, Buffer::Read).
+std::string gltf_reference_name(const std::string& model, const std::string& reference) {
+  return model.substr(0, model.find_last_of("/\\") + 1) + reference;
+}
+
+// Before the import, so that the error names the field and the URI as the file spells it;
+// the import's confinement sees only the decoded name Assimp opens.
+void check_gltf_references(const std::vector<detail::GltfReference>& references,
+                           const ReferenceFolders& folders, const std::string& name) {
+  for (const detail::GltfReference& reference : references) {
+    const std::string file = gltf_reference_name(name, reference.path);
+    const std::optional<std::filesystem::path> resolved = ReferenceFolders::resolve(file);
+    if (!resolved || !folders.contain(*resolved))
+      fail(name, reference.field, " '", printable(reference.uri), "' names ",
+           printable(resolved ? resolved->string() : file, 400), ", ", kOutsideTheFolder);
+  }
+}
+
+// Assimp's file access, confined to the reference folders: Assimp opens whatever a model
+// names (glTF buffer URIs, an OBJ's mtllib), `../` and absolute paths included. A file
+// outside them is neither opened nor reported as existing, and the first such reference is
+// kept for the error load_mesh then raises. Assimp 5.2.5 opens glTF URIs as spelt, so the
+// names it makes of them are replaced by those of the decoded URIs.
 class ConfinedIOSystem : public Assimp::DefaultIOSystem {
  public:
-  ConfinedIOSystem(const std::filesystem::path& model,
-                   const std::vector<std::filesystem::path>& also_allowed) {
-    folders_.push_back(canonical_path(model).parent_path());
-    for (const std::filesystem::path& folder : also_allowed)
-      folders_.push_back(canonical_path(folder));
+  ConfinedIOSystem(const ReferenceFolders& folders, const std::string& name,
+                   const std::vector<detail::GltfReference>& references)
+      : folders_(folders) {
+    for (const detail::GltfReference& reference : references)
+      decoded_.emplace(gltf_reference_name(name, reference.uri),
+                       gltf_reference_name(name, reference.path));
   }
 
   bool Exists(const char* file) const override {
-    return allowed(file) && Assimp::DefaultIOSystem::Exists(file);
+    const std::string decoded = decode(file);
+    return allowed(decoded) && Assimp::DefaultIOSystem::Exists(decoded.c_str());
   }
   Assimp::IOStream* Open(const char* file, const char* mode) override {
-    if (!allowed(file)) return nullptr;
-    return Assimp::DefaultIOSystem::Open(file, mode);
+    const std::string decoded = decode(file);
+    if (!allowed(decoded)) return nullptr;
+    return Assimp::DefaultIOSystem::Open(decoded.c_str(), mode);
   }
   const std::optional<std::string>& refused() const { return refused_; }
 
  private:
-  static std::filesystem::path canonical_path(const std::filesystem::path& path) {
-    return std::filesystem::weakly_canonical(std::filesystem::absolute(path));
+  std::string decode(const char* file) const {
+    const auto found = decoded_.find(file);
+    return found == decoded_.end() ? std::string(file) : found->second;
   }
 
-  bool allowed(const char* file) const {
-    std::error_code error;
-    const std::filesystem::path resolved =
-        std::filesystem::weakly_canonical(std::filesystem::absolute(file), error);
-    // Inside a folder: the folder is a prefix of the path, component by component.
-    for (const std::filesystem::path& folder : folders_) {
-      const auto [folder_end, unused] =
-          std::mismatch(folder.begin(), folder.end(), resolved.begin(), resolved.end());
-      if (!error && (folder_end == folder.end() || folder == folder.root_path())) return true;
-    }
+  bool allowed(const std::string& file) const {
+    const std::optional<std::filesystem::path> resolved = ReferenceFolders::resolve(file);
+    if (resolved && folders_.contain(*resolved)) return true;
     if (!refused_) refused_ = file;
     return false;
   }
 
-  std::vector<std::filesystem::path> folders_;
+  ReferenceFolders folders_;
+  std::unordered_map<std::string, std::string> decoded_;
   mutable std::optional<std::string> refused_;
 };
 
 // Everything after the checks: Assimp's import and the flattening into one Mesh.
-Mesh import_checked(const std::filesystem::path& path, Format format,
-                    const detail::FileFacts& facts, const MeshLoadOptions& options,
-                    const std::string& name) {
+Mesh import_checked(const ReferenceFolders& folders, Format format, const detail::FileFacts& facts,
+                    const MeshLoadOptions& options, const std::string& name) {
   // Triangulation keeps each polygon's triangles in its place; validation turns the index
   // and structure errors the checks cannot see into errors. Nothing else: every other
   // step may renumber or reorder (load_mesh.h).
   Assimp::Importer importer;
-  auto* files = new ConfinedIOSystem(path, options.reference_folders);  // the importer owns it
+  auto* files = new ConfinedIOSystem(folders, name, facts.references);  // the importer owns it
   importer.SetIOHandler(files);
   const aiScene* scene =
       importer.ReadFile(name, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
-  if (files->refused())
-    fail(name, "refers to ", *files->refused(),
-         ", which is outside the model's folder: load_mesh reads only files beside the model "
-         "unless allowed (MeshLoadOptions::reference_folders, shadelab --allow-references)");
+  if (files->refused()) fail(name, "refers to ", *files->refused(), ", ", kOutsideTheFolder);
   if (!scene) {
     const std::string error = importer.GetErrorString();
     if (error.find("bad_alloc") != std::string::npos)
@@ -385,6 +446,8 @@ Mesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions& options
     fail(name, "unknown extension '", path.extension().string(),
          "'; load_mesh reads .obj, .ply, .gltf and .glb");
   const detail::FileFacts facts = check_file(*format, read_file(path, name), name);
+  const ReferenceFolders folders(path, options.reference_folders, name);
+  check_gltf_references(facts.references, folders, name);
   if (facts.vertices > kMaxMeshVertices)
     fail(name, "declares ", facts.vertices, " vertices, more than the limit of ", kMaxMeshVertices);
   if (facts.triangles > kMaxMeshTriangles)
@@ -397,7 +460,7 @@ Mesh load_mesh(const std::filesystem::path& path, const MeshLoadOptions& options
     what += " (with " + format_bytes(options.memory_in_use) + " already in use)";
   check_memory_budget(options.memory_in_use + mesh_bytes(facts.vertices, facts.triangles), what);
 
-  if (!options.isolate_import) return import_checked(path, *format, facts, options, name);
+  if (!options.isolate_import) return import_checked(folders, *format, facts, options, name);
   const uint64_t budget = memory_budget();
   const detail::ImportLimits limits{
       .time = options.time_limit,

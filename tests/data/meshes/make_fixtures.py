@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Writes the binary mesh fixtures of this folder (binary PLY, glTF with embedded buffers, GLB).
+"""Writes the binary mesh fixtures of this folder (binary PLY, glTF with embedded or separate
+buffers, GLB).
 
 The text fixtures (*.obj, the ASCII *.ply, malformed.gltf, quad.stl) are written by hand;
 these are generated because their payload is float32/uint16 bytes. Run from this folder:
@@ -72,6 +73,16 @@ def write_gltf(path, document, buffer):
         out.write("\n")
 
 
+def write_gltf_referring(path, document, buffer, uri, buffer_path):
+    """The document with its buffer in the file `buffer_path`, which it names by `uri`."""
+    document["buffers"][0]["uri"] = uri
+    with open(buffer_path, "wb") as out:
+        out.write(buffer)
+    with open(path, "w") as out:
+        json.dump(document, out, indent=1)
+        out.write("\n")
+
+
 def write_glb(path, document, buffer):
     text = json.dumps(document).encode()
     text += b" " * (-len(text) % 4)
@@ -135,3 +146,6 @@ write_glb("quad.glb", *gltf_quad())
 write_gltf("short_buffer.gltf", *gltf_quad(accessor_count=5))
 write_gltf("scene.gltf", *scene_gltf())
 write_gltf("out_of_range.gltf", *out_of_range_gltf())
+# glTF URIs are RFC 3986: the file on disk has spaces, the URI spells each as %20.
+write_gltf_referring("encoded_uri.gltf", *gltf_quad(), uri="quad%20with%20spaces.bin",
+                     buffer_path="quad with spaces.bin")

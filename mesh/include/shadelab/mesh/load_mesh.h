@@ -33,9 +33,10 @@
 // extension, malformed or truncated contents, indices out of range, no triangles. The
 // checks in front of Assimp also stop the cases where Assimp 5.2 would hang, crash or
 // silently misread (mesh/src/file_checks.h). Files the model refers to (glTF buffer and
-// image URIs, OBJ mtllib lines) are read only from the model's own folder and below, and
-// from the folders MeshLoadOptions::reference_folders adds; a reference outside them
-// (`../`, an absolute path, a link out) is an error naming it.
+// image URIs, percent-decoded as RFC 3986 spells them; OBJ mtllib lines) are read only from
+// the model's own folder and below, and from the folders MeshLoadOptions::reference_folders
+// adds; a reference outside them (`../` however encoded, an absolute path, a link out) is an
+// error naming it, and so is a URI with a malformed percent-encoding.
 //
 // Resources: the import runs in a process of its own, shadelab-import (unless
 // MeshLoadOptions says otherwise), so that a file that makes Assimp crash, loop or
