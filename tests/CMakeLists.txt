@@ -71,9 +71,6 @@ shadelab_test(test_raycast LIBS shadelab::crosscheck)
 shadelab_test(test_crosscheck COST 150 LIBS shadelab::crosscheck)
 target_compile_definitions(test_crosscheck PRIVATE
   SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")
-shadelab_test(test_gallery LIBS shadelab::scene)
-target_compile_definitions(test_gallery PRIVATE
-  SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")
 # The benchmark report (tools/bench_report.py) on a small checked-in sweep. It needs
 # Debian's matplotlib, which only Debian's own interpreter imports (a python3 earlier on
 # PATH, from pyenv or a virtual environment, lacks it). Pure Python: once, not per sanitizer.
@@ -88,6 +85,9 @@ endif()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 shadelab_test(test_output_variables LIBS shadelab::scene PkgConfig::OIIO)
+shadelab_test(test_gallery LIBS shadelab::scene PkgConfig::OIIO)  # the contact sheet read back
+target_compile_definitions(test_gallery PRIVATE
+  SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")
 if(TARGET shadelab)
   # The command line, run as a program.
   shadelab_test(test_cli COST 10 LIBS shadelab::scene shadelab::crosscheck PkgConfig::OIIO)

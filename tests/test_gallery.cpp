@@ -10,7 +10,13 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+
 #include "shadelab/pipeline/types.h"
+#include "shadelab/scene/image_io.h"
 #include "shadelab/scene/render.h"
 #include "shadelab/scene/scene_file.h"
 
@@ -229,6 +235,230 @@ TEST(Gallery, NormalQualifierFlatFacetsAndNoperspectiveBarelyShows) {
   ASSERT_GT(pixels, 1000u);
   EXPECT_GT(noperspective_sum, 0.0);
   EXPECT_GT(flat_sum, 5.0 * noperspective_sum);
+}
+
+// Every gallery caption, in the sheet's order (the scene files' names).
+std::vector<std::string> gallery_captions() {
+  std::vector<std::filesystem::path> files;
+  for (const auto& entry : std::filesystem::directory_iterator(kGallery))
+    if (entry.path().extension() == ".json") files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  std::vector<std::string> captions;
+  for (const auto& file : files) captions.push_back(load_scene(file).caption);
+  return captions;
+}
+
+using Rgb = std::array<uint8_t, 3>;
+
+// An 8-bit RGB image file's pixels, top row first.
+struct Pixels {
+  int width = 0, height = 0;
+  std::vector<Rgb> values;
+  Rgb operator()(int x, int y) const { return values[size_t(y) * size_t(width) + size_t(x)]; }
+};
+
+Pixels read_pixels(const std::filesystem::path& path) {
+  OIIO::ImageBuf image(path.string());
+  Pixels pixels{image.spec().width, image.spec().height, {}};
+  pixels.values.resize(size_t(pixels.width) * size_t(pixels.height));
+  EXPECT_EQ(image.spec().nchannels, 3) << path;
+  EXPECT_TRUE(image.get_pixels(image.roi(), OIIO::TypeDesc::UINT8, pixels.values.data()))
+      << image.geterror();
+  return pixels;
+}
+
+// A contact sheet of `captions`, each under a 256-pixel figure of one colour (kFigure), so
+// that the cells can be found by that colour and every other pixel is the background or
+// a caption's.
+const Rgb kFigure = {51, 102, 204};
+
+Pixels contact_sheet(const std::vector<std::string>& captions) {
+  const std::filesystem::path folder =
+      std::filesystem::temp_directory_path() / ("shadelab-sheet-" + std::to_string(getpid()));
+  std::filesystem::create_directories(folder);
+  const float color[3] = {kFigure[0] / 255.0f, kFigure[1] / 255.0f, kFigure[2] / 255.0f};
+  OIIO::ImageBuf figure(OIIO::ImageSpec(256, 256, 3, OIIO::TypeDesc::UINT8));
+  OIIO::ImageBufAlgo::fill(figure, color);
+  const std::filesystem::path figure_path = folder / "figure.png";
+  EXPECT_TRUE(figure.write(figure_path.string())) << figure.geterror();
+  std::vector<ContactSheetEntry> entries;
+  for (const std::string& caption : captions) entries.push_back({figure_path, caption});
+  write_contact_sheet(entries, folder / "sheet.png");
+  const Pixels pixels = read_pixels(folder / "sheet.png");
+  std::filesystem::remove_all(folder);
+  return pixels;
+}
+
+TEST(ContactSheet, EveryCaptionStaysInsideItsCell) {
+  const std::vector<std::string> captions = gallery_captions();
+  const Pixels pixel = contact_sheet(captions);
+
+  // Four columns of 256-pixel cells with 8-pixel margins around and between them.
+  constexpr int kColumns = 4, kCell = 256, kMargin = 8;
+  const int width = pixel.width, height = pixel.height;
+  ASSERT_EQ(width, kColumns * (kCell + kMargin) + kMargin);
+  const Rgb background = pixel(0, 0);
+  // Each row of cells begins where its figures do: runs of the figure's colour down the
+  // first column's left edge, each as tall as the cell is wide.
+  std::vector<int> row_tops;
+  for (int y = 0; y < height; ++y)
+    if (pixel(kMargin, y) == kFigure && (y == 0 || pixel(kMargin, y - 1) != kFigure)) {
+      row_tops.push_back(y);
+      for (int dy = 0; dy < kCell; ++dy)
+        ASSERT_EQ(pixel(kMargin, y + dy), kFigure) << "row at " << y << " + " << dy;
+    }
+  const size_t rows = (captions.size() + kColumns - 1) / kColumns;
+  ASSERT_EQ(row_tops.size(), rows);
+
+  // A pixel's cell, or -1 for the margins between and around the cells.
+  std::vector<int> cell_of(size_t(width) * size_t(height), -1);
+  for (size_t row = 0; row < rows; ++row) {
+    const int bottom = row + 1 < rows ? row_tops[row + 1] - kMargin : height - kMargin;
+    ASSERT_GT(bottom, row_tops[row] + kCell) << "row " << row << " has room for captions";
+    for (int column = 0; column < kColumns; ++column)
+      for (int y = row_tops[row]; y < bottom; ++y)
+        for (int x = 0; x < kCell; ++x)
+          cell_of[size_t(y) * width + kMargin + column * (kCell + kMargin) + x] =
+              int(row * kColumns + column);
+  }
+  std::vector<size_t> ink(rows * kColumns, 0);
+  std::vector<std::vector<bool>> inked_rows(rows * kColumns, std::vector<bool>(height, false));
+  size_t inked_margin_pixels = 0;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const Rgb value = pixel(x, y);
+      const int cell = cell_of[size_t(y) * width + x];
+      if (cell < 0) {
+        inked_margin_pixels += value != background;
+        continue;
+      }
+      const int cell_y = y - row_tops[size_t(cell) / kColumns];
+      if (size_t(cell) < captions.size() && cell_y < kCell) {
+        ASSERT_EQ(value, kFigure) << "caption drawn over figure " << cell << " at " << x << ","
+                                  << y;
+      } else if (value != background) {
+        ++ink[size_t(cell)];
+        inked_rows[size_t(cell)][size_t(cell_y)] = true;
+      }
+    }
+  EXPECT_EQ(inked_margin_pixels, 0u) << "caption pixels outside every cell";
+  for (size_t cell = 0; cell < ink.size(); ++cell) {
+    if (cell >= captions.size()) {
+      EXPECT_EQ(ink[cell], 0u) << "empty cell " << cell;
+      continue;
+    }
+    EXPECT_GT(ink[cell], 100u) << "cell " << cell << ": " << captions[cell];
+    // Every line is drawn: as many bands of inked rows as the caption has lines. One or
+    // two blank rows lie within a line (an i's dot over its stem); lines are 4 or more apart.
+    size_t bands = 0, blank = 3;
+    for (const bool inked : inked_rows[cell]) {
+      bands += inked && blank >= 3;
+      blank = inked ? 0 : blank + 1;
+    }
+    EXPECT_EQ(bands, layout_caption(captions[cell], kCell).lines.size())
+        << "cell " << cell << ": " << captions[cell];
+  }
+}
+
+// `text`'s width in pixels as OpenImageIO draws it in the sheet's font.
+int text_width(const std::string& text, int font_size) {
+  const OIIO::ROI extent = OIIO::ImageBufAlgo::text_size(text, font_size, "DejaVuSans");
+  EXPECT_TRUE(extent.defined()) << "the font DejaVu Sans (fonts-dejavu-core)";
+  return extent.width();
+}
+
+std::string joined(const std::vector<std::string>& lines) {
+  std::string text;
+  for (const std::string& line : lines) text += (text.empty() ? "" : " ") + line;
+  return text;
+}
+
+TEST(ContactSheet, CaptionsBreakAtSpacesIntoTheFewestLinesThatFit) {
+  size_t wrapped = 0;
+  for (const std::string& caption : gallery_captions()) {
+    const CaptionLayout layout = layout_caption(caption, 256);
+    EXPECT_EQ(layout.font_size, 14) << caption;
+    EXPECT_EQ(joined(layout.lines), caption);
+    for (size_t i = 0; i < layout.lines.size(); ++i) {
+      EXPECT_LE(text_width(layout.lines[i], 14), 256) << layout.lines[i];
+      // Greedy: the next line's first word would not have fitted on this one.
+      if (i + 1 < layout.lines.size()) {
+        const std::string next_word = layout.lines[i + 1].substr(0, layout.lines[i + 1].find(' '));
+        EXPECT_GT(text_width(layout.lines[i] + " " + next_word, 14), 256) << layout.lines[i];
+      }
+    }
+    const bool fits_one_line = text_width(caption, 14) <= 256;
+    wrapped += !fits_one_line;
+    if (fits_one_line) {
+      EXPECT_EQ(layout.lines.size(), 1u) << caption;
+    }
+  }
+  EXPECT_GE(wrapped, 10u) << "the gallery's long captions";
+  EXPECT_TRUE(layout_caption(" \t ", 256).lines.empty());
+  // The caption that ran into its neighbour's, twice the cell's width on one line.
+  EXPECT_EQ(layout_caption(
+                "One triangle at a steep angle: barycentrics smooth (perspective-correct)", 256)
+                .lines,
+            (std::vector<std::string>{"One triangle at a steep angle:", "barycentrics smooth",
+                                      "(perspective-correct)"}));
+}
+
+TEST(ContactSheet, OnlyAWordWiderThanTheCellShrinksTheFont) {
+  const std::string word = "perspective-correct-barycentrics-interpolated";
+  ASSERT_GT(text_width(word, 14), 256);
+  const CaptionLayout layout = layout_caption("Smooth: " + word + " per fragment", 256);
+  EXPECT_LT(layout.font_size, 14);
+  EXPECT_GE(layout.font_size, 8);
+  // The largest size at which the word fits.
+  EXPECT_LE(text_width(word, layout.font_size), 256);
+  EXPECT_GT(text_width(word, layout.font_size + 1), 256);
+  EXPECT_EQ(joined(layout.lines), "Smooth: " + word + " per fragment");
+  for (const std::string& line : layout.lines)
+    EXPECT_LE(text_width(line, layout.font_size), 256) << line;
+}
+
+TEST(ContactSheet, AWordTooWideAtTheSmallestSizeBreaksBetweenCharacters) {
+  std::string word;
+  for (int i = 0; i < 30; ++i) word += "W\u00e9";  // é: two bytes of UTF-8
+  ASSERT_GT(text_width(word, 8), 100);
+  const CaptionLayout layout = layout_caption(word, 100);
+  EXPECT_EQ(layout.font_size, 8);
+  ASSERT_GE(layout.lines.size(), 2u);
+  std::string rejoined;
+  for (size_t i = 0; i < layout.lines.size(); ++i) {
+    const std::string& piece = layout.lines[i];
+    rejoined += piece;
+    EXPECT_LE(text_width(piece, 8), 100) << piece;
+    EXPECT_NE(uint8_t(piece[0]) & 0xC0, 0x80) << "piece " << i << " starts inside a character";
+    // Each piece but the last is as long as fits: one more character would not.
+    if (i + 1 < layout.lines.size()) {
+      const std::string& next = layout.lines[i + 1];
+      const size_t character = next[0] == 'W' ? 1 : 2;
+      EXPECT_GT(text_width(piece + next.substr(0, character), 8), 100) << piece;
+    }
+  }
+  EXPECT_EQ(rejoined, word);
+}
+
+TEST(ContactSheet, BytesThatAreNotUtf8DrawNothing) {
+  const std::string caption = "\xff\xfe";
+  EXPECT_EQ(layout_caption(caption, 256).lines, std::vector<std::string>{caption});
+  const Pixels pixel = contact_sheet({caption});
+  const Rgb background = pixel(0, 0);
+  size_t figure = 0, other = 0;
+  for (const Rgb& value : pixel.values) {
+    figure += value == kFigure;
+    other += value != kFigure && value != background;
+  }
+  EXPECT_EQ(figure, 256u * 256u);
+  EXPECT_EQ(other, 0u);
+}
+
+TEST(ContactSheet, ImpossibleLayoutsAreErrors) {
+  EXPECT_THROW(layout_caption("W", 3), Error);  // no character is 3 pixels wide at 8
+  const std::vector<ContactSheetEntry> entries{{"figure.png", "W"}};
+  EXPECT_THROW(write_contact_sheet(entries, "sheet.png", 4, 3), Error);
+  EXPECT_THROW(write_contact_sheet(entries, "sheet.png", 0), Error);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // written to a temporary file that is renamed into place.
 #include "shadelab/scene/image_io.h"
 
+#include <algorithm>
 #include <atomic>
 #include <fstream>
 #include <system_error>
@@ -163,21 +164,141 @@ void write_float_image(const Framebuffer& framebuffer, const std::filesystem::pa
   write_atomically(image, path, OIIO::TypeDesc::FLOAT);
 }
 
+namespace {
+
+constexpr const char* kCaptionFont = "DejaVuSans";
+constexpr int kCaptionFontSize = 14;
+// Below 8 pixels DejaVu Sans's lower case is no longer legible.
+constexpr int kMinCaptionFontSize = 8;
+
+// Baselines 1.25 font sizes apart: DejaVu Sans reaches 0.93 of the size above the
+// baseline and 0.24 below, so consecutive lines keep a gap.
+int line_pitch(int font_size) {
+  return (5 * font_size + 2) / 4;
+}
+
+// Where `text` draws in the caption font, relative to the left end of its baseline.
+OIIO::ROI caption_extent(const std::string& text, int font_size) {
+  const OIIO::ROI extent = OIIO::ImageBufAlgo::text_size(text, font_size, kCaptionFont);
+  if (!extent.defined()) throw Error("cannot find the font DejaVu Sans (fonts-dejavu-core)");
+  return extent;
+}
+
+// text_size leaves the extent inverted when no glyph loads (bytes that are not UTF-8).
+bool has_ink(const OIIO::ROI& extent) {
+  return extent.xend > extent.xbegin;
+}
+
+int caption_width(const std::string& text, int font_size) {
+  const OIIO::ROI extent = caption_extent(text, font_size);
+  return has_ink(extent) ? extent.width() : 0;
+}
+
+// The end of the UTF-8 character that starts at `start`.
+size_t next_character(const std::string& text, size_t start) {
+  size_t end = start + 1;
+  while (end < text.size() && (uint8_t(text[end]) & 0xC0) == 0x80) ++end;
+  return end;
+}
+
+}  // namespace
+
+CaptionLayout layout_caption(const std::string& caption, uint32_t width) {
+  std::vector<std::string> words;
+  for (size_t start = 0; start < caption.size();) {
+    const size_t begin = caption.find_first_not_of(" \t\r\n", start);
+    if (begin == std::string::npos) break;
+    const size_t end = std::min(caption.find_first_of(" \t\r\n", begin), caption.size());
+    words.push_back(caption.substr(begin, end - begin));
+    start = end;
+  }
+  CaptionLayout layout{kCaptionFontSize, {}};
+  const auto fits = [&](const std::string& text) {
+    return caption_width(text, layout.font_size) <= int64_t(width);
+  };
+  while (layout.font_size > kMinCaptionFontSize && !std::all_of(words.begin(), words.end(), fits))
+    --layout.font_size;
+  std::string line;
+  for (const std::string& word : words) {
+    const std::string joined = line.empty() ? word : line + " " + word;
+    if (fits(joined)) {
+      line = joined;
+      continue;
+    }
+    if (!line.empty()) layout.lines.push_back(line);
+    line = word;
+    while (!fits(line)) {
+      size_t piece = 0;
+      for (size_t end = next_character(line, 0); end < line.size() && fits(line.substr(0, end));
+           end = next_character(line, end))
+        piece = end;
+      if (piece == 0)
+        throw Error("caption \"" + printable(caption) + "\": its character \"" +
+                    printable(line.substr(0, next_character(line, 0))) + "\" is wider than " +
+                    std::to_string(width) + " pixels at the smallest font size, " +
+                    std::to_string(kMinCaptionFontSize));
+      layout.lines.push_back(line.substr(0, piece));
+      line.erase(0, piece);
+    }
+  }
+  if (!line.empty()) layout.lines.push_back(line);
+  return layout;
+}
+
 void write_contact_sheet(const std::vector<ContactSheetEntry>& entries,
                          const std::filesystem::path& path, uint32_t columns, uint32_t cell) {
   if (entries.empty()) fail(path, "a contact sheet needs at least one image");
-  constexpr int kCaptionHeight = 44, kMargin = 8, kFontSize = 14;
-  const int cell_width = int(cell), cell_height = int(cell) + kCaptionHeight;
-  const int rows = int((entries.size() + columns - 1) / columns);
+  if (columns == 0) fail(path, "a contact sheet needs at least one column");
+  // kCaptionGap: from the figure to its caption's ink; kCaptionPadding: below the ink.
+  constexpr int kMargin = 8, kCaptionGap = 6, kCaptionPadding = 4;
+  const int cell_width = int(cell);
+
+  // Each caption's lines with their extents, and the ink's top and bottom relative to the
+  // first baseline, as text_size measures them.
+  struct SetCaption {
+    CaptionLayout layout;
+    std::vector<OIIO::ROI> extents;
+    int top = 0, bottom = 0;
+  };
+  std::vector<SetCaption> captions;
+  for (const ContactSheetEntry& entry : entries) {
+    SetCaption set;
+    try {
+      set.layout = layout_caption(entry.caption, cell);
+    } catch (const Error& error) {
+      fail(path, error.what());
+    }
+    const int pitch = line_pitch(set.layout.font_size);
+    for (size_t i = 0; i < set.layout.lines.size(); ++i) {
+      const OIIO::ROI extent = caption_extent(set.layout.lines[i], set.layout.font_size);
+      set.extents.push_back(extent);
+      if (!has_ink(extent)) continue;
+      set.top = std::min(set.top, int(i) * pitch + extent.ybegin);
+      set.bottom = std::max(set.bottom, int(i) * pitch + extent.yend);
+    }
+    captions.push_back(std::move(set));
+  }
+  // A row's captions share their first baseline, below the tallest first line, and the
+  // row is as tall as the caption reaching lowest.
+  const size_t rows = (entries.size() + columns - 1) / columns;
+  std::vector<int> row_top(rows + 1, kMargin), ascent(rows, 0), caption_height(rows, 0);
+  for (size_t i = 0; i < captions.size(); ++i)
+    ascent[i / columns] = std::max(ascent[i / columns], -captions[i].top);
+  for (size_t i = 0; i < captions.size(); ++i)
+    caption_height[i / columns] =
+        std::max(caption_height[i / columns], ascent[i / columns] + captions[i].bottom);
+  for (size_t row = 0; row < rows; ++row)
+    row_top[row + 1] =
+        row_top[row] + int(cell) + kCaptionGap + caption_height[row] + kCaptionPadding + kMargin;
+
   const int width = int(columns) * (cell_width + kMargin) + kMargin;
-  const int height = rows * (cell_height + kMargin) + kMargin;
-  OIIO::ImageBuf sheet(OIIO::ImageSpec(width, height, 3, OIIO::TypeDesc::FLOAT));
+  OIIO::ImageBuf sheet(OIIO::ImageSpec(width, row_top[rows], 3, OIIO::TypeDesc::FLOAT));
   const float background[3] = {0.12f, 0.12f, 0.12f};
   OIIO::ImageBufAlgo::fill(sheet, background);
   const float text_color[3] = {0.95f, 0.95f, 0.95f};
   for (size_t i = 0; i < entries.size(); ++i) {
     const int x = kMargin + int(i % columns) * (cell_width + kMargin);
-    const int y = kMargin + int(i / columns) * (cell_height + kMargin);
+    const int y = row_top[i / columns];
     OIIO::ImageBuf image(entries[i].image.string());
     if (!image.read(0, 0, true, OIIO::TypeDesc::FLOAT))
       fail(entries[i].image, "cannot read the image: " + image.geterror());
@@ -185,29 +306,18 @@ void write_contact_sheet(const std::vector<ContactSheetEntry>& entries,
     const OIIO::ImageBuf thumbnail = OIIO::ImageBufAlgo::fit(
         rgb, "", 0.0f, "letterbox", false, OIIO::ROI(0, cell_width, 0, int(cell), 0, 1, 0, 3));
     OIIO::ImageBufAlgo::paste(sheet, x, y, 0, 0, thumbnail);
-    // Captions wrap at the cell's width, one word at a time, over at most two lines.
-    std::string lines, line;
-    int line_count = 1;
-    for (size_t start = 0; start < entries[i].caption.size();) {
-      size_t end = entries[i].caption.find(' ', start);
-      if (end == std::string::npos) end = entries[i].caption.size();
-      const std::string word = entries[i].caption.substr(start, end - start);
-      const std::string candidate = line.empty() ? word : line + " " + word;
-      const OIIO::ROI size = OIIO::ImageBufAlgo::text_size(candidate, kFontSize, "DejaVuSans");
-      if (!size.defined()) fail(path, "cannot find the font DejaVu Sans (fonts-dejavu-core)");
-      if (size.width() > cell_width && !line.empty() && line_count < 2) {
-        lines += line + "\n";
-        line = word;
-        ++line_count;
-      } else {
-        line = candidate;
-      }
-      start = end + 1;
+    const SetCaption& caption = captions[i];
+    const int first_baseline = y + int(cell) + kCaptionGap + ascent[i / columns];
+    for (size_t line = 0; line < caption.layout.lines.size(); ++line) {
+      // Each line starts its ink at the cell's left edge.
+      const OIIO::ROI& extent = caption.extents[line];
+      if (!has_ink(extent)) continue;
+      if (!OIIO::ImageBufAlgo::render_text(
+              sheet, x - extent.xbegin,
+              first_baseline + int(line) * line_pitch(caption.layout.font_size),
+              caption.layout.lines[line], caption.layout.font_size, kCaptionFont, text_color))
+        fail(path, "cannot draw the caption: " + sheet.geterror());
     }
-    lines += line;
-    if (!OIIO::ImageBufAlgo::render_text(sheet, x, y + int(cell) + kFontSize + 4, lines, kFontSize,
-                                         "DejaVuSans", text_color))
-      fail(path, "cannot draw the caption: " + sheet.geterror());
   }
   write_atomically(sheet, path, OIIO::TypeDesc::UINT8);
 }

@@ -57,8 +57,22 @@ struct ContactSheetEntry {
   std::string caption;
 };
 
+// A caption set for a cell `width` pixels wide in DejaVu Sans (fonts-dejavu-core): its
+// words in order, broken into lines at white space, each line at most `width` pixels wide
+// as OpenImageIO's text_size measures it. The font is 14 pixels or, where a word alone is
+// wider than the cell, the largest size at which every word fits; at 8 pixels, the
+// smallest, a word still too wide is broken between characters.
+struct CaptionLayout {
+  int font_size = 0;
+  std::vector<std::string> lines;  // none for a caption with no words
+};
+
+// Throws shadelab::Error when the font is missing or one character is wider than `width`.
+CaptionLayout layout_caption(const std::string& caption, uint32_t width);
+
 // Lays the images out in a grid of `columns`, each scaled to `cell` pixels wide, with its
-// caption drawn under it in DejaVu Sans (fonts-dejavu-core), and writes the sheet.
+// caption under it as layout_caption sets it, and writes the sheet. A row of cells is as
+// tall as its longest caption needs; nothing is drawn outside a cell.
 void write_contact_sheet(const std::vector<ContactSheetEntry>& entries,
                          const std::filesystem::path& path, uint32_t columns = 4,
                          uint32_t cell = 256);
