@@ -1,14 +1,18 @@
 # shadelab::crosscheck: the Embree ray-cast mode that renders a draw a second, independent
-# way, the comparison of the two frames, and the scene-level cross-check. Embree stays
-# private (its headers are not in the public ones), and the core does not depend on this.
+# way, the comparison of the two frames, its heat map, and the scene-level cross-check.
+# Embree and OpenImageIO (the heat map's legend text) stay private (their headers are not in
+# the public ones), and the core does not depend on this.
 find_package(embree 3 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
-add_library(shadelab_crosscheck src/ray_cast.cpp src/compare.cpp src/scene_crosscheck.cpp
-            src/probe.cpp)
+# OpenImageIO through its pkg-config file, as scene/CMakeLists.txt explains.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+add_library(shadelab_crosscheck src/ray_cast.cpp src/compare.cpp src/heat_map.cpp
+            src/scene_crosscheck.cpp src/probe.cpp)
 add_library(shadelab::crosscheck ALIAS shadelab_crosscheck)
 target_include_directories(shadelab_crosscheck PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(shadelab_crosscheck
   PUBLIC shadelab::core shadelab::scene nlohmann_json::nlohmann_json
-  PRIVATE embree $<BUILD_INTERFACE:shadelab_options>)
+  PRIVATE embree PkgConfig::OIIO $<BUILD_INTERFACE:shadelab_options>)
 set_target_properties(shadelab_crosscheck PROPERTIES EXPORT_NAME crosscheck VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

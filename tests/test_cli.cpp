@@ -7,15 +7,21 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <OpenImageIO/imagebuf.h>
 #include <nlohmann/json.hpp>
 
+#include "shadelab/crosscheck/heat_map.h"
+#include "shadelab/crosscheck/scene_crosscheck.h"
+#include "shadelab/scene/image_io.h"
 #include "shadelab/scene/plugin.h"
 #include "shadelab/scene/render.h"
 #include "shadelab/scene/scene_file.h"
@@ -369,10 +375,122 @@ TEST_F(CommandLine, CrosscheckPassesAndWritesItsReportAndHeatMap) {
   for (const auto& [name, count] : json["pixels"].items()) total += count.get<uint64_t>();
   EXPECT_EQ(total, 64u * 48u);
   EXPECT_GT(json["compared_pixels"].get<uint64_t>(), 100u);
-  OIIO::ImageBuf image(heat.string());
-  ASSERT_TRUE(image.read()) << image.geterror();
-  EXPECT_EQ(image.spec().width, 64);
-  EXPECT_EQ(image.spec().height, 48);
+  EXPECT_TRUE(fs::is_regular_file(heat));
+}
+
+// An 8-bit image read back whole, RGB, top row first.
+struct Rgb8Image {
+  int width = 0, height = 0;
+  std::vector<std::array<uint8_t, 3>> pixels;
+  const std::array<uint8_t, 3>& at(int x, int y) const { return pixels[size_t(y) * width + x]; }
+};
+
+Rgb8Image read_rgb8(const fs::path& path) {
+  OIIO::ImageBuf buffer(path.string());
+  EXPECT_TRUE(buffer.read(0, 0, true, OIIO::TypeDesc::UINT8)) << buffer.geterror();
+  Rgb8Image image{buffer.spec().width, buffer.spec().height, {}};
+  image.pixels.resize(size_t(image.width) * image.height);
+  buffer.get_pixels(OIIO::ROI(0, image.width, 0, image.height, 0, 1, 0, 3), OIIO::TypeDesc::UINT8,
+                    image.pixels.data());
+  return image;
+}
+
+// Text is drawn light on the band: a pixel of a glyph's core is near white.
+bool has_ink(const Rgb8Image& image, int x0, int y0, int x1, int y1) {
+  for (int y = std::max(y0, 0); y < std::min(y1, image.height); ++y)
+    for (int x = std::max(x0, 0); x < std::min(x1, image.width); ++x)
+      if (std::min({image.at(x, y)[0], image.at(x, y)[1], image.at(x, y)[2]}) >= 200) return true;
+  return false;
+}
+
+TEST_F(CommandLine, CrosscheckHeatMapExplainsItselfInABandBelowTheMap) {
+  const fs::path scene = write("scene.json", kUpperSphere);
+  const std::vector<std::string> sets = {"objects[0].shader.terms.specular=true",
+                                         "objects[0].shader.terms.diffuse=true"};
+  const fs::path heat = folder_ / "heat.png";
+  const RunResult result = run("crosscheck " + scene.string() + " -q --set " + sets[0] + " --set " +
+                               sets[1] + " --heatmap " + heat.string());
+  ASSERT_EQ(result.status, 0) << result.output;
+
+  // The same cross-check through the library, its map alone written as the command writes
+  // images: the file's map region must be that, pixel for pixel.
+  const scene::Scene parsed = scene::load_scene(scene, sets);
+  Renderer renderer({.threads = 1});
+  scene::SceneMeshes meshes = scene::build_meshes(parsed);
+  const crosscheck::SceneCrosscheck reference =
+      crosscheck::crosscheck_scene(parsed, renderer, meshes, crosscheck::Tolerance{});
+  const fs::path map_file = folder_ / "map.png";
+  scene::write_color_image(crosscheck::heat_map(reference.comparison), map_file);
+  const Rgb8Image map = read_rgb8(map_file), image = read_rgb8(heat);
+  ASSERT_EQ(map.width, 64);
+  ASSERT_EQ(map.height, 48);
+  ASSERT_GE(image.width, map.width);
+  ASSERT_GT(image.height, map.height + 40) << "no legend band below the map";
+  for (int y = 0; y < map.height; ++y)
+    for (int x = 0; x < map.width; ++x) ASSERT_EQ(image.at(x, y), map.at(x, y)) << x << "," << y;
+
+  // Every class but agree has a swatch in the band: a 10x10 block of exactly its colour
+  // (docs/crosscheck.md's, linear, rounded to 8 bits), with its name written to its right.
+  struct ClassColor {
+    const char* name;
+    std::array<uint8_t, 3> rgb;
+  };
+  const ClassColor documented[] = {
+      {"background", {20, 20, 20}},                  // dark grey, 0.08
+      {"shading_differs", {255, 0, 255}},            // magenta
+      {"other_primitive_interior", {255, 0, 0}},     // red
+      {"one_method_interior", {255, 128, 0}},        // orange, (1, 0.5, 0)
+      {"other_primitive_near_edge", {128, 115, 0}},  // dark yellow, (0.5, 0.45, 0)
+      {"one_method_near_edge", {115, 64, 0}},        // brown, (0.45, 0.25, 0)
+      {"layer_near_edge", {77, 77, 0}},              // olive, (0.3, 0.3, 0)
+      {"other_primitive_depth_tie", {0, 128, 128}},  // teal, (0, 0.5, 0.5)
+  };
+  constexpr int kBlock = 10;
+  for (const ClassColor& c : documented) {
+    std::optional<std::array<int, 2>> found;
+    for (int y = map.height; y + kBlock <= image.height && !found; ++y)
+      for (int x = 0; x + kBlock <= image.width && !found; ++x) {
+        bool solid = true;
+        for (int dy = 0; dy < kBlock && solid; ++dy)
+          for (int dx = 0; dx < kBlock && solid; ++dx) solid = image.at(x + dx, y + dy) == c.rgb;
+        if (solid) found = std::array{x, y};
+      }
+    ASSERT_TRUE(found) << "no swatch of " << c.name;
+    const auto [x, y] = *found;
+    EXPECT_TRUE(has_ink(image, x + kBlock + 2, y - 4, x + kBlock + 120, y + kBlock + 4))
+        << "no name beside the swatch of " << c.name << " at " << x << "," << y;
+  }
+
+  // Agree's colour is the ramp: a run along a row from black to white through blue, each
+  // pixel at its place on it, black at the left end and white at the right.
+  const auto ramp = [](double t) -> std::array<uint8_t, 3> {
+    const auto byte = [](double v) { return uint8_t(std::lround(std::clamp(v, 0.0, 1.0) * 255)); };
+    return t < 0.5 ? std::array{uint8_t(0), uint8_t(0), byte(2 * t)}
+                   : std::array{byte(2 * t - 1), byte(2 * t - 1), uint8_t(255)};
+  };
+  const std::array<uint8_t, 3> black{0, 0, 0}, white{255, 255, 255};
+  std::optional<std::array<int, 3>> run_found;  // left end, right end, row
+  for (int y = map.height; y < image.height && !run_found; ++y)
+    for (int x = 0; x + 1 < image.width && !run_found; ++x) {
+      if (image.at(x, y) != black || image.at(x + 1, y) == black) continue;
+      int end = x;
+      while (end < image.width && image.at(end, y) != white) ++end;
+      if (end < image.width) run_found = std::array{x, end, y};
+    }
+  ASSERT_TRUE(run_found) << "no colour ramp in the band";
+  const auto [left, right, row] = *run_found;
+  ASSERT_GE(right - left + 1, 64);
+  for (int x = left; x <= right; ++x) {
+    const std::array<uint8_t, 3> expected = ramp(double(x - left) / double(right - left));
+    for (int c = 0; c < 3; ++c)
+      ASSERT_NEAR(image.at(x, row)[c], expected[c], 1) << "ramp pixel " << x - left;
+  }
+  int bottom = row;
+  while (bottom + 1 < image.height && image.at(left, bottom + 1) == black) ++bottom;
+  // Its title above it, its end labels (10^-6 and 1) below each end.
+  EXPECT_TRUE(has_ink(image, left, row - 20, right + 1, row));
+  EXPECT_TRUE(has_ink(image, left, bottom + 1, left + 40, bottom + 22));
+  EXPECT_TRUE(has_ink(image, right - 40, bottom + 1, right + 1, bottom + 22));
 }
 
 TEST_F(CommandLine, CrosscheckThatFailsExitsWithTwo) {

@@ -2,10 +2,11 @@
 // coverage, barycentrics and depth against a double-precision evaluation on the 2D
 // projected triangle (a different derivation from the library's homogeneous one), culling
 // and facing against hand counts, the every-hit mode's blending and depth functions
-// against GL's formulas, and the comparison's classes, distances and error figures on
-// hand-made frames.
+// against GL's formulas, the comparison's classes, distances and error figures on
+// hand-made frames, and the heat map's colours and legend on a hand-made comparison.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -15,6 +16,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "shadelab/crosscheck/compare.h"
+#include "shadelab/crosscheck/heat_map.h"
 #include "shadelab/crosscheck/ray_cast.h"
 #include "shadelab/shadelab.h"
 #include "test_support.h"
@@ -455,6 +457,189 @@ TEST(Compare, MismatchedFramesAreAClearError) {
   Framebuffer plain(8, 8, {.color_attachments = 1, .depth = true, .primitive_id = true});
   message = error_message([&] { compare_frames(plain, small.ray, geometry, Tolerance{}); });
   EXPECT_NE(message.find("draw-id"), std::string::npos) << message;
+}
+
+// docs/crosscheck.md's colour of each class but agree, which takes the ramp's.
+glm::vec3 documented_color(PixelClass pixel_class) {
+  switch (pixel_class) {
+    case PixelClass::Background:
+      return glm::vec3(0.08f);  // dark grey
+    case PixelClass::ShadingDiffers:
+      return {1.0f, 0.0f, 1.0f};  // magenta
+    case PixelClass::OtherPrimitiveInterior:
+      return {1.0f, 0.0f, 0.0f};  // red
+    case PixelClass::OneMethodInterior:
+      return {1.0f, 0.5f, 0.0f};  // orange
+    case PixelClass::OtherPrimitiveNearEdge:
+      return {0.5f, 0.45f, 0.0f};  // dark yellow
+    case PixelClass::OneMethodNearEdge:
+      return {0.45f, 0.25f, 0.0f};  // brown
+    case PixelClass::LayerNearEdge:
+      return {0.3f, 0.3f, 0.0f};  // olive
+    case PixelClass::OtherPrimitiveDepthTie:
+      return {0.0f, 0.5f, 0.5f};  // teal
+    case PixelClass::Agree:
+      break;
+  }
+  ADD_FAILURE() << "agree has no single colour";
+  return {};
+}
+
+// The ramp at `t` in [0, 1]: black, blue at the middle, white.
+glm::dvec3 documented_ramp(double t) {
+  return t < 0.5 ? glm::dvec3(0, 0, 2 * t) : glm::dvec3(2 * t - 1, 2 * t - 1, 1);
+}
+
+// A pixel in image coordinates (row 0 the top, as the file is written).
+glm::vec4 image_pixel(const Framebuffer& image, int x, int y) {
+  return image.color(uint32_t(x), image.height() - 1 - uint32_t(y));
+}
+
+bool overlap(const ImageBox& a, const ImageBox& b) {
+  return a.x < b.x + b.width && b.x < a.x + a.width && a.y < b.y + b.height && b.y < a.y + a.height;
+}
+
+TEST(HeatMap, MapsEachClassToItsColourAndAgreementAlongTheRamp) {
+  // Window row 0: every class but agree; row 1: agreeing pixels at differences over
+  // tolerance from 0 to 1, at known places on the six-decade log scale.
+  const std::array<PixelClass, 8> others = {PixelClass::Background,
+                                            PixelClass::ShadingDiffers,
+                                            PixelClass::OtherPrimitiveNearEdge,
+                                            PixelClass::OtherPrimitiveDepthTie,
+                                            PixelClass::OtherPrimitiveInterior,
+                                            PixelClass::OneMethodNearEdge,
+                                            PixelClass::OneMethodInterior,
+                                            PixelClass::LayerNearEdge};
+  const std::array<double, 8> ratios = {
+      0, 1e-9, 1e-6, std::pow(10.0, -4.5), 1e-3, std::pow(10.0, -1.5), 0.1, 1};
+  const std::array<double, 8> places = {0, 0, 0, 0.25, 0.5, 0.75, 5.0 / 6, 1};
+  Comparison comparison;
+  comparison.report.width = 8;
+  comparison.report.height = 2;
+  for (const PixelClass c : others) comparison.classes.push_back(c);
+  comparison.difference.assign(8, 0.0f);
+  for (const double ratio : ratios) {
+    comparison.classes.push_back(PixelClass::Agree);
+    comparison.difference.push_back(float(ratio));
+  }
+
+  const Framebuffer map = heat_map(comparison);
+  ASSERT_EQ(map.width(), 8u);
+  ASSERT_EQ(map.height(), 2u);
+  for (uint32_t x = 0; x < 8; ++x) {
+    EXPECT_EQ(map.color(x, 0), glm::vec4(documented_color(others[x]), 1.0f))
+        << to_string(others[x]);
+    const glm::dvec3 expected = documented_ramp(places[x]);
+    const glm::vec4 got = map.color(x, 1);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], expected[c], 1e-6) << ratios[x];
+    EXPECT_EQ(got.a, 1.0f);
+  }
+}
+
+TEST(HeatMap, LegendBandBelowTheMapShowsEveryClassAndTheRamp) {
+  // A map of each class, and agreement at a few differences.
+  const uint32_t width = 9, height = 3;
+  Comparison comparison;
+  comparison.report.width = width;
+  comparison.report.height = height;
+  for (uint32_t i = 0; i < width * height; ++i) {
+    comparison.classes.push_back(PixelClass(i % kPixelClassCount));
+    comparison.difference.push_back(float(i) / float(width * height));
+  }
+  const Framebuffer map = heat_map(comparison);
+  const Framebuffer image = heat_map_with_legend(comparison);
+  const HeatMapLegendLayout layout = heat_map_legend_layout(width, height);
+  ASSERT_EQ(image.width(), layout.width);
+  ASSERT_EQ(image.height(), layout.height);
+  ASSERT_GT(layout.width, width);  // widened: the legend needs more room than 9 pixels
+  ASSERT_GT(layout.height, height + 60);
+
+  // The map keeps the top left, bit for bit.
+  for (uint32_t y = 0; y < height; ++y)
+    for (uint32_t x = 0; x < width; ++x)
+      ASSERT_EQ(image_pixel(image, int(x), int(height - 1 - y)), map.color(x, y)) << x << "," << y;
+
+  // Every box lies in the band, and none overlaps another.
+  std::vector<ImageBox> boxes = {layout.ramp, layout.ramp_title.box, layout.ramp_low.box,
+                                 layout.ramp_high.box};
+  for (const HeatMapLegendLayout::Entry& entry : layout.entries) {
+    boxes.push_back(entry.swatch);
+    boxes.push_back(entry.label.box);
+  }
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    EXPECT_GE(boxes[i].x, 0) << i;
+    EXPECT_GE(boxes[i].y, int(height)) << i;
+    EXPECT_GT(boxes[i].width, 0) << i;
+    EXPECT_GT(boxes[i].height, 0) << i;
+    EXPECT_LE(boxes[i].x + boxes[i].width, int(layout.width)) << i;
+    EXPECT_LE(boxes[i].y + boxes[i].height, int(layout.height)) << i;
+    for (size_t j = 0; j < i; ++j) EXPECT_FALSE(overlap(boxes[i], boxes[j])) << i << " " << j;
+  }
+
+  // Text is light on the band: some pixel of each label's box is nearly the text colour.
+  const auto has_ink = [&](const ImageBox& box) {
+    for (int y = box.y; y < box.y + box.height; ++y)
+      for (int x = box.x; x < box.x + box.width; ++x) {
+        const glm::vec4 p = image_pixel(image, x, y);
+        if (std::min({p.r, p.g, p.b}) >= 0.75f) return true;
+      }
+    return false;
+  };
+
+  // One swatch per class but agree, exactly its colour, named by its report name.
+  std::vector<PixelClass> named;
+  for (const HeatMapLegendLayout::Entry& entry : layout.entries) {
+    named.push_back(entry.pixel_class);
+    EXPECT_EQ(entry.label.text, to_string(entry.pixel_class));
+    EXPECT_TRUE(has_ink(entry.label.box)) << entry.label.text;
+    const glm::vec4 expected(documented_color(entry.pixel_class), 1.0f);
+    for (int y = entry.swatch.y; y < entry.swatch.y + entry.swatch.height; ++y)
+      for (int x = entry.swatch.x; x < entry.swatch.x + entry.swatch.width; ++x)
+        ASSERT_EQ(image_pixel(image, x, y), expected) << entry.label.text << " " << x << "," << y;
+  }
+  std::sort(named.begin(), named.end());
+  std::vector<PixelClass> every_but_agree;
+  for (size_t c = 0; c < kPixelClassCount; ++c)
+    if (PixelClass(c) != PixelClass::Agree) every_but_agree.push_back(PixelClass(c));
+  EXPECT_EQ(named, every_but_agree);
+
+  // The ramp: black at its left column, white at its right, the ramp's colour between,
+  // with its title above and the ends' values (difference over tolerance) below them.
+  const ImageBox& ramp = layout.ramp;
+  ASSERT_GE(ramp.width, 64);
+  for (int y = ramp.y; y < ramp.y + ramp.height; ++y)
+    for (int x = ramp.x; x < ramp.x + ramp.width; ++x) {
+      const glm::vec4 got = image_pixel(image, x, y);
+      const glm::dvec3 expected = documented_ramp(double(x - ramp.x) / (ramp.width - 1));
+      for (int c = 0; c < 3; ++c) ASSERT_NEAR(got[c], expected[c], 1e-6) << x - ramp.x;
+    }
+  EXPECT_EQ(image_pixel(image, ramp.x, ramp.y), glm::vec4(0, 0, 0, 1));
+  EXPECT_EQ(image_pixel(image, ramp.x + ramp.width - 1, ramp.y), glm::vec4(1, 1, 1, 1));
+  EXPECT_EQ(layout.ramp_low.text, "<= 1e-6");
+  EXPECT_EQ(layout.ramp_high.text, "1");
+  EXPECT_NE(layout.ramp_title.text.find("agree"), std::string::npos);
+  for (const HeatMapLegendLayout::Text* text :
+       {&layout.ramp_title, &layout.ramp_low, &layout.ramp_high})
+    EXPECT_TRUE(has_ink(text->box)) << text->text;
+  EXPECT_LT(layout.ramp_title.box.y, ramp.y);
+  EXPECT_GE(layout.ramp_low.box.y, ramp.y + ramp.height);
+  EXPECT_GE(layout.ramp_high.box.y, ramp.y + ramp.height);
+  EXPECT_LE(std::abs(layout.ramp_low.box.x - ramp.x), 2);
+  EXPECT_LE(std::abs(layout.ramp_high.box.x + layout.ramp_high.box.width - (ramp.x + ramp.width)),
+            2);
+}
+
+TEST(HeatMap, LegendWidensOnlyMapsNarrowerThanItself) {
+  const uint32_t narrow = heat_map_legend_layout(1, 1).width;
+  EXPECT_GT(narrow, 200u);  // every name fits, beside its swatch
+  for (const uint32_t width : {64u, 512u, 1920u}) {
+    const HeatMapLegendLayout layout = heat_map_legend_layout(width, 100);
+    EXPECT_EQ(layout.width, std::max(width, narrow)) << width;
+    for (const HeatMapLegendLayout::Entry& entry : layout.entries)
+      EXPECT_LE(entry.label.box.x + entry.label.box.width, int(layout.width)) << width;
+  }
+  // A wide map lays the classes out side by side: a shorter band.
+  EXPECT_LT(heat_map_legend_layout(1920, 100).height, heat_map_legend_layout(64, 100).height);
 }
 
 }  // namespace

@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "gallery.h"
+#include "shadelab/crosscheck/heat_map.h"
 #include "shadelab/crosscheck/probe.h"
 #include "shadelab/crosscheck/scene_crosscheck.h"
 #include "shadelab/pipeline/memory_budget.h"
@@ -202,7 +203,7 @@ int crosscheck_command(CrosscheckOptions options, const MeshLoadOptions& mesh_lo
                : scene::Progress(),
       nullptr, registry);
   if (!options.heatmap.empty())
-    scene::write_color_image(crosscheck::heat_map(result.comparison), options.heatmap);
+    scene::write_color_image(crosscheck::heat_map_with_legend(result.comparison), options.heatmap);
   if (!options.json.empty()) {
     scene::write_text_file(options.json, crosscheck::report_json(scene, result, options.tolerance)
                                                  .dump(2, ' ', false, kInvalidUtf8) +
@@ -360,8 +361,9 @@ int main(int argc, char** argv) {
   crosscheck_command_line
       ->add_option("--absolute-tolerance", check.tolerance.absolute, "Absolute colour tolerance")
       ->capture_default_str();
-  crosscheck_command_line->add_option("--heatmap", check.heatmap,
-                                      "Heat map of the differences (PNG)");
+  crosscheck_command_line->add_option(
+      "--heatmap", check.heatmap,
+      "Heat map of the pixel classes and differences, with a legend (PNG)");
   crosscheck_command_line->add_option("--json", check.json, "Report (JSON)");
   crosscheck_command_line->add_option("--plugin", check.plugins,
                                       "Load shaders from a plugin (docs/api.md)");

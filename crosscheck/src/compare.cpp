@@ -248,49 +248,4 @@ Comparison compare_frames(const Framebuffer& raster, const RayCastTarget& ray_ta
   return result;
 }
 
-Framebuffer heat_map(const Comparison& comparison) {
-  const ComparisonReport& report = comparison.report;
-  Framebuffer image(report.width, report.height, {.color_attachments = 1, .depth = false});
-  glm::vec4* pixels = image.color_data();
-  for (size_t i = 0; i < comparison.classes.size(); ++i) {
-    glm::vec3 color(0.08f);
-    switch (comparison.classes[i]) {
-      case PixelClass::Background:
-        break;
-      case PixelClass::Agree: {
-        // Log scale: a millionth of the tolerance is black, the tolerance itself white.
-        const double ratio = comparison.difference[i];
-        const float t =
-            ratio > 0 ? float(std::clamp((std::log10(ratio) + 6.0) / 6.0, 0.0, 1.0)) : 0.0f;
-        color = t < 0.5f ? glm::vec3(0.0f, 0.0f, 2.0f * t)
-                         : glm::vec3(2.0f * t - 1.0f, 2.0f * t - 1.0f, 1.0f);
-        break;
-      }
-      case PixelClass::ShadingDiffers:
-        color = glm::vec3(1.0f, 0.0f, 1.0f);
-        break;
-      case PixelClass::OtherPrimitiveNearEdge:
-        color = glm::vec3(0.5f, 0.45f, 0.0f);
-        break;
-      case PixelClass::OtherPrimitiveDepthTie:
-        color = glm::vec3(0.0f, 0.5f, 0.5f);
-        break;
-      case PixelClass::OneMethodNearEdge:
-        color = glm::vec3(0.45f, 0.25f, 0.0f);
-        break;
-      case PixelClass::LayerNearEdge:
-        color = glm::vec3(0.3f, 0.3f, 0.0f);
-        break;
-      case PixelClass::OtherPrimitiveInterior:
-        color = glm::vec3(1.0f, 0.0f, 0.0f);
-        break;
-      case PixelClass::OneMethodInterior:
-        color = glm::vec3(1.0f, 0.5f, 0.0f);
-        break;
-    }
-    pixels[i] = glm::vec4(color, 1.0f);
-  }
-  return image;
-}
-
 }  // namespace shadelab::crosscheck

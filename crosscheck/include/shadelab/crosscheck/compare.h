@@ -2,7 +2,7 @@
 // Takes: the two framebuffers (colour 0, depth, primitive id, draw id), the ray cast's
 // per-pixel colour slope, and the cast draws' geometry.
 // Produces: every pixel's class, counts per class, colour error statistics over the pixels
-// both methods give to the same primitive, the worst pixel, and a heat map.
+// both methods give to the same primitive, and the worst pixel (heat_map.h draws the classes).
 // Guarantees: a pixel is "near an edge" only when its centre lies within kEdgeTolerancePixels
 // of an edge of one of the two triangles involved (or of where the near or far plane cuts
 // it), measured in double precision on the unsnapped geometry; everything else that differs
@@ -107,11 +107,6 @@ struct Comparison {
 // when a pixel names a draw or primitive `geometry` does not have.
 Comparison compare_frames(const Framebuffer& raster, const RayCastTarget& ray,
                           std::span<const DrawGeometry> geometry, const Tolerance& tolerance);
-
-// The heat map: agreeing pixels from black (no difference) through blue to white (at the
-// tolerance), shading beyond tolerance magenta, near-edge disagreements dark yellow,
-// interior ones bright red, background dark grey. Row 0 at the bottom, like a Framebuffer.
-Framebuffer heat_map(const Comparison& comparison);
 
 }  // namespace shadelab::crosscheck
 
