@@ -31,8 +31,12 @@ find_package(glm CONFIG REQUIRED)
 # shadelab/version.h, generated into the build tree and installed with the headers.
 configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/include/shadelab/version.h @ONLY)
 
-add_subdirectory(pipeline)
+# The pipeline's folders, each a layer on the ones before it (tools/check_layers.py).
+add_subdirectory(core)
+add_subdirectory(geometry)
 add_subdirectory(raster)
+add_subdirectory(fragment)
+add_subdirectory(pipeline)
 add_subdirectory(shaders_cpp)
 add_subdirectory(mesh)
 add_subdirectory(scene)

@@ -4,9 +4,7 @@
 // same camera (tools/fetch_dragon.sh; skipped with a message without it). Measured:
 //   - BM_EmbreeCoherentStreams: the reference, Embree alone on the ray cast's own rays and
 //     geometry: the 16x16-pixel blocks traced as coherent streams of 256 rays with
-//     rtcIntersect1M, nothing else. ../shared/design/LIBRARIES.md measured this kind of
-//     stream at ~40-68 Mrays/s on 2 threads for a ~1M-triangle mesh, and a BVH build at
-//     ~0.3 s for 1M triangles;
+//     rtcIntersect1M, nothing else (docs/crosscheck.md has the figures);
 //   - BM_RayCastTrace: a whole ray-cast draw, with the split of its time (vertex stage, BVH
 //     build, tracing, shading); its trace rate is what to hold against the reference;
 //   - BM_RayCastTraceCulled: the same with back faces culled, which the ray cast emulates

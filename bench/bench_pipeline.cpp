@@ -1,10 +1,8 @@
-// Frame benchmarks of the pipeline core against the reference figures of llvmpipe on this
-// machine type (../shared/design/LIBRARIES.md): 1920x1080, per-fragment Phong,
+// Frame benchmarks of the pipeline, the same frames tools/llvmpipe_bench times with Mesa's
+// llvmpipe (docs/performance.md has both sides' figures): 1920x1080, Phong,
 //   - the 871k-triangle Stanford dragon (tools/fetch_dragon.sh; skipped with a message
-//     without it), and a UV sphere of the same triangle count: llvmpipe ~150 ms with 2
-//     threads, ~205 ms with 1; Gouraud (per-vertex Phong) on the dragon ~160-170 ms;
-//   - 16 overlapping screen-filling quads drawn far to near, 33M shaded fragments:
-//     llvmpipe ~195 ms with 2 threads, ~360 ms with 1.
+//     without it), per fragment and per vertex, and a UV sphere of the same triangle count;
+//   - 16 overlapping screen-filling quads drawn far to near, 33M shaded fragments.
 // Each iteration is a whole frame: clear colour and depth, draw, as a GL frame would.
 #include <benchmark/benchmark.h>
 
@@ -101,7 +99,7 @@ const Mesh* dragon() {
   return bench::dragon_mesh("full");
 }
 
-// The dragon with the camera of ../shared/assets/README.md, which frames it; back faces
+// The dragon with the camera that frames it (dragon_frame.h); back faces
 // culled or not (it is closed and wound counter-clockwise).
 Frame dragon_frame(const Mesh& mesh, bool per_vertex, bool cull) {
   Frame frame;
@@ -245,9 +243,9 @@ BENCHMARK(BM_OverdrawFrame)
 
 // The 1 -> 2 thread speed-up, measured so that the machine's drift cannot bias it: each
 // iteration draws the frame once with a 1-thread and once with a 2-thread renderer, back
-// to back, and the speed-up is the median over iterations of the pair's time ratio. (This
-// shared VM's speed moves by up to 40 % between runs, so two benchmarks run minutes apart
-// give a ratio that says more about the drift than about the pipeline.) The iteration's
+// to back, and the speed-up is the median over iterations of the pair's time ratio: a shared
+// VM's speed drifts between runs, so two benchmarks run minutes apart would give a ratio
+// that says more about the drift than about the pipeline. The iteration's
 // time is the pair's. Args: the frame (0: sphere, 1: dragon culled, 2: dragon, 3: overdraw),
 // tile size.
 void BM_ThreadScaling(benchmark::State& state) {

@@ -1,5 +1,5 @@
 // The dragon frame both benchmark programs draw: the Stanford dragon (tools/fetch_dragon.sh)
-// with the camera of ../shared/assets/README.md, which frames it, per-fragment Phong's light
+// with a camera that frames it (eye 0.25 in front of its middle, 45 degrees), Phong's light
 // and material, depth test on with GL_LESS. One definition, so bench_crosscheck's ray cast
 // and bench_pipeline's raster frames are the same frame.
 #pragma once

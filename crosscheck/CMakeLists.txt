@@ -13,6 +13,7 @@ add_library(shadelab::crosscheck ALIAS shadelab_crosscheck)
 target_include_directories(shadelab_crosscheck PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(shadelab_crosscheck
-  PUBLIC shadelab::core shadelab::scene nlohmann_json::nlohmann_json
-  PRIVATE embree PkgConfig::OIIO $<BUILD_INTERFACE:shadelab_options>)
+  PUBLIC shadelab::pipeline shadelab::scene nlohmann_json::nlohmann_json
+  PRIVATE embree PkgConfig::OIIO $<BUILD_INTERFACE:shadelab_internals>
+          $<BUILD_INTERFACE:shadelab_options>)
 set_target_properties(shadelab_crosscheck PROPERTIES EXPORT_NAME crosscheck VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

@@ -6,21 +6,21 @@
 #
 # Each example runs as a test, and its image is checked pixel by pixel (check_image).
 cmake_minimum_required(VERSION 3.25)
-if(NOT TARGET shadelab::core)
+if(NOT TARGET shadelab::pipeline)
   project(shadelab_examples LANGUAGES CXX)
   if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
     set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
   endif()
-  find_package(shadelab 0.1 CONFIG REQUIRED COMPONENTS core shaders mesh scene)
+  find_package(shadelab 0.1 CONFIG REQUIRED COMPONENTS pipeline shaders mesh scene)
   enable_testing()
 endif()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
-# 1. One triangle: the core's API (vertex buffer, shader, framebuffer, draw), and the
+# 1. One triangle: the pipeline's API (vertex buffer, shader, framebuffer, draw), and the
 #    scene library's image writer.
 add_executable(example_triangle triangle.cpp)
-target_link_libraries(example_triangle PRIVATE shadelab::core shadelab::shaders shadelab::scene)
+target_link_libraries(example_triangle PRIVATE shadelab::pipeline shadelab::shaders shadelab::scene)
 
 # 2. The bunny with a shader written in the example (hemisphere lighting).
 add_executable(example_bunny bunny.cpp)

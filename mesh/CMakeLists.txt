@@ -1,6 +1,6 @@
 # shadelab::mesh: meshes as vertex attributes and indices. Procedural shapes, the mesh file
 # loader (Assimp and nlohmann-json, both private: a program linking this gets the mesh API,
-# not their headers; shadelab::core never sees them) and the paths of the project's assets.
+# not their headers; shadelab::pipeline never sees them) and the paths of the project's assets.
 find_package(assimp CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 add_library(shadelab_mesh src/mesh.cpp src/procedural.cpp src/load_mesh.cpp src/isolated_import.cpp src/file_checks.cpp
@@ -8,11 +8,13 @@ add_library(shadelab_mesh src/mesh.cpp src/procedural.cpp src/load_mesh.cpp src/
 add_library(shadelab::mesh ALIAS shadelab_mesh)
 target_include_directories(shadelab_mesh PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                            $<INSTALL_INTERFACE:include>)
-target_link_libraries(shadelab_mesh PUBLIC shadelab::core
+target_link_libraries(shadelab_mesh PUBLIC shadelab::pipeline
                       PRIVATE assimp::assimp nlohmann_json::nlohmann_json $<BUILD_INTERFACE:shadelab_options>)
 set_target_properties(shadelab_mesh PROPERTIES EXPORT_NAME mesh VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
-# asset_path() finds assets/ here, from any working directory (assets.h).
-target_compile_definitions(shadelab_mesh PRIVATE SHADELAB_ASSET_DIR="${PROJECT_SOURCE_DIR}/assets")
+# data_dir() finds assets/ and scenes/ in this source tree, or installed (assets.h).
+include(GNUInstallDirs)
+target_compile_definitions(shadelab_mesh PRIVATE SHADELAB_DATA_DIR_BUILD="${PROJECT_SOURCE_DIR}"
+                           SHADELAB_DATA_DIR_INSTALL="${CMAKE_INSTALL_FULL_DATADIR}/shadelab")
 
 # shadelab-import: the program load_mesh imports in (src/isolated_import.h). The library
 # finds it by the paths compiled in (this build's, then the installed one) or by

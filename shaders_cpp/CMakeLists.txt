@@ -4,7 +4,7 @@ add_library(shadelab::shaders ALIAS shadelab_shaders)
 target_include_directories(shadelab_shaders INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 set_target_properties(shadelab_shaders PROPERTIES EXPORT_NAME shaders)
-target_link_libraries(shadelab_shaders INTERFACE shadelab::core)
+target_link_libraries(shadelab_shaders INTERFACE shadelab::pipeline)
 # xsimd (header-only, from Debian's libxsimd-dev) gives the quad-at-once shaders their
 # SIMD lanes; the core itself does not use it. Only its headers are used: Debian's
 # xsimdConfig.cmake links an `xtl` library that libxsimd-dev does not install.

@@ -20,8 +20,8 @@ include(GoogleTest)
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/precompiled_headers.cpp
      CONTENT "// Builds the tests' precompiled headers (tests/CMakeLists.txt).\nint main() {}\n")
 add_executable(shadelab_test_headers ${CMAKE_CURRENT_BINARY_DIR}/precompiled_headers.cpp)
-target_link_libraries(shadelab_test_headers PRIVATE shadelab::core shadelab::shaders
-                      shadelab::mesh GTest::gtest shadelab_options)
+target_link_libraries(shadelab_test_headers PRIVATE shadelab::pipeline shadelab::shaders
+                      shadelab::mesh shadelab_internals GTest::gtest shadelab_options)
 target_compile_options(shadelab_test_headers PRIVATE -Werror=invalid-pch)
 target_precompile_headers(shadelab_test_headers PRIVATE <gtest/gtest.h> <gmock/gmock.h>
                           <filesystem> <random> <string> <vector> [["shadelab/shadelab.h"]]
@@ -30,8 +30,8 @@ target_precompile_headers(shadelab_test_headers PRIVATE <gtest/gtest.h> <gmock/g
 function(shadelab_test name)
   cmake_parse_arguments(ARG "" "COST" "LABELS;LIBS" ${ARGN})
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE shadelab::core shadelab::shaders shadelab::mesh
-                        ${ARG_LIBS} GTest::gtest_main shadelab_options)
+  target_link_libraries(${name} PRIVATE shadelab::pipeline shadelab::shaders shadelab::mesh
+                        shadelab_internals ${ARG_LIBS} GTest::gtest_main shadelab_options)
   target_compile_options(${name} PRIVATE -Werror=invalid-pch)
   target_precompile_headers(${name} REUSE_FROM shadelab_test_headers)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -79,6 +79,9 @@ if(NOT SHADELAB_SANITIZE)
   add_test(NAME bench_report
            COMMAND ${SHADELAB_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_report.py)
   set_tests_properties(bench_report PROPERTIES LABELS bench_report TIMEOUT 300 COST 35)
+  # The folders are layers: no include of a folder above, no cycle (tools/check_layers.py).
+  add_test(NAME layers COMMAND ${SHADELAB_DEBIAN_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/check_layers.py)
+  set_tests_properties(layers PROPERTIES LABELS layers)
 endif()
 
 # Image files are read back with OpenImageIO.

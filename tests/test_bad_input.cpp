@@ -138,9 +138,10 @@ TEST(BadInput, TrianglesWhollyBehindTheEyeDrawNothing) {
   EXPECT_EQ(stats.samples_passed, 0u);
   expect_red(
       framebuffer, [](uint32_t, uint32_t) { return 0.0f; }, "behind the eye");
-  EXPECT_EQ(
-      stats.clipping_output_primitives,
-      stats.degenerate_primitives + stats.culled_primitives + stats.outside_scissor_primitives);
+  EXPECT_EQ(stats.clipping_output_primitives,
+            stats.degenerate_primitives + stats.culled_primitives +
+                stats.outside_viewport_primitives + stats.between_pixel_centers_primitives +
+                stats.outside_scissor_primitives);
 }
 
 TEST(BadInput, ScreenCoveringTriangleWithVerticesAt1e30CoversTheScreen) {

@@ -18,9 +18,9 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "clipping.h"
+#include "fixed_point.h"
 #include "reference_homogeneous.h"
-#include "shadelab/pipeline/clipping.h"
-#include "shadelab/raster/fixed_point.h"
 #include "test_support.h"
 
 namespace shadelab {
@@ -760,6 +760,7 @@ TEST(ClipStatistics, CountsMatchHandCounts) {
     EXPECT_EQ(stats.nonfinite_primitives, scene.nonfinite);
     // Every output primitive goes through setup exactly once.
     EXPECT_EQ(stats.rasterized_primitives + stats.culled_primitives + stats.degenerate_primitives +
+                  stats.outside_viewport_primitives + stats.between_pixel_centers_primitives +
                   stats.outside_scissor_primitives,
               scene.output);
   }

@@ -15,7 +15,7 @@
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 
-#include "shadelab/pipeline/types.h"
+#include "shadelab/core/types.h"
 #include "shadelab/scene/image_io.h"
 #include "shadelab/scene/render.h"
 #include "shadelab/scene/scene_file.h"

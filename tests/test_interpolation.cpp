@@ -20,9 +20,9 @@
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
+#include "fixed_point.h"
 #include "reference_raster.h"
 #include "reference_window.h"
-#include "shadelab/raster/fixed_point.h"
 #include "test_support.h"
 
 namespace shadelab {

@@ -31,11 +31,11 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include "shadelab/core/types.h"
 #include "shadelab/mesh/assets.h"
 #include "shadelab/mesh/load_mesh.h"
 #include "shadelab/mesh/mesh.h"
 #include "shadelab/mesh/procedural.h"
-#include "shadelab/pipeline/types.h"
 #include "test_support.h"
 
 namespace shadelab {
@@ -470,6 +470,28 @@ TEST(Assets, DragonSearchStartsWithTheEnvironmentVariable) {
   EXPECT_EQ(dirs[0], dir);
   ASSERT_TRUE(found.has_value());
   EXPECT_EQ(*found, dir / "dragon_vrip_res4.ply");
+}
+
+// The source tree's data by default (this test runs in it), $SHADELAB_DATA_DIR's when set;
+// the installed copy, found once the source tree is gone, is tools/check_install.sh's.
+TEST(Assets, DataDirIsTheSourceTreeUnlessTheEnvironmentNamesOne) {
+  const std::filesystem::path source = data_dir();
+  EXPECT_TRUE(std::filesystem::is_regular_file(source / "scenes" / "gallery" / "03-gooch.json"));
+  EXPECT_EQ(asset_path("bunny.obj"), source / "assets" / "bunny.obj");
+  const std::filesystem::path dir =
+      std::filesystem::path(::testing::TempDir()) / "shadelab_data_dir";
+  std::filesystem::create_directories(dir / "assets");
+  std::ofstream(dir / "assets" / "only-here.obj") << "v 0 0 0\n";
+  setenv("SHADELAB_DATA_DIR", dir.c_str(), 1);
+  const std::filesystem::path overridden = data_dir();
+  const std::filesystem::path found = asset_path("only-here.obj");
+  const std::string missing = error_message([] { asset_path("bunny.obj"); });
+  unsetenv("SHADELAB_DATA_DIR");
+  std::filesystem::remove_all(dir);
+  EXPECT_EQ(overridden, dir);
+  EXPECT_EQ(found, dir / "assets" / "only-here.obj");
+  EXPECT_THAT(missing, HasSubstr((dir / "assets" / "bunny.obj").string()));
+  EXPECT_EQ(data_dir(), source);
 }
 
 // ---- Fixtures: order, triangulation, merging, normals ----

@@ -18,8 +18,8 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "primitive_assembly.h"
 #include "reference_homogeneous.h"
-#include "shadelab/pipeline/primitive_assembly.h"
 #include "test_support.h"
 
 namespace shadelab {

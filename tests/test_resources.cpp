@@ -16,10 +16,10 @@
 #include <vector>
 
 #include "isolated_import.h"  // mesh/src: the import process, tested directly
+#include "shadelab/core/memory_budget.h"
 #include "shadelab/mesh/assets.h"
 #include "shadelab/mesh/load_mesh.h"
 #include "shadelab/mesh/procedural.h"
-#include "shadelab/pipeline/memory_budget.h"
 #include "shadelab/scene/render.h"
 #include "shadelab/scene/scene_file.h"
 #include "test_support.h"

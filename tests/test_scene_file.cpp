@@ -10,7 +10,7 @@
 #include <glm/ext/matrix_clip_space.hpp>
 #include <glm/ext/matrix_transform.hpp>
 
-#include "shadelab/pipeline/types.h"
+#include "shadelab/core/types.h"
 #include "shadelab/scene/render.h"
 #include "shadelab/scene/scene_file.h"
 #include "shadelab/scene/shader_registry.h"

@@ -17,11 +17,11 @@
 
 #include <glm/vec2.hpp>
 
+#include "fragment_stage.h"
 #include "shadelab/mesh/procedural.h"
-#include "shadelab/pipeline/fragment_stage.h"
-#include "shadelab/pipeline/vertex_stage.h"
-#include "shadelab/raster/tile_bins.h"
 #include "test_support.h"
+#include "tile_bins.h"
+#include "vertex_stage.h"
 
 namespace shadelab {
 namespace {
@@ -156,6 +156,8 @@ std::vector<uint64_t> exact_counters(const DrawStatistics& s) {
           s.nonfinite_primitives,
           s.culled_primitives,
           s.degenerate_primitives,
+          s.outside_viewport_primitives,
+          s.between_pixel_centers_primitives,
           s.outside_scissor_primitives,
           s.rasterized_primitives,
           s.helper_invocations,
@@ -167,9 +169,10 @@ std::vector<uint64_t> exact_counters(const DrawStatistics& s) {
 
 // Where primitives go: every primitive that leaves the clipper is accounted for once.
 void expect_primitives_add_up(const DrawStatistics& s) {
-  EXPECT_EQ(s.clipping_output_primitives, s.culled_primitives + s.degenerate_primitives +
-                                              s.outside_scissor_primitives +
-                                              s.rasterized_primitives);
+  EXPECT_EQ(s.clipping_output_primitives,
+            s.culled_primitives + s.degenerate_primitives + s.outside_viewport_primitives +
+                s.between_pixel_centers_primitives + s.outside_scissor_primitives +
+                s.rasterized_primitives);
   EXPECT_EQ(s.primitives_submitted, s.clipping_input_primitives + s.nonfinite_primitives);
 }
 
@@ -400,7 +403,7 @@ TEST(Statistics, ClippingCountsAndTheStatsAddUp) {
   //   T0 visible (window (0,12), (4,12), (0,16))     -> rasterized
   //   T1 clockwise                                   -> culled
   //   T2 collinear                                   -> degenerate
-  //   T3 at NDC x 2..3: off screen, inside the guard band -> outside scissor
+  //   T3 at NDC x 2..3: off screen, inside the guard band -> outside the viewport
   //   T4 a NaN coordinate                            -> non-finite, not even clipped
   //   T5 wholly in front of the near plane (z < -w)  -> clipped to nothing
   //   T6 one vertex past the near plane              -> clipped into two triangles
@@ -445,7 +448,9 @@ TEST(Statistics, ClippingCountsAndTheStatsAddUp) {
   EXPECT_EQ(stats.clipping_output_primitives, 6u);  // T0-T3, and T6's two pieces
   EXPECT_EQ(stats.culled_primitives, 1u);
   EXPECT_EQ(stats.degenerate_primitives, 1u);
-  EXPECT_EQ(stats.outside_scissor_primitives, 1u);
+  EXPECT_EQ(stats.outside_viewport_primitives, 1u);
+  EXPECT_EQ(stats.between_pixel_centers_primitives, 0u);
+  EXPECT_EQ(stats.outside_scissor_primitives, 0u);
   EXPECT_EQ(stats.rasterized_primitives, 3u);
   expect_primitives_add_up(stats);
 
@@ -521,7 +526,8 @@ TEST(Statistics, OutsideScissorPrimitivesAreCounted) {
         EXPECT_EQ(framebuffer.color(x, y).r, x < 8 && y < 8 ? 1.0f : 0.0f) << x << "," << y;
   }
   {
-    // On screen but outside the scissor, and off screen: both counted, nothing shaded.
+    // On screen but outside the scissor, and off screen: each counted for its reason,
+    // nothing shaded.
     Framebuffer framebuffer(size, size);
     const DrawStatistics stats = testing::draw_counting(renderer, framebuffer,
                                                         {clip_of({10, 10}, size, size),
@@ -531,7 +537,9 @@ TEST(Statistics, OutsideScissorPrimitivesAreCounted) {
                                                          {3, 0, 0, 1},
                                                          {2, 1, 0, 1}},
                                                         state);
-    EXPECT_EQ(stats.outside_scissor_primitives, 2u);
+    EXPECT_EQ(stats.outside_scissor_primitives, 1u);
+    EXPECT_EQ(stats.outside_viewport_primitives, 1u);
+    EXPECT_EQ(stats.between_pixel_centers_primitives, 0u);
     EXPECT_EQ(stats.rasterized_primitives, 0u);
     EXPECT_EQ(stats.clipped_primitives, 0u);  // inside the guard band: no clipping needed
     EXPECT_EQ(stats.fragment_shader_invocations, 0u);
@@ -545,6 +553,7 @@ TEST(Statistics, OutsideScissorPrimitivesAreCounted) {
     const DrawStatistics stats =
         testing::draw_counting(renderer, framebuffer, full_screen_quad(), empty);
     EXPECT_EQ(stats.outside_scissor_primitives, 2u);
+    EXPECT_EQ(stats.outside_viewport_primitives, 0u);
     EXPECT_EQ(stats.samples_passed, 0u);
   }
   {
@@ -555,9 +564,58 @@ TEST(Statistics, OutsideScissorPrimitivesAreCounted) {
     Framebuffer framebuffer(size, size);
     const DrawStatistics stats = testing::draw_counting(
         renderer, framebuffer, {{1.5f, -1, 0, 1}, {2.5f, -1, 0, 1}, {1.5f, 1, 0, 1}}, small);
-    EXPECT_EQ(stats.outside_scissor_primitives, 1u);
+    EXPECT_EQ(stats.outside_viewport_primitives, 1u);
+    EXPECT_EQ(stats.outside_scissor_primitives, 0u);
     EXPECT_EQ(stats.samples_passed, 0u);
   }
+}
+
+// Triangles whose bounds hold no pixel centre are counted as such, not as outside a
+// scissor: 16x16, centres at k + 0.5.
+//   A (3.6, 3.6) (3.9, 3.6) (3.6, 3.9): x and y within 3.6..3.9, between the centres 3.5
+//     and 4.5 both ways;
+//   B a sliver from x 1 to 10 at y 5.6..5.9: x centres, no y centre;
+//   C (6.4, 6.4) (6.8, 6.4) (6.4, 6.8): holds the centre (6.5, 6.5), which it covers;
+//   D like A at (10.6, 10.6): between centres, and outside the scissor (0, 0, 8, 8) too,
+//     where the first reason (GL rasterizes before it scissors) is the one counted.
+TEST(Statistics, PrimitivesBetweenPixelCentresAreNotOutsideTheScissor) {
+  const uint32_t size = 16;
+  const auto at = [&](double x, double y) { return clip_of({x, y}, size, size); };
+  const std::vector<glm::vec4> triangles = {
+      at(3.6, 3.6), at(3.9, 3.6), at(3.6, 3.9), at(1.0, 5.6),   at(10.0, 5.6),  at(1.0, 5.9),
+      at(6.4, 6.4), at(6.8, 6.4), at(6.4, 6.8), at(10.6, 10.6), at(10.9, 10.6), at(10.6, 10.9)};
+  Renderer renderer({.threads = 1});
+  for (const bool scissor : {false, true}) {
+    PipelineState state;
+    if (scissor) state.scissor = ScissorRect{0, 0, 8, 8};
+    Framebuffer framebuffer(size, size);
+    const DrawStatistics stats = testing::draw_counting(renderer, framebuffer, triangles, state);
+    EXPECT_EQ(stats.between_pixel_centers_primitives, 3u) << scissor;  // A, B and D
+    EXPECT_EQ(stats.outside_scissor_primitives, 0u) << scissor;
+    EXPECT_EQ(stats.outside_viewport_primitives, 0u) << scissor;
+    EXPECT_EQ(stats.rasterized_primitives, 1u) << scissor;  // C
+    EXPECT_EQ(stats.fragment_shader_invocations, 1u) << scissor;
+    EXPECT_EQ(framebuffer.color(6, 6).r, 1.0f);
+    expect_primitives_add_up(stats);
+  }
+}
+
+// The --stats report of a sphere in the middle of a 512x512 frame without a scissor said
+// "outside-scissor primitives 18": they were its slivers between pixel centres.
+TEST(Statistics, ASphereWithoutAScissorHasNothingOutsideIt) {
+  const Mesh sphere = make_uv_sphere(0.5f, 64, 128);
+  std::vector<glm::vec4> triangles;
+  for (uint32_t index : sphere.indices) {
+    const float* p = &sphere.positions[3 * size_t(index)];
+    triangles.push_back(glm::vec4(p[0], p[1], 0.5f * p[2], 1.0f));
+  }
+  Renderer renderer({.threads = 2});
+  Framebuffer framebuffer(512, 512);
+  const DrawStatistics stats = testing::draw_counting(renderer, framebuffer, triangles);
+  EXPECT_EQ(stats.outside_scissor_primitives, 0u);
+  EXPECT_EQ(stats.outside_viewport_primitives, 0u);
+  EXPECT_GT(stats.between_pixel_centers_primitives, 0u);
+  expect_primitives_add_up(stats);
 }
 
 // ---- Fragments ----
@@ -943,6 +1001,8 @@ TEST(Statistics, StatisticsAddUpAcrossDraws) {
                                &DrawStatistics::nonfinite_primitives,
                                &DrawStatistics::culled_primitives,
                                &DrawStatistics::degenerate_primitives,
+                               &DrawStatistics::outside_viewport_primitives,
+                               &DrawStatistics::between_pixel_centers_primitives,
                                &DrawStatistics::outside_scissor_primitives,
                                &DrawStatistics::rasterized_primitives,
                                &DrawStatistics::tiles_touched,

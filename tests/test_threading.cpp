@@ -13,11 +13,11 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "float_mode.h"
 #include "shadelab/mesh/procedural.h"
-#include "shadelab/pipeline/float_mode.h"
-#include "shadelab/pipeline/thread_pool.h"
 #include "shadelab/shaders/phong.h"
 #include "test_support.h"
+#include "thread_pool.h"
 
 namespace shadelab {
 namespace {

@@ -6,8 +6,6 @@ add_executable(shadelab shadelab.cpp gallery.cpp)
 add_dependencies(shadelab shadelab_import)  # load_mesh runs its imports in it
 target_link_libraries(shadelab PRIVATE shadelab::scene shadelab::crosscheck CLI11::CLI11 nlohmann_json::nlohmann_json
                       shadelab_options)
-target_compile_definitions(shadelab PRIVATE
-  SHADELAB_GALLERY_SCENES="${PROJECT_SOURCE_DIR}/scenes/gallery")
 
 find_package(PkgConfig REQUIRED)
 # llvmpipe_check: renders the same scenes with Mesa's llvmpipe (EGL, surfaceless) and with
@@ -18,7 +16,7 @@ if(SHADELAB_BUILD_LLVMPIPE_CHECK)
   pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
   pkg_check_modules(GL REQUIRED IMPORTED_TARGET gl)
   add_executable(llvmpipe_check llvmpipe_check.cpp)
-  target_link_libraries(llvmpipe_check PRIVATE shadelab::core PkgConfig::EGL PkgConfig::GL shadelab_options)
+  target_link_libraries(llvmpipe_check PRIVATE shadelab::pipeline PkgConfig::EGL PkgConfig::GL shadelab_options)
   # llvmpipe_bench: times llvmpipe on bench/bench_pipeline.cpp's frames (dragon, sphere,
   # overdraw), the reference figures shadelab's frame benchmarks are compared with.
   add_executable(llvmpipe_bench llvmpipe_bench.cpp)

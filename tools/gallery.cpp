@@ -4,7 +4,8 @@
 #include <chrono>
 #include <cstdio>
 
-#include "shadelab/pipeline/types.h"
+#include "shadelab/core/types.h"
+#include "shadelab/mesh/assets.h"
 #include "shadelab/scene/image_io.h"
 #include "shadelab/scene/render.h"
 #include "shadelab/scene/scene_file.h"
@@ -12,7 +13,7 @@
 namespace shadelab::tools {
 
 std::filesystem::path default_gallery_scenes() {
-  return SHADELAB_GALLERY_SCENES;
+  return data_dir() / "scenes" / "gallery";
 }
 
 std::vector<std::filesystem::path> render_gallery(const GalleryOptions& options) {

@@ -457,7 +457,7 @@ int run_cases(const Options& options) {
   const float aspect = float(options.width) / float(options.height);
   std::vector<Case> cases;
 
-  // BM_DragonFrame: the camera of ../shared/assets/README.md, which frames the dragon.
+  // BM_DragonFrame: the camera that frames the dragon (bench/dragon_frame.h).
   std::optional<sl::Mesh> dragon;
   if (const std::optional<std::filesystem::path> path = sl::find_dragon("full"))
     dragon = sl::load_mesh(*path);

@@ -23,10 +23,10 @@
 #include <nlohmann/json.hpp>
 
 #include "gallery.h"
+#include "shadelab/core/memory_budget.h"
 #include "shadelab/crosscheck/heat_map.h"
 #include "shadelab/crosscheck/probe.h"
 #include "shadelab/crosscheck/scene_crosscheck.h"
-#include "shadelab/pipeline/memory_budget.h"
 #include "shadelab/scene/image_io.h"
 #include "shadelab/scene/plugin.h"
 #include "shadelab/scene/render.h"
@@ -53,7 +53,9 @@ void print_statistics(const DrawStatistics& s) {
   line("non-finite primitives", s.nonfinite_primitives);
   line("culled primitives", s.culled_primitives);
   line("degenerate primitives", s.degenerate_primitives);
-  line("outside-scissor primitives", s.outside_scissor_primitives);
+  line("primitives outside the viewport", s.outside_viewport_primitives);
+  line("primitives between pixel centres", s.between_pixel_centers_primitives);
+  line("primitives outside the scissor", s.outside_scissor_primitives);
   line("rasterized primitives", s.rasterized_primitives);
   line("tiles touched", s.tiles_touched);
   line("fragment shader invocations", s.fragment_shader_invocations);

@@ -9,7 +9,7 @@
 
 #include <glm/geometric.hpp>
 
-#include "shadelab/pipeline/types.h"
+#include "shadelab/core/types.h"
 
 namespace shadelab::crosscheck {
 

@@ -11,12 +11,10 @@
 #include <sstream>
 #include <string>
 
-#include "shadelab/pipeline/float_mode.h"
-#include "shadelab/pipeline/fragment_stage.h"
-#include "shadelab/pipeline/primitive_assembly.h"
-#include "shadelab/pipeline/types.h"
-#include "shadelab/raster/fixed_point.h"
-#include "shadelab/raster/triangle_setup.h"
+#include "fixed_point.h"
+#include "float_mode.h"
+#include "primitive_assembly.h"
+#include "shadelab/core/types.h"
 
 namespace shadelab::crosscheck {
 

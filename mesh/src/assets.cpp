@@ -3,7 +3,7 @@
 
 #include <cstdlib>
 
-#include "shadelab/pipeline/types.h"
+#include "shadelab/core/types.h"
 
 namespace shadelab {
 namespace {
@@ -16,8 +16,16 @@ std::string environment(const char* variable) {
 
 }  // namespace
 
+std::filesystem::path data_dir() {
+  if (const std::string dir = environment("SHADELAB_DATA_DIR"); !dir.empty()) return dir;
+  std::error_code error;
+  const std::filesystem::path source_tree = SHADELAB_DATA_DIR_BUILD;
+  if (std::filesystem::is_directory(source_tree / "assets", error)) return source_tree;
+  return SHADELAB_DATA_DIR_INSTALL;
+}
+
 std::filesystem::path asset_path(const std::string& name) {
-  const std::filesystem::path path = std::filesystem::path(SHADELAB_ASSET_DIR) / name;
+  const std::filesystem::path path = data_dir() / "assets" / name;
   std::error_code error;
   if (!std::filesystem::is_regular_file(path, error))
     throw Error("asset " + name + ": no file " + path.string());

@@ -1,6 +1,6 @@
 // Checks of a mesh file's bytes before Assimp reads them (internal to shadelab::mesh).
 // Assimp 5.2.5 turns some malformed files into silently wrong meshes or into a crash or a
-// hang (../shared/design/LIBRARIES.md, and measured for the cases below): a PLY header
+// hang (docs/robustness.md has what was found): a PLY header
 // without end_header loops forever, a truncated binary PLY crashes, a truncated ASCII PLY
 // repeats its last face, a glTF face with an out-of-range index is dropped, deeply nested
 // glTF JSON overflows the stack, a UTF-8 byte-order mark loses an OBJ's first vertex and a
@@ -17,7 +17,7 @@
 #include <string_view>
 #include <vector>
 
-#include "shadelab/pipeline/types.h"
+#include "shadelab/core/types.h"
 
 namespace shadelab::detail {
 

@@ -18,7 +18,7 @@
 #include <string_view>
 
 #include "file_checks.h"
-#include "shadelab/pipeline/memory_budget.h"
+#include "shadelab/core/memory_budget.h"
 
 extern char** environ;
 

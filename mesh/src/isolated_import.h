@@ -1,6 +1,6 @@
 // A mesh import that cannot take the calling process down (internal to shadelab::mesh).
 // Assimp 5.2.5 can abort, overflow its stack, loop forever or allocate without bound on a
-// hostile file (../shared/design/LIBRARIES.md); the checks of file_checks.h stop the cases
+// hostile file (docs/robustness.md); the checks of file_checks.h stop the cases
 // known today, and this stops the rest. The import runs in a process of its own, the
 // helper program shadelab-import (import_helper_main), which sends the Mesh back through a
 // pipe; the parent watches the helper's time and memory and kills it past either limit. A

@@ -30,7 +30,7 @@
 
 #include "file_checks.h"
 #include "isolated_import.h"
-#include "shadelab/pipeline/memory_budget.h"
+#include "shadelab/core/memory_budget.h"
 
 namespace shadelab {
 namespace {

@@ -6,8 +6,8 @@
 
 #include <glm/common.hpp>
 
-#include "shadelab/pipeline/memory_budget.h"
-#include "shadelab/pipeline/types.h"
+#include "shadelab/core/memory_budget.h"
+#include "shadelab/core/types.h"
 
 namespace shadelab {
 

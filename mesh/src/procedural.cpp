@@ -9,9 +9,9 @@
 #include <sstream>
 #include <string>
 
+#include "shadelab/core/memory_budget.h"
+#include "shadelab/core/types.h"
 #include "shadelab/mesh/mesh.h"
-#include "shadelab/pipeline/memory_budget.h"
-#include "shadelab/pipeline/types.h"
 
 namespace shadelab {
 namespace {

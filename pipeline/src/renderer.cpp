@@ -12,14 +12,14 @@
 #include <variant>
 #include <vector>
 
-#include "shadelab/pipeline/float_mode.h"
-#include "shadelab/pipeline/fragment_stage.h"
-#include "shadelab/pipeline/primitive_assembly.h"
-#include "shadelab/pipeline/primitive_stage.h"
-#include "shadelab/pipeline/thread_pool.h"
-#include "shadelab/pipeline/vertex_stage.h"
-#include "shadelab/raster/fixed_point.h"
-#include "shadelab/raster/tile_rasterizer.h"
+#include "fixed_point.h"
+#include "float_mode.h"
+#include "fragment_stage.h"
+#include "primitive_assembly.h"
+#include "primitive_stage.h"
+#include "thread_pool.h"
+#include "tile_rasterizer.h"
+#include "vertex_stage.h"
 
 namespace shadelab {
 
@@ -250,6 +250,8 @@ void add_counters(const PrimitiveCounters& primitives, const FragmentCounters& f
   stats.nonfinite_primitives = primitives.nonfinite;
   stats.culled_primitives = primitives.culled;
   stats.degenerate_primitives = primitives.degenerate;
+  stats.outside_viewport_primitives = primitives.outside_viewport;
+  stats.between_pixel_centers_primitives = primitives.between_pixel_centers;
   stats.outside_scissor_primitives = primitives.outside_scissor;
   stats.rasterized_primitives = primitives.rasterized;
   stats.tiles_touched = primitives.tiles_touched;
@@ -348,7 +350,7 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   mark_referenced_vertices(r.pool, draw_id, input, plan.vertex_count, kernel.components, r.shaded);
   stats.vertex_shader_invocations =
       shade_vertices(r.pool, input, kernel, uniforms.data,
-                     {&plan.primitive.clip_planes, &plan.primitive.setup}, r.shaded);
+                     {&plan.primitive.clip_planes, &plan.primitive.setup.viewport}, r.shaded);
   const auto setup_start = Clock::now();
   const PrimitiveCounters primitives =
       run_primitive_stage(r.pool, plan.primitive, input, r.shaded, r.chunks);
@@ -391,7 +393,7 @@ uint64_t Renderer::Impl::run_tile_pass(const DrawPlan& plan, Framebuffer& frameb
   // line of a row.
   pool.for_each_index(grid.count(), [&](size_t order) {
     const uint32_t tile = uint32_t((order % grid.tiles_y) * grid.tiles_x + order / grid.tiles_y);
-    const PixelRect rect = tile_pixels(grid, tile, framebuffer, plan.primitive.setup.scissor);
+    const PixelRect rect = tile_pixels(grid, tile, framebuffer, plan.primitive.setup.draw_pixels);
     // Counted locally and stored once: neighbouring tiles' counters share cache lines,
     // and updating them in place from two threads would serialize the threads.
     FragmentCounters counters;
@@ -429,12 +431,12 @@ DrawPlan Renderer::Impl::plan_draw(uint64_t draw_id, const Framebuffer& framebuf
                                      kernel.components, qualifier.data());
   primitive.grid = make_tile_grid(framebuffer.width(), framebuffer.height(), tile_size);
   // Guard-band planes: the NDC x (y) at which window x (y) reaches +-kGuardBandPixels.
-  const SetupState& setup = primitive.setup;
+  const ViewportTransform& viewport = primitive.setup.viewport;
   primitive.clip_planes =
-      make_clip_planes((-kGuardBandPixels - setup.viewport_offset_x) / setup.viewport_scale_x,
-                       (kGuardBandPixels - setup.viewport_offset_x) / setup.viewport_scale_x,
-                       (-kGuardBandPixels - setup.viewport_offset_y) / setup.viewport_scale_y,
-                       (kGuardBandPixels - setup.viewport_offset_y) / setup.viewport_scale_y);
+      make_clip_planes((-kGuardBandPixels - viewport.offset_x) / viewport.scale_x,
+                       (kGuardBandPixels - viewport.offset_x) / viewport.scale_x,
+                       (-kGuardBandPixels - viewport.offset_y) / viewport.scale_y,
+                       (kGuardBandPixels - viewport.offset_y) / viewport.scale_y);
   primitive.noperspective.fill(false);
   for (uint32_t c = 0; c < kernel.components; ++c)
     primitive.noperspective[c] = qualifier[c] == Qualifier::NoPerspective;
@@ -509,6 +511,8 @@ DrawStatistics& DrawStatistics::operator+=(const DrawStatistics& other) {
   nonfinite_primitives += other.nonfinite_primitives;
   culled_primitives += other.culled_primitives;
   degenerate_primitives += other.degenerate_primitives;
+  outside_viewport_primitives += other.outside_viewport_primitives;
+  between_pixel_centers_primitives += other.between_pixel_centers_primitives;
   outside_scissor_primitives += other.outside_scissor_primitives;
   rasterized_primitives += other.rasterized_primitives;
   tiles_touched += other.tiles_touched;

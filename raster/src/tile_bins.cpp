@@ -1,9 +1,9 @@
-#include "shadelab/raster/tile_bins.h"
+#include "tile_bins.h"
 
 #include <algorithm>
 
-#include "shadelab/pipeline/framebuffer.h"
-#include "shadelab/raster/fixed_point.h"
+#include "fixed_point.h"
+#include "shadelab/core/framebuffer.h"
 
 namespace shadelab {
 

@@ -13,7 +13,7 @@
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 
-#include "shadelab/pipeline/types.h"
+#include "shadelab/core/types.h"
 
 namespace shadelab::scene {
 namespace {

@@ -7,7 +7,7 @@
 #include <set>
 #include <string>
 
-#include "shadelab/pipeline/types.h"
+#include "shadelab/core/types.h"
 
 namespace shadelab::scene {
 namespace {

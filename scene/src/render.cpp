@@ -6,10 +6,10 @@
 
 #include <algorithm>
 
+#include "shadelab/core/memory_budget.h"
+#include "shadelab/core/types.h"
 #include "shadelab/mesh/load_mesh.h"
 #include "shadelab/mesh/procedural.h"
-#include "shadelab/pipeline/memory_budget.h"
-#include "shadelab/pipeline/types.h"
 #include "shadelab/scene/image_io.h"
 #include "shadelab/shaders/debug_views.h"
 

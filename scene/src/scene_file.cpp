@@ -13,8 +13,8 @@
 #include <glm/gtc/type_ptr.hpp>
 #include <nlohmann/json.hpp>
 
+#include "shadelab/core/types.h"
 #include "shadelab/pipeline/renderer.h"
-#include "shadelab/pipeline/types.h"
 
 namespace shadelab::scene {
 namespace {

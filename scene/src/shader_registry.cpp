@@ -3,8 +3,8 @@
 
 #include <algorithm>
 
-#include "shadelab/pipeline/shader.h"
-#include "shadelab/pipeline/types.h"
+#include "shadelab/core/shader.h"
+#include "shadelab/core/types.h"
 
 namespace shadelab::scene {
 namespace {

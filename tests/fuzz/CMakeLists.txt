@@ -19,5 +19,5 @@ endfunction()
 
 shadelab_fuzzer(fuzz_scene_file LIBS shadelab::scene)
 shadelab_fuzzer(fuzz_mesh LIBS shadelab::mesh)
-shadelab_fuzzer(fuzz_rasterizer LIBS shadelab::core shadelab::shaders GTest::gtest)
+shadelab_fuzzer(fuzz_rasterizer LIBS shadelab::pipeline shadelab::shaders shadelab_internals GTest::gtest)
 target_include_directories(fuzz_rasterizer PRIVATE ${PROJECT_SOURCE_DIR}/tests)

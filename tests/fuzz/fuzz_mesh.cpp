@@ -13,8 +13,8 @@
 #include <fstream>
 #include <string>
 
+#include "shadelab/core/types.h"
 #include "shadelab/mesh/load_mesh.h"
-#include "shadelab/pipeline/types.h"
 
 namespace {
 

@@ -114,6 +114,7 @@ void random_draw(FuzzedDataProvider& input) {
   // The statistics add up.
   check(s.clipping_input_primitives + s.nonfinite_primitives == s.primitives_submitted);
   check(s.rasterized_primitives + s.culled_primitives + s.degenerate_primitives +
+            s.outside_viewport_primitives + s.between_pixel_centers_primitives +
             s.outside_scissor_primitives ==
         s.clipping_output_primitives);
   check(s.fragment_shader_invocations + s.early_depth_rejects == covered);

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "shadelab/pipeline/types.h"
+#include "shadelab/core/types.h"
 #include "shadelab/scene/scene_file.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

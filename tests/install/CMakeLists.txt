@@ -1,20 +1,20 @@
 # A program of its own against an installed shadelab (tools/check_install.sh configures it
 # with CMAKE_PREFIX_PATH set to the install prefix). At configure time it checks that
-# asking for the core loads the core alone and that nothing it links names Embree,
+# asking for the pipeline loads the pipeline alone and that nothing it links names Embree,
 # OpenImageIO or Assimp; building it compiles every installed header on its own (each
-# includes what it uses) and links a core-only program.
+# includes what it uses) and links a program of the pipeline alone.
 cmake_minimum_required(VERSION 3.25)
 project(shadelab_install_check LANGUAGES CXX)
 
-find_package(shadelab 0.1 CONFIG REQUIRED COMPONENTS core)
+find_package(shadelab 0.1 CONFIG REQUIRED COMPONENTS pipeline)
 foreach(other shaders mesh scene crosscheck)
   if(TARGET shadelab::${other})
-    message(FATAL_ERROR "find_package(shadelab COMPONENTS core) also loaded shadelab::${other}")
+    message(FATAL_ERROR "find_package(shadelab COMPONENTS pipeline) also loaded shadelab::${other}")
   endif()
 endforeach()
 
-# Every library shadelab::core brings, however indirectly.
-set(pending shadelab::core)
+# Every library shadelab::pipeline brings, however indirectly.
+set(pending shadelab::pipeline)
 set(seen "")
 while(pending)
   list(POP_FRONT pending target)
@@ -32,15 +32,15 @@ while(pending)
     endif()
   endif()
 endwhile()
-message(STATUS "shadelab::core links: ${seen}")
+message(STATUS "shadelab::pipeline links: ${seen}")
 foreach(library IN LISTS seen)
   if(library MATCHES "embree|OpenImageIO|OIIO|assimp")
-    message(FATAL_ERROR "shadelab::core drags in ${library}")
+    message(FATAL_ERROR "shadelab::pipeline drags in ${library}")
   endif()
 endforeach()
 
-add_executable(core_only core_only.cpp)
-target_link_libraries(core_only PRIVATE shadelab::core)
+add_executable(pipeline_only pipeline_only.cpp)
+target_link_libraries(pipeline_only PRIVATE shadelab::pipeline)
 
 # Now everything, for the headers of every component.
 find_package(shadelab 0.1 CONFIG REQUIRED)
@@ -57,6 +57,6 @@ foreach(header IN LISTS headers)
   list(APPEND sources ${source})
 endforeach()
 add_library(each_header_alone OBJECT ${sources})
-target_link_libraries(each_header_alone PRIVATE shadelab::core shadelab::shaders shadelab::mesh
+target_link_libraries(each_header_alone PRIVATE shadelab::pipeline shadelab::shaders shadelab::mesh
                       shadelab::scene shadelab::crosscheck)
 message(STATUS "compiling ${count} installed headers one by one")

@@ -2,11 +2,11 @@
 // framebuffer, statistics and the Renderer.
 #pragma once
 
-#include "shadelab/pipeline/framebuffer.h"
+#include "shadelab/core/framebuffer.h"
+#include "shadelab/core/shader.h"
+#include "shadelab/core/state.h"
+#include "shadelab/core/statistics.h"
+#include "shadelab/core/trace.h"
+#include "shadelab/core/types.h"
+#include "shadelab/core/vertex_input.h"
 #include "shadelab/pipeline/renderer.h"
-#include "shadelab/pipeline/shader.h"
-#include "shadelab/pipeline/state.h"
-#include "shadelab/pipeline/statistics.h"
-#include "shadelab/pipeline/trace.h"
-#include "shadelab/pipeline/types.h"
-#include "shadelab/pipeline/vertex_input.h"

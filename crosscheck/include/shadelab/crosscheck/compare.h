@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "shadelab/api.h"
+#include "shadelab/core/framebuffer.h"
 #include "shadelab/crosscheck/ray_cast.h"
-#include "shadelab/pipeline/framebuffer.h"
 
 SHADELAB_API_BEGIN
 

@@ -15,8 +15,8 @@
 #include <glm/vec3.hpp>
 
 #include "shadelab/api.h"
+#include "shadelab/core/framebuffer.h"
 #include "shadelab/crosscheck/compare.h"
-#include "shadelab/pipeline/framebuffer.h"
 
 SHADELAB_API_BEGIN
 

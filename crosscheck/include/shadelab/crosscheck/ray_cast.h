@@ -40,14 +40,14 @@
 #include <glm/vec4.hpp>
 
 #include "shadelab/api.h"
+#include "shadelab/core/framebuffer.h"
+#include "shadelab/core/kernel.h"
+#include "shadelab/core/shader.h"
+#include "shadelab/core/state.h"
+#include "shadelab/core/trace.h"
+#include "shadelab/core/vertex_input.h"
 #include "shadelab/crosscheck/window_geometry.h"
-#include "shadelab/pipeline/framebuffer.h"
-#include "shadelab/pipeline/kernel.h"
 #include "shadelab/pipeline/renderer.h"
-#include "shadelab/pipeline/shader.h"
-#include "shadelab/pipeline/state.h"
-#include "shadelab/pipeline/trace.h"
-#include "shadelab/pipeline/vertex_input.h"
 
 SHADELAB_API_BEGIN
 

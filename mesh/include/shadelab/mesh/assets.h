@@ -1,6 +1,7 @@
-// Where the project's mesh files are: the committed ones in the source tree's assets/
-// folder (assets/README.md: provenance and licences), and the Stanford dragon, which is
-// too large to commit and is fetched by tools/fetch_dragon.sh into a cache folder.
+// Where the project's data is: the committed meshes of assets/ (assets/README.md: provenance
+// and licences) and the scenes of scenes/, in the source tree or installed with the
+// library; and the Stanford dragon, which is too large to commit and is fetched by
+// tools/fetch_dragon.sh into a cache folder.
 #pragma once
 
 #include <filesystem>
@@ -14,10 +15,13 @@ SHADELAB_API_BEGIN
 
 namespace shadelab {
 
-// assets/NAME in the source tree this library was built from (the path is compiled in as
-// SHADELAB_ASSET_DIR, mesh/CMakeLists.txt, so a program finds it from any working
-// directory, as long as the source tree stays where it was built). Throws
-// shadelab::Error naming the path when there is no such file.
+// The folder that holds assets/ and scenes/, from any working directory: $SHADELAB_DATA_DIR
+// when set and not empty; else the source tree this library was built from, while it is
+// there; else where `cmake --install` put them (PREFIX/share/shadelab). Both paths are
+// compiled in (mesh/CMakeLists.txt).
+std::filesystem::path data_dir();
+
+// data_dir()/assets/NAME. Throws shadelab::Error naming the path when there is no such file.
 std::filesystem::path asset_path(const std::string& name);
 
 // Where find_dragon looks, in order: $SHADELAB_DRAGON_DIR when set and not empty, then

@@ -10,7 +10,7 @@
 #include <glm/vec3.hpp>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/vertex_input.h"
+#include "shadelab/core/vertex_input.h"
 
 SHADELAB_API_BEGIN
 

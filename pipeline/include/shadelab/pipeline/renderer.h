@@ -23,22 +23,21 @@
 #include <glm/vec4.hpp>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/framebuffer.h"
-#include "shadelab/pipeline/kernel.h"
-#include "shadelab/pipeline/shader.h"
-#include "shadelab/pipeline/state.h"
-#include "shadelab/pipeline/statistics.h"
-#include "shadelab/pipeline/trace.h"
-#include "shadelab/pipeline/vertex_input.h"
+#include "shadelab/core/framebuffer.h"
+#include "shadelab/core/kernel.h"
+#include "shadelab/core/shader.h"
+#include "shadelab/core/state.h"
+#include "shadelab/core/statistics.h"
+#include "shadelab/core/trace.h"
+#include "shadelab/core/vertex_input.h"
 
 SHADELAB_API_BEGIN
 
 namespace shadelab {
 
-// 128 and 256 beat llvmpipe's 64 by 5-10 % on both frame benchmarks (fewer bin entries,
-// less per-tile setup of each triangle), 16 and 32 lose 10-30 % (docs/performance.md);
-// 128 rather than 256 keeps 135 tiles at 1080p, enough to balance many more than two
-// threads.
+// Larger tiles than llvmpipe's 64 mean fewer bin entries and less per-tile setup of each
+// triangle (docs/performance.md compares the sizes); 128 rather than 256 keeps 135 tiles at
+// 1080p, enough to balance many more than two threads.
 inline constexpr uint32_t kDefaultTileSize = 128;
 inline constexpr uint32_t kMinTileSize = 8;
 inline constexpr uint32_t kMaxTileSize = 1024;

@@ -6,8 +6,8 @@
 #include <string>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/state.h"
-#include "shadelab/pipeline/types.h"
+#include "shadelab/core/state.h"
+#include "shadelab/core/types.h"
 #include "shadelab/shaders/debug_views.h"
 #include "shadelab/shaders/diffuse.h"
 #include "shadelab/shaders/gooch.h"

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/framebuffer.h"
+#include "shadelab/core/framebuffer.h"
 #include "shadelab/scene/scene.h"
 
 SHADELAB_API_BEGIN

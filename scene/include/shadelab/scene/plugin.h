@@ -23,8 +23,8 @@
 #include <type_traits>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/kernel.h"
-#include "shadelab/pipeline/shader.h"
+#include "shadelab/core/kernel.h"
+#include "shadelab/core/shader.h"
 #include "shadelab/scene/built_in_shaders.h"
 #include "shadelab/scene/scene.h"
 #include "shadelab/scene/shader_registry.h"

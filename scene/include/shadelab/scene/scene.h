@@ -16,8 +16,8 @@
 #include <glm/vec4.hpp>
 
 #include "shadelab/api.h"
+#include "shadelab/core/state.h"
 #include "shadelab/mesh/load_mesh.h"
-#include "shadelab/pipeline/state.h"
 #include "shadelab/shaders/lighting.h"
 
 SHADELAB_API_BEGIN

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/kernel.h"
+#include "shadelab/core/kernel.h"
 #include "shadelab/pipeline/renderer.h"
 #include "shadelab/scene/built_in_shaders.h"
 #include "shadelab/scene/scene.h"

@@ -12,8 +12,8 @@
 #include <glm/vec4.hpp>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/shader.h"
-#include "shadelab/pipeline/types.h"
+#include "shadelab/core/shader.h"
+#include "shadelab/core/types.h"
 #include "shadelab/shaders/diffuse.h"
 #include "shadelab/shaders/lighting.h"
 #include "shadelab/shaders/lighting_shaders.h"

@@ -16,7 +16,7 @@
 #include <glm/vec3.hpp>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/types.h"
+#include "shadelab/core/types.h"
 #include "shadelab/shaders/lanes.h"
 #include "shadelab/shaders/lighting.h"
 #include "shadelab/shaders/lighting_shaders.h"

@@ -22,7 +22,7 @@
 #pragma GCC diagnostic pop
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/shader.h"
+#include "shadelab/core/shader.h"
 
 SHADELAB_API_BEGIN
 

@@ -25,7 +25,7 @@
 #include <glm/vec4.hpp>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/shader.h"
+#include "shadelab/core/shader.h"
 #include "shadelab/shaders/lanes.h"
 #include "shadelab/shaders/lighting.h"
 

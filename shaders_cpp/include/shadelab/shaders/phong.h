@@ -12,7 +12,7 @@
 #include <glm/vec4.hpp>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/types.h"
+#include "shadelab/core/types.h"
 #include "shadelab/shaders/lanes.h"
 #include "shadelab/shaders/lighting.h"
 #include "shadelab/shaders/lighting_shaders.h"

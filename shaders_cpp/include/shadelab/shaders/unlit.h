@@ -8,7 +8,7 @@
 #include <glm/vec4.hpp>
 
 #include "shadelab/api.h"
-#include "shadelab/pipeline/shader.h"
+#include "shadelab/core/shader.h"
 
 SHADELAB_API_BEGIN
 

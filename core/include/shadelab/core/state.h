@@ -1,0 +1,103 @@
+// The fixed-function state of a draw, one struct per GL state group. Defaults are GL's
+// defaults, so a default-constructed PipelineState behaves like a fresh GL context
+// (with the depth test enabled only when asked for, as in GL).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include <glm/vec4.hpp>
+
+#include "shadelab/api.h"
+#include "shadelab/core/types.h"
+
+SHADELAB_API_BEGIN
+
+namespace shadelab {
+
+// glViewport: the window rectangle clip space maps to. Offsets may be negative; both the
+// offset and the size are bounded so that the guard band (raster/fixed_point.h) holds.
+struct Viewport {
+  int32_t x = 0;
+  int32_t y = 0;
+  int32_t width = 0;   // 0: the framebuffer's width
+  int32_t height = 0;  // 0: the framebuffer's height
+};
+
+// glDepthRangef: window depth = (far - near) / 2 * z_ndc + (near + far) / 2.
+struct DepthRange {
+  float near_value = 0.0f;
+  float far_value = 1.0f;
+};
+
+// glScissor, enabled when present.
+struct ScissorRect {
+  int32_t x = 0;
+  int32_t y = 0;
+  int32_t width = 0;
+  int32_t height = 0;
+};
+
+struct RasterizerState {
+  FrontFace front_face = FrontFace::CounterClockwise;
+  CullMode cull = CullMode::None;
+};
+
+struct DepthState {
+  bool test = false;                     // GL_DEPTH_TEST
+  CompareFunc func = CompareFunc::Less;  // glDepthFunc
+  bool write = true;                     // glDepthMask
+};
+
+struct BlendState {
+  bool enabled = false;  // GL_BLEND
+  BlendFactor src_rgb = BlendFactor::One;
+  BlendFactor dst_rgb = BlendFactor::Zero;
+  BlendFactor src_alpha = BlendFactor::One;
+  BlendFactor dst_alpha = BlendFactor::Zero;
+  BlendEquation equation_rgb = BlendEquation::Add;
+  BlendEquation equation_alpha = BlendEquation::Add;
+};
+
+// glColorMask, one flag per channel.
+struct ColorMask {
+  bool r = true, g = true, b = true, a = true;
+  bool all() const { return r && g && b && a; }
+  bool none() const { return !r && !g && !b && !a; }
+};
+
+// A run-time change of one varying's interpolation qualifier, so a user can flip a
+// varying between smooth, noperspective and flat without recompiling the shader.
+struct QualifierOverride {
+  uint32_t varying = 0;  // index into the shader's `varyings` declaration
+  Qualifier qualifier = Qualifier::Smooth;
+};
+
+struct PipelineState {
+  Topology topology = Topology::TriangleList;
+  ProvokingVertex provoking_vertex = ProvokingVertex::Last;
+  Viewport viewport;
+  DepthRange depth_range;
+  std::optional<ScissorRect> scissor;
+  RasterizerState rasterizer;
+  DepthState depth;
+  BlendState blend;
+  ColorMask color_mask;
+  std::vector<QualifierOverride> qualifier_overrides;
+};
+
+// GL's blend equation (glBlendFuncSeparate, glBlendEquationSeparate): fragment colour
+// `source` over `destination`.
+glm::vec4 blend_colors(const BlendState& blend, const glm::vec4& source,
+                       const glm::vec4& destination);
+
+// The pixels a draw may write: its viewport (its size resolved: GL's default of the
+// framebuffer's size already applied), the scissor where it has one, and the framebuffer,
+// intersected. Empty where they do not meet.
+PixelRect draw_pixel_rect(const Viewport& viewport, const std::optional<ScissorRect>& scissor,
+                          uint32_t framebuffer_width, uint32_t framebuffer_height);
+
+}  // namespace shadelab
+
+SHADELAB_API_END

@@ -1,0 +1,589 @@
+#include "fragment_stage.h"
+
+#include <algorithm>
+#include <bit>
+#include <type_traits>
+#include <variant>
+
+namespace shadelab {
+
+namespace {
+
+// Calls visit(lane) for each lane set in `mask`, in lane order: one loop trip per lane
+// written, where a test per lane would mispredict on the scattered masks of small
+// triangles. A full batch (a large triangle's) runs a fixed loop the compiler unrolls.
+template <class Visit>
+void for_each_lane(uint32_t mask, Visit&& visit) {
+  if (mask == (1u << kBatchLanes) - 1) {
+    for (uint32_t lane = 0; lane < kBatchLanes; ++lane) visit(lane);
+    return;
+  }
+  for (; mask != 0; mask &= mask - 1) visit(uint32_t(std::countr_zero(mask)));
+}
+
+// Bit l set where `incoming[l] func stored[l]` holds; the switch is outside the lane loop
+// so each case is one vector comparison.
+uint16_t compare_lanes(CompareFunc func, const LaneArray& incoming, const LaneArray& stored) {
+  uint32_t bits = 0;
+  auto each = [&](auto&& holds) {
+    for (uint32_t lane = 0; lane < kBatchLanes; ++lane)
+      bits |= uint32_t(holds(incoming[lane], stored[lane])) << lane;
+  };
+  switch (func) {
+    case CompareFunc::Never:
+      break;
+    case CompareFunc::Less:
+      each([](float a, float b) { return a < b; });
+      break;
+    case CompareFunc::Equal:
+      each([](float a, float b) { return a == b; });
+      break;
+    case CompareFunc::LessEqual:
+      each([](float a, float b) { return a <= b; });
+      break;
+    case CompareFunc::Greater:
+      each([](float a, float b) { return a > b; });
+      break;
+    case CompareFunc::NotEqual:
+      each([](float a, float b) { return a != b; });
+      break;
+    case CompareFunc::GreaterEqual:
+      each([](float a, float b) { return a >= b; });
+      break;
+    case CompareFunc::Always:
+      bits = 0xFFFFu;
+      break;
+  }
+  return uint16_t(bits);
+}
+
+// Times the parts of one sampled batch: each lap() adds the cycles since the last to a
+// counter, each mark taken once the work before it has executed. Does nothing for a batch
+// that is not sampled.
+class BatchTimer {
+ public:
+  explicit BatchTimer(bool on)
+      : on_(on), mark_(on ? cycle_count_after_earlier_instructions() : 0) {}
+  void lap(uint64_t& into) {
+    if (!on_) return;
+    const uint64_t now = cycle_count_after_earlier_instructions();
+    into += now - mark_;
+    mark_ = now;
+  }
+
+ private:
+  bool on_;
+  uint64_t mark_;
+};
+
+Qualifier qualifier_of(InterpolationMode mode) {
+  return mode == InterpolationMode::Smooth          ? Qualifier::Smooth
+         : mode == InterpolationMode::NoPerspective ? Qualifier::NoPerspective
+                                                    : Qualifier::Flat;
+}
+
+}  // namespace
+
+FragmentCounters& FragmentCounters::operator+=(const FragmentCounters& other) {
+  invocations += other.invocations;
+  helpers += other.helpers;
+  early_depth_rejects += other.early_depth_rejects;
+  late_depth_rejects += other.late_depth_rejects;
+  discarded += other.discarded;
+  samples_passed += other.samples_passed;
+  multi_triangle_batch_lanes += other.multi_triangle_batch_lanes;
+  batches += other.batches;
+  timed_batches += other.timed_batches;
+  tile_cycles += other.tile_cycles;
+  shading_cycles += other.shading_cycles;
+  output_cycles += other.output_cycles;
+  return *this;
+}
+
+void split_raster_time(const FragmentCounters& fragments, uint64_t pass_cycles, uint32_t threads,
+                       DrawStatistics& stats) {
+  const uint64_t total = stats.raster_and_fragment_ns;
+  stats.rasterization_ns = total;
+  stats.fragment_shading_ns = stats.output_ns = stats.raster_idle_ns = 0;
+  if (fragments.tile_cycles == 0) return;
+  const double tiles = double(fragments.tile_cycles);
+  const double capacity = double(threads) * double(pass_cycles);
+  // A pass timed as shorter than its tiles (a coarse clock) counts as all busy.
+  const double busy = capacity > tiles ? tiles / capacity : 1.0;
+  const uint64_t working = uint64_t(double(total) * busy);
+  stats.raster_idle_ns = total - working;
+  stats.rasterization_ns = working;
+  if (fragments.timed_batches == 0) return;
+  // The sampled batches stand for all of them.
+  const double per_sample = double(fragments.batches) / double(fragments.timed_batches);
+  const double shading = std::min(tiles, double(fragments.shading_cycles) * per_sample);
+  const double output = std::min(tiles - shading, double(fragments.output_cycles) * per_sample);
+  stats.fragment_shading_ns = uint64_t(double(working) * shading / tiles);
+  stats.output_ns = uint64_t(double(working) * output / tiles);
+  stats.rasterization_ns = working - stats.fragment_shading_ns - stats.output_ns;
+}
+
+// ---- The batch's lanes, as the steps compute them ----
+
+template <FragmentInstrumentation I>
+struct FragmentStage<I>::Lanes {
+  uint32_t count = 0;  // 4 * quad_count
+  // Each lane's pixel index. A quad's origin is always inside the framebuffer; a lane past
+  // its right or top edge (odd sizes) is never covered and takes the origin's index, so
+  // every index can be read.
+  std::array<uint32_t, kBatchLanes> pixel;
+  alignas(64) std::array<std::array<int64_t, kBatchLanes>, 3> edge;  // exact, at each sample
+  alignas(64) LaneArray b0, b1, b2;                                  // screen-space barycentrics
+  alignas(64) LaneArray depth;                                       // window depth, clamped
+  // Each lane's triangle's 1 / w at its vertices (batches of several triangles only).
+  alignas(64) LaneArray inv_w0, inv_w1, inv_w2;
+  alignas(64) LaneArray p1, p2, inv_w;  // perspective weights b_i / w_i normalized, and 1 / w
+};
+
+// Which lanes got how far.
+template <FragmentInstrumentation I>
+struct FragmentStage<I>::Masks {
+  uint16_t early_passed = 0xFFFFu;  // covered lanes the early depth test passed
+  uint16_t live = 0;                // lanes still alive
+  uint16_t shaded = 0;              // lanes shaded as fragments (not helpers)
+  uint16_t helpers = 0;             // the batch's helper lanes
+  uint16_t discarded = 0;
+  uint16_t late_tested = 0;  // lanes the late depth test saw
+  uint16_t written = 0;
+};
+
+// What a traced batch got as far as it went (null for what it did not reach).
+template <FragmentInstrumentation I>
+struct FragmentStage<I>::TraceRecord {
+  std::vector<FragmentTrace>* sink = nullptr;
+  uint16_t lanes = 0;  // lanes on traced pixels
+  alignas(64) LaneArray stored_depth;
+  const QuadBatch* batch = nullptr;
+  const Lanes* values = nullptr;
+  const Masks* masks = nullptr;
+  bool interpolated = false;  // the perspective weights were computed
+  const BatchOutput* out = nullptr;
+  alignas(64) std::array<LaneArray, kMaxVaryingComponents> varyings;  // as the kernel had them
+};
+
+template <FragmentInstrumentation I>
+FragmentStage<I>::FragmentStage(const FragmentState& state, Framebuffer& framebuffer,
+                                const ShaderKernel& kernel, const void* uniforms)
+    : state_(state),
+      kernel_(kernel),
+      uniforms_(uniforms),
+      width_(framebuffer.width()),
+      height_(framebuffer.height()) {
+  for (uint32_t k = 0; k < state.color_attachments; ++k) color_[k] = framebuffer.color_data(k);
+  depth_ = framebuffer.has_depth() ? framebuffer.depth_data() : nullptr;
+  primitive_id_ = state.write_primitive_id ? framebuffer.primitive_id_data() : nullptr;
+  draw_id_ = framebuffer.has_draw_id() ? framebuffer.draw_id_data() : nullptr;
+  if constexpr (I.fragment_counts) {
+    overdraw_ = framebuffer.has_overdraw() ? framebuffer.overdraw_data() : nullptr;
+    if (framebuffer.has_quad_masks()) {
+      quad_coverage_ = framebuffer.quad_coverage_data();
+      helper_mask_ = framebuffer.helper_mask_data();
+    }
+  }
+}
+
+template <FragmentInstrumentation I>
+void FragmentStage<I>::shade_batch(QuadBatch& batch, FragmentCounters& counters,
+                                   std::vector<FragmentTrace>* trace) const {
+  batch.pad();
+  // A large triangle fills whole batches by itself: its constants are then the same in
+  // every lane, and read as scalars (compiled separately: broadcasts, no gathers).
+  if (batch.one_triangle())
+    run<true>(batch, counters, trace);
+  else
+    run<false>(batch, counters, trace);
+}
+
+template <FragmentInstrumentation I>
+template <bool kOneTriangle>
+void FragmentStage<I>::run(const QuadBatch& batch, FragmentCounters& counters,
+                           std::vector<FragmentTrace>* trace) const {
+  Lanes lanes;
+  interpolate<kOneTriangle>(batch, lanes);
+  Masks masks;
+
+  [[maybe_unused]] std::conditional_t<I.trace, TraceRecord, std::monostate> traced;
+  TraceRecord* record = nullptr;
+  if constexpr (I.trace)
+    if (trace) [[unlikely]]
+      record = begin_trace(batch, lanes, masks, *trace, traced);
+  // Covered lanes are inside the framebuffer (the rasterizer's bounds), so their pixel
+  // indices are their own.
+  if constexpr (I.fragment_counts) {
+    if (overdraw_) [[unlikely]]
+      for (uint32_t lane = 0; lane < lanes.count; ++lane)
+        if (batch.coverage & (1u << lane)) ++overdraw_[lanes.pixel[lane]];
+  }
+
+  bool timed = false;
+  if constexpr (I.stage_times) {
+    timed = state_.time_stages &&
+            (counters.batches++ + counters.timing_phase) % kTimedBatchInterval == 0;
+    counters.timed_batches += timed ? 1 : 0;
+  }
+  BatchTimer timer(timed);
+  masks.live = batch.coverage;
+  if (state_.early_depth) {
+    masks.live = masks.early_passed = early_depth(lanes, batch.coverage, counters);
+    if (masks.live == 0) {
+      timer.lap(counters.output_cycles);
+      if (record) write_trace(*record);
+      return;
+    }
+  }
+  timer.lap(counters.output_cycles);
+
+  BatchOutput out;
+  shade<kOneTriangle>(batch, lanes, masks, out, record ? record->varyings.data() : nullptr,
+                      counters);
+  if (record) {
+    record->interpolated = true;
+    record->out = &out;
+  }
+  timer.lap(counters.shading_cycles);
+
+  if (late_tests(lanes, out, masks, counters) != 0) write(batch, lanes, masks, out);
+  timer.lap(counters.output_cycles);
+  if (record) [[unlikely]]
+    write_trace(*record);
+}
+
+// The record of a batch on a traced tile: which lanes are on traced pixels, and what the
+// depth buffer held there before. Null when none is.
+template <FragmentInstrumentation I>
+auto FragmentStage<I>::begin_trace(const QuadBatch& batch, const Lanes& lanes, const Masks& masks,
+                                   std::vector<FragmentTrace>& sink, TraceRecord& record) const
+    -> TraceRecord* {
+  record.sink = &sink;
+  for (uint32_t lane = 0; lane < lanes.count; ++lane) {
+    const int32_t x = batch.quad_x[lane / 4] + int32_t(lane & 1);
+    const int32_t y = batch.quad_y[lane / 4] + int32_t((lane >> 1) & 1u);
+    if (uint32_t(x) < width_ && uint32_t(y) < height_ && state_.trace->contains(x, y))
+      record.lanes |= uint16_t(1u << lane);
+    record.stored_depth[lane] = depth_ ? depth_[lanes.pixel[lane]] : 0.0f;
+  }
+  record.batch = &batch;
+  record.values = &lanes;
+  record.masks = &masks;
+  return record.lanes ? &record : nullptr;
+}
+
+// Exact edge values at every lane's sample, then screen-space barycentrics (edge value
+// over twice the area) and window depth.
+template <FragmentInstrumentation I>
+template <bool kOneTriangle>
+void FragmentStage<I>::interpolate(const QuadBatch& batch, Lanes& lanes) const {
+  const std::array<const TriangleSetup*, kBatchQuads>& tri = batch.triangle;
+  lanes.count = 4 * batch.quad_count;
+  for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+    const int32_t x = batch.quad_x[quad], y = batch.quad_y[quad];
+    const uint32_t origin = uint32_t(y) * width_ + uint32_t(x);
+    const bool has_right = uint32_t(x) + 1 < width_, has_top = uint32_t(y) + 1 < height_;
+    for (uint32_t i = 0; i < 4; ++i) {
+      const bool right = i & 1, top = i >> 1;
+      lanes.pixel[4 * quad + i] = (right && !has_right) || (top && !has_top)
+                                      ? origin
+                                      : origin + (right ? 1 : 0) + (top ? width_ : 0);
+    }
+  }
+  for (int e = 0; e < 3; ++e) {
+    for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+      const int64_t origin = batch.edge[e][quad];
+      const EdgeFunction function = shadelab::edge(*tri[quad], e);
+      const int64_t step_x = function.step_x(), step_y = function.step_y();
+      lanes.edge[e][4 * quad + 0] = origin;
+      lanes.edge[e][4 * quad + 1] = origin + step_x;
+      lanes.edge[e][4 * quad + 2] = origin + step_y;
+      lanes.edge[e][4 * quad + 3] = origin + step_x + step_y;
+    }
+  }
+  // Each lane's triangle constants, so that what follows runs over all lanes at once; a
+  // batch of one triangle reads them as scalars instead.
+  alignas(64) LaneArray inv_twice_area, z0, z1, z2;
+  const TriangleSetup& first = *tri[0];
+  for (uint32_t quad = 0; quad < kBatchQuads && !kOneTriangle; ++quad) {
+    const TriangleSetup& t = *tri[quad];
+    for (uint32_t i = 4 * quad; i < 4 * quad + 4; ++i) {
+      inv_twice_area[i] = t.inv_twice_area;
+      z0[i] = t.z[0];
+      z1[i] = t.z[1];
+      z2[i] = t.z[2];
+      lanes.inv_w0[i] = t.inv_w[0];
+      lanes.inv_w1[i] = t.inv_w[1];
+      lanes.inv_w2[i] = t.inv_w[2];
+    }
+  }
+  const auto constant = [](const LaneArray& per_lane, float shared, uint32_t lane) {
+    if constexpr (kOneTriangle)
+      return shared;
+    else
+      return per_lane[lane];
+  };
+  for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
+    const float inv_area = constant(inv_twice_area, first.inv_twice_area, lane);
+    lanes.b0[lane] = float(lanes.edge[0][lane]) * inv_area;
+    lanes.b1[lane] = float(lanes.edge[1][lane]) * inv_area;
+    lanes.b2[lane] = float(lanes.edge[2][lane]) * inv_area;
+    const float za = constant(z0, first.z[0], lane), zb = constant(z1, first.z[1], lane),
+                zc = constant(z2, first.z[2], lane);
+    const float z = za + lanes.b1[lane] * (zb - za) + lanes.b2[lane] * (zc - za);
+    lanes.depth[lane] = std::min(std::max(z, state_.depth_min), state_.depth_max);
+  }
+}
+
+template <FragmentInstrumentation I>
+uint16_t FragmentStage<I>::early_depth(const Lanes& lanes, uint16_t covered,
+                                       FragmentCounters& counters) const {
+  const uint16_t passed = depth_test(lanes, covered);
+  counters.early_depth_rejects += std::popcount(unsigned(covered & ~passed));
+  return passed;
+}
+
+// The perspective weights, then the kernel; counts the invocations.
+template <FragmentInstrumentation I>
+template <bool kOneTriangle>
+void FragmentStage<I>::shade(const QuadBatch& batch, Lanes& lanes, Masks& masks, BatchOutput& out,
+                             LaneArray* varyings_out, FragmentCounters& counters) const {
+  const TriangleSetup& first = *batch.triangle[0];
+  const auto constant = [](const LaneArray& per_lane, float shared, uint32_t lane) {
+    if constexpr (kOneTriangle)
+      return shared;
+    else
+      return per_lane[lane];
+  };
+  // Perspective-correct weights b_i / w_i, normalized; their sum is the interpolated 1/w.
+  for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
+    const float q0 = lanes.b0[lane] * constant(lanes.inv_w0, first.inv_w[0], lane);
+    const float q1 = lanes.b1[lane] * constant(lanes.inv_w1, first.inv_w[1], lane);
+    const float q2 = lanes.b2[lane] * constant(lanes.inv_w2, first.inv_w[2], lane);
+    lanes.inv_w[lane] = q0 + q1 + q2;
+    const float normalize = 1.0f / lanes.inv_w[lane];
+    lanes.p1[lane] = q1 * normalize;
+    lanes.p2[lane] = q2 * normalize;
+  }
+
+  FragmentKernelInput in;
+  in.quad_count = batch.quad_count;
+  in.quad_x = batch.quad_x;
+  in.quad_y = batch.quad_y;
+  for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+    in.primitive_id[quad] = batch.triangle[quad]->primitive_id;
+    if (batch.triangle[quad]->front_facing()) in.front_facing_mask |= uint16_t(0xFu << (4 * quad));
+  }
+  masks.helpers = uint16_t(~masks.live & ((1u << lanes.count) - 1u));
+  in.helper_mask = masks.helpers;
+  in.frag_z = &lanes.depth;
+  in.frag_w = &lanes.inv_w;
+  in.interpolation = batch.interpolation;
+  in.one_triangle = kOneTriangle;
+  in.modes = state_.mode.data();
+  in.perspective_weights = {&lanes.p1, &lanes.p2};
+  in.linear_weights = {&lanes.b1, &lanes.b2};
+  in.varyings_out = varyings_out;
+  masks.shaded = masks.live;
+  kernel_.shade_fragments(uniforms_, in, out);
+
+  // Helpers are the other lanes of quads that have a live lane; a quad the early depth
+  // test emptied is shaded only because it shares the batch, and is not counted, so the
+  // counts do not depend on how quads were batched (but for multi_triangle_batch_lanes,
+  // which counts by batch).
+  const int shaded = std::popcount(unsigned(masks.live));
+  int active_quads = 0;
+  for (uint32_t quad = 0; quad < batch.quad_count; ++quad)
+    active_quads += (masks.live >> (4 * quad)) & 0xFu ? 1 : 0;
+  counters.invocations += shaded;
+  counters.helpers += 4 * active_quads - shaded;
+  if constexpr (!kOneTriangle) counters.multi_triangle_batch_lanes += 4 * active_quads;
+}
+
+// Discard, then the depth test after shading where it did not run before. Returns the
+// lanes that reach the framebuffer.
+template <FragmentInstrumentation I>
+uint16_t FragmentStage<I>::late_tests(Lanes& lanes, const BatchOutput& out, Masks& masks,
+                                      FragmentCounters& counters) const {
+  if (state_.discards) {
+    const uint16_t discarded = masks.live & out.discard_mask;
+    counters.discarded += std::popcount(unsigned(discarded));
+    masks.live &= uint16_t(~discarded);
+  }
+  masks.discarded = uint16_t(masks.shaded & ~masks.live);
+  if (!state_.early_depth && state_.depth_test) {
+    if (state_.writes_depth)
+      for (uint32_t lane = 0; lane < lanes.count; ++lane)
+        lanes.depth[lane] = std::min(std::max(out.depth[lane], state_.depth_min), state_.depth_max);
+    const uint16_t passed = depth_test(lanes, masks.live);
+    counters.late_depth_rejects += std::popcount(unsigned(masks.live & ~passed));
+    masks.late_tested = masks.live;
+    masks.live = passed;
+  }
+  counters.samples_passed += std::popcount(unsigned(masks.live));
+  masks.written = masks.live;
+  return masks.live;
+}
+
+template <FragmentInstrumentation I>
+void FragmentStage<I>::write(const QuadBatch& batch, const Lanes& lanes, const Masks& masks,
+                             const BatchOutput& out) const {
+  const uint16_t live = masks.written;
+  write_colors(lanes, out, live);
+  if (primitive_id_)
+    for_each_lane(live, [&](uint32_t lane) {
+      primitive_id_[lanes.pixel[lane]] = batch.triangle[lane / 4]->primitive_id;
+    });
+  if (draw_id_)
+    for_each_lane(live, [&](uint32_t lane) { draw_id_[lanes.pixel[lane]] = state_.draw_id; });
+  if constexpr (I.fragment_counts)
+    if (quad_coverage_) [[unlikely]]
+      count_fragments(batch, lanes, masks);
+}
+
+// The quad masks of each written lane's fragment.
+template <FragmentInstrumentation I>
+void FragmentStage<I>::count_fragments(const QuadBatch& batch, const Lanes& lanes,
+                                       const Masks& masks) const {
+  for (uint32_t lane = 0; lane < lanes.count; ++lane) {
+    if (!(masks.written & (1u << lane))) continue;
+    const uint32_t shift = 4 * (lane / 4);
+    quad_coverage_[lanes.pixel[lane]] = uint8_t((batch.coverage >> shift) & 0xFu);
+    helper_mask_[lanes.pixel[lane]] = uint8_t((masks.helpers >> shift) & 0xFu);
+  }
+}
+
+// Tests the lanes of `mask` against the depth buffer; writes the passing depths when the
+// depth mask allows. Returns the passing lanes. The comparison runs over all lanes at
+// once (every lane's pixel index can be read).
+template <FragmentInstrumentation I>
+uint16_t FragmentStage<I>::depth_test(const Lanes& lanes, uint16_t mask) const {
+  alignas(64) LaneArray stored;
+  for (uint32_t lane = 0; lane < kBatchLanes; ++lane) stored[lane] = depth_[lanes.pixel[lane]];
+  const uint16_t passed = compare_lanes(state_.depth_func, lanes.depth, stored) & mask;
+  if (state_.depth_write)
+    for_each_lane(passed, [&](uint32_t lane) { depth_[lanes.pixel[lane]] = lanes.depth[lane]; });
+  return passed;
+}
+
+template <FragmentInstrumentation I>
+void FragmentStage<I>::write_colors(const Lanes& lanes, const BatchOutput& out,
+                                    uint16_t live) const {
+  const ColorMask& mask = state_.color_mask;
+  // Read once: as far as the compiler knows, a colour store could change the state, so
+  // testing it per lane reloaded it per lane (the overdraw frame's writes).
+  const bool replace = !state_.blend.enabled && mask.all();
+  for (uint32_t k = 0; k < state_.color_attachments; ++k) {
+    glm::vec4* color = color_[k];
+    const auto& channel = out.color[k];
+    if (replace) {
+      for_each_lane(live, [&](uint32_t lane) {
+        color[lanes.pixel[lane]] =
+            glm::vec4(channel[0][lane], channel[1][lane], channel[2][lane], channel[3][lane]);
+      });
+      continue;
+    }
+    for_each_lane(live, [&](uint32_t lane) {
+      glm::vec4& destination = color[lanes.pixel[lane]];
+      glm::vec4 value(channel[0][lane], channel[1][lane], channel[2][lane], channel[3][lane]);
+      if (state_.blend.enabled) value = blend_colors(state_.blend, value, destination);
+      if (mask.all()) {
+        destination = value;
+      } else {
+        if (mask.r) destination.r = value.r;
+        if (mask.g) destination.g = value.g;
+        if (mask.b) destination.b = value.b;
+        if (mask.a) destination.a = value.a;
+      }
+    });
+  }
+}
+
+namespace {
+
+// The set-up triangle as a trace shows it.
+void describe_triangle(const TriangleSetup& t, FragmentTrace& f) {
+  f.primitive_id = t.primitive_id;
+  f.fixed_x = t.x;
+  f.fixed_y = t.y;
+  f.window_z = t.z;
+  f.inv_w = t.inv_w;
+  f.front_facing = t.front_facing();
+  for (int e = 0; e < 3; ++e) f.edge_inclusive[e] = t.flags & (TriangleSetup::kInclusiveEdge0 << e);
+  f.twice_area =
+      int64_t(t.x[1] - t.x[0]) * (t.y[2] - t.y[0]) - int64_t(t.x[2] - t.x[0]) * (t.y[1] - t.y[0]);
+}
+
+}  // namespace
+
+// Appends the traced lanes' records: every covered lane, and the helper lanes of quads
+// that were shaded (the other lanes of a batch's quads are not invocations). Out of line
+// and cold: a traced tile's other batches must not pay for this code.
+template <FragmentInstrumentation I>
+[[gnu::noinline, gnu::cold]] void FragmentStage<I>::write_trace(const TraceRecord& r) const {
+  const QuadBatch& batch = *r.batch;
+  for (uint32_t lane = 0; lane < 4 * batch.quad_count; ++lane) {
+    const uint16_t bit = uint16_t(1u << lane);
+    const uint32_t quad = lane / 4;
+    const bool covered = batch.coverage & bit;
+    const bool quad_shaded = r.out && ((r.masks->shaded >> (4 * quad)) & 0xFu);
+    if (!(r.lanes & bit) || (!covered && !quad_shaded)) continue;
+    FragmentTrace f;
+    f.draw_id = state_.draw_id;
+    describe_triangle(*batch.triangle[quad], f);
+    f.x = batch.quad_x[quad] + int32_t(lane & 1);
+    f.y = batch.quad_y[quad] + int32_t((lane >> 1) & 1u);
+    f.covered = covered;
+    f.shaded = quad_shaded;
+    f.helper = quad_shaded && !(r.masks->shaded & bit);
+    trace_values(r, lane, f);
+    r.sink->push_back(std::move(f));
+  }
+}
+
+// What the float path computed for `lane`, and what the per-fragment operations did.
+template <FragmentInstrumentation I>
+void FragmentStage<I>::trace_values(const TraceRecord& r, uint32_t lane, FragmentTrace& f) const {
+  const Lanes& lanes = *r.values;
+  const Masks& masks = *r.masks;
+  const uint16_t bit = uint16_t(1u << lane);
+  const uint32_t n = kernel_.components;
+  for (int e = 0; e < 3; ++e) f.edge[e] = lanes.edge[e][lane];
+  f.screen_barycentric = {lanes.b0[lane], lanes.b1[lane], lanes.b2[lane]};
+  // The set-up triangle's values at its vertices; the renderer replaces them with the
+  // vertex shader's own where a set-up vertex is one of the primitive's.
+  const float* data = r.batch->interpolation[lane / 4];
+  for (uint32_t c = 0; c < n; ++c) f.qualifier.push_back(qualifier_of(state_.mode[c]));
+  for (uint32_t v = 0; v < 3; ++v)
+    for (uint32_t c = 0; c < n; ++c)
+      f.vertex_varyings.push_back(v == 0 ? data[c] : data[c] + data[v * n + c]);
+  if (r.interpolated) {
+    f.perspective_barycentric = {1.0f - lanes.p1[lane] - lanes.p2[lane], lanes.p1[lane],
+                                 lanes.p2[lane]};
+    f.interpolated = true;
+    f.frag_w = lanes.inv_w[lane];
+  }
+  if (f.shaded)
+    for (uint32_t c = 0; c < n; ++c) f.varyings.push_back(r.varyings[c][lane]);
+  f.depth = lanes.depth[lane];
+  f.stored_depth = r.stored_depth[lane];
+  if (f.covered && state_.depth_test) {
+    if (state_.early_depth)
+      f.depth_test =
+          (masks.early_passed & bit) ? DepthTestResult::Passed : DepthTestResult::FailedEarly;
+    else if (masks.late_tested & bit)
+      f.depth_test = (masks.written & bit) ? DepthTestResult::Passed : DepthTestResult::FailedLate;
+  }
+  f.discarded = masks.discarded & bit;
+  if (r.out && f.shaded)
+    f.shader_color = glm::vec4(r.out->color[0][0][lane], r.out->color[0][1][lane],
+                               r.out->color[0][2][lane], r.out->color[0][3][lane]);
+  f.written = masks.written & bit;
+  if (f.written && state_.color_attachments > 0) f.written_color = color_[0][lanes.pixel[lane]];
+}
+
+template class FragmentStage<kPlainFragments>;
+template class FragmentStage<kInstrumentedFragments>;
+
+}  // namespace shadelab

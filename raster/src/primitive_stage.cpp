@@ -1,0 +1,232 @@
+#include "primitive_stage.h"
+
+#include <algorithm>
+#include <cmath>
+#include <variant>
+
+#include "primitive_assembly.h"
+
+namespace shadelab {
+
+PrimitiveCounters& PrimitiveCounters::operator+=(const PrimitiveCounters& other) {
+  primitives_submitted += other.primitives_submitted;
+  clipping_input += other.clipping_input;
+  clipping_output += other.clipping_output;
+  clipped += other.clipped;
+  nonfinite += other.nonfinite;
+  culled += other.culled;
+  degenerate += other.degenerate;
+  outside_viewport += other.outside_viewport;
+  between_pixel_centers += other.between_pixel_centers;
+  outside_scissor += other.outside_scissor;
+  rasterized += other.rasterized;
+  tiles_touched += other.tiles_touched;
+  return *this;
+}
+
+namespace {
+
+void count_setup(SetupResult result, PrimitiveCounters& counters) {
+  switch (result) {
+    case SetupResult::Rasterize:
+    case SetupResult::CoversNoSample:  // rasterized, at setup: no bin, no fragment
+      ++counters.rasterized;
+      break;
+    case SetupResult::Culled:
+      ++counters.culled;
+      break;
+    case SetupResult::Degenerate:
+      ++counters.degenerate;
+      break;
+    case SetupResult::OutsideViewport:
+      ++counters.outside_viewport;
+      break;
+    case SetupResult::BetweenPixelCenters:
+      ++counters.between_pixel_centers;
+      break;
+    case SetupResult::OutsideScissor:
+      ++counters.outside_scissor;
+      break;
+  }
+}
+
+void load_clip_vertex(const ShadedVertices& shaded, uint32_t vertex, ClipVertex& out) {
+  out.position = shaded.position_of(vertex);
+  const float* source = shaded.varyings_of(vertex);
+  std::copy(source, source + shaded.components, out.varyings.begin());
+}
+
+// How far ahead process_chunk fetches a triangle's vertices (in primitives). A mesh's
+// index buffer names its vertices in no cache-friendly order: on the dragon most of a
+// triangle's vertices miss every cache, and setting one up takes less time than a miss.
+// Measured on the dragon (bench/).
+constexpr uint32_t kPrefetchVerticesAhead = 8;
+
+// Keeps lane `lane` of a decided block (decide_setup) when it makes fragments: only then
+// does it take the chunk's next slots.
+template <uint32_t W>
+[[gnu::always_inline]] inline void keep_decided(const PrimitiveStageState& state,
+                                                const SetupLanes<W>& lanes, uint32_t lane,
+                                                std::array<const WindowVertex*, 3> window,
+                                                std::array<const float*, 3> varyings,
+                                                const float* provoking_varyings,
+                                                uint32_t primitive_id, TileBins& bins,
+                                                PrimitiveCounters& counters) {
+  const SetupResult result = SetupResult(lanes.result[lane]);
+  count_setup(result, counters);
+  if (result != SetupResult::Rasterize) return;
+  const size_t index = bins.triangles.size();
+  store_setup(state.setup, lanes, lane, window, varyings, provoking_varyings, primitive_id,
+              bins.triangles.emplace_back(), bins.bounds.emplace_back(),
+              bins.interpolation_of(index));
+}
+
+// Sets up one of the clipper's triangles: a block of one lane.
+void setup_clipped(const PrimitiveStageState& state, std::array<const WindowVertex*, 3> window,
+                   std::array<const float*, 3> varyings, const float* provoking_varyings,
+                   uint32_t primitive_id, TileBins& bins, PrimitiveCounters& counters) {
+  SetupLanes<1> lane;
+  lane.load(0, window);
+  decide_setup(state.setup, lane);
+  keep_decided(state, lane, 0, window, varyings, provoking_varyings, primitive_id, bins, counters);
+}
+
+// One chunk of consecutive primitives: assemble, clip, set up, in primitive order. Blocks
+// of kSetupLanes primitives are assembled first; those that need no clipping (a mesh's
+// triangles) are decided side by side (decide_setup), then every primitive of the block is
+// kept, clipped or dropped in order.
+template <class VertexOfElement>
+void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shaded,
+                   VertexOfElement vertex_of_element, uint32_t begin, uint32_t end, TileBins& bins,
+                   PrimitiveCounters& counters) {
+  for (uint32_t block = begin; block < end; block += kSetupLanes) {
+    const uint32_t count = std::min(kSetupLanes, end - block);
+    std::array<std::array<uint32_t, 3>, kSetupLanes> vertex;
+    std::array<uint32_t, kSetupLanes> provoking;
+    std::array<uint8_t, kSetupLanes> any_code, all_codes;  // the vertices' codes, or-ed and and-ed
+    // Lanes left invalid (past `count`, or needing the clipper) decide to Degenerate and are
+    // never read.
+    SetupLanes<kSetupLanes> lanes;
+    for (uint32_t k = 0; k < count; ++k) {
+      const uint32_t primitive = block + k;
+      if (primitive + kPrefetchVerticesAhead < end) {
+        const AssembledTriangle ahead = assemble_triangle(state.topology, state.provoking_vertex,
+                                                          primitive + kPrefetchVerticesAhead);
+        for (int i = 0; i < 3; ++i) {
+          const uint32_t v = vertex_of_element(ahead.element[i]);
+          __builtin_prefetch(&shaded.clip_code[v]);
+          // A vertex's window position and varyings may each straddle two cache lines.
+          __builtin_prefetch(&shaded.window[v]);
+          __builtin_prefetch(&shaded.window[v].valid);
+          const float* varyings = shaded.varyings_of(v);
+          __builtin_prefetch(varyings);
+          if (shaded.components > 0) __builtin_prefetch(varyings + shaded.components - 1);
+        }
+      }
+      const AssembledTriangle tri =
+          assemble_triangle(state.topology, state.provoking_vertex, primitive);
+      for (int i = 0; i < 3; ++i) vertex[k][i] = vertex_of_element(tri.element[i]);
+      provoking[k] = vertex[k][tri.provoking];
+      const uint8_t code0 = shaded.clip_code[vertex[k][0]];
+      const uint8_t code1 = shaded.clip_code[vertex[k][1]];
+      const uint8_t code2 = shaded.clip_code[vertex[k][2]];
+      any_code[k] = code0 | code1 | code2;
+      all_codes[k] = code0 & code1 & code2;
+      if (any_code[k] != 0) continue;
+      lanes.load(k, {&shaded.window[vertex[k][0]], &shaded.window[vertex[k][1]],
+                     &shaded.window[vertex[k][2]]});
+    }
+    decide_setup(state.setup, lanes);
+
+    for (uint32_t k = 0; k < count; ++k) {
+      const uint32_t primitive = block + k;
+      if (any_code[k] & kNonFiniteVertex) {
+        ++counters.nonfinite;
+        continue;
+      }
+      ++counters.clipping_input;
+      const float* provoking_varyings = shaded.varyings_of(provoking[k]);
+      const std::array<uint32_t, 3>& v = vertex[k];
+      if (any_code[k] == 0) {
+        ++counters.clipping_output;
+        keep_decided(state, lanes, k,
+                     {&shaded.window[v[0]], &shaded.window[v[1]], &shaded.window[v[2]]},
+                     {shaded.varyings_of(v[0]), shaded.varyings_of(v[1]), shaded.varyings_of(v[2])},
+                     provoking_varyings, primitive, bins, counters);
+        continue;
+      }
+      ++counters.clipped;
+      if (all_codes[k]) continue;  // all three outside one plane: nothing is left
+
+      ClipVertex a, b, c;
+      load_clip_vertex(shaded, v[0], a);
+      load_clip_vertex(shaded, v[1], b);
+      load_clip_vertex(shaded, v[2], c);
+      ClippedPolygon polygon;
+      clip_triangle(state.clip_planes, a, b, c, shaded.components, state.noperspective, polygon);
+      for (uint32_t i = 1; i + 1 < polygon.vertex_count; ++i) {
+        ++counters.clipping_output;
+        const ClipVertex& v0 = polygon.vertex[0];
+        const ClipVertex& v1 = polygon.vertex[i];
+        const ClipVertex& v2 = polygon.vertex[i + 1];
+        // The clipper's vertices snap through the same to_window() as the vertex stage's.
+        const WindowVertex w0 = to_window(state.setup.viewport, v0.position),
+                           w1 = to_window(state.setup.viewport, v1.position),
+                           w2 = to_window(state.setup.viewport, v2.position);
+        setup_clipped(state, {&w0, &w1, &w2},
+                      {v0.varyings.data(), v1.varyings.data(), v2.varyings.data()},
+                      provoking_varyings, primitive, bins, counters);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+PrimitiveCounters run_primitive_stage(ThreadPool& pool, const PrimitiveStageState& state,
+                                      const DrawInput& input, const ShadedVertices& shaded,
+                                      std::vector<TileBins>& chunks) {
+  const uint32_t primitives = primitive_count(state.topology, input.count);
+  const uint64_t rows_allowed =
+      std::max<uint64_t>(1, kMaxBinRowEntries / (uint64_t(state.grid.count()) + 1));
+  const uint32_t max_chunks = uint32_t(
+      std::clamp<uint64_t>(rows_allowed, 1, std::max(1u, pool.threads() * kChunksPerThread)));
+  const uint32_t chunk_count = std::clamp<uint32_t>(
+      (primitives + kMinPrimitivesPerChunk - 1) / kMinPrimitivesPerChunk, 1u, max_chunks);
+  const uint32_t per_chunk = (primitives + chunk_count - 1) / chunk_count;
+  chunks.resize(chunk_count);
+  std::vector<PrimitiveCounters> counters(chunk_count);
+
+  pool.for_each_index(chunk_count, [&](size_t c) {
+    TileBins& bins = chunks[c];
+    bins.clear();
+    bins.interpolation_stride = 3 * shaded.components;
+    // Counted locally and stored once, so chunks on different threads share no cache line.
+    PrimitiveCounters local;
+    const uint32_t begin = std::min(primitives, uint32_t(c) * per_chunk);
+    const uint32_t end = std::min(primitives, begin + per_chunk);
+    const uint32_t first = input.first;
+    if (std::holds_alternative<std::monostate>(input.indices)) {
+      process_chunk(
+          state, shaded, [first](uint32_t e) { return first + e; }, begin, end, bins, local);
+    } else if (auto* u16 = std::get_if<std::span<const uint16_t>>(&input.indices)) {
+      const uint16_t* indices = u16->data() + first;
+      process_chunk(
+          state, shaded, [indices](uint32_t e) { return uint32_t(indices[e]); }, begin, end, bins,
+          local);
+    } else {
+      const uint32_t* indices = std::get<std::span<const uint32_t>>(input.indices).data() + first;
+      process_chunk(
+          state, shaded, [indices](uint32_t e) { return indices[e]; }, begin, end, bins, local);
+    }
+    local.tiles_touched = bin_triangles(state.grid, bins);
+    counters[c] = local;
+  });
+
+  PrimitiveCounters total;
+  for (const PrimitiveCounters& chunk : counters) total += chunk;
+  total.primitives_submitted = primitives;
+  return total;
+}
+
+}  // namespace shadelab

@@ -1,0 +1,70 @@
+// The tile rasterizer's output: batches of up to kBatchQuads covered 2x2 quads, each quad of
+// one triangle, with its coverage and exact edge values, in primitive order per pixel.
+// Guarantees: no two quads of a batch cover one pixel (QuadBatch::covers_pixels_of), so a
+// batch's per-fragment operations can run in any lane order.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "shadelab/core/kernel.h"
+#include "triangle_setup.h"
+
+namespace shadelab {
+
+// Up to kBatchQuads quads, no two covering one pixel, each with its triangle and that
+// triangle's interpolation data, its origin (even x, y), which lanes are covered, and each
+// edge function's exact value at the quad's lane 0; a lane's value adds the edge's per-pixel
+// steps (from the triangle, edge()) for its offset in the quad. Shading pads a partial batch
+// first: the quads past quad_count repeat quad 0.
+struct QuadBatch {
+  uint32_t quad_count = 0;
+  std::array<const TriangleSetup*, kBatchQuads> triangle{};
+  std::array<const float*, kBatchQuads> interpolation{};
+  std::array<int32_t, kBatchQuads> quad_x{}, quad_y{};
+  uint16_t coverage = 0;                                   // bit l: lane l covered
+  std::array<std::array<int64_t, kBatchQuads>, 3> edge{};  // edge[e][quad], at lane 0
+
+  // Whether a quad at (x, y) covering `lanes` would cover a pixel one of the batch's quads
+  // covers: the batch must be shaded first, so that each pixel sees its fragments in
+  // primitive order. Quads that only share a place do not conflict: the triangles of a mesh
+  // meet along edges, so consecutive small triangles often cover different pixels of one
+  // quad, and every per-fragment operation touches only the covered lanes' pixels (helper
+  // lanes write nothing). Without branches: the answer is a coin toss on such meshes.
+  bool covers_pixels_of(int32_t x, int32_t y, uint32_t lanes) const {
+    uint32_t shared = 0;
+    for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+      const uint32_t same_place =
+          uint32_t(quad < quad_count) & uint32_t(quad_x[quad] == x) & uint32_t(quad_y[quad] == y);
+      shared |= same_place ? (uint32_t(coverage) >> (4 * quad)) & lanes : 0u;
+    }
+    return shared != 0;
+  }
+
+  // Copies quad 0 into the quads past quad_count, so that shading reads every quad's data
+  // with plain loads: selecting quad 0 per quad made the compiler gather from the batch,
+  // and the gathers were a fifth of the small-triangle shading path.
+  void pad() {
+    for (uint32_t quad = quad_count; quad < kBatchQuads; ++quad) {
+      triangle[quad] = triangle[0];
+      interpolation[quad] = interpolation[0];
+      quad_x[quad] = quad_x[0];
+      quad_y[quad] = quad_y[0];
+      for (int e = 0; e < 3; ++e) edge[e][quad] = edge[e][0];
+    }
+  }
+
+  // Whether every quad is the same triangle's (a large triangle fills whole batches).
+  bool one_triangle() const {
+    bool same = true;
+    for (uint32_t quad = 1; quad < quad_count; ++quad) same = same && triangle[quad] == triangle[0];
+    return same;
+  }
+
+  void clear() {
+    quad_count = 0;
+    coverage = 0;
+  }
+};
+
+}  // namespace shadelab
