@@ -13,6 +13,7 @@
 
 #include "reference_raster.h"
 #include "test_support.h"
+#include "triangle_generator.h"
 
 namespace shadelab {
 namespace {
@@ -119,23 +120,28 @@ TEST(FillRule, FanAroundVertexOnPixelCentreHitsThatPixelOnce) {
   expect_same_counts(counts, testing::reference_coverage(other_triangulation, kSize, kSize));
 }
 
-TEST(FillRule, RandomSnappedTrianglesMatchReference) {
-  std::mt19937 random(20261213);
-  std::uniform_int_distribution<int64_t> coordinate(-8 * 256, (kSize + 8) * 256);
-  std::uniform_int_distribution<int64_t> small(-3 * 256, 3 * 256);
+// Every kind of triangle the shared generator makes (triangle_generator.h), reaching 8 pixels
+// past the viewport on each side: random ones of every size on the grid, on pixel centres and
+// on pixel corners; axis-aligned right triangles, small ones and slivers, where the tie rule
+// decides most samples.
+TEST(FillRule, GeneratedTrianglesMatchReference) {
+  testing::Rng rng(20261213);
+  const testing::WindowSquare square{-8, kSize + 8};
+  std::vector<testing::WindowTriangle> window;
+  const auto add = [&](const std::vector<testing::WindowTriangle>& more) {
+    window.insert(window.end(), more.begin(), more.end());
+  };
+  for (const auto& [q, count] :
+       {std::pair{testing::Quantize::Grid, 150}, std::pair{testing::Quantize::PixelCenter, 50},
+        std::pair{testing::Quantize::PixelCorner, 50}})
+    add(testing::triangles(count, [&] { return testing::random_triangle(rng, q, square); }));
+  add(testing::triangles(100, [&] { return testing::axis_aligned_triangle(rng, square); }));
+  add(testing::triangles(150, [&] { return testing::small_triangle(rng, square); }));
+  add(testing::triangles(100, [&] { return testing::sliver_triangle(rng, square); }));
+  testing::shuffle_winding(rng, window);
   std::vector<FixedPoint> vertices;
-  for (int t = 0; t < 300; ++t) {
-    const FixedPoint a{coordinate(random), coordinate(random)};
-    if (t % 3 == 0) {  // small and sliver triangles, where the tie rule decides most samples
-      vertices.insert(vertices.end(), {a,
-                                       {a.x + small(random), a.y + small(random)},
-                                       {a.x + small(random), a.y + small(random)}});
-    } else {
-      vertices.insert(
-          vertices.end(),
-          {a, {coordinate(random), coordinate(random)}, {coordinate(random), coordinate(random)}});
-    }
-  }
+  for (const testing::WindowTriangle& t : window)
+    for (const testing::WindowPoint& v : t) vertices.push_back(snap(v[0], v[1]));
   // Some vertices exactly on pixel centres and edges through them.
   vertices.insert(vertices.end(), {{10 * 256 + 128, 10 * 256 + 128},
                                    {40 * 256 + 128, 10 * 256 + 128},

@@ -7,9 +7,11 @@
 //      every covered one on the inside of all three edges (the edge functions recomputed
 //      here from the snapped vertices, with the tie rule); the statistics add up; the
 //      overdraw count is the covered fragments.
-//   2. two triangles sharing an edge, on the fixed-point grid (random, sliver and
-//      degenerate included), drawn with additive blending. Checked: every pixel is hit as
-//      many times as the textbook integer rule (tests/reference_raster.h) says, never twice.
+//   2. two triangles sharing an edge, on the fixed-point grid, from the generator the
+//      coverage tests share (tests/triangle_generator.h: random of any size, axis-aligned,
+//      small, slivers, degenerate included), drawn with additive blending. Checked: every
+//      pixel is hit as many times as the textbook integer rule (tests/reference_raster.h)
+//      says.
 // A failed check traps, which libFuzzer reports as a crash with the input.
 #include <fuzzer/FuzzedDataProvider.h>
 
@@ -22,6 +24,7 @@
 #include "reference_raster.h"
 #include "shadelab/shadelab.h"
 #include "test_support.h"
+#include "triangle_generator.h"
 
 namespace shadelab {
 namespace {
@@ -127,18 +130,50 @@ void random_draw(FuzzedDataProvider& input) {
   check(overdraw == covered);
 }
 
-// 2. Two triangles sharing an edge, on the fixed-point grid of a 64x64 target: coverage
-// as the integer rule says, no pixel twice.
+// The shared generator's randomness, drawn from the fuzzer's input (an exhausted input gives
+// the lowest values).
+struct FuzzedRandom {
+  FuzzedDataProvider& input;
+  double range(double lo, double hi) { return input.ConsumeFloatingPointInRange(lo, hi); }
+  int irange(int lo, int hi) { return input.ConsumeIntegralInRange(lo, hi); }
+  bool coin(double p = 0.5) { return input.ConsumeProbability<double>() < p; }
+};
+
+// 2. Two triangles sharing an edge, on the fixed-point grid of a 64x64 target and 4 pixels
+// around it, from the shared generator (triangle_generator.h): random ones of any size on the
+// grid, on pixel centres or corners, axis-aligned, small or slivers. The first is the
+// generator's (a, b, c); the second, (b, a, d), takes d from a second triangle of the same
+// kind, or for slivers a point just off a-b too: two slivers along one edge. Coverage as the
+// integer rule says: no pixel twice where c and d lie on either side of a-b.
 void shared_edge(FuzzedDataProvider& input) {
   constexpr int kSize = 64;  // a power of two: grid points map to clip space exactly
-  auto point = [&] {
-    return testing::FixedPoint{input.ConsumeIntegralInRange<int64_t>(-4 * 256, (kSize + 4) * 256),
-                               input.ConsumeIntegralInRange<int64_t>(-4 * 256, (kSize + 4) * 256)};
+  constexpr testing::WindowSquare kSquare{-4, kSize + 4};
+  FuzzedRandom random{input};
+  const int kind = input.ConsumeIntegralInRange(0, 5);
+  const auto generate = [&] {
+    switch (kind) {
+      case 0:
+        return testing::random_triangle(random, testing::Quantize::Grid, kSquare);
+      case 1:
+        return testing::random_triangle(random, testing::Quantize::PixelCenter, kSquare);
+      case 2:
+        return testing::random_triangle(random, testing::Quantize::PixelCorner, kSquare);
+      case 3:
+        return testing::axis_aligned_triangle(random, kSquare);
+      case 4:
+        return testing::small_triangle(random, kSquare);
+      default:
+        return testing::sliver_triangle(random, kSquare);
+    }
   };
-  const testing::FixedPoint a = point(), b = point(), c = point(), d = point();
-  // a-b is the shared edge; c and d lie on either side of it or not (then they overlap,
-  // and the rule still says how many times each pixel is covered).
-  const std::vector<testing::FixedPoint> triangles{a, b, c, b, a, d};
+  const testing::WindowTriangle first = generate();
+  const testing::WindowPoint d =
+      kind == 5 ? testing::sliver_apex(random, first[0], first[1]) : generate()[2];
+  // c and d lie on either side of a-b or not (then they overlap, and the rule still says how
+  // many times each pixel is covered).
+  std::vector<testing::FixedPoint> triangles;
+  for (const testing::WindowPoint& p : {first[0], first[1], first[2], first[1], first[0], d})
+    triangles.push_back(testing::snap(p[0], p[1]));
   std::vector<glm::vec4> clip;
   for (const testing::FixedPoint& p : triangles) clip.push_back(testing::clip_from_fixed(p, kSize));
   Renderer renderer({.threads = input.ConsumeIntegralInRange<uint32_t>(1, 2)});
