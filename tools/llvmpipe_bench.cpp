@@ -257,9 +257,9 @@ std::optional<Options> parse_options(int argc, char** argv) {
 // The llvmpipe context (llvmpipe_context.h). Returns the GL_RENDERER string, or nothing
 // after printing why.
 std::optional<std::string> make_context() {
-  shadelab::tools::LlvmpipeContext context;
+  shadelab::llvmpipe::LlvmpipeContext context;
   std::string error;
-  if (!shadelab::tools::make_llvmpipe_context(context, error)) {
+  if (!shadelab::llvmpipe::make_llvmpipe_context(context, error)) {
     std::fprintf(stderr, "llvmpipe_bench: %s\n", error.c_str());
     return std::nullopt;
   }
@@ -268,7 +268,7 @@ std::optional<std::string> make_context() {
 
 GLuint compile(GLenum type, std::initializer_list<const char*> sources) {
   std::string error;
-  const GLuint shader = shadelab::tools::compile_shader(type, sources, error);
+  const GLuint shader = shadelab::llvmpipe::compile_shader(type, sources, error);
   if (!shader) {
     std::fprintf(stderr, "llvmpipe_bench: %s\n", error.c_str());
     std::exit(1);

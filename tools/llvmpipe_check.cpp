@@ -241,15 +241,15 @@ void main() {
 class GlRenderer {
  public:
   bool init(std::string& error) {
-    shadelab::tools::LlvmpipeContext context;
-    if (!shadelab::tools::make_llvmpipe_context(context, error)) return false;
+    shadelab::llvmpipe::LlvmpipeContext context;
+    if (!shadelab::llvmpipe::make_llvmpipe_context(context, error)) return false;
     renderer_ = context.renderer;
     version_ = context.version;
 
     program_ = glCreateProgram();
     for (auto [type, source] : {std::pair{GL_VERTEX_SHADER, kVertexShader},
                                 std::pair{GL_FRAGMENT_SHADER, kFragmentShader}}) {
-      const GLuint shader = shadelab::tools::compile_shader(type, {source}, error);
+      const GLuint shader = shadelab::llvmpipe::compile_shader(type, {source}, error);
       if (!shader) return false;
       glAttachShader(program_, shader);
     }

@@ -1,6 +1,8 @@
-// The GL context llvmpipe_check and llvmpipe_bench render with: OpenGL 4.5 core on Mesa's
-// llvmpipe, made current on the calling thread through EGL's surfaceless platform (no
-// window and no display server), so the tools run headless.
+// The GL context the llvmpipe conformance suite (tests/conformance) and tools/llvmpipe_bench
+// render with: OpenGL 4.5 core on Mesa's llvmpipe, made current on the calling thread through
+// EGL's surfaceless platform (no window and no display server), so both run headless. A
+// folder of its own (CMake target shadelab_llvmpipe_context), so that neither tests/ nor
+// tools/ includes the other's files.
 #pragma once
 
 #include <EGL/egl.h>
@@ -13,11 +15,13 @@
 #include <string>
 #include <vector>
 
-namespace shadelab::tools {
+namespace shadelab::llvmpipe {
 
 struct LlvmpipeContext {
   std::string renderer;  // GL_RENDERER
   std::string version;   // GL_VERSION
+  EGLDisplay display = EGL_NO_DISPLAY;
+  EGLContext context = EGL_NO_CONTEXT;
 };
 
 // Makes the context current. Returns false with `error` set when EGL cannot make it, or
@@ -57,6 +61,8 @@ inline bool make_llvmpipe_context(LlvmpipeContext& context, std::string& error) 
       eglCreateContext(display, config, EGL_NO_CONTEXT, context_attributes);
   if (egl_context == EGL_NO_CONTEXT)
     return fail("eglCreateContext failed (EGL error " + std::to_string(eglGetError()) + ")");
+  context.display = display;
+  context.context = egl_context;
   if (!eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, egl_context))
     return fail("eglMakeCurrent failed");
   context.renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
@@ -64,6 +70,16 @@ inline bool make_llvmpipe_context(LlvmpipeContext& context, std::string& error) 
   if (context.renderer.find("llvmpipe") == std::string::npos)
     return fail("GL_RENDERER is '" + context.renderer + "', not llvmpipe");
   return true;
+}
+
+// Releases a context make_llvmpipe_context made (or began to make), for programs that make
+// more than one in turn; a program that keeps one until it exits need not.
+inline void release_llvmpipe_context(LlvmpipeContext& context) {
+  if (context.context != EGL_NO_CONTEXT) {
+    eglMakeCurrent(context.display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    eglDestroyContext(context.display, context.context);
+    context.context = EGL_NO_CONTEXT;
+  }
 }
 
 // Compiles a shader from `sources`, concatenated. Returns 0 with `error` holding the
@@ -84,4 +100,4 @@ inline GLuint compile_shader(GLenum type, std::initializer_list<const char*> sou
   return 0;
 }
 
-}  // namespace shadelab::tools
+}  // namespace shadelab::llvmpipe
