@@ -10,7 +10,7 @@ if(EGL_FOUND AND GL_FOUND)
   target_include_directories(shadelab_llvmpipe_context INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(shadelab_llvmpipe_context INTERFACE PkgConfig::EGL PkgConfig::GL)
 else()
-  message(STATUS "EGL or GL development files not found (pkg-config egl: '${EGL_FOUND}', "
-                 "gl: '${GL_FOUND}'; Debian's libegl-dev and libgl-dev, tools/setup.sh installs "
-                 "them): the llvmpipe conformance suite and llvmpipe_bench are not built")
+  message(STATUS "pkg-config finds no EGL or GL development files (Debian's libegl-dev and "
+                 "libgl-dev, which tools/setup.sh installs): the llvmpipe conformance suite "
+                 "(tests/conformance) and tools/llvmpipe_bench are not built")
 endif()

@@ -120,3 +120,5 @@ if(TARGET shadelab)
     SHADELAB_BAD_INPUT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/bad_input")
   add_dependencies(test_bad_input_catalogue shadelab)
 endif()
+# The comparison with Mesa's llvmpipe (label llvmpipe).
+add_subdirectory(conformance)

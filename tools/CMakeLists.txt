@@ -7,14 +7,6 @@ add_dependencies(shadelab shadelab_import)  # load_mesh runs its imports in it
 target_link_libraries(shadelab PRIVATE shadelab::scene shadelab::crosscheck CLI11::CLI11 nlohmann_json::nlohmann_json
                       shadelab_options)
 
-# llvmpipe_check: renders the same scenes with Mesa's llvmpipe (EGL, surfaceless) and with
-# shadelab and compares them pixel by pixel. A developer's tool, off by default: it needs
-# Mesa's EGL and GL development files (libegl-dev, libgl-dev) and an llvmpipe driver.
-option(SHADELAB_BUILD_LLVMPIPE_CHECK "Build tools/llvmpipe_check (needs EGL and GL)" OFF)
-if(SHADELAB_BUILD_LLVMPIPE_CHECK AND TARGET shadelab_llvmpipe_context)
-  add_executable(llvmpipe_check llvmpipe_check.cpp)
-  target_link_libraries(llvmpipe_check PRIVATE shadelab::pipeline shadelab_llvmpipe_context shadelab_options)
-endif()
 # llvmpipe_bench: times llvmpipe on bench/bench_pipeline.cpp's frames (dragon, sphere,
 # overdraw), the reference figures shadelab's frame benchmarks are compared with. A benchmark,
 # so built with them, where EGL and GL are there (gl/CMakeLists.txt).

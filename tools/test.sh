@@ -6,6 +6,10 @@
 #   3. ThreadSanitizer, the threading tests (label "threading"),
 # checks the installed package as a program linking it sees it (tools/check_install.sh), and
 # replays a fixed, seeded run of each libFuzzer target (tools/fuzz.sh --ci; longer runs by hand).
+# The comparison with Mesa's llvmpipe (label llvmpipe, tests/conformance) runs in 1 and 2:
+# under AddressSanitizer llvmpipe reports no leaks and needs no suppressions (its JIT code is
+# not instrumented), and its scenes' huge, clipped and sliver triangles exercise the pipeline
+# there too. Without an llvmpipe context its tests are skipped, not failed.
 # Stops at the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."

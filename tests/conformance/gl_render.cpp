@@ -1,0 +1,155 @@
+#include "gl_render.h"
+
+#include <cstdint>
+#include <cstdio>
+#include <utility>
+
+namespace shadelab::conformance {
+namespace {
+
+constexpr const char* kVertexShader = R"(#version 450 core
+layout(location = 0) in vec4 a_position;
+layout(location = 1) in vec4 a_attr;
+layout(location = 2) in vec4 a_flat;
+out vec4 v_smooth;
+noperspective out vec4 v_noperspective;
+flat out vec4 v_flat;
+void main() {
+  gl_Position = a_position;
+  v_smooth = a_attr;
+  v_noperspective = a_attr;
+  v_flat = a_flat;
+}
+)";
+
+constexpr const char* kFragmentShader = R"(#version 450 core
+in vec4 v_smooth;
+noperspective in vec4 v_noperspective;
+flat in vec4 v_flat;
+layout(location = 0) out vec4 o_smooth;
+layout(location = 1) out vec4 o_noperspective;
+layout(location = 2) out vec4 o_flat;
+layout(location = 3) out vec4 o_misc;
+void main() {
+  o_smooth = v_smooth;
+  o_noperspective = v_noperspective;
+  o_flat = v_flat;
+  o_misc = vec4(gl_FragCoord.z, gl_FragCoord.w,
+                float(2 * gl_PrimitiveID + (gl_FrontFacing ? 1 : 0)), 1.0 / 256.0);
+}
+)";
+
+bool fail(std::string& error, const std::string& message) {
+  error = message;
+  return false;
+}
+
+}  // namespace
+
+GlRenderer::~GlRenderer() {
+  llvmpipe::release_llvmpipe_context(context_);
+}
+
+bool GlRenderer::init(std::string& error) {
+  if (!llvmpipe::make_llvmpipe_context(context_, error)) return false;
+  program_ = glCreateProgram();
+  for (auto [type, source] : {std::pair{GL_VERTEX_SHADER, kVertexShader},
+                              std::pair{GL_FRAGMENT_SHADER, kFragmentShader}}) {
+    const GLuint shader = llvmpipe::compile_shader(type, {source}, error);
+    if (!shader) return false;
+    glAttachShader(program_, shader);
+  }
+  glLinkProgram(program_);
+  GLint linked = 0;
+  glGetProgramiv(program_, GL_LINK_STATUS, &linked);
+  if (!linked) return fail(error, "program link failed");
+
+  glGenFramebuffers(1, &fbo_);
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  glGenTextures(4, textures_.data());
+  for (GLenum a = 0; a < 4; ++a) {
+    glBindTexture(GL_TEXTURE_2D, textures_[a]);
+    glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA32F, kW, kH);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + a, GL_TEXTURE_2D, textures_[a],
+                           0);
+  }
+  glGenRenderbuffers(1, &depth_);
+  glBindRenderbuffer(GL_RENDERBUFFER, depth_);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, kW, kH);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_);
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+    return fail(error, "framebuffer incomplete");
+  const GLenum buffers[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
+                             GL_COLOR_ATTACHMENT3};
+  glDrawBuffers(4, buffers);
+
+  glGenVertexArrays(1, &vao_);
+  glBindVertexArray(vao_);
+  glGenBuffers(1, &vbo_);
+  glBindBuffer(GL_ARRAY_BUFFER, vbo_);
+  for (GLuint i = 0; i < 3; ++i) {
+    glEnableVertexAttribArray(i);
+    glVertexAttribPointer(i, 4, GL_FLOAT, GL_FALSE, sizeof(Vertex),
+                          reinterpret_cast<const void*>(uintptr_t(i * 4 * sizeof(float))));
+  }
+  glUseProgram(program_);
+  glPixelStorei(GL_PACK_ALIGNMENT, 4);
+  if (glGetError() != GL_NO_ERROR) return fail(error, "GL error during setup");
+  return true;
+}
+
+Image GlRenderer::render(const Scene& scene, std::string& error) {
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  glViewport(scene.viewport.x, scene.viewport.y, scene.viewport.width, scene.viewport.height);
+  glDisable(GL_SCISSOR_TEST);
+  const float zero[4] = {0, 0, 0, 0};
+  for (GLint a = 0; a < 4; ++a) glClearBufferfv(GL_COLOR, a, zero);
+  const float one = 1.0f;
+  glDepthMask(GL_TRUE);
+  glClearBufferfv(GL_DEPTH, 0, &one);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_ALWAYS);
+  for (const DrawCall& draw : scene.draws) {
+    glProvokingVertex(draw.provoking == sl::ProvokingVertex::First ? GL_FIRST_VERTEX_CONVENTION
+                                                                   : GL_LAST_VERTEX_CONVENTION);
+    glFrontFace(draw.front_face == sl::FrontFace::CounterClockwise ? GL_CCW : GL_CW);
+    if (draw.cull == sl::CullMode::None) {
+      glDisable(GL_CULL_FACE);
+    } else {
+      glEnable(GL_CULL_FACE);
+      glCullFace(draw.cull == sl::CullMode::Front  ? GL_FRONT
+                 : draw.cull == sl::CullMode::Back ? GL_BACK
+                                                   : GL_FRONT_AND_BACK);
+    }
+    if (draw.additive) {
+      glEnable(GL_BLEND);
+      glBlendEquation(GL_FUNC_ADD);
+      glBlendFunc(GL_ONE, GL_ONE);
+    } else {
+      glDisable(GL_BLEND);
+    }
+    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(draw.vertices.size() * sizeof(Vertex)),
+                 draw.vertices.data(), GL_STREAM_DRAW);
+    const GLenum mode = draw.topology == sl::Topology::TriangleList    ? GL_TRIANGLES
+                        : draw.topology == sl::Topology::TriangleStrip ? GL_TRIANGLE_STRIP
+                                                                       : GL_TRIANGLE_FAN;
+    glDrawArrays(mode, 0, GLsizei(draw.vertices.size()));
+  }
+  glFinish();
+  Image image;
+  for (GLenum a = 0; a < 4; ++a) {
+    image.color[a].resize(size_t(kW) * kH);
+    glReadBuffer(GL_COLOR_ATTACHMENT0 + a);
+    glReadPixels(0, 0, kW, kH, GL_RGBA, GL_FLOAT, image.color[a].data());
+  }
+  image.depth.resize(size_t(kW) * kH);
+  glReadPixels(0, 0, kW, kH, GL_DEPTH_COMPONENT, GL_FLOAT, image.depth.data());
+  if (const GLenum gl_error = glGetError(); gl_error != GL_NO_ERROR) {
+    char message[64];
+    std::snprintf(message, sizeof message, "GL error 0x%x", gl_error);
+    error = message;
+  }
+  return image;
+}
+
+}  // namespace shadelab::conformance
