@@ -5,9 +5,9 @@
 
 Every quoted include of a project file is resolved to the file it names: a public header
 by its path under a folder's include/ ("shadelab/core/state.h"), an internal header by
-its bare name in a folder's src/ ("thread_pool.h"), a test's or tool's own header next to
+its bare name elsewhere in a layer's folder ("thread_pool.h"), a test's or tool's own header next to
 it. Fails, naming the files, when:
-  - an include names no project file, or a bare name is in two folders' src/;
+  - an include names no project file, or a bare name is in two layers' folders;
   - an installed header (under a folder's include/) includes an internal one;
   - a folder includes one that LAYERS does not list below it;
   - the folders' graph has a cycle.
@@ -34,6 +34,7 @@ LAYERS = {
     "mesh": ["core"],
     "scene": ["pipeline", "shaders_cpp", "mesh", "core"],
     "crosscheck": ["scene", "pipeline", "shaders_cpp", "mesh", "geometry", "core"],
+    "gl": [],
 }
 LEAVES = ["tools", "bench", "tests", "examples"]
 SOURCES = (".h", ".cpp")
@@ -48,7 +49,7 @@ def project_files():
 
 
 def index_headers():
-    """Public headers by their include path, internal ones by bare name."""
+    """Public headers by their include path, internal ones (a layer's others) by bare name."""
     public, internal, problems = {}, {}, []
     for folder, path in project_files():
         if path.suffix != ".h":
@@ -56,7 +57,7 @@ def index_headers():
         relative = path.relative_to(ROOT / folder)
         if relative.parts[0] == "include":
             public[str(pathlib.PurePosixPath(*relative.parts[1:]))] = (folder, path)
-        elif relative.parts[0] == "src" and folder in LAYERS:
+        elif folder in LAYERS:
             if path.name in internal:
                 problems.append(f"{path.relative_to(ROOT)}: internal header name also in "
                                 f"{internal[path.name][1].relative_to(ROOT)}")
