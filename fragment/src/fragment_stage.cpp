@@ -5,6 +5,8 @@
 #include <type_traits>
 #include <variant>
 
+#include "tile_rasterizer.h"
+
 namespace shadelab {
 
 namespace {
@@ -23,7 +25,8 @@ void for_each_lane(uint32_t mask, Visit&& visit) {
 
 // Bit l set where `incoming[l] func stored[l]` holds; the switch is outside the lane loop
 // so each case is one vector comparison.
-uint16_t compare_lanes(CompareFunc func, const LaneArray& incoming, const LaneArray& stored) {
+[[gnu::always_inline]] inline uint16_t compare_lanes(CompareFunc func, const LaneArray& incoming,
+                                                     const LaneArray& stored) {
   uint32_t bits = 0;
   auto each = [&](auto&& holds) {
     for (uint32_t lane = 0; lane < kBatchLanes; ++lane)
@@ -187,9 +190,19 @@ FragmentStage<I>::FragmentStage(const FragmentState& state, Framebuffer& framebu
   }
 }
 
+// Here, not in the renderer: the tile walk and the batches' shading are then one piece of
+// code, as they were when the pipeline was a template of the shader.
 template <FragmentInstrumentation I>
-void FragmentStage<I>::shade_batch(QuadBatch& batch, FragmentCounters& counters,
-                                   std::vector<FragmentTrace>* trace) const {
+void FragmentStage<I>::shade_tile(uint32_t tile, const PixelRect& rect,
+                                  std::span<const TileBins> chunks, FragmentCounters& counters,
+                                  std::vector<FragmentTrace>* trace) const {
+  auto shade = [&](QuadBatch& batch) { shade_batch(batch, counters, trace); };
+  rasterize_tile(tile, rect, chunks, shade);
+}
+
+template <FragmentInstrumentation I>
+inline void FragmentStage<I>::shade_batch(QuadBatch& batch, FragmentCounters& counters,
+                                          std::vector<FragmentTrace>* trace) const {
   batch.pad();
   // A large triangle fills whole batches by itself: its constants are then the same in
   // every lane, and read as scalars (compiled separately: broadcasts, no gathers).
@@ -277,18 +290,25 @@ auto FragmentStage<I>::begin_trace(const QuadBatch& batch, const Lanes& lanes, c
 // over twice the area) and window depth.
 template <FragmentInstrumentation I>
 template <bool kOneTriangle>
-void FragmentStage<I>::interpolate(const QuadBatch& batch, Lanes& lanes) const {
+inline void FragmentStage<I>::interpolate(const QuadBatch& batch, Lanes& lanes) const {
+  // Every value the loops read but `lanes`, read first: as far as the compiler knows, a
+  // store to `lanes` could change it, and reloading it per lane kept the loops scalar.
   const std::array<const TriangleSetup*, kBatchQuads>& tri = batch.triangle;
+  const uint32_t width = width_, height = height_;
+  const float depth_min = state_.depth_min, depth_max = state_.depth_max;
+  const TriangleSetup& first = *tri[0];
+  const float first_inv_area = first.inv_twice_area;
+  const float first_z0 = first.z[0], first_z1 = first.z[1], first_z2 = first.z[2];
   lanes.count = 4 * batch.quad_count;
   for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
     const int32_t x = batch.quad_x[quad], y = batch.quad_y[quad];
-    const uint32_t origin = uint32_t(y) * width_ + uint32_t(x);
-    const bool has_right = uint32_t(x) + 1 < width_, has_top = uint32_t(y) + 1 < height_;
+    const uint32_t origin = uint32_t(y) * width + uint32_t(x);
+    const bool has_right = uint32_t(x) + 1 < width, has_top = uint32_t(y) + 1 < height;
     for (uint32_t i = 0; i < 4; ++i) {
       const bool right = i & 1, top = i >> 1;
       lanes.pixel[4 * quad + i] = (right && !has_right) || (top && !has_top)
                                       ? origin
-                                      : origin + (right ? 1 : 0) + (top ? width_ : 0);
+                                      : origin + (right ? 1 : 0) + (top ? width : 0);
     }
   }
   for (int e = 0; e < 3; ++e) {
@@ -305,7 +325,6 @@ void FragmentStage<I>::interpolate(const QuadBatch& batch, Lanes& lanes) const {
   // Each lane's triangle constants, so that what follows runs over all lanes at once; a
   // batch of one triangle reads them as scalars instead.
   alignas(64) LaneArray inv_twice_area, z0, z1, z2;
-  const TriangleSetup& first = *tri[0];
   for (uint32_t quad = 0; quad < kBatchQuads && !kOneTriangle; ++quad) {
     const TriangleSetup& t = *tri[quad];
     for (uint32_t i = 4 * quad; i < 4 * quad + 4; ++i) {
@@ -325,20 +344,23 @@ void FragmentStage<I>::interpolate(const QuadBatch& batch, Lanes& lanes) const {
       return per_lane[lane];
   };
   for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
-    const float inv_area = constant(inv_twice_area, first.inv_twice_area, lane);
-    lanes.b0[lane] = float(lanes.edge[0][lane]) * inv_area;
-    lanes.b1[lane] = float(lanes.edge[1][lane]) * inv_area;
-    lanes.b2[lane] = float(lanes.edge[2][lane]) * inv_area;
-    const float za = constant(z0, first.z[0], lane), zb = constant(z1, first.z[1], lane),
-                zc = constant(z2, first.z[2], lane);
-    const float z = za + lanes.b1[lane] * (zb - za) + lanes.b2[lane] * (zc - za);
-    lanes.depth[lane] = std::min(std::max(z, state_.depth_min), state_.depth_max);
+    const float inv_area = constant(inv_twice_area, first_inv_area, lane);
+    const float b0 = float(lanes.edge[0][lane]) * inv_area;
+    const float b1 = float(lanes.edge[1][lane]) * inv_area;
+    const float b2 = float(lanes.edge[2][lane]) * inv_area;
+    const float za = constant(z0, first_z0, lane), zb = constant(z1, first_z1, lane),
+                zc = constant(z2, first_z2, lane);
+    const float z = za + b1 * (zb - za) + b2 * (zc - za);
+    lanes.b0[lane] = b0;
+    lanes.b1[lane] = b1;
+    lanes.b2[lane] = b2;
+    lanes.depth[lane] = std::min(std::max(z, depth_min), depth_max);
   }
 }
 
 template <FragmentInstrumentation I>
-uint16_t FragmentStage<I>::early_depth(const Lanes& lanes, uint16_t covered,
-                                       FragmentCounters& counters) const {
+inline uint16_t FragmentStage<I>::early_depth(const Lanes& lanes, uint16_t covered,
+                                              FragmentCounters& counters) const {
   const uint16_t passed = depth_test(lanes, covered);
   counters.early_depth_rejects += std::popcount(unsigned(covered & ~passed));
   return passed;
@@ -347,9 +369,13 @@ uint16_t FragmentStage<I>::early_depth(const Lanes& lanes, uint16_t covered,
 // The perspective weights, then the kernel; counts the invocations.
 template <FragmentInstrumentation I>
 template <bool kOneTriangle>
-void FragmentStage<I>::shade(const QuadBatch& batch, Lanes& lanes, Masks& masks, BatchOutput& out,
-                             LaneArray* varyings_out, FragmentCounters& counters) const {
+inline void FragmentStage<I>::shade(const QuadBatch& batch, Lanes& lanes, Masks& masks,
+                                    BatchOutput& out, LaneArray* varyings_out,
+                                    FragmentCounters& counters) const {
+  // Read first, as in interpolate().
   const TriangleSetup& first = *batch.triangle[0];
+  const float first_inv_w0 = first.inv_w[0], first_inv_w1 = first.inv_w[1],
+              first_inv_w2 = first.inv_w[2];
   const auto constant = [](const LaneArray& per_lane, float shared, uint32_t lane) {
     if constexpr (kOneTriangle)
       return shared;
@@ -358,11 +384,12 @@ void FragmentStage<I>::shade(const QuadBatch& batch, Lanes& lanes, Masks& masks,
   };
   // Perspective-correct weights b_i / w_i, normalized; their sum is the interpolated 1/w.
   for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
-    const float q0 = lanes.b0[lane] * constant(lanes.inv_w0, first.inv_w[0], lane);
-    const float q1 = lanes.b1[lane] * constant(lanes.inv_w1, first.inv_w[1], lane);
-    const float q2 = lanes.b2[lane] * constant(lanes.inv_w2, first.inv_w[2], lane);
-    lanes.inv_w[lane] = q0 + q1 + q2;
-    const float normalize = 1.0f / lanes.inv_w[lane];
+    const float q0 = lanes.b0[lane] * constant(lanes.inv_w0, first_inv_w0, lane);
+    const float q1 = lanes.b1[lane] * constant(lanes.inv_w1, first_inv_w1, lane);
+    const float q2 = lanes.b2[lane] * constant(lanes.inv_w2, first_inv_w2, lane);
+    const float inv_w = q0 + q1 + q2;
+    const float normalize = 1.0f / inv_w;
+    lanes.inv_w[lane] = inv_w;
     lanes.p1[lane] = q1 * normalize;
     lanes.p2[lane] = q2 * normalize;
   }
@@ -404,8 +431,8 @@ void FragmentStage<I>::shade(const QuadBatch& batch, Lanes& lanes, Masks& masks,
 // Discard, then the depth test after shading where it did not run before. Returns the
 // lanes that reach the framebuffer.
 template <FragmentInstrumentation I>
-uint16_t FragmentStage<I>::late_tests(Lanes& lanes, const BatchOutput& out, Masks& masks,
-                                      FragmentCounters& counters) const {
+inline uint16_t FragmentStage<I>::late_tests(Lanes& lanes, const BatchOutput& out, Masks& masks,
+                                             FragmentCounters& counters) const {
   if (state_.discards) {
     const uint16_t discarded = masks.live & out.discard_mask;
     counters.discarded += std::popcount(unsigned(discarded));
@@ -427,8 +454,8 @@ uint16_t FragmentStage<I>::late_tests(Lanes& lanes, const BatchOutput& out, Mask
 }
 
 template <FragmentInstrumentation I>
-void FragmentStage<I>::write(const QuadBatch& batch, const Lanes& lanes, const Masks& masks,
-                             const BatchOutput& out) const {
+inline void FragmentStage<I>::write(const QuadBatch& batch, const Lanes& lanes, const Masks& masks,
+                                    const BatchOutput& out) const {
   const uint16_t live = masks.written;
   write_colors(lanes, out, live);
   if (primitive_id_)
@@ -458,7 +485,7 @@ void FragmentStage<I>::count_fragments(const QuadBatch& batch, const Lanes& lane
 // depth mask allows. Returns the passing lanes. The comparison runs over all lanes at
 // once (every lane's pixel index can be read).
 template <FragmentInstrumentation I>
-uint16_t FragmentStage<I>::depth_test(const Lanes& lanes, uint16_t mask) const {
+inline uint16_t FragmentStage<I>::depth_test(const Lanes& lanes, uint16_t mask) const {
   alignas(64) LaneArray stored;
   for (uint32_t lane = 0; lane < kBatchLanes; ++lane) stored[lane] = depth_[lanes.pixel[lane]];
   const uint16_t passed = compare_lanes(state_.depth_func, lanes.depth, stored) & mask;
@@ -468,8 +495,8 @@ uint16_t FragmentStage<I>::depth_test(const Lanes& lanes, uint16_t mask) const {
 }
 
 template <FragmentInstrumentation I>
-void FragmentStage<I>::write_colors(const Lanes& lanes, const BatchOutput& out,
-                                    uint16_t live) const {
+inline void FragmentStage<I>::write_colors(const Lanes& lanes, const BatchOutput& out,
+                                           uint16_t live) const {
   const ColorMask& mask = state_.color_mask;
   // Read once: as far as the compiler knows, a colour store could change the state, so
   // testing it per lane reloaded it per lane (the overdraw frame's writes).

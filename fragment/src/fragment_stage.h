@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include <glm/vec4.hpp>
@@ -37,6 +38,7 @@
 #include "shadelab/core/state.h"
 #include "shadelab/core/statistics.h"
 #include "shadelab/core/trace.h"
+#include "tile_bins.h"
 
 namespace shadelab {
 
@@ -146,8 +148,13 @@ class FragmentStage {
   FragmentStage(const FragmentState& state, Framebuffer& framebuffer, const ShaderKernel& kernel,
                 const void* uniforms);
 
-  // Shades `batch` (1 to kBatchQuads quads), after padding it (QuadBatch::pad). `trace`:
-  // where the tile's fragment traces go, when the tile traces.
+  // Rasterizes tile `tile` (its pixels `rect`, inside the draw's) from the binned `chunks`
+  // (raster/src/tile_rasterizer.h) and shades its quads, one batch at a time. `trace`: where
+  // the tile's fragment traces go, when the tile traces.
+  void shade_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBins> chunks,
+                  FragmentCounters& counters, std::vector<FragmentTrace>* trace) const;
+
+  // Shades `batch` (1 to kBatchQuads quads), after padding it (QuadBatch::pad).
   void shade_batch(QuadBatch& batch, FragmentCounters& counters,
                    std::vector<FragmentTrace>* trace) const;
 
@@ -161,22 +168,28 @@ class FragmentStage {
   struct Masks;
   struct TraceRecord;
 
+  // The steps, each its own function to read, compiled into run() as one (always_inline):
+  // called apart, the lanes' arrays go through memory between them, and the frames slow
+  // down measurably (docs/performance.md).
   template <bool kOneTriangle>
   void run(const QuadBatch& batch, FragmentCounters& counters,
            std::vector<FragmentTrace>* trace) const;
   template <bool kOneTriangle>
-  void interpolate(const QuadBatch& batch, Lanes& lanes) const;
-  uint16_t early_depth(const Lanes& lanes, uint16_t covered, FragmentCounters& counters) const;
+  [[gnu::always_inline]] void interpolate(const QuadBatch& batch, Lanes& lanes) const;
+  [[gnu::always_inline]] uint16_t early_depth(const Lanes& lanes, uint16_t covered,
+                                              FragmentCounters& counters) const;
   template <bool kOneTriangle>
-  void shade(const QuadBatch& batch, Lanes& lanes, Masks& masks, BatchOutput& out,
-             LaneArray* varyings_out, FragmentCounters& counters) const;
-  uint16_t late_tests(Lanes& lanes, const BatchOutput& out, Masks& masks,
-                      FragmentCounters& counters) const;
-  void write(const QuadBatch& batch, const Lanes& lanes, const Masks& masks,
-             const BatchOutput& out) const;
+  [[gnu::always_inline]] void shade(const QuadBatch& batch, Lanes& lanes, Masks& masks,
+                                    BatchOutput& out, LaneArray* varyings_out,
+                                    FragmentCounters& counters) const;
+  [[gnu::always_inline]] uint16_t late_tests(Lanes& lanes, const BatchOutput& out, Masks& masks,
+                                             FragmentCounters& counters) const;
+  [[gnu::always_inline]] void write(const QuadBatch& batch, const Lanes& lanes, const Masks& masks,
+                                    const BatchOutput& out) const;
 
-  uint16_t depth_test(const Lanes& lanes, uint16_t mask) const;
-  void write_colors(const Lanes& lanes, const BatchOutput& out, uint16_t live) const;
+  [[gnu::always_inline]] uint16_t depth_test(const Lanes& lanes, uint16_t mask) const;
+  [[gnu::always_inline]] void write_colors(const Lanes& lanes, const BatchOutput& out,
+                                           uint16_t live) const;
   void count_fragments(const QuadBatch& batch, const Lanes& lanes, const Masks& masks) const;
   TraceRecord* begin_trace(const QuadBatch& batch, const Lanes& lanes, const Masks& masks,
                            std::vector<FragmentTrace>& sink, TraceRecord& record) const;

@@ -18,7 +18,6 @@
 #include "primitive_assembly.h"
 #include "primitive_stage.h"
 #include "thread_pool.h"
-#include "tile_rasterizer.h"
 #include "vertex_stage.h"
 
 namespace shadelab {
@@ -248,12 +247,12 @@ void add_counters(const PrimitiveCounters& primitives, const FragmentCounters& f
   stats.clipping_output_primitives = primitives.clipping_output;
   stats.clipped_primitives = primitives.clipped;
   stats.nonfinite_primitives = primitives.nonfinite;
-  stats.culled_primitives = primitives.culled;
-  stats.degenerate_primitives = primitives.degenerate;
-  stats.outside_viewport_primitives = primitives.outside_viewport;
-  stats.between_pixel_centers_primitives = primitives.between_pixel_centers;
-  stats.outside_scissor_primitives = primitives.outside_scissor;
-  stats.rasterized_primitives = primitives.rasterized;
+  stats.culled_primitives = primitives.set_up(SetupResult::Culled);
+  stats.degenerate_primitives = primitives.set_up(SetupResult::Degenerate);
+  stats.outside_viewport_primitives = primitives.set_up(SetupResult::OutsideViewport);
+  stats.between_pixel_centers_primitives = primitives.set_up(SetupResult::BetweenPixelCenters);
+  stats.outside_scissor_primitives = primitives.set_up(SetupResult::OutsideScissor);
+  stats.rasterized_primitives = primitives.rasterized();
   stats.tiles_touched = primitives.tiles_touched;
   stats.fragment_shader_invocations = fragments.invocations;
   stats.helper_invocations = fragments.helpers;
@@ -402,13 +401,10 @@ uint64_t Renderer::Impl::run_tile_pass(const DrawPlan& plan, Framebuffer& frameb
     std::vector<FragmentTrace>* traces =
         trace && meets(rect, trace->request.pixels) ? &tile_traces[tile] : nullptr;
     const uint64_t tile_start = time_stages ? cycle_count() : 0;
-    if (traces || instrument_all) {
-      auto shade = [&](QuadBatch& batch) { instrumented.shade_batch(batch, counters, traces); };
-      rasterize_tile(tile, rect, bins, shade);
-    } else {
-      auto shade = [&](QuadBatch& batch) { plain.shade_batch(batch, counters, nullptr); };
-      rasterize_tile(tile, rect, bins, shade);
-    }
+    if (traces || instrument_all)
+      instrumented.shade_tile(tile, rect, bins, counters, traces);
+    else
+      plain.shade_tile(tile, rect, bins, counters, nullptr);
     if (time_stages) counters.tile_cycles = cycle_count() - tile_start;
     tile_counters[tile] = counters;
   });

@@ -14,41 +14,12 @@ PrimitiveCounters& PrimitiveCounters::operator+=(const PrimitiveCounters& other)
   clipping_output += other.clipping_output;
   clipped += other.clipped;
   nonfinite += other.nonfinite;
-  culled += other.culled;
-  degenerate += other.degenerate;
-  outside_viewport += other.outside_viewport;
-  between_pixel_centers += other.between_pixel_centers;
-  outside_scissor += other.outside_scissor;
-  rasterized += other.rasterized;
   tiles_touched += other.tiles_touched;
+  for (size_t r = 0; r < kSetupResults; ++r) setup_results[r] += other.setup_results[r];
   return *this;
 }
 
 namespace {
-
-void count_setup(SetupResult result, PrimitiveCounters& counters) {
-  switch (result) {
-    case SetupResult::Rasterize:
-    case SetupResult::CoversNoSample:  // rasterized, at setup: no bin, no fragment
-      ++counters.rasterized;
-      break;
-    case SetupResult::Culled:
-      ++counters.culled;
-      break;
-    case SetupResult::Degenerate:
-      ++counters.degenerate;
-      break;
-    case SetupResult::OutsideViewport:
-      ++counters.outside_viewport;
-      break;
-    case SetupResult::BetweenPixelCenters:
-      ++counters.between_pixel_centers;
-      break;
-    case SetupResult::OutsideScissor:
-      ++counters.outside_scissor;
-      break;
-  }
-}
 
 void load_clip_vertex(const ShadedVertices& shaded, uint32_t vertex, ClipVertex& out) {
   out.position = shaded.position_of(vertex);
@@ -73,7 +44,7 @@ template <uint32_t W>
                                                 uint32_t primitive_id, TileBins& bins,
                                                 PrimitiveCounters& counters) {
   const SetupResult result = SetupResult(lanes.result[lane]);
-  count_setup(result, counters);
+  ++counters.setup_results[size_t(result)];
   if (result != SetupResult::Rasterize) return;
   const size_t index = bins.triangles.size();
   store_setup(state.setup, lanes, lane, window, varyings, provoking_varyings, primitive_id,

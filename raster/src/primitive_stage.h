@@ -8,6 +8,7 @@
 // clipped primitive keep its gl_PrimitiveID and its provoking vertex's flat values.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -25,14 +26,16 @@ struct PrimitiveCounters {
   uint64_t clipping_output = 0;
   uint64_t clipped = 0;
   uint64_t nonfinite = 0;
-  uint64_t culled = 0;
-  uint64_t degenerate = 0;
-  uint64_t outside_viewport = 0;
-  uint64_t between_pixel_centers = 0;
-  uint64_t outside_scissor = 0;
-  uint64_t rasterized = 0;
   uint64_t tiles_touched = 0;
+  // The primitives set up, by what setup decided for them (SetupResult). Counted by index:
+  // a branch on a mesh's results, coin tosses, mispredicts.
+  std::array<uint64_t, kSetupResults> setup_results{};
 
+  uint64_t set_up(SetupResult result) const { return setup_results[size_t(result)]; }
+  // Rasterized: binned, or rasterized at setup when small enough (CoversNoSample).
+  uint64_t rasterized() const {
+    return set_up(SetupResult::Rasterize) + set_up(SetupResult::CoversNoSample);
+  }
   PrimitiveCounters& operator+=(const PrimitiveCounters& other);
 };
 

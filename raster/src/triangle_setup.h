@@ -137,10 +137,11 @@ SetupState make_setup_state(const PipelineState& state, uint32_t framebuffer_wid
 // untested, because testing their samples here would be the rasterizer's work done twice.
 inline constexpr int32_t kSampleTestedBounds = 2;
 static_assert(kSampleTestedBounds <= 2, "setup tests the 2x2 pixels of one quad");
-// Why a triangle makes no fragments, besides Culled and Degenerate: OutsideViewport, its
-// bounds miss the viewport's pixels in the framebuffer (where GL's clipping would drop it);
-// BetweenPixelCenters, its bounds meet them but hold none of their centres; OutsideScissor,
-// the centres it holds are all outside the scissor.
+// A triangle whose bounds hold no pixel centre of the draw's pixels is there for the first
+// reason that applies in the order GL's pipeline meets them: OutsideViewport, its bounds
+// miss the viewport's pixels in the framebuffer (where GL's clipping drops a triangle);
+// BetweenPixelCenters, they meet them but hold none of their centres; OutsideScissor, the
+// centres they hold are all outside the scissor.
 enum class SetupResult : uint8_t {
   Rasterize,
   CoversNoSample,
@@ -150,10 +151,14 @@ enum class SetupResult : uint8_t {
   BetweenPixelCenters,
   OutsideScissor
 };
+// decide_setup counts down from OutsideScissor to select among the three.
+static_assert(int(SetupResult::OutsideScissor) - int(SetupResult::BetweenPixelCenters) == 1 &&
+              int(SetupResult::OutsideScissor) - int(SetupResult::OutsideViewport) == 2);
 
 // Setup decides for this many triangles side by side: a mesh's triangles need no clipping
 // and are decided in blocks (decide_setup), whose lanes the compiler runs as vector lanes.
 inline constexpr uint32_t kSetupLanes = 8;
+inline constexpr size_t kSetupResults = size_t(SetupResult::OutsideScissor) + 1;
 
 // W triangles for decide_setup(), one per lane, as structures of arrays. In: each
 // triangle's window vertices in their facing order and whether all three are valid
@@ -196,8 +201,7 @@ template <uint32_t W>
   const bool cull_front = state.cull == CullMode::Front || state.cull == CullMode::FrontAndBack;
   const bool cull_back = state.cull == CullMode::Back || state.cull == CullMode::FrontAndBack;
   const PixelRect clip = state.draw_pixels, view = state.viewport_pixels;
-  // The viewport's pixels as fixed-point extents: pixel x spans [x, x + 1) * kSubpixelOne.
-  const bool view_empty = view.empty();
+  const int32_t view_empty = view.empty();
   const int32_t view_x0 = view.min_x * kSubpixelOne, view_x1 = (view.max_x + 1) * kSubpixelOne;
   const int32_t view_y0 = view.min_y * kSubpixelOne, view_y1 = (view.max_y + 1) * kSubpixelOne;
   for (uint32_t lane = 0; lane < W; ++lane) {
@@ -221,18 +225,10 @@ template <uint32_t W>
     // arithmetic shifts floor, also for the guard band's negative coordinates.
     const int32_t min_fx = std::min(x0, std::min(x1, x2)), max_fx = std::max(x0, std::max(x1, x2));
     const int32_t min_fy = std::min(y0, std::min(y1, y2)), max_fy = std::max(y0, std::max(y1, y2));
-    const int32_t first_x = -((kSubpixelHalf - min_fx) >> kSubpixelBits);
-    const int32_t first_y = -((kSubpixelHalf - min_fy) >> kSubpixelBits);
-    const int32_t last_x = (max_fx - kSubpixelHalf) >> kSubpixelBits;
-    const int32_t last_y = (max_fy - kSubpixelHalf) >> kSubpixelBits;
-    const int32_t min_x = std::max(first_x, clip.min_x), min_y = std::max(first_y, clip.min_y);
-    const int32_t max_x = std::min(last_x, clip.max_x), max_y = std::min(last_y, clip.max_y);
-    // Why the bounds hold no pixel to draw, where they hold none.
-    const bool outside_viewport = view_empty | (max_fx <= view_x0) | (min_fx >= view_x1) |
-                                  (max_fy <= view_y0) | (min_fy >= view_y1);
-    const bool no_viewport_center = (std::max(first_x, view.min_x) > std::min(last_x, view.max_x)) |
-                                    (std::max(first_y, view.min_y) > std::min(last_y, view.max_y));
-
+    const int32_t min_x = std::max(-((kSubpixelHalf - min_fx) >> kSubpixelBits), clip.min_x);
+    const int32_t min_y = std::max(-((kSubpixelHalf - min_fy) >> kSubpixelBits), clip.min_y);
+    const int32_t max_x = std::min((max_fx - kSubpixelHalf) >> kSubpixelBits, clip.max_x);
+    const int32_t max_y = std::min((max_fy - kSubpixelHalf) >> kSubpixelBits, clip.max_y);
     // Edge i runs from vertex i + 1 to vertex i + 2. The tie rule, for a counter-clockwise
     // triangle (interior on the left of the edge's direction): left edges run downwards
     // (dy < 0); horizontal edges with the interior above run rightwards (dy == 0, dx > 0).
@@ -261,12 +257,22 @@ template <uint32_t W>
     covered = small ? covered : 0u;
     t.flags[lane] = flags | covered << TriangleSetup::kSmallCoverageShift;
 
-    // The first reason that applies, in the order GL's pipeline meets them.
-    const uint32_t missed = outside_viewport     ? uint32_t(SetupResult::OutsideViewport)
-                            : no_viewport_center ? uint32_t(SetupResult::BetweenPixelCenters)
-                                                 : uint32_t(SetupResult::OutsideScissor);
+    // The first reason that applies, in the order GL's pipeline meets them; an empty one's
+    // is selected by arithmetic: with bools and selects here, GCC no longer vectorizes the
+    // loop.
     uint32_t result = uint32_t(SetupResult::Rasterize);
     result = (small & (covered == 0)) ? uint32_t(SetupResult::CoversNoSample) : result;
+    // Empty bounds: outside the viewport's pixels in the framebuffer, or between their pixel
+    // centres, or else outside the scissor (SetupResult).
+    const int32_t outside = view_empty | int32_t(max_fx <= view_x0) | int32_t(min_fx >= view_x1) |
+                            int32_t(max_fy <= view_y0) | int32_t(min_fy >= view_y1);
+    const int32_t between =
+        int32_t(std::max(-((kSubpixelHalf - min_fx) >> kSubpixelBits), view.min_x) >
+                std::min((max_fx - kSubpixelHalf) >> kSubpixelBits, view.max_x)) |
+        int32_t(std::max(-((kSubpixelHalf - min_fy) >> kSubpixelBits), view.min_y) >
+                std::min((max_fy - kSubpixelHalf) >> kSubpixelBits, view.max_y));
+    const uint32_t missed =
+        uint32_t(int32_t(SetupResult::OutsideScissor) - between - outside * (2 - between));
     result = empty ? missed : result;
     result = culled ? uint32_t(SetupResult::Culled) : result;
     result = ((t.valid[lane] == 0) | (twice_signed_area == 0)) ? uint32_t(SetupResult::Degenerate)

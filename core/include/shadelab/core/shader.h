@@ -201,9 +201,11 @@ namespace kernel_detail {
 
 // The interpolation FragmentKernelInput describes, for N components. A batch of one
 // triangle reads the triangle's data once, as scalars the compiler broadcasts; a batch of
-// several spreads each quad's data over its four lanes.
+// several spreads each quad's data over its four lanes. Inlined into the kernel, where the
+// batch it fills is a local the weights cannot alias, so the loops vectorize.
 template <uint32_t N, bool kOneTriangle>
-void interpolate(const FragmentKernelInput& in, std::array<LaneArray, N>& out) {
+[[gnu::always_inline]] inline void interpolate(const FragmentKernelInput& in,
+                                               std::array<LaneArray, N>& out) {
   const LaneArray& p1 = *in.perspective_weights[0];
   const LaneArray& p2 = *in.perspective_weights[1];
   const LaneArray& b1 = *in.linear_weights[0];
@@ -250,7 +252,8 @@ void interpolate(const FragmentKernelInput& in, std::array<LaneArray, N>& out) {
 // The shader's FragmentBatch: gl_FragCoord from the quads' places, the rest as given, the
 // varyings interpolated or copied.
 template <uint32_t N>
-void fill_batch(const FragmentKernelInput& in, FragmentBatch<N>& batch) {
+[[gnu::always_inline]] inline void fill_batch(const FragmentKernelInput& in,
+                                              FragmentBatch<N>& batch) {
   for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
     for (uint32_t i = 0; i < 4; ++i) {
       batch.frag_x[4 * quad + i] = float(in.quad_x[quad] + int32_t(i & 1)) + 0.5f;
