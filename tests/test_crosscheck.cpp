@@ -17,6 +17,7 @@
 #include "shadelab/crosscheck/scene_crosscheck.h"
 #include "shadelab/mesh/assets.h"
 #include "shadelab/scene/scene_file.h"
+#include "shadelab/shaders/lighting_shaders.h"
 
 namespace shadelab::crosscheck {
 namespace {
@@ -193,6 +194,64 @@ TEST(Crosscheck, DetectsAViewportOnePixelOff) {
   EXPECT_GT(report.count(PixelClass::OtherPrimitiveInterior) +
                 report.count(PixelClass::OneMethodInterior),
             100u);
+}
+
+// A program's own shaders, registered under names of its own: the library rasterizes and
+// ray casts their kernels like a built-in's. One writes the eye-space normal's z (smooth),
+// the other also discards a checkerboard of pixels, which the ray cast must then cast
+// every hit of (the nearest surface no longer wins).
+struct EyeNormalShader {
+  using Uniforms = shaders::ShadingUniforms;
+  static constexpr std::array varyings{Varying{"eye_normal", 3, Qualifier::Smooth}};
+  static void vertex(const VertexAttributes& in, const Uniforms& u, VertexOutput<3>& out) {
+    out.write(0, shaders::transform_vertex(in, u, out).normal);
+  }
+  static void fragment(const Fragment<3>& in, const Uniforms&, FragmentOutput& out) {
+    out.color[0] = glm::vec4(in.read<3>(0).z, 0.25f, 0.5f, 1.0f);
+  }
+};
+
+struct CheckeredEyeNormalShader : EyeNormalShader {
+  static constexpr bool discards = true;
+  static void fragment(const Fragment<3>& in, const Uniforms& u, FragmentOutput& out) {
+    EyeNormalShader::fragment(in, u, out);
+    const glm::vec4 position = in.frag_coord();
+    if ((int(position.x) + int(position.y)) % 2 == 0) out.discard();
+  }
+};
+
+TEST(Crosscheck, AProgramsOwnShadersAreCrossCheckedThroughTheLibrary) {
+  scene::ShaderRegistry registry = scene::ShaderRegistry::with_built_ins();
+  registry.add(scene::ShaderProgram("test.eye-normal", shader_kernel<EyeNormalShader>()));
+  registry.add(scene::ShaderProgram("test.checkered", shader_kernel<CheckeredEyeNormalShader>()));
+  for (const char* name : {"test.eye-normal", "test.checkered"}) {
+    scene::Scene scene = clipped_scene("phong");
+    for (scene::SceneObject& object : scene.objects) object.shader.name = name;
+    scene::SceneMeshes meshes = scene::build_meshes(scene);
+    Renderer renderer({.threads = 2});
+    const SceneCrosscheck result =
+        crosscheck_scene(scene, renderer, meshes, Tolerance{}, {}, nullptr, registry);
+    expect_agreement(result, name);
+    ASSERT_EQ(result.objects.size(), scene.objects.size());
+    for (const ObjectCast& cast : result.objects) {
+      EXPECT_EQ(cast.shader, name);
+      EXPECT_EQ(cast.statistics.every_hit, std::string(name) == "test.checkered");
+    }
+    // Half the covered pixels of the checkered frame are discarded: their colour is the
+    // background's, which blue 0.5 is not.
+    const Framebuffer& frame = result.raster.framebuffer;
+    uint64_t shaded = 0, checkered = 0;
+    for (uint32_t y = 0; y < frame.height(); ++y)
+      for (uint32_t x = 0; x < frame.width(); ++x)
+        if (frame.color(x, y).b == 0.5f) {
+          ++shaded;
+          checkered += (x + y) % 2;
+        }
+    EXPECT_GT(shaded, 1000u) << name;
+    if (std::string(name) == "test.checkered") {
+      EXPECT_EQ(checkered, shaded);
+    }
+  }
 }
 
 TEST(Crosscheck, ReportNamesEveryClassAndDraw) {

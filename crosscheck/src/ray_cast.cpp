@@ -246,20 +246,13 @@ void RayCaster::release_scene() {
   embree_->release();
 }
 
-PreparedDraw RayCaster::prepare(const Framebuffer& framebuffer, const PipelineState& state,
-                                const DrawInput& input, const ShaderKernel& kernel,
-                                const RayCastDrawSettings& settings) {
-  const std::span<const Varying> varyings = kernel.varying_list();
-  const uint32_t components = kernel.components;
-  const bool discards = kernel.discards, writes_depth = kernel.writes_depth;
-  PreparedDraw draw;
-  draw.draw_number = draws_++;
-  draw.components = components;
-  const uint64_t number = draw.draw_number;
-  draw.inverse_projection = settings.inverse_projection;
-  draw.draw_id = settings.draw_id;
+namespace {
 
-  // Vertex input, checked as the rasterizer checks it (the messages name the same things).
+// The draw's triangles as vertex ids, with their provoking corners, and the vertices they
+// reference; the vertex input checked as the rasterizer checks it (the messages name the
+// same things).
+void assemble(const DrawInput& input, const PipelineState& state, PreparedDraw& draw) {
+  const uint64_t number = draw.draw_number;
   uint32_t vertex_count = input.attributes.empty() ? kMaxAttributelessVertices : UINT32_MAX;
   for (size_t i = 0; i < input.attributes.size(); ++i) {
     const VertexAttribute& attribute = input.attributes[i];
@@ -286,7 +279,6 @@ PreparedDraw RayCaster::prepare(const Framebuffer& framebuffer, const PipelineSt
            vertex_count, " vertices");
     return uint32_t(vertex);
   };
-
   const uint32_t primitives = primitive_count(state.topology, input.count);
   draw.triangles.resize(primitives);
   draw.provoking.resize(primitives);
@@ -305,9 +297,13 @@ PreparedDraw RayCaster::prepare(const Framebuffer& framebuffer, const PipelineSt
   for (uint32_t v = 0; v < vertex_end; ++v)
     if (referenced[v]) draw.vertex_ids.push_back(v);
   draw.clip.assign(vertex_end, glm::dvec4(0.0));
-  draw.varyings.assign(size_t(vertex_end) * components, 0.0f);
+  draw.varyings.assign(size_t(vertex_end) * draw.components, 0.0f);
+}
 
-  // Qualifiers as declared, then the draw's overrides.
+// Qualifiers as the kernel declares them, then the draw's overrides.
+void resolve_qualifiers(const ShaderKernel& kernel, const PipelineState& state,
+                        PreparedDraw& draw) {
+  const std::span<const Varying> varyings = kernel.varying_list();
   uint32_t component = 0;
   std::vector<uint32_t> first_component;
   for (const Varying& varying : varyings) {
@@ -317,34 +313,42 @@ PreparedDraw RayCaster::prepare(const Framebuffer& framebuffer, const PipelineSt
   }
   for (const QualifierOverride& change : state.qualifier_overrides) {
     if (change.varying >= varyings.size())
-      fail(number, "qualifier override names varying ", change.varying, " but the shader declares ",
-           varyings.size(), " varyings");
+      fail(draw.draw_number, "qualifier override names varying ", change.varying,
+           " but the shader declares ", varyings.size(), " varyings");
     for (uint32_t c = 0; c < varyings[change.varying].components; ++c)
       draw.qualifier[first_component[change.varying] + c] = change.qualifier;
   }
+}
 
-  // Viewport (0 x 0: the framebuffer), depth range, and the pixels the draw may write.
+// The viewport (0 x 0: the framebuffer's), the depth range, the pixels the draw may write.
+void resolve_window(const Framebuffer& framebuffer, const PipelineState& state,
+                    PreparedDraw& draw) {
   Viewport viewport = state.viewport;
   if (viewport.width == 0 && viewport.height == 0) {
     viewport.width = int32_t(framebuffer.width());
     viewport.height = int32_t(framebuffer.height());
   }
   if (viewport.width < 1 || viewport.height < 1)
-    fail(number, "viewport size ", viewport.width, "x", viewport.height, " is not positive");
+    fail(draw.draw_number, "viewport size ", viewport.width, "x", viewport.height,
+         " is not positive");
   draw.window = {viewport.width / 2.0, viewport.height / 2.0, viewport.x + viewport.width / 2.0,
                  viewport.y + viewport.height / 2.0};
   const float depth_near = std::clamp(state.depth_range.near_value, 0.0f, 1.0f);
   const float depth_far = std::clamp(state.depth_range.far_value, 0.0f, 1.0f);
   if (!std::isfinite(depth_near) || !std::isfinite(depth_far))
-    fail(number, "depth range (", state.depth_range.near_value, ", ", state.depth_range.far_value,
-         ") is not finite");
+    fail(draw.draw_number, "depth range (", state.depth_range.near_value, ", ",
+         state.depth_range.far_value, ") is not finite");
   draw.depth_near = depth_near;
   draw.depth_far = depth_far;
   draw.depth_min = std::min(depth_near, depth_far);
   draw.depth_max = std::max(depth_near, depth_far);
   draw.rect = draw_pixel_rect(viewport, state.scissor, framebuffer.width(), framebuffer.height());
+  draw.sample_shift = sample_shift_pixels(std::max(framebuffer.width(), framebuffer.height()));
+}
 
-  // Culling, facing and the per-fragment operations.
+// Culling, facing and the per-fragment operations, and so which of the two ways to cast.
+void resolve_operations(const Framebuffer& framebuffer, const PipelineState& state,
+                        const ShaderKernel& kernel, PreparedDraw& draw) {
   const CullMode cull = state.rasterizer.cull;
   draw.cull_front = cull == CullMode::Front || cull == CullMode::FrontAndBack;
   draw.cull_back = cull == CullMode::Back || cull == CullMode::FrontAndBack;
@@ -358,10 +362,65 @@ PreparedDraw RayCaster::prepare(const Framebuffer& framebuffer, const PipelineSt
   const bool nearest_wins =
       draw.depth_test && draw.depth_write &&
       (draw.depth_func == CompareFunc::Less || draw.depth_func == CompareFunc::LessEqual) &&
-      !state.blend.enabled && !discards && !writes_depth;
+      !state.blend.enabled && !kernel.discards && !kernel.writes_depth;
   draw.every_hit = !nearest_wins;
   draw.probe_layers = state.blend.enabled;
-  draw.sample_shift = sample_shift_pixels(std::max(framebuffer.width(), framebuffer.height()));
+}
+
+}  // namespace
+
+namespace {
+
+// Outside one clip plane at all three vertices: the rasterizer's trivial reject, which no
+// fragment survives, whatever the inverse projection makes of it.
+bool outside_one_plane(const PreparedDraw& draw, const std::array<uint32_t, 3>& t) {
+  for (int plane = 0; plane < 6; ++plane) {
+    bool all = true;
+    for (uint32_t v : t) {
+      const glm::dvec4& c = draw.clip[v];
+      const double coordinate = plane < 2 ? c.x : plane < 4 ? c.y : c.z;
+      all = all && (plane % 2 == 0 ? coordinate > c.w : coordinate < -c.w);
+    }
+    if (all) return true;
+  }
+  return false;
+}
+
+// The facing reference: a triangle counter-clockwise in NDC, mapped as the vertices are by
+// the inverse projection `m`, gives the sign of Ng . dir that means counter-clockwise on
+// screen (`ccw_positive`). False when the inverse projection maps the view volume's centre
+// line to w <= 0.
+bool calibrate_facing(const glm::dmat4& m, bool& ccw_positive) {
+  for (double z : {0.0, -0.5, 0.5, -0.9, 0.9}) {
+    const glm::dvec4 r0 = m * glm::dvec4(-0.5, -0.5, z, 1), r1 = m * glm::dvec4(0.5, -0.5, z, 1),
+                     r2 = m * glm::dvec4(0.0, 0.5, z, 1);
+    if (!(r0.w > 0 && r1.w > 0 && r2.w > 0)) continue;
+    const glm::dvec3 p0 = project(r0), p1 = project(r1), p2 = project(r2);
+    const glm::dvec3 normal = glm::cross(p1 - p0, p2 - p0);
+    const glm::dvec4 near = m * glm::dvec4(0, 0, -1, 1), far = m * glm::dvec4(0, 0, 1, 1);
+    if (!(near.w > 0 && far.w > 0)) return false;
+    const double dot = glm::dot(normal, project(far) - project(near));
+    if (dot == 0 || !std::isfinite(dot)) continue;
+    ccw_positive = dot > 0;
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+PreparedDraw RayCaster::prepare(const Framebuffer& framebuffer, const PipelineState& state,
+                                const DrawInput& input, const ShaderKernel& kernel,
+                                const RayCastDrawSettings& settings) {
+  PreparedDraw draw;
+  draw.draw_number = draws_++;
+  draw.components = kernel.components;
+  draw.inverse_projection = settings.inverse_projection;
+  draw.draw_id = settings.draw_id;
+  assemble(input, state, draw);
+  resolve_qualifiers(kernel, state, draw);
+  resolve_window(framebuffer, state, draw);
+  resolve_operations(framebuffer, state, kernel, draw);
   return draw;
 }
 
@@ -381,21 +440,6 @@ void RayCaster::build(const PreparedDraw& draw, RayCastStatistics& stats) {
     ray_space_w_[v] = q.w;
     position[v] = glm::dvec3(q) / q.w;
   }
-
-  // Outside one clip plane at all three vertices: the rasterizer's trivial reject, which
-  // no fragment survives, whatever the inverse projection makes of it.
-  auto outside_one_plane = [&](const std::array<uint32_t, 3>& t) {
-    for (int plane = 0; plane < 6; ++plane) {
-      bool all = true;
-      for (uint32_t v : t) {
-        const glm::dvec4& c = draw.clip[v];
-        const double coordinate = plane < 2 ? c.x : plane < 4 ? c.y : c.z;
-        all = all && (plane % 2 == 0 ? coordinate > c.w : coordinate < -c.w);
-      }
-      if (all) return true;
-    }
-    return false;
-  };
 
   embree_->release();
   RTCDevice device = embree_->device();
@@ -427,7 +471,7 @@ void RayCaster::build(const PreparedDraw& draw, RayCastStatistics& stats) {
     if (!finite[corner[0]] || !finite[corner[1]] || !finite[corner[2]]) {
       ++stats.nonfinite_primitives;
       dropped = true;
-    } else if (outside_one_plane(corner)) {
+    } else if (outside_one_plane(draw, corner)) {
       dropped = true;
     } else {
       for (int i = 0; i < 3; ++i) {
@@ -444,26 +488,10 @@ void RayCaster::build(const PreparedDraw& draw, RayCastStatistics& stats) {
     for (int i = 0; i < 3; ++i) indices[3 * t + i] = dropped ? unused_vertex : corner[i];
   }
 
-  // The facing reference: a triangle counter-clockwise in NDC, mapped like the vertices,
-  // gives the sign of Ng . dir that means counter-clockwise on screen.
+  // Culling and facing, with the sign that means counter-clockwise on screen.
   FilterRules& rules = embree_->rules;
   rules = {draw.every_hit, draw.cull_front, draw.cull_back, draw.clockwise_front, true};
-  bool calibrated = false;
-  for (double z : {0.0, -0.5, 0.5, -0.9, 0.9}) {
-    const glm::dvec4 r0 = m * glm::dvec4(-0.5, -0.5, z, 1), r1 = m * glm::dvec4(0.5, -0.5, z, 1),
-                     r2 = m * glm::dvec4(0.0, 0.5, z, 1);
-    if (!(r0.w > 0 && r1.w > 0 && r2.w > 0)) continue;
-    const glm::dvec3 p0 = project(r0), p1 = project(r1), p2 = project(r2);
-    const glm::dvec3 normal = glm::cross(p1 - p0, p2 - p0);
-    const glm::dvec4 near = m * glm::dvec4(0, 0, -1, 1), far = m * glm::dvec4(0, 0, 1, 1);
-    if (!(near.w > 0 && far.w > 0)) break;
-    const double dot = glm::dot(normal, project(far) - project(near));
-    if (dot == 0 || !std::isfinite(dot)) continue;
-    rules.ccw_positive = dot > 0;
-    calibrated = true;
-    break;
-  }
-  if (!calibrated) {
+  if (!calibrate_facing(m, rules.ccw_positive)) {
     rtcReleaseGeometry(geometry);
     fail(number, "the inverse projection maps the view volume's centre line to w <= 0; ",
          "pass the inverse of the projection the vertex shader applies");
@@ -730,159 +758,123 @@ void RayCaster::trace_and_shade(const PreparedDraw& draw, const ShaderKernel& ke
   stats.shade_ns = uint64_t((Clock::now() - trace_end).count());
 }
 
-void RayCaster::shade_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
-                            const std::vector<RayHit>& hits, const ShaderKernel& kernel,
-                            const void* uniforms, RayCastTarget& target,
-                            RayCastStatistics& stats) const {
-  const uint32_t N = draw.components;
-  constexpr uint32_t kQuadsPerRow = kRayBlockSize / 2;
-  Framebuffer& framebuffer = target.framebuffer;
+// The batch the kernel shades for one primitive on one quad: lane l of quad 0 is the quad's
+// lane l, quads 1 to 3 its samples displaced by the sample shift diagonally (for
+// snap_sensitivity, never written).
+struct CastLanes {
+  std::array<glm::dvec3, kBatchLanes> lambda;  // perspective-correct barycentrics
+  uint16_t live = 0;                           // quad 0's lanes the primitive's rays hit
+  bool front_facing = false;
+  alignas(64) LaneArray frag_z, frag_w;
+  alignas(64) std::array<LaneArray, kMaxVaryingComponents> varyings;
+};
 
-  // One fragment quad: a primitive hit by some of a quad's rays. Its lanes' fragments are
-  // kept until the whole block is shaded, then go through the per-fragment operations in
-  // primitive order.
-  struct Shaded {
-    uint32_t pixel;
-    uint32_t primitive;
-    float depth;
-    glm::vec4 color;
-    float sensitivity;
-    bool discarded;
-  };
-  std::vector<Shaded> fragments;
-  std::vector<uint32_t> primitives;  // of the quad at hand
-  size_t next = 0;
-  for (uint32_t quad = 0; quad < kQuadsPerRow * kQuadsPerRow; ++quad) {
-    const int32_t qx = x0 + int32_t(2 * (quad % kQuadsPerRow));
-    const int32_t qy = y0 + int32_t(2 * (quad / kQuadsPerRow));
-    const uint32_t first_ray = 4 * quad;
-    // The hits of this quad's four rays are hits[next, end), sorted by ray.
-    size_t end = next;
-    while (end < hits.size() && hits[end].ray < first_ray + 4) ++end;
-    if (end == next) continue;
-    // Each distinct primitive among them, in primitive order, shades the quad once.
-    primitives.clear();
-    for (size_t h = next; h < end; ++h) primitives.push_back(hits[h].primitive);
-    std::sort(primitives.begin(), primitives.end());
-    primitives.erase(std::unique(primitives.begin(), primitives.end()), primitives.end());
+namespace {
 
-    for (const uint32_t primitive : primitives) {
-      const std::array<uint32_t, 3>& corner = draw.triangles[primitive];
-      // Barycentrics per lane: the hit's where the ray hit this primitive, the plane's
-      // elsewhere (helper lanes). Quads 1 to 3 of the batch are quad 0's samples displaced by
-      // the sample shift diagonally, for snap_sensitivity: their outputs are never written.
-      const double h = draw.sample_shift;
-      constexpr std::array<std::array<double, 2>, 4> kShift{{{0, 0}, {1, 1}, {1, -1}, {-1, -1}}};
-      // The primitive's plane: its barycentrics at (x, y) are the perspective-correct ones of
-      // the ray through (x, y), for helper lanes, lanes past the triangle and displaced
-      // samples. Built once for the quad's lanes (the displaced quads' twelve always use it).
-      const WindowTriangle plane = window_triangle(draw, primitive);
-      std::array<glm::dvec3, kBatchLanes> lambda;
-      uint16_t live = 0;
-      bool front_facing = false;
-      for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
-        const uint32_t sample = lane % 4, shift = lane / 4;
-        const double x = qx + int32_t(sample & 1) + 0.5 + kShift[shift][0] * h;
-        const double y = qy + int32_t(sample >> 1) + 0.5 + kShift[shift][1] * h;
-        const RayHit* hit = nullptr;
-        if (shift == 0)
-          for (size_t k = next; k < end; ++k)
-            if (hits[k].ray == first_ray + sample && hits[k].primitive == primitive) hit = &hits[k];
-        if (hit) {
-          lambda[lane] = hit_barycentrics(draw, *hit);
-          front_facing = hit->front_facing;
-          live |= uint16_t(1u << lane);
-        } else {
-          lambda[lane] = plane.barycentrics(x, y);
-        }
+// One lane's fragment of a primitive hit by some of a quad's rays, kept until the whole
+// block is shaded, then put through the per-fragment operations in primitive order.
+struct ShadedFragment {
+  uint32_t pixel;
+  uint32_t primitive;
+  float depth;
+  glm::vec4 color;
+  float sensitivity;
+  bool discarded;
+};
+
+// Depth, 1 / w and every varying at each lane, in double from the barycentrics, as the
+// qualifiers interpolate them; flat ones from the provoking vertex.
+void interpolate_lanes(const PreparedDraw& draw, uint32_t primitive, CastLanes& lanes) {
+  const uint32_t n = draw.components;
+  const std::array<uint32_t, 3>& corner = draw.triangles[primitive];
+  const glm::dvec4& c0 = draw.clip[corner[0]];
+  const glm::dvec4& c1 = draw.clip[corner[1]];
+  const glm::dvec4& c2 = draw.clip[corner[2]];
+  for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
+    const glm::dvec3& l = lanes.lambda[lane];
+    const double w = l[0] * c0.w + l[1] * c1.w + l[2] * c2.w;
+    const double z_ndc = (l[0] * c0.z + l[1] * c1.z + l[2] * c2.z) / w;
+    const double z_window =
+        (draw.depth_far - draw.depth_near) / 2 * z_ndc + (draw.depth_near + draw.depth_far) / 2;
+    lanes.frag_z[lane] = std::min(std::max(float(z_window), draw.depth_min), draw.depth_max);
+    lanes.frag_w[lane] = float(1.0 / w);
+    // Screen-space barycentrics: lambda_i w_i / w.
+    const glm::dvec3 screen(l[0] * c0.w / w, l[1] * c1.w / w, l[2] * c2.w / w);
+    for (uint32_t c = 0; c < n; ++c) {
+      const float v0 = draw.varyings[size_t(corner[0]) * n + c];
+      const float v1 = draw.varyings[size_t(corner[1]) * n + c];
+      const float v2 = draw.varyings[size_t(corner[2]) * n + c];
+      float value = 0;
+      switch (draw.qualifier[c]) {
+        case Qualifier::Smooth:
+          value = float(l[0] * v0 + l[1] * v1 + l[2] * v2);
+          break;
+        case Qualifier::NoPerspective:
+          value = float(screen[0] * v0 + screen[1] * v1 + screen[2] * v2);
+          break;
+        case Qualifier::Flat:
+          value = draw.varyings[size_t(corner[draw.provoking[primitive]]) * n + c];
+          break;
       }
-
-      // The kernel reads the varyings as given per lane: the ray cast interpolates its own.
-      FragmentKernelInput in;
-      in.quad_count = kBatchQuads;
-      in.quad_x.fill(qx);
-      in.quad_y.fill(qy);
-      in.primitive_id.fill(primitive);
-      in.front_facing_mask = front_facing ? 0xFFFFu : 0u;
-      // The displaced quads' lanes are helpers: shaded for their values, never counted.
-      in.helper_mask = uint16_t(~live);
-      alignas(64) LaneArray frag_z, frag_w;
-      alignas(64) std::array<LaneArray, kMaxVaryingComponents> varyings;
-      std::array<float, 4> depth{};
-      for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
-        const glm::dvec3& l = lambda[lane];
-        const glm::dvec4& c0 = draw.clip[corner[0]];
-        const glm::dvec4& c1 = draw.clip[corner[1]];
-        const glm::dvec4& c2 = draw.clip[corner[2]];
-        const double w = l[0] * c0.w + l[1] * c1.w + l[2] * c2.w;
-        const double z_ndc = (l[0] * c0.z + l[1] * c1.z + l[2] * c2.z) / w;
-        const double z_window =
-            (draw.depth_far - draw.depth_near) / 2 * z_ndc + (draw.depth_near + draw.depth_far) / 2;
-        const float z = std::min(std::max(float(z_window), draw.depth_min), draw.depth_max);
-        if (lane < 4) depth[lane] = z;
-        // gl_FragCoord.xy stays the pixel centre (the kernel's, from the quad's place):
-        // snapping moves the barycentrics only.
-        frag_z[lane] = z;
-        frag_w[lane] = float(1.0 / w);
-        // Screen-space barycentrics: lambda_i w_i / w.
-        const glm::dvec3 screen(l[0] * c0.w / w, l[1] * c1.w / w, l[2] * c2.w / w);
-        for (uint32_t c = 0; c < N; ++c) {
-          const float v0 = draw.varyings[size_t(corner[0]) * N + c];
-          const float v1 = draw.varyings[size_t(corner[1]) * N + c];
-          const float v2 = draw.varyings[size_t(corner[2]) * N + c];
-          float value = 0;
-          switch (draw.qualifier[c]) {
-            case Qualifier::Smooth:
-              value = float(l[0] * v0 + l[1] * v1 + l[2] * v2);
-              break;
-            case Qualifier::NoPerspective:
-              value = float(screen[0] * v0 + screen[1] * v1 + screen[2] * v2);
-              break;
-            case Qualifier::Flat:
-              value = draw.varyings[size_t(corner[draw.provoking[primitive]]) * N + c];
-              break;
-          }
-          varyings[c][lane] = value;
-        }
-      }
-      in.frag_z = &frag_z;
-      in.frag_w = &frag_w;
-      in.varyings = varyings.data();
-
-      BatchOutput out;
-      kernel.shade_fragments(uniforms, in, out);
-      stats.fragment_shader_invocations += uint64_t(std::popcount(unsigned(live)));
-      stats.helper_invocations += 4 - uint64_t(std::popcount(unsigned(live)));
-
-      for (uint32_t lane = 0; lane < 4; ++lane) {
-        if (!(live & (1u << lane))) continue;
-        const int32_t x = qx + int32_t(lane & 1), y = qy + int32_t(lane >> 1);
-        float sensitivity = 0;
-        for (int channel = 0; channel < 4; ++channel) {
-          const LaneArray& values = out.color[0][channel];
-          for (uint32_t shift = 1; shift < kBatchQuads; ++shift)
-            sensitivity = std::max(sensitivity, std::abs(values[4 * shift + lane] - values[lane]));
-        }
-        float fragment_depth = depth[lane];
-        if (kernel.writes_depth)
-          fragment_depth = std::min(std::max(out.depth[lane], draw.depth_min), draw.depth_max);
-        fragments.push_back({uint32_t(framebuffer.index(uint32_t(x), uint32_t(y))), primitive,
-                             fragment_depth,
-                             glm::vec4(out.color[0][0][lane], out.color[0][1][lane],
-                                       out.color[0][2][lane], out.color[0][3][lane]),
-                             sensitivity, bool(out.discard_mask & (1u << lane))});
-      }
+      lanes.varyings[c][lane] = value;
     }
-    next = end;
   }
+}
 
-  // The per-fragment operations, per pixel in primitive order (fragments of different
-  // pixels never interact, so sorting by primitive alone keeps each pixel's order).
-  std::stable_sort(fragments.begin(), fragments.end(),
-                   [](const Shaded& a, const Shaded& b) { return a.primitive < b.primitive; });
+// The kernel's input for `lanes`: the varyings as given per lane (the ray cast interpolates
+// its own); gl_FragCoord.xy stays the pixel centre, from the quad's place: snapping moves
+// the barycentrics only.
+FragmentKernelInput kernel_input(int32_t qx, int32_t qy, uint32_t primitive,
+                                 const CastLanes& lanes) {
+  FragmentKernelInput in;
+  in.quad_count = kBatchQuads;
+  in.quad_x.fill(qx);
+  in.quad_y.fill(qy);
+  in.primitive_id.fill(primitive);
+  in.front_facing_mask = lanes.front_facing ? 0xFFFFu : 0u;
+  // The displaced quads' lanes are helpers: shaded for their values, never counted.
+  in.helper_mask = uint16_t(~lanes.live);
+  in.frag_z = &lanes.frag_z;
+  in.frag_w = &lanes.frag_w;
+  in.varyings = lanes.varyings.data();
+  return in;
+}
+
+// The live lanes' fragments, each with how fast its colour changes over the displaced
+// samples (snap_sensitivity).
+void keep_fragments(const PreparedDraw& draw, const ShaderKernel& kernel, const Framebuffer& target,
+                    int32_t qx, int32_t qy, uint32_t primitive, const CastLanes& lanes,
+                    const BatchOutput& out, std::vector<ShadedFragment>& fragments) {
+  for (uint32_t lane = 0; lane < 4; ++lane) {
+    if (!(lanes.live & (1u << lane))) continue;
+    const int32_t x = qx + int32_t(lane & 1), y = qy + int32_t(lane >> 1);
+    float sensitivity = 0;
+    for (int channel = 0; channel < 4; ++channel) {
+      const LaneArray& values = out.color[0][channel];
+      for (uint32_t shift = 1; shift < kBatchQuads; ++shift)
+        sensitivity = std::max(sensitivity, std::abs(values[4 * shift + lane] - values[lane]));
+    }
+    const float depth = kernel.writes_depth
+                            ? std::min(std::max(out.depth[lane], draw.depth_min), draw.depth_max)
+                            : lanes.frag_z[lane];
+    fragments.push_back({uint32_t(target.index(uint32_t(x), uint32_t(y))), primitive, depth,
+                         glm::vec4(out.color[0][0][lane], out.color[0][1][lane],
+                                   out.color[0][2][lane], out.color[0][3][lane]),
+                         sensitivity, bool(out.discard_mask & (1u << lane))});
+  }
+}
+
+// The per-fragment operations, per pixel in primitive order (fragments of different pixels
+// never interact, so sorting by primitive alone keeps each pixel's order).
+void apply_fragment_operations(const PreparedDraw& draw, std::vector<ShadedFragment>& fragments,
+                               RayCastTarget& target, RayCastStatistics& stats) {
+  std::stable_sort(
+      fragments.begin(), fragments.end(),
+      [](const ShadedFragment& a, const ShadedFragment& b) { return a.primitive < b.primitive; });
+  Framebuffer& framebuffer = target.framebuffer;
   glm::vec4* color = framebuffer.color_data();
   float* depth_buffer = framebuffer.depth_data();
-  for (const Shaded& fragment : fragments) {
+  for (const ShadedFragment& fragment : fragments) {
     if (fragment.discarded) continue;
     if (draw.depth_test) {
       if (!depth_test_passes(draw.depth_func, fragment.depth, depth_buffer[fragment.pixel]))
@@ -903,6 +895,74 @@ void RayCaster::shade_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
     framebuffer.primitive_id_data()[fragment.pixel] = fragment.primitive;
     framebuffer.draw_id_data()[fragment.pixel] = draw.draw_id;
   }
+}
+
+}  // namespace
+
+// Barycentrics per lane: the hit's where the ray hit `primitive`, the primitive's plane's
+// elsewhere (helper lanes, lanes past the triangle, and the displaced samples): the
+// perspective-correct ones of the ray through that point.
+void RayCaster::lane_barycentrics(const PreparedDraw& draw, uint32_t primitive, int32_t qx,
+                                  int32_t qy, std::span<const RayHit> quad_hits, uint32_t first_ray,
+                                  CastLanes& lanes) const {
+  constexpr std::array<std::array<double, 2>, 4> kShift{{{0, 0}, {1, 1}, {1, -1}, {-1, -1}}};
+  const double h = draw.sample_shift;
+  const WindowTriangle plane = window_triangle(draw, primitive);
+  for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
+    const uint32_t sample = lane % 4, shift = lane / 4;
+    const RayHit* hit = nullptr;
+    if (shift == 0)
+      for (const RayHit& candidate : quad_hits)
+        if (candidate.ray == first_ray + sample && candidate.primitive == primitive)
+          hit = &candidate;
+    if (hit) {
+      lanes.lambda[lane] = hit_barycentrics(draw, *hit);
+      lanes.front_facing = hit->front_facing;
+      lanes.live |= uint16_t(1u << lane);
+    } else {
+      lanes.lambda[lane] =
+          plane.barycentrics(qx + int32_t(sample & 1) + 0.5 + kShift[shift][0] * h,
+                             qy + int32_t(sample >> 1) + 0.5 + kShift[shift][1] * h);
+    }
+  }
+}
+
+// Each quad of the block that a ray hit is shaded once per primitive its rays hit, in
+// primitive order; then the block's fragments go through the per-fragment operations.
+void RayCaster::shade_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
+                            const std::vector<RayHit>& hits, const ShaderKernel& kernel,
+                            const void* uniforms, RayCastTarget& target,
+                            RayCastStatistics& stats) const {
+  constexpr uint32_t kQuadsPerRow = kRayBlockSize / 2;
+  std::vector<ShadedFragment> fragments;
+  std::vector<uint32_t> primitives;  // of the quad at hand
+  size_t next = 0;
+  for (uint32_t quad = 0; quad < kQuadsPerRow * kQuadsPerRow; ++quad) {
+    const int32_t qx = x0 + int32_t(2 * (quad % kQuadsPerRow));
+    const int32_t qy = y0 + int32_t(2 * (quad / kQuadsPerRow));
+    const uint32_t first_ray = 4 * quad;
+    // The hits of this quad's four rays are hits[next, end), sorted by ray.
+    size_t end = next;
+    while (end < hits.size() && hits[end].ray < first_ray + 4) ++end;
+    if (end == next) continue;
+    const std::span<const RayHit> quad_hits(hits.data() + next, end - next);
+    primitives.clear();
+    for (const RayHit& hit : quad_hits) primitives.push_back(hit.primitive);
+    std::sort(primitives.begin(), primitives.end());
+    primitives.erase(std::unique(primitives.begin(), primitives.end()), primitives.end());
+    for (const uint32_t primitive : primitives) {
+      CastLanes lanes;
+      lane_barycentrics(draw, primitive, qx, qy, quad_hits, first_ray, lanes);
+      interpolate_lanes(draw, primitive, lanes);
+      BatchOutput out;
+      kernel.shade_fragments(uniforms, kernel_input(qx, qy, primitive, lanes), out);
+      stats.fragment_shader_invocations += uint64_t(std::popcount(unsigned(lanes.live)));
+      stats.helper_invocations += 4 - uint64_t(std::popcount(unsigned(lanes.live)));
+      keep_fragments(draw, kernel, target.framebuffer, qx, qy, primitive, lanes, out, fragments);
+    }
+    next = end;
+  }
+  apply_fragment_operations(draw, fragments, target, stats);
 }
 
 }  // namespace shadelab::crosscheck

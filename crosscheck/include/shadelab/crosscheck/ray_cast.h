@@ -141,9 +141,11 @@ struct RayCastStatistics {
   RayCastStatistics& operator+=(const RayCastStatistics& other);
 };
 
-// The ray cast's view of one draw and of one surface a ray found (ray_cast.cpp).
+// The ray cast's view of one draw, of one surface a ray found, and of the lanes it shades for
+// a primitive on a quad (ray_cast.cpp).
 struct PreparedDraw;
 struct RayHit;
+struct CastLanes;
 
 // The Embree device and the scene of the draw being cast (defined in ray_cast.cpp, so this
 // header does not need Embree's).
@@ -208,6 +210,9 @@ class RayCaster {
   // Embree's (u, v) on triangle t -> perspective-correct barycentrics.
   glm::dvec3 hit_barycentrics(const PreparedDraw& draw, const RayHit& hit) const;
 
+  void lane_barycentrics(const PreparedDraw& draw, uint32_t primitive, int32_t qx, int32_t qy,
+                         std::span<const RayHit> quad_hits, uint32_t first_ray,
+                         CastLanes& lanes) const;
   void shade_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
                    const std::vector<RayHit>& hits, const ShaderKernel& kernel,
                    const void* uniforms, RayCastTarget& target, RayCastStatistics& stats) const;
