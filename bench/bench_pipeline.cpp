@@ -39,8 +39,8 @@ shaders::ShadingUniforms phong_uniforms(const glm::mat4& model_view, float aspec
 
 // The counters of a benchmark's frames: `last` is the last frame's statistics (the counts
 // are the same in every frame), `sum` every timed frame's added up. Stage times are means
-// over the frames, like the frame time: one frame's split alone is at the mercy of a single
-// preemption inside one of its sampled batches (fragment_stage.h).
+// over the frames, like the frame time. The frames are drawn as a program draws them, with
+// the renderer's defaults, so the tile pass is not split (bench_sweep splits it).
 void report(benchmark::State& state, const DrawStatistics& last, const DrawStatistics& sum) {
   const double frames = double(state.iterations());
   const auto mean_ms = [frames](uint64_t total_ns) { return double(total_ns) / 1e6 / frames; };
@@ -54,10 +54,6 @@ void report(benchmark::State& state, const DrawStatistics& last, const DrawStati
   state.counters["vertex_ms"] = mean_ms(sum.vertex_stage_ns);
   state.counters["setup_bin_ms"] = mean_ms(sum.setup_and_binning_ns);
   state.counters["raster_frag_ms"] = mean_ms(sum.raster_and_fragment_ns);
-  state.counters["raster_ms"] = mean_ms(sum.rasterization_ns);
-  state.counters["shading_ms"] = mean_ms(sum.fragment_shading_ns);
-  state.counters["output_ms"] = mean_ms(sum.output_ns);
-  state.counters["idle_ms"] = mean_ms(sum.raster_idle_ns);
 }
 
 // One frame's draw: its mesh data, state and uniforms, and which Phong evaluation.

@@ -143,7 +143,8 @@ void run_sweep(benchmark::State& state, SweepMesh& sweep_mesh, Resolution resolu
   pipeline.depth.test = true;
   pipeline.rasterizer.cull = CullMode::Back;
   const shaders::ShadingUniforms uniforms = framing_uniforms(mesh, resolution);
-  Renderer renderer({.threads = threads});
+  // The split of the tile pass (RendererOptions::time_stages) is what the report fits.
+  Renderer renderer({.threads = threads, .time_stages = true});
   Framebuffer framebuffer(resolution.width, resolution.height);
   // A frame is a clear and the draw; the clear is timed apart, as no stage of the draw.
   uint64_t clear_ns = 0;

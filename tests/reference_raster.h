@@ -36,7 +36,7 @@ inline int64_t orient(const FixedPoint& a, const FixedPoint& b, const FixedPoint
   return (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
 }
 
-// GL_RULES.md: a sample on an edge is inside when the edge is a left edge or a horizontal
+// docs/gl-rules.md: a sample on an edge is inside when the edge is a left edge or a horizontal
 // edge with the interior above it. For a counter-clockwise triangle (interior on the left
 // of each directed edge) that is an edge going down, or going right.
 inline bool edge_is_inclusive(const FixedPoint& a, const FixedPoint& b) {

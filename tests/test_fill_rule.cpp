@@ -237,7 +237,7 @@ TEST(FillRule, ProjectedMeshesHaveNoCracksAndNoDoubleHits) {
   }
 }
 
-// GL_RULES.md's tie rule on axis-aligned edges through pixel centres: the rectangle
+// docs/gl-rules.md's tie rule on axis-aligned edges through pixel centres: the rectangle
 // [2.5, 6.5] x [3.5, 8.5] has its left and bottom edges (inclusive) through the centres of
 // column 2 and row 3, its right and top edges (exclusive) through column 6 and row 8. It
 // covers columns 2..5 and rows 3..7: 4 x 5 = 20 pixels, each once, in either winding and

@@ -1,5 +1,5 @@
 // Interpolation of varyings, gl_FragCoord, derivatives and helper invocations, checked
-// against an independent double-precision evaluation of GL_RULES.md's formulas: the
+// against an independent double-precision evaluation of docs/gl-rules.md's formulas: the
 // reference below never calls the library's interpolation code; it recomputes window
 // coordinates and screen-space barycentrics from the clip-space vertices the draw submits.
 #include <gtest/gtest.h>
@@ -168,7 +168,7 @@ void with_varying_shader(Qualifier declared, F&& f) {
 
 // ---- The reference, in double precision ----
 
-// The draw's viewport and depth range, as GL_RULES.md maps clip space to window space.
+// The draw's viewport and depth range, as docs/gl-rules.md maps clip space to window space.
 struct WindowMapping {
   double x = 0, y = 0, width = 0, height = 0;
   double near_value = 0, far_value = 1;

@@ -217,7 +217,7 @@ TEST(OutputVariables, InverseWIsThePlaneOfOneOverWInWindowSpace) {
 
 TEST(OutputVariables, ProvokingVertexIsGlsChoiceForListsStripsAndFans) {
   // Indexed strips and fans of four triangles over a 32x32 target: each pixel's provoking
-  // vertex id must be the index GL_RULES.md's table names for its primitive.
+  // vertex id must be the index docs/gl-rules.md's table names for its primitive.
   constexpr uint32_t kSize = 32;
   // Six vertices along two rows, ids scrambled by the index buffer.
   const std::vector<float> positions{-0.9f, -0.9f, 0.0f, -0.9f, 0.9f,  0.0f, -0.3f, -0.9f, 0.0f,
@@ -239,7 +239,7 @@ TEST(OutputVariables, ProvokingVertexIsGlsChoiceForListsStripsAndFans) {
       renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .primitive_id = kNoPrimitive});
       renderer.draw<shaders::ProvokingVertexShader>(framebuffer, state, input,
                                                     uniforms_with(glm::mat4(1.0f)));
-      // GL_RULES.md: list triangle i is (3i, 3i+1, 3i+2), provoking 3i or 3i+2; strip
+      // docs/gl-rules.md: list triangle i is (3i, 3i+1, 3i+2), provoking 3i or 3i+2; strip
       // triangle i is (i, i+1, i+2) with first i and last i+2; fan triangle i is
       // (0, i+1, i+2) with first i+1 and last i+2.
       auto provoking_position = [&](uint32_t i) {

@@ -1,5 +1,5 @@
 // Provoking vertex: flat varyings take, bit for bit, the value of the vertex that
-// GL_RULES.md's glProvokingVertex table names, for every topology and convention, indexed
+// docs/gl-rules.md's glProvokingVertex table names, for every topology and convention, indexed
 // or not, and through clipping; gl_PrimitiveID follows each primitive through clipping.
 // The table and the covered pixels are computed here independently of the library.
 #include <gtest/gtest.h>
@@ -29,7 +29,7 @@ constexpr std::array kTopologies{Topology::TriangleList, Topology::TriangleStrip
                                  Topology::TriangleFan};
 constexpr std::array kConventions{ProvokingVertex::First, ProvokingVertex::Last};
 
-// ---- glProvokingVertex's table, written out as GL_RULES.md states it ----
+// ---- glProvokingVertex's table, written out as docs/gl-rules.md states it ----
 
 // 1-based vertex number of 1-based primitive i, exactly as the table lists it.
 uint32_t table_vertex_number(Topology topology, ProvokingVertex convention, uint32_t i) {

@@ -233,7 +233,7 @@ T interpolate(const std::array<double, 3>& weights, const std::array<T, 3>& valu
   return weights[0] * values[0] + weights[1] * values[1] + weights[2] * values[2];
 }
 
-// One triangle as GL_RULES.md maps it to the window: the viewport is the whole
+// One triangle as docs/gl-rules.md maps it to the window: the viewport is the whole
 // framebuffer and the depth range [near_value, far_value].
 class ReferenceTriangle {
  public:

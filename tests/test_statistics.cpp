@@ -92,7 +92,7 @@ struct PerVertexIdShader {
   }
 };
 
-// ---- An exact coverage oracle, written from GL_RULES.md rather than from the rasterizer ----
+// ---- An exact coverage oracle, written from docs/gl-rules.md rather than from the rasterizer ----
 
 // Pixels whose centre the window-space triangle covers. The vertices must lie on the
 // 1/256 grid (no snapping needed) and the values are small, so double arithmetic is exact.
@@ -828,7 +828,7 @@ TEST(Statistics, MultiTriangleBatchLanesAreThoseOfBatchesOfSeveralTriangles) {
 TEST(Statistics, SliversBetweenPixelCentresAreRasterizedButNotBinned) {
   // Random triangles with vertices on a quarter-pixel grid spanning at most 2x2 pixels, in
   // one 64-pixel tile: their samples often lie exactly on an edge or a vertex. Setup tests
-  // the samples of such small bounds itself (raster/triangle_setup.h): one that covers none
+  // the samples of such small bounds itself (raster/src/triangle_setup.h): one that covers none
   // still counts as rasterized but is binned into no tile; one that covers a sample is
   // binned into its one tile and shades exactly the pixels the reference covers.
   std::mt19937 random(20261214);

@@ -1,5 +1,5 @@
 # Command-line programs.
-# shadelab: the command line (render, crosscheck, gallery, shaders).
+# shadelab: the command line (render, crosscheck, probe, gallery, shaders).
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 add_executable(shadelab shadelab.cpp gallery.cpp)

@@ -18,7 +18,7 @@ namespace shadelab {
 // Puts this thread in the pipeline's mode for its scope, then back in its own mode, keeping
 // the exception flags raised meanwhile (they are sticky: a caller testing them after a draw
 // sees the draw's too). Where float arithmetic is not SSE (targets other than x86, or x87
-// math) it does nothing, and denormals stay IEEE (README, "GL rules").
+// math) it does nothing, and denormals stay IEEE (docs/gl-rules.md).
 class PipelineFloatMode {
  public:
 #if defined(__SSE_MATH__)

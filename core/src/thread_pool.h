@@ -44,7 +44,7 @@ class ThreadPool {
   // A body that takes (i, thread) is also told which thread runs it, 0 to threads() - 1
   // (0 is the calling thread), so it can write to that thread's own storage.
   // Every call runs in the pipeline's floating-point mode (PipelineFloatMode,
-  // pipeline/float_mode.h: denormals flushed, as llvmpipe's threads compute), on every
+  // float_mode.h: denormals flushed, as llvmpipe's threads compute), on every
   // thread; the calling thread's own mode is back on return.
   // Returns when all calls have returned. If a call throws, the remaining indices are
   // skipped and the first exception is rethrown here; the pool stays usable.

@@ -1,4 +1,4 @@
-// The fragment stage: one batch of 2x2 quads at a time (raster/quad_batch.h), in five steps:
+// The fragment stage: one batch of 2x2 quads at a time (raster/src/quad_batch.h), in five steps:
 //   interpolate  each lane's pixel, exact edge values, screen-space barycentrics and depth;
 //   early depth  the depth test before shading, when the shader neither discards nor
 //                writes depth;

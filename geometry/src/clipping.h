@@ -1,6 +1,6 @@
 // Clipping in homogeneous clip space.
 // Takes: a triangle's three clip-space vertices with their varyings, and the planes to
-// clip against: -w <= z <= w always, and x/y only at the guard band (raster/fixed_point.h),
+// clip against: -w <= z <= w always, and x/y only at the guard band (geometry/src/fixed_point.h),
 // since the rasterizer restricts x/y to the viewport itself.
 // Produces: a convex polygon (a triangle fan around its first vertex) of up to
 // kMaxClippedVertices vertices, in the input's winding order.

@@ -2,7 +2,7 @@
 // Takes: a topology, the provoking-vertex convention and a primitive number.
 // Produces: the primitive's three element positions in the winding order that decides its
 // facing, and which of the three is provoking.
-// Guarantees: the table of GL_RULES.md (glProvokingVertex) for every topology; strip
+// Guarantees: the table of docs/gl-rules.md (glProvokingVertex) for every topology; strip
 // triangles with odd numbers have their winding reversed (Vulkan's p_i = {v_i,
 // v_(i+1+i%2), v_(i+2-i%2)}) while the provoking vertex stays the one the table names.
 // The provoking vertex is decided here, once; later stages only carry it.

@@ -43,7 +43,7 @@ inline ViewportTransform make_viewport_transform(const PipelineState& state) {
 // shared by about six of them); the clipper's new vertices get it before setup. Both go
 // through to_window(), so a vertex snaps to the same point either way.
 struct WindowVertex {
-  int32_t x, y;  // fixed point (raster/fixed_point.h)
+  int32_t x, y;  // fixed point (geometry/src/fixed_point.h)
   float z;       // window depth
   float inv_w;   // 1 / w_clip
   bool valid;    // false: w <= 0, or too far out to snap (such a triangle is degenerate)

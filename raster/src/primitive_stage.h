@@ -1,7 +1,7 @@
 // The geometry front end between the vertex stage and the tiles.
 // Takes: shaded vertices, the draw's topology, provoking-vertex convention, clip planes
 // and setup state.
-// Produces: chunks of set-up triangles binned into tiles (raster/tile_bins.h), each chunk
+// Produces: chunks of set-up triangles binned into tiles (raster/src/tile_bins.h), each chunk
 // a consecutive run of primitives, and the counters of what happened to each primitive.
 // Guarantees: primitive order is kept within every tile; a primitive with a non-finite
 // clip coordinate is dropped and counted, never divided by or snapped; pieces of a

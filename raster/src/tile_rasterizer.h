@@ -1,9 +1,9 @@
 // The tiles: each tile is rasterized by one thread, its triangles in primitive order.
-// Takes: the binned chunks (raster/tile_bins.h) and where quad batches go (a `Shade`
+// Takes: the binned chunks (raster/src/tile_bins.h) and where quad batches go (a `Shade`
 // callable, shade(QuadBatch&): the fragment stage).
 // Produces: for every triangle in the tile, the 2x2 quads (x, y even) that have a covered
 // sample, with their coverage and exact edge values, handed on in batches of up to
-// kBatchQuads (raster/quad_batch.h); a batch gathers the quads of consecutive triangles
+// kBatchQuads (raster/src/quad_batch.h); a batch gathers the quads of consecutive triangles
 // until it is full or the next quad covers a pixel that one of its quads covers.
 // Guarantees: a sample is covered when every edge function at its centre is >= the edge's
 // min_covered (the tie rule): exact integers, so a sample on an edge shared by two

@@ -7,9 +7,9 @@
 // 1/w per vertex; edge functions derived from them by edge()), its PixelBounds inside the
 // scissor, and the varyings' interpolation data where the caller keeps them, or the reason
 // the triangle makes no fragments.
-// Guarantees: vertices snapped to 8 sub-pixel bits (raster/fixed_point.h); the triangle is
+// Guarantees: vertices snapped to 8 sub-pixel bits (geometry/src/fixed_point.h); the triangle is
 // stored counter-clockwise (positive area) with edge i opposite vertex i, so E_i / area2
-// is vertex i's screen-space barycentric; the tie rule of GL_RULES.md (left edges and
+// is vertex i's screen-space barycentric; the tie rule of docs/gl-rules.md (left edges and
 // horizontal edges with the interior above are inclusive) is each edge's `min_covered`;
 // flat varyings hold the provoking vertex's value, bit for bit.
 #pragma once

@@ -58,7 +58,7 @@ struct EdgeEval {
   bool covered = false;
 };
 
-// The tie rule (README, "GL rules"): left edges and bottom edges are inclusive.
+// The tie rule (docs/gl-rules.md): left edges and bottom edges are inclusive.
 EdgeEval evaluate(const FixedTriangle& t, int px, int py);
 
 // Pixel centres exactly on one edge (inside the others), by edge class, and on two.

@@ -19,7 +19,7 @@ SHADELAB_API_BEGIN
 namespace shadelab {
 
 // GL_MAX_FRAMEBUFFER_WIDTH/HEIGHT. 16384 keeps the 64-bit edge functions exact with room
-// to spare (raster/fixed_point.h has the bit budget).
+// to spare (geometry/src/fixed_point.h has the bit budget).
 inline constexpr uint32_t kMaxFramebufferSize = 16384;
 
 // GL_MAX_DRAW_BUFFERS as far as shaders here need it: one main colour output and up to

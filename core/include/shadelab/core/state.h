@@ -17,7 +17,7 @@ SHADELAB_API_BEGIN
 namespace shadelab {
 
 // glViewport: the window rectangle clip space maps to. Offsets may be negative; both the
-// offset and the size are bounded so that the guard band (raster/fixed_point.h) holds.
+// offset and the size are bounded so that the guard band (geometry/src/fixed_point.h) holds.
 struct Viewport {
   int32_t x = 0;
   int32_t y = 0;

@@ -39,7 +39,7 @@ struct DrawStatistics {
   uint64_t outside_scissor_primitives = 0;
   uint64_t rasterized_primitives = 0;  // set up, whether or not a sample is covered
   // (primitive, tile) pairs binned. A triangle within 2x2 pixels that covers no sample is
-  // rasterized at setup and binned nowhere (raster/triangle_setup.h).
+  // rasterized at setup and binned nowhere (raster/src/triangle_setup.h).
   uint64_t tiles_touched = 0;
 
   // Where fragments went.

@@ -1,4 +1,4 @@
-// The pixel history of one pixel: every fragment each draw generated there (pipeline/trace.h),
+// The pixel history of one pixel: every fragment each draw generated there (core/trace.h),
 // with its exact reference, next to what the Embree ray cast found along the same pixel's
 // ray, and the difference between the two sets of barycentrics.
 // Takes: a Scene and a pixel in image coordinates (x right, y down, origin top-left).

@@ -42,7 +42,7 @@
 // MeshLoadOptions says otherwise), so that a file that makes Assimp crash, loop or
 // allocate without bound ends in an error instead: the helper is stopped past
 // MeshLoadOptions::time_limit or once it holds more memory than the budget allows
-// (shadelab/pipeline/memory_budget.h). Before the import, the vertices and triangles the file
+// (shadelab/core/memory_budget.h). Before the import, the vertices and triangles the file
 // declares are checked against the budget.
 #pragma once
 

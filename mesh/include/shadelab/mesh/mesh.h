@@ -41,7 +41,7 @@ struct Mesh {
 
 // The bytes a Mesh of this many vertices and triangles holds (positions, normals,
 // indices; with corner barycentrics when asked): what the memory budget is checked against
-// (shadelab/pipeline/memory_budget.h).
+// (shadelab/core/memory_budget.h).
 uint64_t mesh_bytes(uint64_t vertices, uint64_t triangles, bool corner_barycentrics = false);
 
 // The mesh with every triangle given its own three vertices: triangle i is vertices 3i,

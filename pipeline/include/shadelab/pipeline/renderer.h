@@ -78,7 +78,7 @@ class Renderer {
   // Throws shadelab::Error, naming the draw, for invalid input (a kernel check_kernel
   // refuses, uniforms of another size, bad state or vertex input); exceptions a shader
   // throws propagate, with the renderer still usable. With `trace`, records every fragment
-  // generated on trace->request's pixels into trace->fragments (pipeline/trace.h); without,
+  // generated on trace->request's pixels into trace->fragments (core/trace.h); without,
   // the draw does no tracing work at all.
   DrawStatistics draw(Framebuffer& framebuffer, const PipelineState& state, const DrawInput& input,
                       const ShaderKernel& kernel, UniformBlock uniforms,

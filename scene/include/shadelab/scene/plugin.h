@@ -1,7 +1,7 @@
 // Shader plugins: a shared object, built against an installed shadelab, that offers shaders
 // by name, so that scene files and `shadelab render --plugin` use them like the built-in
 // ones. What crosses the boundary is plain data behind one C entry point: the plugin's name
-// and a list of shaders, each a name, a kernel (pipeline/kernel.h) and its traits. The
+// and a list of shaders, each a name, a kernel (core/kernel.h) and its traits. The
 // kernel runs the plugin's own compiled loops, so its shaders run as fast as built-in ones,
 // and everything else (the pipeline, the ray cast, traces, statistics) is the library's,
 // so a plugin's shaders are drawn, cross-checked and probed like any other.

@@ -67,7 +67,7 @@ struct InterpolationErrorAt {
   std::string component;  // "eye_normal.y"
 };
 
-// Every fragment of a frame measured against its exact reference (pipeline/trace.h): the
+// Every fragment of a frame measured against its exact reference (core/trace.h): the
 // varyings recomputed in double precision from the set-up vertices' values and the exact
 // barycentrics. Per pixel, the largest error of any component of any fragment shaded
 // there, helper invocations aside (they colour no pixel).

@@ -1,5 +1,5 @@
 // Shaders by name: the run-time boundary between a scene file, which names a shader, and
-// the pipeline, which draws a shader's kernel (pipeline/kernel.h). A ShaderProgram is a
+// the pipeline, which draws a shader's kernel (core/kernel.h). A ShaderProgram is a
 // name, a kernel and what the shader needs besides; the built-in shaders' kernels are
 // compiled into this library, a plugin's into the plugin.
 #pragma once
@@ -40,7 +40,7 @@ class ShaderProgram {
   // Draw state the shader needs: the overdraw counter adds every fragment, so it blends
   // additively with the depth test off.
   void adjust_state(PipelineState& state) const { apply_traits(traits_, state); }
-  // `trace`: record the fragments on trace->request's pixels (pipeline/trace.h), or null.
+  // `trace`: record the fragments on trace->request's pixels (core/trace.h), or null.
   DrawStatistics draw(Renderer& renderer, Framebuffer& framebuffer, const PipelineState& state,
                       const DrawInput& input, const shaders::ShadingUniforms& uniforms,
                       DrawTrace* trace) const {
