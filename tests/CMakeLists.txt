@@ -10,30 +10,12 @@ include(GoogleTest)
 # clone it has no record of their times and would start them in the order they are
 # declared, so the cross-check's (151 s) began last and ran on one core while the other
 # idled.
-#
-# GoogleTest and the pipeline's headers are the same in every test, and parsing them was
-# about 40 % of a test's compile (g++ -ftime-report): shadelab_test_headers compiles them
-# into a precompiled header once, and every test reuses it. It is a program of its own, so
-# that a build of a few tests builds no other test, and a program, so that it is compiled
-# as the tests are (-fPIE; a library's -fPIC makes GCC refuse the header). A header GCC
-# refuses is an error (-Werror=invalid-pch), not a silently slower build.
-file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/precompiled_headers.cpp
-     CONTENT "// Builds the tests' precompiled headers (tests/CMakeLists.txt).\nint main() {}\n")
-add_executable(shadelab_test_headers ${CMAKE_CURRENT_BINARY_DIR}/precompiled_headers.cpp)
-target_link_libraries(shadelab_test_headers PRIVATE shadelab::pipeline shadelab::shaders
-                      shadelab::mesh shadelab_internals GTest::gtest shadelab_options)
-target_compile_options(shadelab_test_headers PRIVATE -Werror=invalid-pch)
-target_precompile_headers(shadelab_test_headers PRIVATE <gtest/gtest.h> <gmock/gmock.h>
-                          <filesystem> <random> <string> <vector> [["shadelab/shadelab.h"]]
-                          [["shadelab/shaders/unlit.h"]])
 
 function(shadelab_test name)
   cmake_parse_arguments(ARG "" "COST" "LABELS;LIBS" ${ARGN})
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE shadelab::pipeline shadelab::shaders shadelab::mesh
                         shadelab_internals ${ARG_LIBS} GTest::gtest_main shadelab_options)
-  target_compile_options(${name} PRIVATE -Werror=invalid-pch)
-  target_precompile_headers(${name} REUSE_FROM shadelab_test_headers)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(${name} shadelab_import)  # load_mesh runs its imports in it
   # One label per test (a list does not survive gtest_discover_tests' PROPERTIES).

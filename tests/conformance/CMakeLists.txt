@@ -14,6 +14,4 @@ target_link_libraries(test_conformance_llvmpipe PRIVATE shadelab::pipeline shade
 target_include_directories(test_conformance_llvmpipe PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(test_conformance_llvmpipe PRIVATE
   SHADELAB_CONFORMANCE_EXPECTATIONS="${CMAKE_CURRENT_SOURCE_DIR}/expectations.txt")
-target_compile_options(test_conformance_llvmpipe PRIVATE -Werror=invalid-pch)
-target_precompile_headers(test_conformance_llvmpipe REUSE_FROM shadelab_test_headers)
 gtest_discover_tests(test_conformance_llvmpipe DISCOVERY_TIMEOUT 60 PROPERTIES LABELS llvmpipe)
