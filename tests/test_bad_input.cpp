@@ -470,6 +470,80 @@ TEST(BadInput, ShaderWithMoreColorOutputsThanAttachmentsIsNotAShader) {
   EXPECT_FALSE(Shader<ManyOutputShader<kMaxColorAttachments + 1>>);
 }
 
+// A kernel handed over as data (a plugin's, a GLSL program's) is checked before it runs:
+// each broken description is an error naming the problem, and the renderer draws a good
+// kernel afterwards. Starts from ConstantColorShader's, which draws a full-screen quad white.
+TEST(BadInput, BrokenKernelDescriptionsAreRefusedByName) {
+  const std::vector<float> positions = flatten(full_screen_quad());
+  const VertexAttribute attribute{positions, 4};
+  DrawInput input;
+  input.attributes = std::span(&attribute, 1);
+  input.count = 6;
+  const shaders::ConstantColorShader::Uniforms uniforms;
+  const ShaderKernel good = shader_kernel<shaders::ConstantColorShader>();
+  static constexpr std::array one{Varying{"v", 1, Qualifier::Smooth}};
+  static constexpr std::array unnamed{Varying{nullptr, 1, Qualifier::Smooth}};
+  static constexpr std::array five{Varying{"wide", 5, Qualifier::Smooth}};
+  static constexpr std::array odd{Varying{"odd", 1, Qualifier(7)}};
+  struct Case {
+    std::function<void(ShaderKernel&)> break_it;
+    std::string expected;
+  };
+  const std::vector<Case> cases = {
+      {[](ShaderKernel& k) { k.abi_version = kKernelAbiVersion + 1; },
+       "the shader's kernel is of ABI " + std::to_string(kKernelAbiVersion + 1)},
+      {[](ShaderKernel& k) { k.shade_fragments = nullptr; }, "has no vertex or no fragment entry"},
+      {[](ShaderKernel& k) { k.varying_count = 3; }, "declares 3 varyings but lists none"},
+      // Refused before the list (of one) is read: under AddressSanitizer, reading 1000 would
+      // fail the test.
+      {[](ShaderKernel& k) { k.varyings = one.data(), k.varying_count = 1000; },
+       "declares 1000 varyings; at most 64 components"},
+      {[](ShaderKernel& k) { k.varyings = one.data(), k.varying_count = 1; },
+       "the shader's varyings hold 1 components but its kernel says 0"},
+      {[](ShaderKernel& k) { k.varyings = unnamed.data(), k.varying_count = 1; },
+       "varying 0 has no name"},
+      {[](ShaderKernel& k) { k.varyings = five.data(), k.varying_count = 1, k.components = 5; },
+       "varying 0 (wide) has 5 components; a varying has 1 to 4"},
+      {[](ShaderKernel& k) { k.varyings = odd.data(), k.varying_count = 1, k.components = 1; },
+       "varying 0 (odd) has qualifier 7"},
+      {[](ShaderKernel& k) { k.color_outputs = kMaxColorAttachments + 1; },
+       "colour outputs; 1 to " + std::to_string(kMaxColorAttachments)},
+      {[](ShaderKernel& k) { k.uniforms_size = 4; },
+       "the shader reads 4 bytes of uniforms but the draw passes " +
+           std::to_string(sizeof(uniforms))},
+  };
+  Renderer renderer({.threads = 2});
+  Framebuffer framebuffer(8, 8);
+  for (const Case& c : cases) {
+    ShaderKernel kernel = good;
+    c.break_it(kernel);
+    const std::string message = error_message([&] {
+      renderer.draw(framebuffer, PipelineState{}, input, kernel, UniformBlock::of(uniforms));
+    });
+    EXPECT_THAT(message, HasSubstr(c.expected));
+    EXPECT_THAT(message, ::testing::StartsWith("draw "));
+  }
+  // Too many components in all: 17 varyings of 4 are 68 > kMaxVaryingComponents.
+  static constexpr auto many = [] {
+    std::array<Varying, 17> list{};
+    for (Varying& varying : list) varying = {"v", 4, Qualifier::Smooth};
+    return list;
+  }();
+  ShaderKernel wide = good;
+  wide.varyings = many.data();
+  wide.varying_count = uint32_t(many.size());
+  wide.components = 68;
+  EXPECT_THAT(error_message([&] {
+                renderer.draw(framebuffer, PipelineState{}, input, wide,
+                              UniformBlock::of(uniforms));
+              }),
+              HasSubstr("68 components; at most 64 (GL_MAX_VERTEX_OUTPUT_COMPONENTS)"));
+  renderer.clear(framebuffer, {.color = glm::vec4(0.0f)});
+  renderer.draw(framebuffer, PipelineState{}, input, good, UniformBlock::of(uniforms));
+  for (uint32_t y = 0; y < 8; ++y)
+    for (uint32_t x = 0; x < 8; ++x) EXPECT_EQ(framebuffer.color(x, y), glm::vec4(1.0f));
+}
+
 // ---- Exceptions from user shaders ----
 
 struct ShaderFailure : std::runtime_error {

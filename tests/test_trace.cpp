@@ -255,27 +255,52 @@ TEST(Trace, RecordsAreTheSameForEveryThreadCountAndTileSize) {
     }
   }
   const ScalarDraw draw(clip, values);
+  // With the depth test on, the later (farther) triangles fail it where they overlap: early
+  // rejects share batches with shaded quads on one tile size and not on another.
+  PipelineState state;
+  state.depth.test = true;
   std::vector<FragmentTrace> reference;
+  size_t rejected = 0;
   for (const RendererOptions options :
        {RendererOptions{1, 8}, RendererOptions{2, 16}, RendererOptions{4, 128}}) {
     Renderer renderer(options);
     Framebuffer framebuffer(width, height);
+    renderer.clear(framebuffer, {.depth = 1.0f});
     DrawTrace trace{{{5, 5, 30, 22}}, {}};
-    renderer.draw<ThreeQualifierShader>(framebuffer, PipelineState{}, draw.input, {}, &trace);
+    renderer.draw<ThreeQualifierShader>(framebuffer, state, draw.input, {}, &trace);
     if (reference.empty()) {
       reference = trace.fragments;
       ASSERT_GT(reference.size(), 100u);
+      for (const FragmentTrace& f : reference)
+        rejected += f.depth_test == DepthTestResult::FailedEarly ? 1 : 0;
       continue;
     }
     ASSERT_EQ(trace.fragments.size(), reference.size());
     for (size_t i = 0; i < reference.size(); ++i) {
-      EXPECT_EQ(trace.fragments[i].primitive_id, reference[i].primitive_id) << i;
-      EXPECT_EQ(trace.fragments[i].x, reference[i].x) << i;
-      EXPECT_EQ(trace.fragments[i].y, reference[i].y) << i;
-      EXPECT_EQ(trace.fragments[i].helper, reference[i].helper) << i;
-      EXPECT_EQ(trace.fragments[i].varyings, reference[i].varyings) << i;
+      const FragmentTrace &f = trace.fragments[i], &r = reference[i];
+      EXPECT_EQ(f.primitive_id, r.primitive_id) << i;
+      EXPECT_EQ(f.x, r.x) << i;
+      EXPECT_EQ(f.y, r.y) << i;
+      EXPECT_EQ(f.covered, r.covered) << i;
+      EXPECT_EQ(f.shaded, r.shaded) << i;
+      EXPECT_EQ(f.helper, r.helper) << i;
+      EXPECT_EQ(f.edge, r.edge) << i;
+      EXPECT_EQ(f.setup_vertex, r.setup_vertex) << i;
+      EXPECT_EQ(f.screen_barycentric, r.screen_barycentric) << i;
+      EXPECT_EQ(f.interpolated, r.interpolated) << i;
+      EXPECT_EQ(f.perspective_barycentric, r.perspective_barycentric) << i;
+      EXPECT_EQ(f.frag_w, r.frag_w) << i;
+      EXPECT_EQ(f.vertex_varyings, r.vertex_varyings) << i;
+      EXPECT_EQ(f.varyings, r.varyings) << i;
+      EXPECT_EQ(f.depth, r.depth) << i;
+      EXPECT_EQ(f.stored_depth, r.stored_depth) << i;
+      EXPECT_EQ(f.depth_test, r.depth_test) << i;
+      EXPECT_EQ(f.shader_color, r.shader_color) << i;
+      EXPECT_EQ(f.written, r.written) << i;
+      EXPECT_EQ(f.written_color, r.written_color) << i;
     }
   }
+  EXPECT_GT(rejected, 10u);
 }
 
 TEST(Trace, UlpDistance) {

@@ -1,4 +1,7 @@
-// The ray cast's Embree side: the device and its errors, the draw's scene, and the rays.
+// The ray cast: the Embree device and its errors, the draw prepared (assembly, qualifiers,
+// window, operations), its vertices shaded by the kernel, the Embree scene, the rays traced
+// in blocks, and each block's quads shaded by the kernel and put through the per-fragment
+// operations.
 #include "shadelab/crosscheck/ray_cast.h"
 
 #include <embree3/rtcore.h>
@@ -644,7 +647,7 @@ RayCastStatistics RayCaster::draw(RayCastTarget& target, const PipelineState& st
   // Building the scene and recording hits run on this thread: in the rasterizer's mode, as
   // the pool's loops.
   const PipelineFloatMode mode;
-  check_kernel(kernel, "ray cast draw " + std::to_string(draws_));
+  if (const std::optional<std::string> problem = kernel_problem(kernel)) fail(draws_, *problem);
   if (uniforms.size != kernel.uniforms_size)
     fail(draws_, "the shader reads ", kernel.uniforms_size, " bytes of uniforms but the draw ",
          "passes ", uniforms.size);
@@ -671,8 +674,8 @@ RayCastStatistics RayCaster::draw(RayCastTarget& target, const PipelineState& st
 }
 
 // The vertex stage, run again here: the vertices are the shader's, the rest is ours. The
-// kernel shades them in the same batches of kVertexBatchSize as the rasterizer's vertex
-// stage, so a vertex gets the same values on both paths.
+// batches differ from the rasterizer's vertex stage's, but a kernel shades each lane of a
+// batch on its own, so a vertex gets the same values on both paths.
 void RayCaster::shade_vertices(PreparedDraw& draw, const DrawInput& input,
                                const ShaderKernel& kernel, const void* uniforms) {
   constexpr size_t kVerticesPerTask = 1024;
@@ -860,7 +863,7 @@ void keep_fragments(const PreparedDraw& draw, const ShaderKernel& kernel, const 
     fragments.push_back({uint32_t(target.index(uint32_t(x), uint32_t(y))), primitive, depth,
                          glm::vec4(out.color[0][0][lane], out.color[0][1][lane],
                                    out.color[0][2][lane], out.color[0][3][lane]),
-                         sensitivity, bool(out.discard_mask & (1u << lane))});
+                         sensitivity, kernel.discards && (out.discard_mask & (1u << lane))});
   }
 }
 

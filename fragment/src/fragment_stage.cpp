@@ -15,7 +15,7 @@ namespace {
 // written, where a test per lane would mispredict on the scattered masks of small
 // triangles. A full batch (a large triangle's) runs a fixed loop the compiler unrolls.
 template <class Visit>
-void for_each_lane(uint32_t mask, Visit&& visit) {
+[[gnu::always_inline]] inline void for_each_lane(uint32_t mask, Visit&& visit) {
   if (mask == (1u << kBatchLanes) - 1) {
     for (uint32_t lane = 0; lane < kBatchLanes; ++lane) visit(lane);
     return;
@@ -196,27 +196,36 @@ template <FragmentInstrumentation I>
 void FragmentStage<I>::shade_tile(uint32_t tile, const PixelRect& rect,
                                   std::span<const TileBins> chunks, FragmentCounters& counters,
                                   std::vector<FragmentTrace>* trace) const {
-  auto shade = [&](QuadBatch& batch) { shade_batch(batch, counters, trace); };
+  // The lanes' arrays and the kernel's input, whose pointers into them and the draw's
+  // modes are set once for all the tile's batches.
+  Lanes lanes;
+  FragmentKernelInput in;
+  in.frag_z = &lanes.depth;
+  in.frag_w = &lanes.inv_w;
+  in.modes = state_.mode.data();
+  in.perspective_weights = {&lanes.p1, &lanes.p2};
+  in.linear_weights = {&lanes.b1, &lanes.b2};
+  auto shade = [&](QuadBatch& batch) { shade_batch(batch, lanes, in, counters, trace); };
   rasterize_tile(tile, rect, chunks, shade);
 }
 
 template <FragmentInstrumentation I>
-inline void FragmentStage<I>::shade_batch(QuadBatch& batch, FragmentCounters& counters,
+inline void FragmentStage<I>::shade_batch(QuadBatch& batch, Lanes& lanes, FragmentKernelInput& in,
+                                          FragmentCounters& counters,
                                           std::vector<FragmentTrace>* trace) const {
   batch.pad();
   // A large triangle fills whole batches by itself: its constants are then the same in
   // every lane, and read as scalars (compiled separately: broadcasts, no gathers).
   if (batch.one_triangle())
-    run<true>(batch, counters, trace);
+    run<true>(batch, lanes, in, counters, trace);
   else
-    run<false>(batch, counters, trace);
+    run<false>(batch, lanes, in, counters, trace);
 }
 
 template <FragmentInstrumentation I>
 template <bool kOneTriangle>
-void FragmentStage<I>::run(const QuadBatch& batch, FragmentCounters& counters,
-                           std::vector<FragmentTrace>* trace) const {
-  Lanes lanes;
+void FragmentStage<I>::run(const QuadBatch& batch, Lanes& lanes, FragmentKernelInput& in,
+                           FragmentCounters& counters, std::vector<FragmentTrace>* trace) const {
   interpolate<kOneTriangle>(batch, lanes);
   Masks masks;
 
@@ -252,8 +261,8 @@ void FragmentStage<I>::run(const QuadBatch& batch, FragmentCounters& counters,
   timer.lap(counters.output_cycles);
 
   BatchOutput out;
-  shade<kOneTriangle>(batch, lanes, masks, out, record ? record->varyings.data() : nullptr,
-                      counters);
+  in.varyings_out = record ? record->varyings.data() : nullptr;
+  shade<kOneTriangle>(batch, lanes, masks, in, out, counters);
   if (record) {
     record->interpolated = true;
     record->out = &out;
@@ -278,7 +287,10 @@ auto FragmentStage<I>::begin_trace(const QuadBatch& batch, const Lanes& lanes, c
     const int32_t y = batch.quad_y[lane / 4] + int32_t((lane >> 1) & 1u);
     if (uint32_t(x) < width_ && uint32_t(y) < height_ && state_.trace->contains(x, y))
       record.lanes |= uint16_t(1u << lane);
-    record.stored_depth[lane] = depth_ ? depth_[lanes.pixel[lane]] : 0.0f;
+    // A covered lane's only: an uncovered one never reads the buffer, and another quad of
+    // its batch may be about to write there, on one tile size and not on another.
+    const bool covered = batch.coverage & (1u << lane);
+    record.stored_depth[lane] = depth_ && covered ? depth_[lanes.pixel[lane]] : 0.0f;
   }
   record.batch = &batch;
   record.values = &lanes;
@@ -370,7 +382,7 @@ inline uint16_t FragmentStage<I>::early_depth(const Lanes& lanes, uint16_t cover
 template <FragmentInstrumentation I>
 template <bool kOneTriangle>
 inline void FragmentStage<I>::shade(const QuadBatch& batch, Lanes& lanes, Masks& masks,
-                                    BatchOutput& out, LaneArray* varyings_out,
+                                    FragmentKernelInput& in, BatchOutput& out,
                                     FragmentCounters& counters) const {
   // Read first, as in interpolate().
   const TriangleSetup& first = *batch.triangle[0];
@@ -394,24 +406,19 @@ inline void FragmentStage<I>::shade(const QuadBatch& batch, Lanes& lanes, Masks&
     lanes.p2[lane] = q2 * normalize;
   }
 
-  FragmentKernelInput in;
+  // The batch's part of the kernel's input; the rest shade_tile set.
   in.quad_count = batch.quad_count;
   in.quad_x = batch.quad_x;
   in.quad_y = batch.quad_y;
+  in.front_facing_mask = 0;
   for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
     in.primitive_id[quad] = batch.triangle[quad]->primitive_id;
     if (batch.triangle[quad]->front_facing()) in.front_facing_mask |= uint16_t(0xFu << (4 * quad));
   }
   masks.helpers = uint16_t(~masks.live & ((1u << lanes.count) - 1u));
   in.helper_mask = masks.helpers;
-  in.frag_z = &lanes.depth;
-  in.frag_w = &lanes.inv_w;
   in.interpolation = batch.interpolation;
   in.one_triangle = kOneTriangle;
-  in.modes = state_.mode.data();
-  in.perspective_weights = {&lanes.p1, &lanes.p2};
-  in.linear_weights = {&lanes.b1, &lanes.b2};
-  in.varyings_out = varyings_out;
   masks.shaded = masks.live;
   kernel_.shade_fragments(uniforms_, in, out);
 
@@ -540,6 +547,12 @@ void describe_triangle(const TriangleSetup& t, FragmentTrace& f) {
   for (int e = 0; e < 3; ++e) f.edge_inclusive[e] = t.flags & (TriangleSetup::kInclusiveEdge0 << e);
   f.twice_area =
       int64_t(t.x[1] - t.x[0]) * (t.y[2] - t.y[0]) - int64_t(t.x[2] - t.x[0]) * (t.y[1] - t.y[0]);
+  f.clipped = false;
+  for (int v = 0; v < 3; ++v) {
+    const uint32_t source = t.source(v);
+    f.setup_vertex[v] = source == TriangleSetup::kMadeByClipper ? -1 : int(source);
+    f.clipped = f.clipped || f.setup_vertex[v] < 0;
+  }
 }
 
 }  // namespace
@@ -585,7 +598,9 @@ void FragmentStage<I>::trace_values(const TraceRecord& r, uint32_t lane, Fragmen
   for (uint32_t v = 0; v < 3; ++v)
     for (uint32_t c = 0; c < n; ++c)
       f.vertex_varyings.push_back(v == 0 ? data[c] : data[c] + data[v * n + c]);
-  if (r.interpolated) {
+  // Only a shaded quad's: whether another quad of the batch was shaded depends on how
+  // quads were batched, which traces must not.
+  if (r.interpolated && f.shaded) {
     f.perspective_barycentric = {1.0f - lanes.p1[lane] - lanes.p2[lane], lanes.p1[lane],
                                  lanes.p2[lane]};
     f.interpolated = true;

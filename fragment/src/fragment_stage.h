@@ -154,10 +154,6 @@ class FragmentStage {
   void shade_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBins> chunks,
                   FragmentCounters& counters, std::vector<FragmentTrace>* trace) const;
 
-  // Shades `batch` (1 to kBatchQuads quads), after padding it (QuadBatch::pad).
-  void shade_batch(QuadBatch& batch, FragmentCounters& counters,
-                   std::vector<FragmentTrace>* trace) const;
-
   // The draw asks for something only the instrumented stage does.
   static bool needed(const FragmentState& state, const Framebuffer& framebuffer) {
     return state.time_stages || framebuffer.has_overdraw() || framebuffer.has_quad_masks();
@@ -171,16 +167,20 @@ class FragmentStage {
   // The steps, each its own function to read, compiled into run() as one (always_inline):
   // called apart, the lanes' arrays go through memory between them, and the frames slow
   // down measurably (docs/performance.md).
+  // Shades `batch` (1 to kBatchQuads quads), after padding it (QuadBatch::pad), in the
+  // tile's `lanes` and kernel input `in` (shade_tile).
+  void shade_batch(QuadBatch& batch, Lanes& lanes, FragmentKernelInput& in,
+                   FragmentCounters& counters, std::vector<FragmentTrace>* trace) const;
   template <bool kOneTriangle>
-  void run(const QuadBatch& batch, FragmentCounters& counters,
-           std::vector<FragmentTrace>* trace) const;
+  void run(const QuadBatch& batch, Lanes& lanes, FragmentKernelInput& in,
+           FragmentCounters& counters, std::vector<FragmentTrace>* trace) const;
   template <bool kOneTriangle>
   [[gnu::always_inline]] void interpolate(const QuadBatch& batch, Lanes& lanes) const;
   [[gnu::always_inline]] uint16_t early_depth(const Lanes& lanes, uint16_t covered,
                                               FragmentCounters& counters) const;
   template <bool kOneTriangle>
   [[gnu::always_inline]] void shade(const QuadBatch& batch, Lanes& lanes, Masks& masks,
-                                    BatchOutput& out, LaneArray* varyings_out,
+                                    FragmentKernelInput& in, BatchOutput& out,
                                     FragmentCounters& counters) const;
   [[gnu::always_inline]] uint16_t late_tests(Lanes& lanes, const BatchOutput& out, Masks& masks,
                                              FragmentCounters& counters) const;

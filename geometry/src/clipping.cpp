@@ -49,6 +49,7 @@ static void intersect(const glm::vec4& plane, const ClipVertex& inside, const Cl
   for (int k = 0; k < 3; ++k)
     if (plane[k] != 0.0f) out.position[k] = -plane.w * out.position.w / plane[k];
   const float t_window = window_space_t(inside.position, outside.position, out.position, t);
+  out.source = -1;
   for (uint32_t c = 0; c < components; ++c) {
     const float weight = noperspective[c] ? t_window : t;
     out.varyings[c] = inside.varyings[c] + weight * (outside.varyings[c] - inside.varyings[c]);

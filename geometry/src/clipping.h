@@ -55,6 +55,7 @@ inline uint32_t clip_outcode(const ClipPlanes& planes, const glm::vec4& position
 struct ClipVertex {
   glm::vec4 position;
   std::array<float, kMaxVaryingComponents> varyings;
+  int source = -1;  // which of the triangle's vertices this is (0 to 2), or -1: a new one
 };
 
 struct ClippedPolygon {

@@ -1,7 +1,13 @@
-// The draw: validates it and decides its per-draw state once (plan_draw), then runs the
+// The draw.
+// Takes: a framebuffer, the pipeline state, the vertex input, a shader kernel and its
+// uniforms, and optionally the pixels to trace.
+// Produces: the draw in the framebuffer, its DrawStatistics, and the traced fragments.
+// Does: validates the draw and decides its per-draw state once (plan_draw), then runs the
 // stages in order on the renderer's threads: the vertex stage, the primitive stage
 // (assembly, clipping, setup, binning), the tile pass (rasterization and the fragment
 // stage), and completes the trace and the statistics.
+// Guarantees: bit-identical results for every thread count and tile size; a draw that is
+// refused changes nothing in the framebuffer.
 #include "shadelab/pipeline/renderer.h"
 
 #include <algorithm>
@@ -41,8 +47,8 @@ struct Renderer::Impl {
                          const void* uniforms, DrawTrace* trace,
                          std::vector<std::vector<FragmentTrace>>& tile_traces);
   // Orders a traced draw's records and adds what only the draw knows: the vertices each
-  // primitive came from, the provoking one, which set-up vertices the clipper made, and
-  // the vertex shader's own values at the others.
+  // primitive came from, the provoking one, and the vertex shader's own values at the
+  // set-up vertices that are the primitive's.
   void complete_trace(uint64_t draw_id, const PipelineState& state, const DrawInput& input,
                       std::vector<std::vector<FragmentTrace>>& tile_traces, DrawTrace& trace) const;
 
@@ -333,7 +339,7 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   // pool's loops do.
   const PipelineFloatMode mode;
   const uint64_t draw_id = r.next_draw_id++;
-  check_kernel(kernel, "draw " + std::to_string(draw_id));
+  if (const std::optional<std::string> problem = kernel_problem(kernel)) fail(draw_id, *problem);
   check_uniforms(draw_id, kernel, uniforms);
   DrawPlan plan = r.plan_draw(draw_id, framebuffer, state, input, kernel);
   std::vector<std::vector<FragmentTrace>> tile_traces;
@@ -472,24 +478,11 @@ void Renderer::Impl::complete_trace(uint64_t draw_id, const PipelineState& state
                                  : indices32 ? (*indices32)[position]
                                              : uint32_t(position);
     }
-    // A set-up vertex is one of the primitive's when it snapped to the same point; the
-    // clipper's new vertices lie elsewhere (on the clip planes). Those that are the
-    // primitive's get the vertex shader's values, flat components included.
-    fragment.clipped = false;
+    // The set-up vertices that are the primitive's (setup recorded which) get the vertex
+    // shader's values, flat components included.
     const uint32_t components = shaded.components;
     for (int v = 0; v < 3; ++v) {
-      fragment.setup_vertex[v] = -1;
-      for (int k = 0; k < 3; ++k) {
-        const uint32_t id = fragment.vertex_index[k];
-        if (shaded.clip_code[id] != 0) continue;
-        const WindowVertex& window = shaded.window[id];
-        if (window.x == fragment.fixed_x[v] && window.y == fragment.fixed_y[v])
-          fragment.setup_vertex[v] = k;
-      }
-      if (fragment.setup_vertex[v] < 0) {
-        fragment.clipped = true;
-        continue;
-      }
+      if (fragment.setup_vertex[v] < 0) continue;
       const float* values = shaded.varyings_of(fragment.vertex_index[fragment.setup_vertex[v]]);
       std::copy(values, values + components, fragment.vertex_varyings.begin() + v * components);
     }

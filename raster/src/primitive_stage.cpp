@@ -21,7 +21,9 @@ PrimitiveCounters& PrimitiveCounters::operator+=(const PrimitiveCounters& other)
 
 namespace {
 
-void load_clip_vertex(const ShadedVertices& shaded, uint32_t vertex, ClipVertex& out) {
+// Vertex `vertex` of the draw as the clipper takes it: the triangle's vertex `corner`.
+void load_clip_vertex(const ShadedVertices& shaded, uint32_t vertex, int corner, ClipVertex& out) {
+  out.source = corner;
   out.position = shaded.position_of(vertex);
   const float* source = shaded.varyings_of(vertex);
   std::copy(source, source + shaded.components, out.varyings.begin());
@@ -41,25 +43,35 @@ template <uint32_t W>
                                                 std::array<const WindowVertex*, 3> window,
                                                 std::array<const float*, 3> varyings,
                                                 const float* provoking_varyings,
-                                                uint32_t primitive_id, TileBins& bins,
-                                                PrimitiveCounters& counters) {
+                                                uint32_t primitive_id, uint8_t sources,
+                                                TileBins& bins, PrimitiveCounters& counters) {
   const SetupResult result = SetupResult(lanes.result[lane]);
   ++counters.setup_results[size_t(result)];
   if (result != SetupResult::Rasterize) return;
   const size_t index = bins.triangles.size();
-  store_setup(state.setup, lanes, lane, window, varyings, provoking_varyings, primitive_id,
+  store_setup(state.setup, lanes, lane, window, varyings, provoking_varyings, primitive_id, sources,
               bins.triangles.emplace_back(), bins.bounds.emplace_back(),
               bins.interpolation_of(index));
 }
 
-// Sets up one of the clipper's triangles: a block of one lane.
-void setup_clipped(const PrimitiveStageState& state, std::array<const WindowVertex*, 3> window,
-                   std::array<const float*, 3> varyings, const float* provoking_varyings,
-                   uint32_t primitive_id, TileBins& bins, PrimitiveCounters& counters) {
+// Sets up one of the clipper's triangles, (v0, v1, v2) of its polygon: a block of one lane.
+void setup_clipped(const PrimitiveStageState& state, std::array<const ClipVertex*, 3> v,
+                   const float* provoking_varyings, uint32_t primitive_id, TileBins& bins,
+                   PrimitiveCounters& counters) {
+  // The clipper's vertices snap through the same to_window() as the vertex stage's.
+  const std::array<WindowVertex, 3> window{to_window(state.setup.viewport, v[0]->position),
+                                           to_window(state.setup.viewport, v[1]->position),
+                                           to_window(state.setup.viewport, v[2]->position)};
+  uint8_t sources = 0;
+  for (int i = 0; i < 3; ++i)
+    sources |=
+        uint8_t((v[i]->source < 0 ? TriangleSetup::kMadeByClipper : v[i]->source) << (2 * i));
   SetupLanes<1> lane;
-  lane.load(0, window);
+  lane.load(0, {&window[0], &window[1], &window[2]});
   decide_setup(state.setup, lane);
-  keep_decided(state, lane, 0, window, varyings, provoking_varyings, primitive_id, bins, counters);
+  keep_decided(state, lane, 0, {&window[0], &window[1], &window[2]},
+               {v[0]->varyings.data(), v[1]->varyings.data(), v[2]->varyings.data()},
+               provoking_varyings, primitive_id, sources, bins, counters);
 }
 
 // One chunk of consecutive primitives: assemble, clip, set up, in primitive order. Blocks
@@ -120,32 +132,24 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
       const std::array<uint32_t, 3>& v = vertex[k];
       if (any_code[k] == 0) {
         ++counters.clipping_output;
-        keep_decided(state, lanes, k,
-                     {&shaded.window[v[0]], &shaded.window[v[1]], &shaded.window[v[2]]},
-                     {shaded.varyings_of(v[0]), shaded.varyings_of(v[1]), shaded.varyings_of(v[2])},
-                     provoking_varyings, primitive, bins, counters);
+        keep_decided(
+            state, lanes, k, {&shaded.window[v[0]], &shaded.window[v[1]], &shaded.window[v[2]]},
+            {shaded.varyings_of(v[0]), shaded.varyings_of(v[1]), shaded.varyings_of(v[2])},
+            provoking_varyings, primitive, TriangleSetup::kAssembledSources, bins, counters);
         continue;
       }
       ++counters.clipped;
       if (all_codes[k]) continue;  // all three outside one plane: nothing is left
 
       ClipVertex a, b, c;
-      load_clip_vertex(shaded, v[0], a);
-      load_clip_vertex(shaded, v[1], b);
-      load_clip_vertex(shaded, v[2], c);
+      load_clip_vertex(shaded, v[0], 0, a);
+      load_clip_vertex(shaded, v[1], 1, b);
+      load_clip_vertex(shaded, v[2], 2, c);
       ClippedPolygon polygon;
       clip_triangle(state.clip_planes, a, b, c, shaded.components, state.noperspective, polygon);
       for (uint32_t i = 1; i + 1 < polygon.vertex_count; ++i) {
         ++counters.clipping_output;
-        const ClipVertex& v0 = polygon.vertex[0];
-        const ClipVertex& v1 = polygon.vertex[i];
-        const ClipVertex& v2 = polygon.vertex[i + 1];
-        // The clipper's vertices snap through the same to_window() as the vertex stage's.
-        const WindowVertex w0 = to_window(state.setup.viewport, v0.position),
-                           w1 = to_window(state.setup.viewport, v1.position),
-                           w2 = to_window(state.setup.viewport, v2.position);
-        setup_clipped(state, {&w0, &w1, &w2},
-                      {v0.varyings.data(), v1.varyings.data(), v2.varyings.data()},
+        setup_clipped(state, {&polygon.vertex[0], &polygon.vertex[i], &polygon.vertex[i + 1]},
                       provoking_varyings, primitive, bins, counters);
       }
     }

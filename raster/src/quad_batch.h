@@ -1,5 +1,8 @@
-// The tile rasterizer's output: batches of up to kBatchQuads covered 2x2 quads, each quad of
-// one triangle, with its coverage and exact edge values, in primitive order per pixel.
+// The hand-off between the tile rasterizer and the fragment stage.
+// Takes: (filled by tile_rasterizer.h) quads of set-up triangles, each with its coverage and
+// exact edge values.
+// Produces: batches of up to kBatchQuads quads, each quad of one triangle, in primitive
+// order per pixel.
 // Guarantees: no two quads of a batch cover one pixel (QuadBatch::covers_pixels_of), so a
 // batch's per-fragment operations can run in any lane order.
 #pragma once

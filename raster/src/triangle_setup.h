@@ -69,6 +69,15 @@ struct alignas(64) TriangleSetup {
   float inv_twice_area;         // 1 / (twice the area in fixed units squared)
   uint32_t primitive_id;        // gl_PrimitiveID of the original primitive
   uint8_t flags;  // kInclusiveEdge0 << i for edge i, kFrontFacing, a small triangle's coverage
+  // Which of the primitive's vertices (0 to 2, in its assembled order) each set-up vertex
+  // is, two bits each (vertex i's at bit 2 i), kMadeByClipper for a vertex the clipper made:
+  // what a trace shows of where a set-up vertex came from.
+  uint8_t sources;
+
+  static constexpr uint8_t kMadeByClipper = 3;
+  // An unclipped triangle's, as assembled (0, 1, 2).
+  static constexpr uint8_t kAssembledSources = 0 | 1 << 2 | 2 << 4;
+  uint32_t source(int vertex) const { return (uint32_t(sources) >> (2 * vertex)) & 3u; }
 
   static constexpr uint8_t kInclusiveEdge0 = 1u;
   static constexpr uint8_t kFrontFacing = 1u << 3;
@@ -137,8 +146,8 @@ SetupState make_setup_state(const PipelineState& state, uint32_t framebuffer_wid
 // untested, because testing their samples here would be the rasterizer's work done twice.
 inline constexpr int32_t kSampleTestedBounds = 2;
 static_assert(kSampleTestedBounds <= 2, "setup tests the 2x2 pixels of one quad");
-// A triangle whose bounds hold no pixel centre of the draw's pixels is there for the first
-// reason that applies in the order GL's pipeline meets them: OutsideViewport, its bounds
+// A triangle whose bounds hold no pixel centre of the draw's pixels is there for the first of
+// these that applies, the order GL's pipeline meets them in: OutsideViewport, its bounds
 // miss the viewport's pixels in the framebuffer (where GL's clipping drops a triangle);
 // BetweenPixelCenters, they meet them but hold none of their centres; OutsideScissor, the
 // centres they hold are all outside the scissor.
@@ -233,7 +242,7 @@ template <uint32_t W>
     // triangle (interior on the left of the edge's direction): left edges run downwards
     // (dy < 0); horizontal edges with the interior above run rightwards (dy == 0, dx > 0).
     // The small triangle's quad test, at the pixel of its bounds' lower left corner: lanes
-    // past the bounds are off. Every coordinate difference here is below 2^31
+    // past the bounds are off. Every coordinate difference here is below 2^30 + 2^19
     // (fixed_point.h), so the products are of two int32s.
     uint32_t flags = front_facing ? TriangleSetup::kFrontFacing : 0u;
     uint32_t covered = (max_x > min_x ? 0b1111u : 0b0101u) & (max_y > min_y ? 0b1111u : 0b0011u);
@@ -257,7 +266,8 @@ template <uint32_t W>
     covered = small ? covered : 0u;
     t.flags[lane] = flags | covered << TriangleSetup::kSmallCoverageShift;
 
-    // The first reason that applies, in the order GL's pipeline meets them; an empty one's
+    // The first reason that applies, this one's precedence (docs/gl-rules.md, "Counting"):
+    // degenerate, culled, no pixel, covers no sample. An empty one's
     // is selected by arithmetic: with bools and selects here, GCC no longer vectorizes the
     // loop.
     uint32_t result = uint32_t(SetupResult::Rasterize);
@@ -291,17 +301,15 @@ template <uint32_t W>
 }
 
 // Completes lane `lane` of `t`, which decide_setup() found to Rasterize: `window` and
-// `varyings` are its vertices in facing order (as `t` got them), flat varyings take
-// `provoking_varyings`. Fills `out` and `pixel_rect`, and writes 3 * components floats at
-// `interpolation`.
+// `varyings` are its vertices in facing order (as `t` got them), `sources` where they came
+// from (TriangleSetup::sources, in that order), flat varyings take `provoking_varyings`.
+// Fills `out` and `pixel_rect`, and writes 3 * components floats at `interpolation`.
 template <uint32_t W>
-[[gnu::always_inline]] inline void store_setup(const SetupState& state, const SetupLanes<W>& t,
-                                               uint32_t lane,
-                                               std::array<const WindowVertex*, 3> window,
-                                               std::array<const float*, 3> varyings,
-                                               const float* provoking_varyings,
-                                               uint32_t primitive_id, TriangleSetup& out,
-                                               PixelBounds& pixel_rect, float* interpolation) {
+[[gnu::always_inline]] inline void store_setup(
+    const SetupState& state, const SetupLanes<W>& t, uint32_t lane,
+    std::array<const WindowVertex*, 3> window, std::array<const float*, 3> varyings,
+    const float* provoking_varyings, uint32_t primitive_id, uint8_t sources, TriangleSetup& out,
+    PixelBounds& pixel_rect, float* interpolation) {
   // The stored order, selected rather than branched on (decide_setup).
   const bool counter_clockwise = t.counter_clockwise[lane];
   const int second = counter_clockwise ? 1 : 2, third = 3 - second;
@@ -316,6 +324,8 @@ template <uint32_t W>
   out.inv_twice_area = float(1.0 / double(t.twice_area[lane]));
   out.primitive_id = primitive_id;
   out.flags = uint8_t(t.flags[lane]);
+  out.sources = uint8_t((sources & 3u) | ((sources >> (2 * second)) & 3u) << 2 |
+                        ((sources >> (2 * third)) & 3u) << 4);
   pixel_rect =
       PixelBounds::of(PixelRect{t.min_x[lane], t.min_y[lane], t.max_x[lane], t.max_y[lane]});
 

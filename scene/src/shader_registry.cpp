@@ -21,7 +21,8 @@ ShaderRegistry make_built_in() {
 
 ShaderProgram::ShaderProgram(std::string name, const ShaderKernel& kernel, ProgramTraits traits)
     : name_(std::move(name)), kernel_(&kernel), traits_(traits) {
-  check_kernel(kernel, "shader \"" + name_ + "\"");
+  if (const std::optional<std::string> problem = kernel_problem(kernel))
+    throw Error("shader \"" + name_ + "\": " + *problem);
   if (kernel.uniforms_size != sizeof(shaders::ShadingUniforms))
     throw Error("shader \"" + name_ + "\" reads " + std::to_string(kernel.uniforms_size) +
                 " bytes of uniforms; a scene's shaders read shaders::ShadingUniforms (" +

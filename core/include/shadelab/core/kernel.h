@@ -15,6 +15,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <type_traits>
@@ -192,13 +193,15 @@ inline void shade_vertex_batch(const ShaderKernel& kernel, const void* uniforms,
   kernel.shade_vertices(uniforms, batch, out);
 }
 
-// Throws shadelab::Error, naming `what` and the problem, when `kernel` cannot be drawn: an
-// ABI version other than this library's, missing entry points, or a description out of
-// GL's limits (a varying of 0 or more than 4 components, more than kMaxVaryingComponents
-// in all, colour outputs outside 1 to kMaxColorAttachments).
-void check_kernel(const ShaderKernel& kernel, const std::string& what);
+// Why `kernel` cannot be drawn, or nothing when it can: an ABI version other than this
+// library's, missing entry points, or a description out of GL's limits or at odds with
+// itself (a varying without a name, of 0 or more than 4 components or of no GLSL qualifier,
+// more than kMaxVaryingComponents components in all, `components` not their sum, colour
+// outputs outside 1 to kMaxColorAttachments). Every draw asks it.
+std::optional<std::string> kernel_problem(const ShaderKernel& kernel);
 
 static_assert(std::is_standard_layout_v<ShaderKernel> && std::is_standard_layout_v<Varying> &&
+                  std::is_standard_layout_v<VertexBatch> &&
                   std::is_standard_layout_v<FragmentKernelInput> &&
                   std::is_standard_layout_v<BatchOutput> &&
                   std::is_standard_layout_v<VertexKernelOutput>,

@@ -197,6 +197,11 @@ concept Shader = HasVertexShader<S> && HasFragmentShader<S> &&
 
 // ---- The kernel of a shader type ----
 
+// Hidden in every shared object that instantiates them: a plugin's kernel of a shader type
+// the library also instantiates must be the plugin's own code, compiled with its flags,
+// not bound to the library's copy.
+#pragma GCC visibility push(hidden)
+
 namespace kernel_detail {
 
 // The interpolation FragmentKernelInput describes, for N components. A batch of one
@@ -310,7 +315,9 @@ void shade_fragments(const void* uniforms, const FragmentKernelInput& in, BatchO
     S::fragment_batch(batch, u, out);
   } else {
     constexpr uint32_t outputs = shader_color_outputs<S>();
-    for (uint32_t lane = 0; lane < 4 * in.quad_count; ++lane) {
+    // Read first: as far as the compiler knows, a store to `out` could change `in`.
+    const uint32_t lanes = 4 * in.quad_count;
+    for (uint32_t lane = 0; lane < lanes; ++lane) {
       FragmentOutput lane_out;
       S::fragment(Fragment<N>(batch, lane), u, lane_out);
       for (uint32_t k = 0; k < outputs; ++k)
@@ -343,6 +350,8 @@ template <Shader S>
 constexpr const ShaderKernel& shader_kernel() {
   return kShaderKernel<S>;
 }
+
+#pragma GCC visibility pop
 
 }  // namespace shadelab
 

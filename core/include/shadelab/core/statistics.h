@@ -31,9 +31,10 @@ struct DrawStatistics {
   uint64_t culled_primitives = 0;     // dropped by face culling
   uint64_t degenerate_primitives = 0;  // dropped: zero area after snapping to the sub-pixel grid
   // Set up but making no fragment, each for the first reason that applies: bounds that miss
-  // the viewport's pixels in the framebuffer (where GL's clipping drops a triangle: inside
-  // the guard band, the rasterizer does it), that meet them but hold none of their pixel
-  // centres, or whose centres all lie outside the scissor.
+  // the viewport's pixels in the framebuffer (outside the viewport, where GL's clipping
+  // drops a triangle and the rasterizer here does it within its guard band, or past the
+  // framebuffer's edge), that meet them but hold none of their pixel centres, or whose
+  // centres all lie outside the scissor.
   uint64_t outside_viewport_primitives = 0;
   uint64_t between_pixel_centers_primitives = 0;
   uint64_t outside_scissor_primitives = 0;

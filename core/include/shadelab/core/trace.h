@@ -53,6 +53,10 @@ struct FragmentTrace {
   std::array<bool, 3> edge_inclusive{};  // the tie rule: E >= 0 covers (else E > 0)
   int64_t twice_area = 0;                // exact, fixed units^2: edge[i] / twice_area = b_i
   bool front_facing = false;
+  // For each set-up vertex, which of vertex_index it is (setup records it), or -1 for a
+  // vertex the clipper made.
+  std::array<int, 3> setup_vertex{-1, -1, -1};
+  bool clipped = false;  // the set-up triangle is a piece of the clipped primitive
 
   // The float path, as the fragment stage computed it.
   std::array<float, 3> screen_barycentric{};       // b_i = edge_i * (1 / twice_area)
@@ -69,7 +73,7 @@ struct FragmentTrace {
 
   // Per-fragment operations.
   float depth = 0;         // the fragment's depth (gl_FragDepth when written)
-  float stored_depth = 0;  // the depth buffer's value before this fragment
+  float stored_depth = 0;  // the depth buffer's value before this fragment (0 where not covered)
   DepthTestResult depth_test = DepthTestResult::NotTested;
   bool shaded = false;  // the fragment shader ran for this lane
   bool discarded = false;
@@ -81,9 +85,6 @@ struct FragmentTrace {
   std::array<uint32_t, 3> vertex_index{};  // the primitive's vertices (gl_VertexID), assembled
   uint32_t provoking = 0;                  // which of vertex_index is provoking
   ProvokingVertex convention = ProvokingVertex::Last;
-  // For each set-up vertex, which of vertex_index it is, or -1 for a vertex the clipper made.
-  std::array<int, 3> setup_vertex{-1, -1, -1};
-  bool clipped = false;  // the set-up triangle is a piece of the clipped primitive
 };
 
 // The set-up vertex whose flat values a fragment takes: the provoking one, or, when the
