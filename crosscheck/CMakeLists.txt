@@ -14,6 +14,9 @@ target_include_directories(shadelab_crosscheck PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(shadelab_crosscheck
   PUBLIC shadelab::pipeline shadelab::scene nlohmann_json::nlohmann_json
-  PRIVATE embree PkgConfig::OIIO $<BUILD_INTERFACE:shadelab_internals>
-          $<BUILD_INTERFACE:shadelab_options>)
+  PRIVATE embree PkgConfig::OIIO $<BUILD_INTERFACE:shadelab_options>)
+# The GL rules the ray cast shares with the rasterizer's geometry (primitive assembly, the
+# fixed-point sample shift) and the floating-point mode: geometry's and core's internals.
+target_include_directories(shadelab_crosscheck PRIVATE
+  $<BUILD_INTERFACE:$<TARGET_PROPERTY:shadelab_geometry,INTERFACE_INCLUDE_DIRECTORIES>>)
 set_target_properties(shadelab_crosscheck PROPERTIES EXPORT_NAME crosscheck VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

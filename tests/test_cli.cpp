@@ -270,10 +270,13 @@ TEST_F(CommandLine, PluginShadersAreCrossCheckedAndProbed) {
   }
   EXPECT_TRUE(written) << result.output;
   // Without the plugin its name is unknown to both commands.
-  result = run("crosscheck " + scene.string());
-  EXPECT_EQ(result.status, 1);
-  EXPECT_NE(result.output.find("unknown shader \"example.toon\""), std::string::npos)
-      << result.output;
+  for (const std::string& command :
+       {"crosscheck " + scene.string(), "probe " + scene.string() + " --pixel 32,32"}) {
+    result = run(command);
+    EXPECT_EQ(result.status, 1) << command;
+    EXPECT_NE(result.output.find("unknown shader \"example.toon\""), std::string::npos)
+        << result.output;
+  }
 }
 
 TEST_F(CommandLine, BrokenPluginsAreRefusedWithTheReason) {
@@ -375,7 +378,11 @@ TEST_F(CommandLine, CrosscheckPassesAndWritesItsReportAndHeatMap) {
   for (const auto& [name, count] : json["pixels"].items()) total += count.get<uint64_t>();
   EXPECT_EQ(total, 64u * 48u);
   EXPECT_GT(json["compared_pixels"].get<uint64_t>(), 100u);
-  EXPECT_TRUE(fs::is_regular_file(heat));
+  // The map is the frame's size, with the legend's band below it (its own test checks it).
+  OIIO::ImageBuf image(heat.string());
+  ASSERT_TRUE(image.read()) << image.geterror();
+  EXPECT_GE(image.spec().width, 64);
+  EXPECT_GT(image.spec().height, 48);
 }
 
 // An 8-bit image read back whole, RGB, top row first.
@@ -552,6 +559,8 @@ TEST_F(CommandLine, ProbeShowsAFlatVaryingsThreeRealVertexValues) {
   ASSERT_EQ(flat["primitive_id"], smooth["primitive_id"]);
   ASSERT_EQ(flat["varyings"].size(), 3u);
   // The last vertex provokes: the set-up vertex that is element 2 of the primitive.
+  EXPECT_EQ(flat["convention"], "last");
+  EXPECT_EQ(flat["provoking"], 2);
   int provoking_setup = -1;
   for (int v = 0; v < 3; ++v)
     if (flat["setup_vertices"][v] == flat["provoking"]) provoking_setup = v;

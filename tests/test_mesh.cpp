@@ -474,7 +474,33 @@ TEST(Assets, DragonSearchStartsWithTheEnvironmentVariable) {
 
 // The source tree's data by default (this test runs in it), $SHADELAB_DATA_DIR's when set;
 // the installed copy, found once the source tree is gone, is tools/check_install.sh's.
+// Sets an environment variable (or unsets it, for null) for its scope, then puts back what
+// was there before.
+class ScopedEnvironment {
+ public:
+  ScopedEnvironment(const char* name, const char* value) : name_(name) {
+    if (const char* old = std::getenv(name)) previous_ = old;
+    if (value)
+      setenv(name, value, 1);
+    else
+      unsetenv(name);
+  }
+  ~ScopedEnvironment() {
+    if (previous_)
+      setenv(name_, previous_->c_str(), 1);
+    else
+      unsetenv(name_);
+  }
+  ScopedEnvironment(const ScopedEnvironment&) = delete;
+  ScopedEnvironment& operator=(const ScopedEnvironment&) = delete;
+
+ private:
+  const char* name_;
+  std::optional<std::string> previous_;
+};
+
 TEST(Assets, DataDirIsTheSourceTreeUnlessTheEnvironmentNamesOne) {
+  const ScopedEnvironment unset("SHADELAB_DATA_DIR", nullptr);
   const std::filesystem::path source = data_dir();
   EXPECT_TRUE(std::filesystem::is_regular_file(source / "scenes" / "gallery" / "03-gooch.json"));
   EXPECT_EQ(asset_path("bunny.obj"), source / "assets" / "bunny.obj");
@@ -482,11 +508,14 @@ TEST(Assets, DataDirIsTheSourceTreeUnlessTheEnvironmentNamesOne) {
       std::filesystem::path(::testing::TempDir()) / "shadelab_data_dir";
   std::filesystem::create_directories(dir / "assets");
   std::ofstream(dir / "assets" / "only-here.obj") << "v 0 0 0\n";
-  setenv("SHADELAB_DATA_DIR", dir.c_str(), 1);
-  const std::filesystem::path overridden = data_dir();
-  const std::filesystem::path found = asset_path("only-here.obj");
-  const std::string missing = error_message([] { asset_path("bunny.obj"); });
-  unsetenv("SHADELAB_DATA_DIR");
+  std::filesystem::path overridden, found;
+  std::string missing;
+  {
+    const ScopedEnvironment set("SHADELAB_DATA_DIR", dir.c_str());
+    overridden = data_dir();
+    found = asset_path("only-here.obj");
+    missing = error_message([] { asset_path("bunny.obj"); });
+  }
   std::filesystem::remove_all(dir);
   EXPECT_EQ(overridden, dir);
   EXPECT_EQ(found, dir / "assets" / "only-here.obj");

@@ -11,8 +11,10 @@ it. Fails, naming the files, when:
   - an installed header (under a folder's include/) includes an internal one;
   - a folder includes one that LAYERS does not list below it;
   - the folders' graph has a cycle.
-The build enforces the same with include paths (each stage's target sees the folders
-below it only); this names the offending line. --graph prints the graph.
+The build enforces the stages' part with include paths: each stage's target, and the
+ray cast, see the internals of the folders below them only, so such an include does not
+compile; the libraries on the pipeline see its public headers, which LAYERS narrows
+further. This names the offending line either way. --graph prints the graph.
 """
 import argparse
 import pathlib

@@ -9,11 +9,13 @@
 # The comparison with Mesa's llvmpipe (label llvmpipe, tests/conformance) runs in 1 and 2:
 # under AddressSanitizer llvmpipe reports no leaks and needs no suppressions (its JIT code is
 # not instrumented), and its scenes' huge, clipped and sliver triangles exercise the pipeline
-# there too. Without an llvmpipe context its tests are skipped, not failed.
+# there too. Elsewhere its tests skip without an llvmpipe context; here setup.sh has installed
+# Mesa, so a missing context fails them (SHADELAB_REQUIRE_LLVMPIPE).
 # Stops at the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs="$(nproc)"
+export SHADELAB_REQUIRE_LLVMPIPE=1
 # The dragon's tests (the cross-check on its 48k-triangle level, the loader on every level)
 # skip without it; npm's registry is reachable wherever npm is, so fetch it when possible.
 # Setup first: it installs npm, which a clean machine lacks.

@@ -128,10 +128,20 @@ Framebuffer heat_map(const Comparison& comparison) {
   std::array<glm::vec3, kPixelClassCount> class_colors{};
   for (const HeatMapClassColor& entry : kHeatMapClassColors)
     class_colors[size_t(entry.pixel_class)] = entry.color;
+  const size_t pixel_count = size_t(report.width) * report.height;
+  if (comparison.classes.size() != pixel_count || comparison.difference.size() != pixel_count)
+    throw Error("heat map: the comparison holds " + std::to_string(comparison.classes.size()) +
+                " classes and " + std::to_string(comparison.difference.size()) +
+                " differences for a " + std::to_string(report.width) + "x" +
+                std::to_string(report.height) + " image");
   Framebuffer image(report.width, report.height, {.color_attachments = 1, .depth = false});
   glm::vec4* pixels = image.color_data();
   for (size_t i = 0; i < comparison.classes.size(); ++i) {
     const PixelClass pixel_class = comparison.classes[i];
+    if (size_t(pixel_class) >= kPixelClassCount)
+      throw Error("heat map: pixel " + std::to_string(i) + " has class " +
+                  std::to_string(size_t(pixel_class)) + ", which is none of the " +
+                  std::to_string(kPixelClassCount));
     const glm::vec3 color = pixel_class == PixelClass::Agree
                                 ? heat_map_ramp(heat_map_ramp_position(comparison.difference[i]))
                                 : class_colors[size_t(pixel_class)];

@@ -207,7 +207,7 @@ std::string probe_text(const scene::Scene& scene, const ProbeResult& probe, cons
         out << "    " << v["name"].get<std::string>() << " (" << v["qualifier"].get<std::string>()
             << "): vertices " << v["vertices"].dump() << " -> " << v["value"];
         if (!v["taken_from"].is_null())
-          out << " (vertex " << v["taken_from"] << "'s, the provoking vertex's value)";
+          out << " (set-up vertex " << v["taken_from"] << "'s: the provoking vertex's value)";
         out << " (double " << v["exact"] << ", " << v["error_ulps"] << " ulp)\n";
       }
       out << "    depth " << f["depth"] << " vs stored " << f["stored_depth"] << ": "

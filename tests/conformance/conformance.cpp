@@ -1,16 +1,23 @@
 #include "conformance.h"
 
 #include <cctype>
+#include <cstdlib>
 #include <sstream>
 
 namespace shadelab::conformance {
 
 void Conformance::SetUp() {
   std::string error;
-  if (!gl_.init(error))
-    GTEST_SKIP() << "no llvmpipe OpenGL 4.5 core context through EGL (" << error
-                 << "); the llvmpipe conformance suite needs Mesa's EGL and llvmpipe "
-                    "(libegl-mesa0, libgl1-mesa-dri: tools/setup.sh installs them)";
+  if (!gl_.init(error)) {
+    const std::string why = "no llvmpipe OpenGL 4.5 core context through EGL (" + error +
+                            "); the llvmpipe conformance suite needs Mesa's EGL and llvmpipe "
+                            "(libegl-mesa0, libgl1-mesa-dri: tools/setup.sh installs them)";
+    // Where the test command has installed them, a missing context is a failure, not a
+    // skip that would let a broken EGL pass unseen (tools/test.sh sets the variable).
+    const char* required = std::getenv("SHADELAB_REQUIRE_LLVMPIPE");
+    if (required && std::string(required) == "1") GTEST_FAIL() << why;
+    GTEST_SKIP() << why;
+  }
   std::optional<std::vector<Expectation>> expectations =
       read_expectations(SHADELAB_CONFORMANCE_EXPECTATIONS, error);
   if (!expectations) GTEST_FAIL() << error;

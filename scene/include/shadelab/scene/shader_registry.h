@@ -27,9 +27,11 @@ namespace shadelab::scene {
 // lives in the plugin, which stays loaded).
 class ShaderProgram {
  public:
-  // Throws shadelab::Error naming the shader when the kernel cannot be drawn (check_kernel)
+  // Throws shadelab::Error naming the shader when the kernel cannot be drawn (kernel_problem)
   // or reads uniforms of another size than ShadingUniforms.
   ShaderProgram(std::string name, const ShaderKernel& kernel, ProgramTraits traits = {});
+  // The program keeps a pointer to the kernel: a temporary one would dangle.
+  ShaderProgram(std::string name, const ShaderKernel&& kernel, ProgramTraits traits = {}) = delete;
 
   const std::string& name() const { return name_; }
   const ShaderKernel& kernel() const { return *kernel_; }
