@@ -35,19 +35,28 @@ void load_clip_vertex(const ShadedVertices& shaded, uint32_t vertex, int corner,
 // Measured on the dragon (bench/).
 constexpr uint32_t kPrefetchVerticesAhead = 8;
 
+// What setup decided for a block's lanes, counted in a register and added to the counters
+// once per block: an increment per lane in memory made each triangle wait for the last
+// one's, and a branch per result mispredicts on a mesh. Each result's count is 4 bits.
+struct SetupTally {
+  uint64_t fields = 0;
+
+  void add(uint32_t result) { fields += uint64_t(1) << (4 * result); }
+  void add_to(PrimitiveCounters& counters) const {
+    for (size_t result = 0; result < kSetupResults; ++result)
+      counters.setup_results[result] += (fields >> (4 * result)) & 0xFu;
+  }
+};
+static_assert(kSetupLanes < 16 && 4 * kSetupResults <= 64, "a block's tally fits its fields");
+
 // Keeps lane `lane` of a decided block (decide_setup) when it makes fragments: only then
 // does it take the chunk's next slots.
 template <uint32_t W>
-[[gnu::always_inline]] inline void keep_decided(const PrimitiveStageState& state,
-                                                const SetupLanes<W>& lanes, uint32_t lane,
-                                                std::array<const WindowVertex*, 3> window,
-                                                std::array<const float*, 3> varyings,
-                                                const float* provoking_varyings,
-                                                uint32_t primitive_id, uint8_t sources,
-                                                TileBins& bins, PrimitiveCounters& counters) {
-  const SetupResult result = SetupResult(lanes.result[lane]);
-  ++counters.setup_results[size_t(result)];
-  if (result != SetupResult::Rasterize) return;
+[[gnu::always_inline]] inline void keep_decided(
+    const PrimitiveStageState& state, const SetupLanes<W>& lanes, uint32_t lane,
+    std::array<const WindowVertex*, 3> window, std::array<const float*, 3> varyings,
+    const float* provoking_varyings, uint32_t primitive_id, uint32_t sources, TileBins& bins) {
+  if (SetupResult(lanes.result[lane]) != SetupResult::Rasterize) return;
   const size_t index = bins.triangles.size();
   store_setup(state.setup, lanes, lane, window, varyings, provoking_varyings, primitive_id, sources,
               bins.triangles.emplace_back(), bins.bounds.emplace_back(),
@@ -62,16 +71,16 @@ void setup_clipped(const PrimitiveStageState& state, std::array<const ClipVertex
   const std::array<WindowVertex, 3> window{to_window(state.setup.viewport, v[0]->position),
                                            to_window(state.setup.viewport, v[1]->position),
                                            to_window(state.setup.viewport, v[2]->position)};
-  uint8_t sources = 0;
+  uint32_t sources = 0;
   for (int i = 0; i < 3; ++i)
-    sources |=
-        uint8_t((v[i]->source < 0 ? TriangleSetup::kMadeByClipper : v[i]->source) << (2 * i));
+    sources |= uint32_t(v[i]->source < 0 ? TriangleSetup::kMadeByClipper : v[i]->source) << (2 * i);
   SetupLanes<1> lane;
   lane.load(0, {&window[0], &window[1], &window[2]});
   decide_setup(state.setup, lane);
+  ++counters.setup_results[lane.result[0]];
   keep_decided(state, lane, 0, {&window[0], &window[1], &window[2]},
                {v[0]->varyings.data(), v[1]->varyings.data(), v[2]->varyings.data()},
-               provoking_varyings, primitive_id, sources, bins, counters);
+               provoking_varyings, primitive_id, sources, bins);
 }
 
 // One chunk of consecutive primitives: assemble, clip, set up, in primitive order. Blocks
@@ -121,6 +130,7 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
     }
     decide_setup(state.setup, lanes);
 
+    SetupTally tally;
     for (uint32_t k = 0; k < count; ++k) {
       const uint32_t primitive = block + k;
       if (any_code[k] & kNonFiniteVertex) {
@@ -132,10 +142,11 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
       const std::array<uint32_t, 3>& v = vertex[k];
       if (any_code[k] == 0) {
         ++counters.clipping_output;
-        keep_decided(
-            state, lanes, k, {&shaded.window[v[0]], &shaded.window[v[1]], &shaded.window[v[2]]},
-            {shaded.varyings_of(v[0]), shaded.varyings_of(v[1]), shaded.varyings_of(v[2])},
-            provoking_varyings, primitive, TriangleSetup::kAssembledSources, bins, counters);
+        tally.add(lanes.result[k]);
+        keep_decided(state, lanes, k,
+                     {&shaded.window[v[0]], &shaded.window[v[1]], &shaded.window[v[2]]},
+                     {shaded.varyings_of(v[0]), shaded.varyings_of(v[1]), shaded.varyings_of(v[2])},
+                     provoking_varyings, primitive, TriangleSetup::kAssembledSources, bins);
         continue;
       }
       ++counters.clipped;
@@ -153,6 +164,7 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
                       provoking_varyings, primitive, bins, counters);
       }
     }
+    tally.add_to(counters);
   }
 }
 

@@ -200,6 +200,14 @@ struct SetupLanes {
   std::array<int32_t, W> min_x, min_y, max_x, max_y;  // pixel bounds inside draw_pixels
 };
 
+// Where the stored vertices came from (TriangleSetup::sources), from where the vertices in
+// their facing order came from: a clockwise triangle's vertices 1 and 2 trade places.
+constexpr uint32_t stored_sources(uint32_t facing_sources, bool counter_clockwise) {
+  const uint32_t first = facing_sources & 3u, second = facing_sources >> 2 & 3u,
+                 third = facing_sources >> 4 & 3u;
+  return counter_clockwise ? facing_sources : first | third << 2 | second << 4;
+}
+
 // Decides every lane of `t` (SetupLanes). One loop over the lanes without a branch: the
 // culling state is the draw's, and each lane's result is selected, so the loop runs as
 // vector instructions (a mesh's windings, and whether its next triangle covers a sample,
@@ -301,15 +309,15 @@ template <uint32_t W>
 }
 
 // Completes lane `lane` of `t`, which decide_setup() found to Rasterize: `window` and
-// `varyings` are its vertices in facing order (as `t` got them), `sources` where they came
-// from (TriangleSetup::sources, in that order), flat varyings take `provoking_varyings`.
+// `varyings` are its vertices in facing order (as `t` got them), `facing_sources` where they
+// came from (TriangleSetup::sources, in that order); flat varyings take `provoking_varyings`.
 // Fills `out` and `pixel_rect`, and writes 3 * components floats at `interpolation`.
 template <uint32_t W>
 [[gnu::always_inline]] inline void store_setup(
     const SetupState& state, const SetupLanes<W>& t, uint32_t lane,
     std::array<const WindowVertex*, 3> window, std::array<const float*, 3> varyings,
-    const float* provoking_varyings, uint32_t primitive_id, uint8_t sources, TriangleSetup& out,
-    PixelBounds& pixel_rect, float* interpolation) {
+    const float* provoking_varyings, uint32_t primitive_id, uint32_t facing_sources,
+    TriangleSetup& out, PixelBounds& pixel_rect, float* interpolation) {
   // The stored order, selected rather than branched on (decide_setup).
   const bool counter_clockwise = t.counter_clockwise[lane];
   const int second = counter_clockwise ? 1 : 2, third = 3 - second;
@@ -324,8 +332,7 @@ template <uint32_t W>
   out.inv_twice_area = float(1.0 / double(t.twice_area[lane]));
   out.primitive_id = primitive_id;
   out.flags = uint8_t(t.flags[lane]);
-  out.sources = uint8_t((sources & 3u) | ((sources >> (2 * second)) & 3u) << 2 |
-                        ((sources >> (2 * third)) & 3u) << 4);
+  out.sources = uint8_t(stored_sources(facing_sources, counter_clockwise));
   pixel_rect =
       PixelBounds::of(PixelRect{t.min_x[lane], t.min_y[lane], t.max_x[lane], t.max_y[lane]});
 
