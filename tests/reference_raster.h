@@ -44,18 +44,23 @@ inline bool edge_is_inclusive(const FixedPoint& a, const FixedPoint& b) {
   return dy < 0 || (dy == 0 && dx > 0);
 }
 
-// Whether the centre of pixel (x, y) is covered by triangle (v0, v1, v2), either winding.
-inline bool reference_covers(FixedPoint v0, FixedPoint v1, FixedPoint v2, int x, int y) {
+// Whether the fixed-point point p is covered by triangle (v0, v1, v2), either winding.
+inline bool reference_covers_point(FixedPoint v0, FixedPoint v1, FixedPoint v2,
+                                   const FixedPoint& p) {
   int64_t area = orient(v0, v1, v2);
   if (area == 0) return false;
   if (area < 0) std::swap(v1, v2);
-  const FixedPoint p{int64_t(x) * 256 + 128, int64_t(y) * 256 + 128};
   const std::array<std::array<FixedPoint, 2>, 3> edges{{{v0, v1}, {v1, v2}, {v2, v0}}};
   for (const auto& [a, b] : edges) {
     const int64_t e = orient(a, b, p);
     if (e < 0 || (e == 0 && !edge_is_inclusive(a, b))) return false;
   }
   return true;
+}
+
+// Whether the centre of pixel (x, y) is covered by triangle (v0, v1, v2), either winding.
+inline bool reference_covers(FixedPoint v0, FixedPoint v1, FixedPoint v2, int x, int y) {
+  return reference_covers_point(v0, v1, v2, {int64_t(x) * 256 + 128, int64_t(y) * 256 + 128});
 }
 
 // Coverage count per pixel (row-major, y up) of a list of fixed-point triangles.

@@ -54,6 +54,35 @@ float blend_equation(BlendEquation equation, float source, float source_factor, 
 
 }  // namespace
 
+bool depth_test_passes(CompareFunc func, float incoming, float stored) {
+  switch (func) {
+    case CompareFunc::Never:
+      return false;
+    case CompareFunc::Less:
+      return incoming < stored;
+    case CompareFunc::Equal:
+      return incoming == stored;
+    case CompareFunc::LessEqual:
+      return incoming <= stored;
+    case CompareFunc::Greater:
+      return incoming > stored;
+    case CompareFunc::NotEqual:
+      return incoming != stored;
+    case CompareFunc::GreaterEqual:
+      return incoming >= stored;
+    case CompareFunc::Always:
+      return true;
+  }
+  return false;
+}
+
+void write_color_masked(const ColorMask& mask, const glm::vec4& value, glm::vec4& destination) {
+  if (mask.r) destination.r = value.r;
+  if (mask.g) destination.g = value.g;
+  if (mask.b) destination.b = value.b;
+  if (mask.a) destination.a = value.a;
+}
+
 glm::vec4 blend_colors(const BlendState& blend, const glm::vec4& source,
                        const glm::vec4& destination) {
   const glm::vec4 src_rgb = blend_factor(blend.src_rgb, source, destination);

@@ -217,28 +217,6 @@ double sample_shift_pixels(uint32_t size) {
   return 0.5 / kSubpixelOne + double(std::nextafter(largest, 2 * largest) - largest);
 }
 
-bool depth_test_passes(CompareFunc func, float incoming, float stored) {
-  switch (func) {
-    case CompareFunc::Never:
-      return false;
-    case CompareFunc::Less:
-      return incoming < stored;
-    case CompareFunc::Equal:
-      return incoming == stored;
-    case CompareFunc::LessEqual:
-      return incoming <= stored;
-    case CompareFunc::Greater:
-      return incoming > stored;
-    case CompareFunc::NotEqual:
-      return incoming != stored;
-    case CompareFunc::GreaterEqual:
-      return incoming >= stored;
-    case CompareFunc::Always:
-      return true;
-  }
-  return false;
-}
-
 RayCaster::RayCaster(Renderer& renderer, const RayCasterOptions& options)
     : renderer_(renderer),
       embree_(std::make_unique<EmbreeScene>(renderer.threads(), options.embree_config)) {}
@@ -889,10 +867,7 @@ void apply_fragment_operations(const PreparedDraw& draw, std::vector<ShadedFragm
       glm::vec4 value = fragment.color;
       glm::vec4& destination = color[fragment.pixel];
       if (draw.blend.enabled) value = blend_colors(draw.blend, value, destination);
-      if (draw.color_mask.r) destination.r = value.r;
-      if (draw.color_mask.g) destination.g = value.g;
-      if (draw.color_mask.b) destination.b = value.b;
-      if (draw.color_mask.a) destination.a = value.a;
+      write_color_masked(draw.color_mask, value, destination);
       target.snap_sensitivity[fragment.pixel] = fragment.sensitivity;
     }
     framebuffer.primitive_id_data()[fragment.pixel] = fragment.primitive;

@@ -128,6 +128,14 @@ void split_raster_time(const FragmentCounters& fragments, uint64_t pass_cycles, 
 
 // ---- The batch's lanes, as the steps compute them ----
 
+// Multisample draws only: each lane's covered samples (bit s; after a depth test, those
+// that passed it) and each sample's window depth, clamped (depth[s][lane]).
+template <FragmentInstrumentation I>
+struct FragmentStage<I>::SampleLanes {
+  std::array<uint32_t, kBatchLanes> mask;
+  alignas(64) std::array<LaneArray, kMaxSamples> depth;
+};
+
 template <FragmentInstrumentation I>
 struct FragmentStage<I>::Lanes {
   uint32_t count = 0;  // 4 * quad_count
@@ -135,6 +143,7 @@ struct FragmentStage<I>::Lanes {
   // its right or top edge (odd sizes) is never covered and takes the origin's index, so
   // every index can be read.
   std::array<uint32_t, kBatchLanes> pixel;
+  SampleLanes* samples = nullptr;  // a multisample draw's (in the padding before `edge`)
   alignas(64) std::array<std::array<int64_t, kBatchLanes>, 3> edge;  // exact, at each sample
   alignas(64) LaneArray b0, b1, b2;                                  // screen-space barycentrics
   alignas(64) LaneArray depth;                                       // window depth, clamped
@@ -196,20 +205,45 @@ template <FragmentInstrumentation I>
 void FragmentStage<I>::shade_tile(uint32_t tile, const PixelRect& rect,
                                   std::span<const TileBins> chunks, FragmentCounters& counters,
                                   std::vector<FragmentTrace>* trace) const {
+  if (state_.samples.multisample()) [[unlikely]] {
+    shade_tile_samples(tile, rect, chunks, counters, trace);
+    return;
+  }
   // The lanes' arrays and the kernel's input, whose pointers into them and the draw's
   // modes are set once for all the tile's batches.
   Lanes lanes;
+  FragmentKernelInput in = kernel_input(lanes);
+  auto shade = [&](QuadBatch& batch) { shade_batch<false>(batch, lanes, in, counters, trace); };
+  rasterize_tile<false>(tile, rect, chunks, state_.samples, shade);
+}
+
+// A function of its own, so that its sample arrays leave shade_tile's stack frame, and
+// the single-sample stage's memory layout, as they were.
+template <FragmentInstrumentation I>
+[[gnu::noinline]] void FragmentStage<I>::shade_tile_samples(
+    uint32_t tile, const PixelRect& rect, std::span<const TileBins> chunks,
+    FragmentCounters& counters, std::vector<FragmentTrace>* trace) const {
+  Lanes lanes;
+  SampleLanes samples;
+  lanes.samples = &samples;
+  FragmentKernelInput in = kernel_input(lanes);
+  auto shade = [&](QuadBatch& batch) { shade_batch<true>(batch, lanes, in, counters, trace); };
+  rasterize_tile<true>(tile, rect, chunks, state_.samples, shade);
+}
+
+template <FragmentInstrumentation I>
+FragmentKernelInput FragmentStage<I>::kernel_input(Lanes& lanes) const {
   FragmentKernelInput in;
   in.frag_z = &lanes.depth;
   in.frag_w = &lanes.inv_w;
   in.modes = state_.mode.data();
   in.perspective_weights = {&lanes.p1, &lanes.p2};
   in.linear_weights = {&lanes.b1, &lanes.b2};
-  auto shade = [&](QuadBatch& batch) { shade_batch(batch, lanes, in, counters, trace); };
-  rasterize_tile(tile, rect, chunks, shade);
+  return in;
 }
 
 template <FragmentInstrumentation I>
+template <bool kMultisample>
 inline void FragmentStage<I>::shade_batch(QuadBatch& batch, Lanes& lanes, FragmentKernelInput& in,
                                           FragmentCounters& counters,
                                           std::vector<FragmentTrace>* trace) const {
@@ -217,16 +251,17 @@ inline void FragmentStage<I>::shade_batch(QuadBatch& batch, Lanes& lanes, Fragme
   // A large triangle fills whole batches by itself: its constants are then the same in
   // every lane, and read as scalars (compiled separately: broadcasts, no gathers).
   if (batch.one_triangle())
-    run<true>(batch, lanes, in, counters, trace);
+    run<true, kMultisample>(batch, lanes, in, counters, trace);
   else
-    run<false>(batch, lanes, in, counters, trace);
+    run<false, kMultisample>(batch, lanes, in, counters, trace);
 }
 
 template <FragmentInstrumentation I>
-template <bool kOneTriangle>
+template <bool kOneTriangle, bool kMultisample>
 void FragmentStage<I>::run(const QuadBatch& batch, Lanes& lanes, FragmentKernelInput& in,
                            FragmentCounters& counters, std::vector<FragmentTrace>* trace) const {
   interpolate<kOneTriangle>(batch, lanes);
+  if constexpr (kMultisample) interpolate_samples(batch, lanes);
   Masks masks;
 
   [[maybe_unused]] std::conditional_t<I.trace, TraceRecord, std::monostate> traced;
@@ -251,7 +286,7 @@ void FragmentStage<I>::run(const QuadBatch& batch, Lanes& lanes, FragmentKernelI
   BatchTimer timer(timed);
   masks.live = batch.coverage;
   if (state_.early_depth) {
-    masks.live = masks.early_passed = early_depth(lanes, batch.coverage, counters);
+    masks.live = masks.early_passed = early_depth<kMultisample>(lanes, batch.coverage, counters);
     if (masks.live == 0) {
       timer.lap(counters.output_cycles);
       if (record) write_trace(*record);
@@ -269,7 +304,8 @@ void FragmentStage<I>::run(const QuadBatch& batch, Lanes& lanes, FragmentKernelI
   }
   timer.lap(counters.shading_cycles);
 
-  if (late_tests(lanes, out, masks, counters) != 0) write(batch, lanes, masks, out);
+  if (late_tests<kMultisample>(lanes, out, masks, counters) != 0)
+    write<kMultisample>(batch, lanes, masks, out);
   timer.lap(counters.output_cycles);
   if (record) [[unlikely]]
     write_trace(*record);
@@ -371,9 +407,11 @@ inline void FragmentStage<I>::interpolate(const QuadBatch& batch, Lanes& lanes) 
 }
 
 template <FragmentInstrumentation I>
-inline uint16_t FragmentStage<I>::early_depth(const Lanes& lanes, uint16_t covered,
+template <bool kMultisample>
+inline uint16_t FragmentStage<I>::early_depth(Lanes& lanes, uint16_t covered,
                                               FragmentCounters& counters) const {
-  const uint16_t passed = depth_test(lanes, covered);
+  const uint16_t passed =
+      kMultisample ? depth_test_samples(lanes, covered, false) : depth_test(lanes, covered);
   counters.early_depth_rejects += std::popcount(unsigned(covered & ~passed));
   return passed;
 }
@@ -438,6 +476,7 @@ inline void FragmentStage<I>::shade(const QuadBatch& batch, Lanes& lanes, Masks&
 // Discard, then the depth test after shading where it did not run before. Returns the
 // lanes that reach the framebuffer.
 template <FragmentInstrumentation I>
+template <bool kMultisample>
 inline uint16_t FragmentStage<I>::late_tests(Lanes& lanes, const BatchOutput& out, Masks& masks,
                                              FragmentCounters& counters) const {
   if (state_.discards) {
@@ -450,27 +489,39 @@ inline uint16_t FragmentStage<I>::late_tests(Lanes& lanes, const BatchOutput& ou
     if (state_.writes_depth)
       for (uint32_t lane = 0; lane < lanes.count; ++lane)
         lanes.depth[lane] = std::min(std::max(out.depth[lane], state_.depth_min), state_.depth_max);
-    const uint16_t passed = depth_test(lanes, masks.live);
+    const uint16_t passed = kMultisample
+                                ? depth_test_samples(lanes, masks.live, state_.writes_depth)
+                                : depth_test(lanes, masks.live);
     counters.late_depth_rejects += std::popcount(unsigned(masks.live & ~passed));
     masks.late_tested = masks.live;
     masks.live = passed;
   }
-  counters.samples_passed += std::popcount(unsigned(masks.live));
+  if constexpr (kMultisample)
+    for_each_lane(masks.live, [&](uint32_t lane) {
+      counters.samples_passed += uint64_t(std::popcount(lanes.samples->mask[lane]));
+    });
+  else
+    counters.samples_passed += std::popcount(unsigned(masks.live));
   masks.written = masks.live;
   return masks.live;
 }
 
 template <FragmentInstrumentation I>
+template <bool kMultisample>
 inline void FragmentStage<I>::write(const QuadBatch& batch, const Lanes& lanes, const Masks& masks,
                                     const BatchOutput& out) const {
   const uint16_t live = masks.written;
-  write_colors(lanes, out, live);
-  if (primitive_id_)
-    for_each_lane(live, [&](uint32_t lane) {
-      primitive_id_[lanes.pixel[lane]] = batch.triangle[lane / 4]->primitive_id;
-    });
-  if (draw_id_)
-    for_each_lane(live, [&](uint32_t lane) { draw_id_[lanes.pixel[lane]] = state_.draw_id; });
+  if constexpr (kMultisample) {
+    write_samples(batch, lanes, out, live);
+  } else {
+    write_colors(lanes, out, live);
+    if (primitive_id_)
+      for_each_lane(live, [&](uint32_t lane) {
+        primitive_id_[lanes.pixel[lane]] = batch.triangle[lane / 4]->primitive_id;
+      });
+    if (draw_id_)
+      for_each_lane(live, [&](uint32_t lane) { draw_id_[lanes.pixel[lane]] = state_.draw_id; });
+  }
   if constexpr (I.fragment_counts)
     if (quad_coverage_) [[unlikely]]
       count_fragments(batch, lanes, masks);
@@ -532,6 +583,83 @@ inline void FragmentStage<I>::write_colors(const Lanes& lanes, const BatchOutput
       }
     });
   }
+}
+
+// Each lane's covered samples, and each sample's depth: its edge values are the centre's
+// plus the edges' exact change to it, then the centre's formula (interpolate()).
+template <FragmentInstrumentation I>
+void FragmentStage<I>::interpolate_samples(const QuadBatch& batch, Lanes& lanes) const {
+  const SamplePattern& pattern = state_.samples;
+  const uint32_t samples = pattern.count, all = (1u << samples) - 1u;
+  for (uint32_t quad = 0; quad < batch.quad_count; ++quad) {
+    const TriangleSetup& tri = *batch.triangle[quad];
+    std::array<std::array<int64_t, kMaxSamples>, 3> to_sample;
+    for (int e = 0; e < 3; ++e) {
+      const EdgeFunction edge = shadelab::edge(tri, e);
+      for (uint32_t s = 0; s < samples; ++s)
+        to_sample[e][s] = int64_t(edge.a) * (pattern.x[s] - kSubpixelHalf) +
+                          int64_t(edge.b) * (pattern.y[s] - kSubpixelHalf);
+    }
+    for (uint32_t i = 0; i < 4; ++i) {
+      const uint32_t lane = 4 * quad + i;
+      lanes.samples->mask[lane] = (batch.sample_coverage[quad] >> (samples * i)) & all;
+      for (uint32_t s = 0; s < samples; ++s) {
+        const float b1 = float(lanes.edge[1][lane] + to_sample[1][s]) * tri.inv_twice_area;
+        const float b2 = float(lanes.edge[2][lane] + to_sample[2][s]) * tri.inv_twice_area;
+        const float z = tri.z[0] + b1 * (tri.z[1] - tri.z[0]) + b2 * (tri.z[2] - tri.z[0]);
+        lanes.samples->depth[s][lane] = std::min(std::max(z, state_.depth_min), state_.depth_max);
+      }
+    }
+  }
+}
+
+// The depth test of each covered sample of the lanes of `mask`, against that sample's
+// stored depth, with the sample's depth or, when `fragment_depth`, the fragment's
+// (gl_FragDepth) for all of them; writes the passing depths when the depth mask allows.
+// Leaves each lane's passing samples in lanes.samples; returns the lanes with one.
+template <FragmentInstrumentation I>
+uint16_t FragmentStage<I>::depth_test_samples(Lanes& lanes, uint16_t mask,
+                                              bool fragment_depth) const {
+  const uint32_t samples = state_.samples.count;
+  uint16_t passed_lanes = 0;
+  for_each_lane(mask, [&](uint32_t lane) {
+    uint32_t passed = 0;
+    for (uint32_t s = 0; s < samples; ++s) {
+      if (!((lanes.samples->mask[lane] >> s) & 1u)) continue;
+      float& stored = depth_[size_t(lanes.pixel[lane]) * samples + s];
+      const float incoming = fragment_depth ? lanes.depth[lane] : lanes.samples->depth[s][lane];
+      if (!depth_test_passes(state_.depth_func, incoming, stored)) continue;
+      passed |= 1u << s;
+      if (state_.depth_write) stored = incoming;
+    }
+    lanes.samples->mask[lane] = passed;
+    passed_lanes |= uint16_t(passed ? 1u << lane : 0u);
+  });
+  return passed_lanes;
+}
+
+// The lanes' outputs to each of their live samples: colour (blended with the sample's,
+// masked), primitive and draw ids.
+template <FragmentInstrumentation I>
+void FragmentStage<I>::write_samples(const QuadBatch& batch, const Lanes& lanes,
+                                     const BatchOutput& out, uint16_t live) const {
+  const uint32_t samples = state_.samples.count;
+  for_each_lane(live, [&](uint32_t lane) {
+    const size_t first = size_t(lanes.pixel[lane]) * samples;
+    const uint32_t primitive = batch.triangle[lane / 4]->primitive_id;
+    for (uint32_t s = 0; s < samples; ++s) {
+      if (!((lanes.samples->mask[lane] >> s) & 1u)) continue;
+      for (uint32_t k = 0; k < state_.color_attachments; ++k) {
+        const auto& channel = out.color[k];
+        glm::vec4& destination = color_[k][first + s];
+        glm::vec4 value(channel[0][lane], channel[1][lane], channel[2][lane], channel[3][lane]);
+        if (state_.blend.enabled) value = blend_colors(state_.blend, value, destination);
+        write_color_masked(state_.color_mask, value, destination);
+      }
+      if (primitive_id_) primitive_id_[first + s] = primitive;
+      if (draw_id_) draw_id_[first + s] = state_.draw_id;
+    }
+  });
 }
 
 namespace {

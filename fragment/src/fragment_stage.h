@@ -9,6 +9,9 @@
 // Takes: the batches of the tile rasterizer, the draw's FragmentState, a kernel and its
 // uniforms. Produces: the batches' surviving fragments in the framebuffer, and the tile's
 // FragmentCounters.
+// Multisampling: a fragment is a pixel with a covered sample; it is shaded once, at the
+// pixel's centre, and the depth test, depth and colour writes and ids are per covered sample,
+// depth interpolated at the sample from its exact edge values.
 // Guarantees: barycentrics come from the exact edge values; smooth varyings are
 // perspective-correct, noperspective linear in window space, flat the provoking value bit
 // for bit; a varying equal at the three vertices interpolates to exactly that value; helper
@@ -59,6 +62,7 @@ struct FragmentState {
   bool time_stages = false;             // sample the stage split (DrawStatistics)
   const TraceRequest* trace = nullptr;  // the pixels to trace, when the draw traces
   std::array<InterpolationMode, kMaxVaryingComponents> mode{};
+  SamplePattern samples;  // the framebuffer's
 };
 
 // A cheap monotonic count for splitting a tile's time between stages: the time-stamp
@@ -161,6 +165,7 @@ class FragmentStage {
 
  private:
   struct Lanes;
+  struct SampleLanes;
   struct Masks;
   struct TraceRecord;
 
@@ -169,25 +174,41 @@ class FragmentStage {
   // down measurably (docs/performance.md).
   // Shades `batch` (1 to kBatchQuads quads), after padding it (QuadBatch::pad), in the
   // tile's `lanes` and kernel input `in` (shade_tile).
+  void shade_tile_samples(uint32_t tile, const PixelRect& rect, std::span<const TileBins> chunks,
+                          FragmentCounters& counters, std::vector<FragmentTrace>* trace) const;
+  // The kernel's input with its pointers into `lanes`, and the draw's modes.
+  FragmentKernelInput kernel_input(Lanes& lanes) const;
+  // kMultisample: the framebuffer has several samples (compiled apart, so that a
+  // single-sample draw has no code for them).
+  template <bool kMultisample>
   void shade_batch(QuadBatch& batch, Lanes& lanes, FragmentKernelInput& in,
                    FragmentCounters& counters, std::vector<FragmentTrace>* trace) const;
-  template <bool kOneTriangle>
+  template <bool kOneTriangle, bool kMultisample>
   void run(const QuadBatch& batch, Lanes& lanes, FragmentKernelInput& in,
            FragmentCounters& counters, std::vector<FragmentTrace>* trace) const;
   template <bool kOneTriangle>
   [[gnu::always_inline]] void interpolate(const QuadBatch& batch, Lanes& lanes) const;
-  [[gnu::always_inline]] uint16_t early_depth(const Lanes& lanes, uint16_t covered,
+  template <bool kMultisample>
+  [[gnu::always_inline]] uint16_t early_depth(Lanes& lanes, uint16_t covered,
                                               FragmentCounters& counters) const;
   template <bool kOneTriangle>
   [[gnu::always_inline]] void shade(const QuadBatch& batch, Lanes& lanes, Masks& masks,
                                     FragmentKernelInput& in, BatchOutput& out,
                                     FragmentCounters& counters) const;
+  template <bool kMultisample>
   [[gnu::always_inline]] uint16_t late_tests(Lanes& lanes, const BatchOutput& out, Masks& masks,
                                              FragmentCounters& counters) const;
+  template <bool kMultisample>
   [[gnu::always_inline]] void write(const QuadBatch& batch, const Lanes& lanes, const Masks& masks,
                                     const BatchOutput& out) const;
 
   [[gnu::always_inline]] uint16_t depth_test(const Lanes& lanes, uint16_t mask) const;
+  // The multisample steps' own parts: each lane's covered samples and their depths; the
+  // depth test and the writes per sample.
+  void interpolate_samples(const QuadBatch& batch, Lanes& lanes) const;
+  uint16_t depth_test_samples(Lanes& lanes, uint16_t mask, bool fragment_depth) const;
+  void write_samples(const QuadBatch& batch, const Lanes& lanes, const BatchOutput& out,
+                     uint16_t live) const;
   [[gnu::always_inline]] void write_colors(const Lanes& lanes, const BatchOutput& out,
                                            uint16_t live) const;
   void count_fragments(const QuadBatch& batch, const Lanes& lanes, const Masks& masks) const;

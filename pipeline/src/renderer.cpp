@@ -306,18 +306,20 @@ void Renderer::clear(Framebuffer& framebuffer, const ClearValues& values) {
   impl_->pool.for_each_index(bands, [&](size_t band) {
     const size_t begin = width * (height * band / bands);
     const size_t end = width * (height * (band + 1) / bands);
+    // The attachments with a value per sample.
+    const size_t first = begin * framebuffer.samples(), last = end * framebuffer.samples();
     if (values.color) {
       for (uint32_t k = 0; k < framebuffer.layout().color_attachments; ++k)
-        std::fill(framebuffer.color_data(k) + begin, framebuffer.color_data(k) + end,
+        std::fill(framebuffer.color_data(k) + first, framebuffer.color_data(k) + last,
                   *values.color);
     }
     if (values.depth && framebuffer.has_depth())
-      std::fill(framebuffer.depth_data() + begin, framebuffer.depth_data() + end, *values.depth);
+      std::fill(framebuffer.depth_data() + first, framebuffer.depth_data() + last, *values.depth);
     if (values.primitive_id && framebuffer.has_primitive_id())
-      std::fill(framebuffer.primitive_id_data() + begin, framebuffer.primitive_id_data() + end,
+      std::fill(framebuffer.primitive_id_data() + first, framebuffer.primitive_id_data() + last,
                 *values.primitive_id);
     if (values.draw_id && framebuffer.has_draw_id())
-      std::fill(framebuffer.draw_id_data() + begin, framebuffer.draw_id_data() + end,
+      std::fill(framebuffer.draw_id_data() + first, framebuffer.draw_id_data() + last,
                 *values.draw_id);
     if (values.fragment_counts && framebuffer.has_overdraw())
       std::fill(framebuffer.overdraw_data() + begin, framebuffer.overdraw_data() + end, 0u);
@@ -343,6 +345,9 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   check_uniforms(draw_id, kernel, uniforms);
   DrawPlan plan = r.plan_draw(draw_id, framebuffer, state, input, kernel);
   std::vector<std::vector<FragmentTrace>> tile_traces;
+  if (trace && framebuffer.samples() > 1)
+    fail(draw_id, "tracing a draw into a framebuffer of ", framebuffer.samples(),
+         " samples is not supported yet: a trace records one sample per pixel");
   if (trace) {
     plan.fragment.trace = &trace->request;
     tile_traces.resize(plan.primitive.grid.count());
@@ -430,7 +435,7 @@ DrawPlan Renderer::Impl::plan_draw(uint64_t draw_id, const Framebuffer& framebuf
   primitive.topology = state.topology;
   primitive.provoking_vertex = state.provoking_vertex;
   primitive.setup = make_setup_state(resolved, framebuffer.width(), framebuffer.height(),
-                                     kernel.components, qualifier.data());
+                                     framebuffer.samples(), kernel.components, qualifier.data());
   primitive.grid = make_tile_grid(framebuffer.width(), framebuffer.height(), tile_size);
   // Guard-band planes: the NDC x (y) at which window x (y) reaches +-kGuardBandPixels.
   const ViewportTransform& viewport = primitive.setup.viewport;
@@ -444,6 +449,7 @@ DrawPlan Renderer::Impl::plan_draw(uint64_t draw_id, const Framebuffer& framebuf
     primitive.noperspective[c] = qualifier[c] == Qualifier::NoPerspective;
 
   plan.fragment = make_fragment_state(resolved, framebuffer, kernel, qualifier, draw_id);
+  plan.fragment.samples = primitive.setup.samples;
   plan.fragment.time_stages = time_stages;
   return plan;
 }

@@ -64,6 +64,7 @@ template <uint32_t W>
 }
 
 // Sets up one of the clipper's triangles, (v0, v1, v2) of its polygon: a block of one lane.
+template <bool kMultisample>
 void setup_clipped(const PrimitiveStageState& state, std::array<const ClipVertex*, 3> v,
                    const float* provoking_varyings, uint32_t primitive_id, TileBins& bins,
                    PrimitiveCounters& counters) {
@@ -76,7 +77,7 @@ void setup_clipped(const PrimitiveStageState& state, std::array<const ClipVertex
     sources |= uint32_t(v[i]->source < 0 ? TriangleSetup::kMadeByClipper : v[i]->source) << (2 * i);
   SetupLanes<1> lane;
   lane.load(0, {&window[0], &window[1], &window[2]});
-  decide_setup(state.setup, lane);
+  decide_setup<1, kMultisample>(state.setup, lane);
   ++counters.setup_results[lane.result[0]];
   keep_decided(state, lane, 0, {&window[0], &window[1], &window[2]},
                {v[0]->varyings.data(), v[1]->varyings.data(), v[2]->varyings.data()},
@@ -86,8 +87,8 @@ void setup_clipped(const PrimitiveStageState& state, std::array<const ClipVertex
 // One chunk of consecutive primitives: assemble, clip, set up, in primitive order. Blocks
 // of kSetupLanes primitives are assembled first; those that need no clipping (a mesh's
 // triangles) are decided side by side (decide_setup), then every primitive of the block is
-// kept, clipped or dropped in order.
-template <class VertexOfElement>
+// kept, clipped or dropped in order. kMultisample: the framebuffer has several samples.
+template <bool kMultisample, class VertexOfElement>
 void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shaded,
                    VertexOfElement vertex_of_element, uint32_t begin, uint32_t end, TileBins& bins,
                    PrimitiveCounters& counters) {
@@ -128,7 +129,7 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
       lanes.load(k, {&shaded.window[vertex[k][0]], &shaded.window[vertex[k][1]],
                      &shaded.window[vertex[k][2]]});
     }
-    decide_setup(state.setup, lanes);
+    decide_setup<kSetupLanes, kMultisample>(state.setup, lanes);
 
     SetupTally tally;
     for (uint32_t k = 0; k < count; ++k) {
@@ -160,7 +161,7 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
       clip_triangle(state.clip_planes, a, b, c, shaded.components, state.noperspective, polygon);
       for (uint32_t i = 1; i + 1 < polygon.vertex_count; ++i) {
         ++counters.clipping_output;
-        setup_clipped(state, {&polygon.vertex[0], &polygon.vertex[i], &polygon.vertex[i + 1]},
+        setup_clipped<kMultisample>(state, {&polygon.vertex[0], &polygon.vertex[i], &polygon.vertex[i + 1]},
                       provoking_varyings, primitive, bins, counters);
       }
     }
@@ -192,21 +193,23 @@ PrimitiveCounters run_primitive_stage(ThreadPool& pool, const PrimitiveStageStat
     PrimitiveCounters local;
     const uint32_t begin = std::min(primitives, uint32_t(c) * per_chunk);
     const uint32_t end = std::min(primitives, begin + per_chunk);
+    const auto process = [&](auto vertex_of_element) {
+      if (state.setup.samples.multisample())
+        process_chunk<true>(state, shaded, vertex_of_element, begin, end, bins, local);
+      else
+        process_chunk<false>(state, shaded, vertex_of_element, begin, end, bins, local);
+    };
     const uint32_t first = input.first;
     if (std::holds_alternative<std::monostate>(input.indices)) {
-      process_chunk(
-          state, shaded, [first](uint32_t e) { return first + e; }, begin, end, bins, local);
+      process([first](uint32_t e) { return first + e; });
     } else if (auto* u16 = std::get_if<std::span<const uint16_t>>(&input.indices)) {
       const uint16_t* indices = u16->data() + first;
-      process_chunk(
-          state, shaded, [indices](uint32_t e) { return uint32_t(indices[e]); }, begin, end, bins,
-          local);
+      process([indices](uint32_t e) { return uint32_t(indices[e]); });
     } else {
       const uint32_t* indices = std::get<std::span<const uint32_t>>(input.indices).data() + first;
-      process_chunk(
-          state, shaded, [indices](uint32_t e) { return indices[e]; }, begin, end, bins, local);
+      process([indices](uint32_t e) { return indices[e]; });
     }
-    local.tiles_touched = bin_triangles(state.grid, bins);
+    local.tiles_touched = bin_triangles(state.grid, state.setup.samples, bins);
     counters[c] = local;
   });
 

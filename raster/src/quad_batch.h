@@ -27,6 +27,10 @@ struct QuadBatch {
   std::array<int32_t, kBatchQuads> quad_x{}, quad_y{};
   uint16_t coverage = 0;                                   // bit l: lane l covered
   std::array<std::array<int64_t, kBatchQuads>, 3> edge{};  // edge[e][quad], at lane 0
+  // Multisample draws only: each quad's covered samples, bit samples * i + s for sample s
+  // of its lane i (4 lanes of up to 8 samples). A lane is covered where any of its are.
+  // Not padded: the padding quads cover nothing.
+  std::array<uint32_t, kBatchQuads> sample_coverage{};
 
   // Whether a quad at (x, y) covering `lanes` would cover a pixel one of the batch's quads
   // covers: the batch must be shaded first, so that each pixel sees its fragments in

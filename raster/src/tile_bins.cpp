@@ -30,13 +30,16 @@ PixelRect tile_rect(const TileGrid& grid, uint32_t tile, uint32_t framebuffer_wi
                    std::min(ty * size + size, int32_t(framebuffer_height)) - 1};
 }
 
-// Whether some sample of `rect` can lie inside every edge: each edge is tested at the
-// rect's pixel centre where it is largest.
-static bool edges_may_cover(const TriangleSetup& tri, const PixelRect& rect) {
+// Whether some sample of `rect` can lie inside every edge: each edge is tested where it is
+// largest over the rect's pixels' sample boxes (their centres, for one sample).
+static bool edges_may_cover(const TriangleSetup& tri, const PixelRect& rect,
+                            const SamplePattern& samples) {
   for (int i = 0; i < 3; ++i) {
     const EdgeFunction edge = shadelab::edge(tri, i);
-    const int64_t px = pixel_center_fixed(edge.a > 0 ? rect.max_x : rect.min_x);
-    const int64_t py = pixel_center_fixed(edge.b > 0 ? rect.max_y : rect.min_y);
+    const int64_t px = edge.a > 0 ? int64_t(rect.max_x) * kSubpixelOne + samples.max_x
+                                  : int64_t(rect.min_x) * kSubpixelOne + samples.min_x;
+    const int64_t py = edge.b > 0 ? int64_t(rect.max_y) * kSubpixelOne + samples.max_y
+                                  : int64_t(rect.min_y) * kSubpixelOne + samples.min_y;
     if (evaluate_edge(edge, px, py) < edge.min_covered) return false;
   }
   return true;
@@ -44,8 +47,8 @@ static bool edges_may_cover(const TriangleSetup& tri, const PixelRect& rect) {
 
 // Calls visit(tile) for each tile the triangle (pixel bounds `pixels`) may cover.
 template <class Visit>
-static void for_each_tile(const TileGrid& grid, const TriangleSetup& tri, const PixelBounds& pixels,
-                          Visit&& visit) {
+static void for_each_tile(const TileGrid& grid, const SamplePattern& samples,
+                          const TriangleSetup& tri, const PixelBounds& pixels, Visit&& visit) {
   const int32_t size = int32_t(grid.tile_size);
   const PixelRect bounds = pixels.rect();
   const int32_t tx0 = int32_t(grid.tile_of(bounds.min_x)),
@@ -61,24 +64,24 @@ static void for_each_tile(const TileGrid& grid, const TriangleSetup& tri, const 
       const PixelRect rect{std::max(tx * size, bounds.min_x), std::max(ty * size, bounds.min_y),
                            std::min(tx * size + size - 1, bounds.max_x),
                            std::min(ty * size + size - 1, bounds.max_y)};
-      if (edges_may_cover(tri, rect)) visit(uint32_t(ty) * grid.tiles_x + uint32_t(tx));
+      if (edges_may_cover(tri, rect, samples)) visit(uint32_t(ty) * grid.tiles_x + uint32_t(tx));
     }
   }
 }
 
-uint64_t bin_triangles(const TileGrid& grid, TileBins& bins) {
+uint64_t bin_triangles(const TileGrid& grid, const SamplePattern& samples, TileBins& bins) {
   const uint32_t tiles = grid.count();
   bins.tile_start.assign(size_t(tiles) + 1, 0);
   // Counting sort: count per tile, prefix sums, then fill in primitive order.
   const size_t triangles = bins.triangles.size();
   for (size_t i = 0; i < triangles; ++i)
-    for_each_tile(grid, bins.triangles[i], bins.bounds[i],
+    for_each_tile(grid, samples, bins.triangles[i], bins.bounds[i],
                   [&](uint32_t tile) { ++bins.tile_start[tile + 1]; });
   for (uint32_t t = 0; t < tiles; ++t) bins.tile_start[t + 1] += bins.tile_start[t];
   bins.entries.resize(bins.tile_start[tiles]);
   std::vector<uint32_t> cursor(bins.tile_start.begin(), bins.tile_start.end() - 1);
   for (uint32_t i = 0; i < triangles; ++i)
-    for_each_tile(grid, bins.triangles[i], bins.bounds[i],
+    for_each_tile(grid, samples, bins.triangles[i], bins.bounds[i],
                   [&](uint32_t tile) { bins.entries[cursor[tile]++] = i; });
   return bins.entries.size();
 }

@@ -68,8 +68,9 @@ struct TileBins {
   }
 };
 
-// Fills `bins.tile_start` and `bins.entries` from `bins.triangles` and `bins.bounds`.
-// Returns the number of (triangle, tile) pairs binned.
-uint64_t bin_triangles(const TileGrid& grid, TileBins& bins);
+// Fills `bins.tile_start` and `bins.entries` from `bins.triangles` and `bins.bounds`, a
+// triangle in each tile where one of its edges' tests at the framebuffer's `samples` may
+// pass. Returns the number of (triangle, tile) pairs binned.
+uint64_t bin_triangles(const TileGrid& grid, const SamplePattern& samples, TileBins& bins);
 
 }  // namespace shadelab

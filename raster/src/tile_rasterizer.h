@@ -5,12 +5,14 @@
 // sample, with their coverage and exact edge values, handed on in batches of up to
 // kBatchQuads (raster/src/quad_batch.h); a batch gathers the quads of consecutive triangles
 // until it is full or the next quad covers a pixel that one of its quads covers.
-// Guarantees: a sample is covered when every edge function at its centre is >= the edge's
+// Guarantees: a sample is covered when every edge function at it is >= the edge's
 // min_covered (the tie rule): exact integers, so a sample on an edge shared by two
 // triangles is covered by exactly one; only samples inside the triangle's bounds (which
-// lie inside the viewport, scissor and framebuffer) are ever covered. A triangle of at most
-// 2x2 pixels was tested at setup by the same rule (TriangleSetup::small_coverage), and its
-// quads are placed from that.
+// lie inside the viewport, scissor and framebuffer) are ever covered. With one sample it is
+// the pixel's centre, and a triangle of at most 2x2 pixels was tested at setup by the same
+// rule (TriangleSetup::small_coverage), its quads placed from that. With several, each
+// sample's edge values are the centre's plus its exact offset (SamplePattern), and a pixel
+// is covered where any sample is.
 #pragma once
 
 #include <algorithm>
@@ -18,16 +20,19 @@
 
 #include "fixed_point.h"
 #include "quad_batch.h"
+#include "sample_pattern.h"
 #include "tile_bins.h"
 
 namespace shadelab {
 
 // Adds one quad of `tri` to `batch`: at (x, y), covering `lanes`, with edge values `edge` at
-// lane 0. Shades the batch first when the quad covers a pixel the batch covers (so every
-// pixel sees its fragments in primitive order), and after it when the batch is full.
-template <class Shade>
+// lane 0 (and, multisampled, its covered samples). Shades the batch first when the quad
+// covers a pixel the batch covers (so every pixel sees its fragments in primitive order),
+// and after it when the batch is full.
+template <bool kMultisample = false, class Shade>
 void add_quad(const TriangleSetup& tri, const float* interpolation, int32_t x, int32_t y,
-              uint32_t lanes, const std::array<int64_t, 3>& edge, Shade& shade, QuadBatch& batch) {
+              uint32_t lanes, const std::array<int64_t, 3>& edge, Shade& shade, QuadBatch& batch,
+              uint32_t sample_coverage = 0) {
   if (batch.covers_pixels_of(x, y, lanes)) {
     shade(batch);
     batch.clear();
@@ -38,6 +43,7 @@ void add_quad(const TriangleSetup& tri, const float* interpolation, int32_t x, i
   batch.quad_x[quad] = x;
   batch.quad_y[quad] = y;
   batch.coverage |= uint16_t(lanes << (4 * quad));
+  if constexpr (kMultisample) batch.sample_coverage[quad] = sample_coverage;
   for (int e = 0; e < 3; ++e) batch.edge[e][quad] = edge[e];
   if (batch.quad_count == kBatchQuads) {
     shade(batch);
@@ -137,15 +143,83 @@ void rasterize_triangle(const TriangleSetup& tri, const PixelBounds& bounds,
   }
 }
 
+// The covered samples of the lanes `inside` of a quad whose edge values at lane 0's centre
+// are `value` (less nothing: the real values), bit samples * i + s for sample s of lane i.
+// `to_sample[e][s]` is edge e's change from a pixel's centre to its sample s, less the
+// edge's min_covered.
+inline uint32_t quad_sample_coverage(
+    const std::array<int64_t, 3>& value, const std::array<int64_t, 3>& step_x,
+    const std::array<int64_t, 3>& step_y,
+    const std::array<std::array<int64_t, kMaxSamples>, 3>& to_sample, uint32_t samples,
+    uint32_t inside) {
+  uint32_t covered = 0;
+  for (uint32_t lane = 0; lane < 4; ++lane) {
+    if (!(inside & (1u << lane))) continue;
+    std::array<int64_t, 3> centre;
+    for (int e = 0; e < 3; ++e)
+      centre[e] = value[e] + (lane & 1 ? step_x[e] : 0) + (lane & 2 ? step_y[e] : 0);
+    for (uint32_t s = 0; s < samples; ++s) {
+      const bool in = centre[0] + to_sample[0][s] >= 0 && centre[1] + to_sample[1][s] >= 0 &&
+                      centre[2] + to_sample[2][s] >= 0;
+      covered |= uint32_t(in) << (samples * lane + s);
+    }
+  }
+  return covered;
+}
+
+// Adds a multisample triangle's quads to `batch` (add_quad): every quad in its bounds,
+// each lane's samples tested.
+template <class Shade>
+void rasterize_triangle_samples(const TriangleSetup& tri, const PixelBounds& bounds,
+                                const float* interpolation, const PixelRect& tile,
+                                const SamplePattern& pattern, Shade& shade, QuadBatch& batch) {
+  const PixelRect rect = bounds.within(tile);
+  if (rect.empty()) return;
+  const int32_t quad_x0 = rect.min_x & ~1;
+  const int32_t quad_y0 = rect.min_y & ~1;
+  std::array<int64_t, 3> row_start, step_x, step_y;
+  std::array<std::array<int64_t, kMaxSamples>, 3> to_sample;
+  for (int e = 0; e < 3; ++e) {
+    const EdgeFunction edge = shadelab::edge(tri, e);
+    row_start[e] = evaluate_edge(edge, pixel_center_fixed(quad_x0), pixel_center_fixed(quad_y0));
+    step_x[e] = edge.step_x();
+    step_y[e] = edge.step_y();
+    for (uint32_t s = 0; s < pattern.count; ++s)
+      to_sample[e][s] = int64_t(edge.a) * (pattern.x[s] - kSubpixelHalf) +
+                        int64_t(edge.b) * (pattern.y[s] - kSubpixelHalf) - edge.min_covered;
+  }
+  for (int32_t y = quad_y0; y <= rect.max_y; y += 2) {
+    uint32_t rows = 0xF;
+    if (y < rect.min_y) rows &= 0b1100;
+    if (y + 1 > rect.max_y) rows &= 0b0011;
+    std::array<int64_t, 3> value = row_start;
+    for (int32_t x = quad_x0; x <= rect.max_x; x += 2) {
+      uint32_t inside = rows;
+      if (x < rect.min_x) inside &= 0b1010;
+      if (x + 1 > rect.max_x) inside &= 0b0101;
+      const uint32_t samples =
+          quad_sample_coverage(value, step_x, step_y, to_sample, pattern.count, inside);
+      uint32_t lanes = 0;
+      for (uint32_t lane = 0; lane < 4; ++lane)
+        lanes |= uint32_t(((samples >> (pattern.count * lane)) & ((1u << pattern.count) - 1)) != 0)
+                 << lane;
+      if (lanes) add_quad<true>(tri, interpolation, x, y, lanes, value, shade, batch, samples);
+      for (int e = 0; e < 3; ++e) value[e] += 2 * step_x[e];
+    }
+    for (int e = 0; e < 3; ++e) row_start[e] += 2 * step_y[e];
+  }
+}
+
 // How far ahead rasterize_tile fetches triangle data (in triangles of the tile's row):
 // about one cache miss's worth of small triangles. Measured on the dragon (bench/).
 inline constexpr uint32_t kPrefetchTrianglesAhead = 8;
 
-// Rasterizes tile `tile` (pixel rectangle `rect`, inside the draw's scissor): every chunk's row for
-// the tile, chunks in order, so triangles reach `shade` in primitive order.
-template <class Shade>
+// Rasterizes tile `tile` (pixel rectangle `rect`, inside the draw's scissor) with the
+// framebuffer's samples `pattern` (several when kMultisample): every chunk's row for the
+// tile, chunks in order, so triangles reach `shade` in primitive order.
+template <bool kMultisample, class Shade>
 void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBins> chunks,
-                    Shade& shade) {
+                    const SamplePattern& pattern, Shade& shade) {
   QuadBatch batch;
   for (const TileBins& bins : chunks) {
     const uint32_t begin = bins.tile_start[tile], end = bins.tile_start[tile + 1];
@@ -163,8 +237,13 @@ void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBi
         if (stride > 0) __builtin_prefetch(varyings + stride - 1);
       }
       const uint32_t index = bins.entries[k];
-      rasterize_triangle(bins.triangles[index], bins.bounds[index],
-                         bins.interpolation.data() + size_t(index) * stride, rect, shade, batch);
+      const float* interpolation = bins.interpolation.data() + size_t(index) * stride;
+      if constexpr (kMultisample)
+        rasterize_triangle_samples(bins.triangles[index], bins.bounds[index], interpolation, rect,
+                                   pattern, shade, batch);
+      else
+        rasterize_triangle(bins.triangles[index], bins.bounds[index], interpolation, rect, shade,
+                           batch);
     }
   }
   if (batch.quad_count > 0) shade(batch);

@@ -24,6 +24,7 @@
 #include <glm/vec4.hpp>
 
 #include "fixed_point.h"
+#include "sample_pattern.h"
 #include "shadelab/core/kernel.h"
 #include "shadelab/core/state.h"
 #include "viewport_transform.h"
@@ -108,7 +109,8 @@ struct SetupState {
   PixelRect draw_pixels;      // those inside the scissor too: every fragment's bounds
   FrontFace front_face;
   CullMode cull;
-  uint32_t components;  // varying floats per vertex
+  SamplePattern samples;  // the framebuffer's
+  uint32_t components;    // varying floats per vertex
   // Interpolation mode per component after the draw's overrides.
   std::array<Qualifier, kMaxVaryingComponents> qualifier;
 };
@@ -134,7 +136,7 @@ struct PixelBounds {
 };
 
 SetupState make_setup_state(const PipelineState& state, uint32_t framebuffer_width,
-                            uint32_t framebuffer_height, uint32_t components,
+                            uint32_t framebuffer_height, uint32_t samples, uint32_t components,
                             const Qualifier* component_qualifiers);
 
 // A triangle whose bounds hold at most kSampleTestedBounds pixels each way is rasterized at
@@ -211,8 +213,9 @@ constexpr uint32_t stored_sources(uint32_t facing_sources, bool counter_clockwis
 // Decides every lane of `t` (SetupLanes). One loop over the lanes without a branch: the
 // culling state is the draw's, and each lane's result is selected, so the loop runs as
 // vector instructions (a mesh's windings, and whether its next triangle covers a sample,
-// are coin tosses a branch would mispredict).
-template <uint32_t W>
+// are coin tosses a branch would mispredict). kMultisample: the framebuffer has several
+// samples (state.samples); for one, the sample is the centre, a constant.
+template <uint32_t W, bool kMultisample>
 [[gnu::always_inline]] inline void decide_setup(const SetupState& state, SetupLanes<W>& t) {
   const bool counter_clockwise_is_front = state.front_face == FrontFace::CounterClockwise;
   const bool cull_front = state.cull == CullMode::Front || state.cull == CullMode::FrontAndBack;
@@ -221,6 +224,14 @@ template <uint32_t W>
   const int32_t view_empty = view.empty();
   const int32_t view_x0 = view.min_x * kSubpixelOne, view_x1 = (view.max_x + 1) * kSubpixelOne;
   const int32_t view_y0 = view.min_y * kSubpixelOne, view_y1 = (view.max_y + 1) * kSubpixelOne;
+  // The samples' extent in their pixel. Read from the state for one sample too, the loop
+  // no longer vectorized, and setup took twice as long.
+  const int32_t lo_x = kMultisample ? state.samples.min_x : kSubpixelHalf;
+  const int32_t hi_x = kMultisample ? state.samples.max_x : kSubpixelHalf;
+  const int32_t lo_y = kMultisample ? state.samples.min_y : kSubpixelHalf;
+  const int32_t hi_y = kMultisample ? state.samples.max_y : kSubpixelHalf;
+  // A multisample triangle's samples are tested by the tile rasterizer only.
+  constexpr int32_t tested_bounds = kMultisample ? 0 : kSampleTestedBounds;
   for (uint32_t lane = 0; lane < W; ++lane) {
     const int32_t x0 = t.x[0][lane], x1 = t.x[1][lane], x2 = t.x[2][lane];
     const int32_t y0 = t.y[0][lane], y1 = t.y[1][lane], y2 = t.y[2][lane];
@@ -236,16 +247,19 @@ template <uint32_t W>
     const std::array<int32_t, 3> y{y0, counter_clockwise ? y1 : y2, counter_clockwise ? y2 : y1};
     t.twice_area[lane] = counter_clockwise ? twice_signed_area : -twice_signed_area;
 
-    // The pixels whose centres lie within the vertices' bounds, inside draw_pixels. Pixel
-    // x's centre is x * 256 + 128: the first centre at or after min is
-    // ceil((min - 128) / 256), the last at or before max is floor((max - 128) / 256);
-    // arithmetic shifts floor, also for the guard band's negative coordinates.
+    // The pixels with a sample within the vertices' bounds, inside draw_pixels. Pixel x's
+    // samples lie from x * 256 + lo to x * 256 + hi (both 128 for one sample, the centre):
+    // the first pixel whose last sample is at or after min is ceil((min - hi) / 256), the
+    // last whose first is at or before max is floor((max - lo) / 256); arithmetic shifts
+    // floor, also for the guard band's negative coordinates.
     const int32_t min_fx = std::min(x0, std::min(x1, x2)), max_fx = std::max(x0, std::max(x1, x2));
     const int32_t min_fy = std::min(y0, std::min(y1, y2)), max_fy = std::max(y0, std::max(y1, y2));
-    const int32_t min_x = std::max(-((kSubpixelHalf - min_fx) >> kSubpixelBits), clip.min_x);
-    const int32_t min_y = std::max(-((kSubpixelHalf - min_fy) >> kSubpixelBits), clip.min_y);
-    const int32_t max_x = std::min((max_fx - kSubpixelHalf) >> kSubpixelBits, clip.max_x);
-    const int32_t max_y = std::min((max_fy - kSubpixelHalf) >> kSubpixelBits, clip.max_y);
+    const int32_t first_x = -((hi_x - min_fx) >> kSubpixelBits);
+    const int32_t first_y = -((hi_y - min_fy) >> kSubpixelBits);
+    const int32_t last_x = (max_fx - lo_x) >> kSubpixelBits;
+    const int32_t last_y = (max_fy - lo_y) >> kSubpixelBits;
+    const int32_t min_x = std::max(first_x, clip.min_x), min_y = std::max(first_y, clip.min_y);
+    const int32_t max_x = std::min(last_x, clip.max_x), max_y = std::min(last_y, clip.max_y);
     // Edge i runs from vertex i + 1 to vertex i + 2. The tie rule, for a counter-clockwise
     // triangle (interior on the left of the edge's direction): left edges run downwards
     // (dy < 0); horizontal edges with the interior above run rightwards (dy == 0, dx > 0).
@@ -269,8 +283,7 @@ template <uint32_t W>
     }
     // Bitwise, not short-circuit, operators: a branch in the loop would keep it scalar.
     const bool empty = (min_x > max_x) | (min_y > max_y);
-    const bool small =
-        (max_x - min_x < kSampleTestedBounds) & (max_y - min_y < kSampleTestedBounds);
+    const bool small = (max_x - min_x < tested_bounds) & (max_y - min_y < tested_bounds);
     covered = small ? covered : 0u;
     t.flags[lane] = flags | covered << TriangleSetup::kSmallCoverageShift;
 
@@ -284,11 +297,8 @@ template <uint32_t W>
     // centres, or else outside the scissor (SetupResult).
     const int32_t outside = view_empty | int32_t(max_fx <= view_x0) | int32_t(min_fx >= view_x1) |
                             int32_t(max_fy <= view_y0) | int32_t(min_fy >= view_y1);
-    const int32_t between =
-        int32_t(std::max(-((kSubpixelHalf - min_fx) >> kSubpixelBits), view.min_x) >
-                std::min((max_fx - kSubpixelHalf) >> kSubpixelBits, view.max_x)) |
-        int32_t(std::max(-((kSubpixelHalf - min_fy) >> kSubpixelBits), view.min_y) >
-                std::min((max_fy - kSubpixelHalf) >> kSubpixelBits, view.max_y));
+    const int32_t between = int32_t(std::max(first_x, view.min_x) > std::min(last_x, view.max_x)) |
+                            int32_t(std::max(first_y, view.min_y) > std::min(last_y, view.max_y));
     const uint32_t missed =
         uint32_t(int32_t(SetupResult::OutsideScissor) - between - outside * (2 - between));
     result = empty ? missed : result;

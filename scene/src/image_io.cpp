@@ -36,6 +36,10 @@ OIIO::ImageBuf image_from_rows(uint32_t width_pixels, uint32_t height_pixels, co
 
 OIIO::ImageBuf image_from_rows(const Framebuffer& framebuffer, const void* pixels,
                                OIIO::TypeDesc type, int channels, size_t pixel_bytes) {
+  if (framebuffer.samples() > 1)
+    throw Error("an image is written from a single-sample framebuffer; this one has " +
+                std::to_string(framebuffer.samples()) +
+                " samples per pixel (Framebuffer::resolved() resolves it)");
   return image_from_rows(framebuffer.width(), framebuffer.height(), pixels, type, channels,
                          pixel_bytes);
 }

@@ -52,6 +52,7 @@ bool wants_output(const Scene& scene, AovKind kind) {
 
 FramebufferLayout scene_framebuffer_layout(const Scene& scene) {
   return {.color_attachments = 1,
+          .samples = scene.samples,
           .depth = true,
           .primitive_id = true,
           .draw_id = true,
@@ -210,6 +211,7 @@ RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& m
     result.per_object.push_back(statistics);
     result.statistics += statistics;
   }
+  if (result.framebuffer.samples() > 1) result.framebuffer = result.framebuffer.resolved();
   return result;
 }
 

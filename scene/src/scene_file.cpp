@@ -495,8 +495,8 @@ Scene parse_scene(std::string_view text, const std::string& source,
   Scene scene;
   scene.source = source;
   const Node root(document, "", scene.source);
-  root.expect_object({"caption", "resolution", "threads", "tile_size", "background", "camera",
-                      "lights", "materials", "shader", "objects", "pipeline", "outputs",
+  root.expect_object({"caption", "resolution", "samples", "threads", "tile_size", "background",
+                      "camera", "lights", "materials", "shader", "objects", "pipeline", "outputs",
                       "plugins"});
   if (root.has("caption")) scene.caption = root["caption"].string();
   if (root.has("resolution")) {
@@ -505,6 +505,12 @@ Scene parse_scene(std::string_view text, const std::string& source,
     if (resolution.size() != 2) resolution.fail("expected 2 integers (width, height)");
     scene.width = uint32_t(resolution.at(0).integer(1, kMaxResolution));
     scene.height = uint32_t(resolution.at(1).integer(1, kMaxResolution));
+  }
+  if (root.has("samples")) {
+    const Node samples = root["samples"];
+    scene.samples = uint32_t(samples.integer(1, kMaxSamples));
+    if (!valid_sample_count(scene.samples))
+      samples.fail("expected 1, 2, 4 or 8 samples per pixel, got " + samples.value().dump());
   }
   if (root.has("threads")) scene.threads = uint32_t(root["threads"].integer(0, kMaxThreads));
   if (root.has("tile_size")) {

@@ -6,17 +6,22 @@
 
 namespace shadelab::conformance {
 
+std::string no_llvmpipe_reason(const std::string& error) {
+  return "no llvmpipe OpenGL 4.5 core context through EGL (" + error +
+         "); the llvmpipe conformance suite needs Mesa's EGL and llvmpipe "
+         "(libegl-mesa0, libgl1-mesa-dri: tools/setup.sh installs them)";
+}
+
+bool llvmpipe_required() {
+  const char* required = std::getenv("SHADELAB_REQUIRE_LLVMPIPE");
+  return required && std::string(required) == "1";
+}
+
 void Conformance::SetUp() {
   std::string error;
   if (!gl_.init(error)) {
-    const std::string why = "no llvmpipe OpenGL 4.5 core context through EGL (" + error +
-                            "); the llvmpipe conformance suite needs Mesa's EGL and llvmpipe "
-                            "(libegl-mesa0, libgl1-mesa-dri: tools/setup.sh installs them)";
-    // Where the test command has installed them, a missing context is a failure, not a
-    // skip that would let a broken EGL pass unseen (tools/test.sh sets the variable).
-    const char* required = std::getenv("SHADELAB_REQUIRE_LLVMPIPE");
-    if (required && std::string(required) == "1") GTEST_FAIL() << why;
-    GTEST_SKIP() << why;
+    if (llvmpipe_required()) GTEST_FAIL() << no_llvmpipe_reason(error);
+    GTEST_SKIP() << no_llvmpipe_reason(error);
   }
   std::optional<std::vector<Expectation>> expectations =
       read_expectations(SHADELAB_CONFORMANCE_EXPECTATIONS, error);

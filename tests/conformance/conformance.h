@@ -41,6 +41,12 @@ class Conformance : public ::testing::Test {
   std::vector<Expectation> expectations_;
 };
 
+// Why a test of the suite cannot run, from the error of making its llvmpipe context, and
+// whether that fails it rather than skips it: where the test command has installed Mesa
+// (SHADELAB_REQUIRE_LLVMPIPE=1), a missing context must not pass unseen.
+std::string no_llvmpipe_reason(const std::string& error);
+bool llvmpipe_required();
+
 // A scene's name as a test's name: letters, digits and single underscores.
 std::string test_name(const std::string& scene);
 

@@ -1,12 +1,15 @@
 // The render target: RGBA float32 colour attachments, a float32 depth buffer and optional
-// uint32 primitive-id and draw-id attachments, all the same size; for debugging, optional
-// per-pixel fragment counts and the quad masks of the fragment that won each pixel. Storage is
-// row-major in GL window coordinates: row 0 is the bottom row (y up), as glReadPixels returns it.
+// uint32 primitive-id and draw-id attachments, all the same size, with 1, 2, 4 or 8 samples
+// per pixel; for debugging, optional per-pixel fragment counts and the quad masks of the
+// fragment that won each pixel. Storage is row-major in GL window coordinates: row 0 is the
+// bottom row (y up), as glReadPixels returns it; a multisample attachment holds each
+// pixel's samples one after the other.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <new>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -25,6 +28,24 @@ inline constexpr uint32_t kMaxFramebufferSize = 16384;
 // GL_MAX_DRAW_BUFFERS as far as shaders here need it: one main colour output and up to
 // three more for shader-written extras (normals, ids as floats, debug views).
 inline constexpr uint32_t kMaxColorAttachments = 4;
+
+// GL_MAX_SAMPLES: a framebuffer has 1, 2, 4 or 8 samples per pixel.
+inline constexpr uint32_t kMaxSamples = 8;
+constexpr bool valid_sample_count(uint32_t samples) {
+  return samples == 1 || samples == 2 || samples == 4 || samples == 8;
+}
+
+// A sample's place in its pixel, from the pixel's lower-left corner, in pixels (y up), as
+// glGetMultisamplefv(GL_SAMPLE_POSITION) reports it.
+struct SamplePosition {
+  float x, y;
+};
+
+// The positions of a framebuffer's samples, in sample order: the pixel centre for 1 sample;
+// for 2, 4 and 8 the standard Vulkan (and D3D) patterns, read in GL's y-up window space, which
+// is where llvmpipe puts its 4 samples (docs/gl-rules.md, "Multisampling"). Every coordinate
+// is a multiple of 1/16, exact in the rasterizer's 8 sub-pixel bits. Empty for another count.
+std::span<const SamplePosition> sample_positions(uint32_t samples);
 
 // Cleared value of the primitive-id attachment: "no primitive covers this pixel".
 inline constexpr uint32_t kNoPrimitive = 0xFFFFFFFFu;
@@ -54,6 +75,9 @@ using AttachmentStorage = std::vector<T, CacheLineAllocator<T>>;
 
 struct FramebufferLayout {
   uint32_t color_attachments = 1;  // 0 to kMaxColorAttachments
+  // Samples per pixel (1, 2, 4 or 8) of the colour, depth, primitive-id and draw-id
+  // attachments; the fragment counts and quad masks are per pixel.
+  uint32_t samples = 1;
   bool depth = true;
   bool primitive_id = false;
   // The draw that wrote each pixel (DrawStatistics::draw_id, low 32 bits): with the
@@ -76,8 +100,9 @@ constexpr uint32_t quad_lane_bit(uint32_t x, uint32_t y) {
 
 class Framebuffer {
  public:
-  // Throws shadelab::Error for a zero or oversized dimension, too many attachments, or a
-  // size over the memory budget (memory_budget.h), before allocating anything.
+  // Throws shadelab::Error for a zero or oversized dimension, too many attachments, a
+  // sample count other than 1, 2, 4 or 8, or a size over the memory budget
+  // (memory_budget.h), before allocating anything.
   Framebuffer(uint32_t width, uint32_t height, FramebufferLayout layout = {});
 
   // The bytes a framebuffer of this size and layout holds (its attachments).
@@ -90,6 +115,11 @@ class Framebuffer {
   const FramebufferLayout& layout() const { return layout_; }
   size_t pixel_count() const { return size_t(width_) * height_; }
   size_t index(uint32_t x, uint32_t y) const { return size_t(y) * width_ + x; }
+  uint32_t samples() const { return layout_.samples; }
+  // Where sample `sample` of pixel (x, y) is in a per-sample attachment.
+  size_t sample_index(uint32_t x, uint32_t y, uint32_t sample) const {
+    return index(x, y) * layout_.samples + sample;
+  }
 
   bool has_color(uint32_t attachment) const { return attachment < color_.size(); }
   bool has_depth() const { return !depth_.empty(); }
@@ -98,13 +128,25 @@ class Framebuffer {
   bool has_overdraw() const { return !overdraw_.empty(); }
   bool has_quad_masks() const { return !quad_coverage_.empty(); }
 
-  // Window coordinates: (0, 0) is the bottom-left pixel.
+  // Window coordinates: (0, 0) is the bottom-left pixel. On a multisample framebuffer these
+  // read sample 0; sample_*() read any sample, and resolved() gives the pixels' values.
   glm::vec4 color(uint32_t x, uint32_t y, uint32_t attachment = 0) const {
-    return color_.at(attachment)[index(x, y)];
+    return color_.at(attachment)[sample_index(x, y, 0)];
   }
-  float depth(uint32_t x, uint32_t y) const { return depth_[index(x, y)]; }
-  uint32_t primitive_id(uint32_t x, uint32_t y) const { return primitive_id_[index(x, y)]; }
-  uint32_t draw_id(uint32_t x, uint32_t y) const { return draw_id_[index(x, y)]; }
+  float depth(uint32_t x, uint32_t y) const { return depth_[sample_index(x, y, 0)]; }
+  uint32_t primitive_id(uint32_t x, uint32_t y) const {
+    return primitive_id_[sample_index(x, y, 0)];
+  }
+  uint32_t draw_id(uint32_t x, uint32_t y) const { return draw_id_[sample_index(x, y, 0)]; }
+  glm::vec4 sample_color(uint32_t x, uint32_t y, uint32_t sample, uint32_t attachment = 0) const {
+    return color_.at(attachment)[sample_index(x, y, sample)];
+  }
+  float sample_depth(uint32_t x, uint32_t y, uint32_t sample) const {
+    return depth_[sample_index(x, y, sample)];
+  }
+  uint32_t sample_primitive_id(uint32_t x, uint32_t y, uint32_t sample) const {
+    return primitive_id_[sample_index(x, y, sample)];
+  }
   uint32_t overdraw(uint32_t x, uint32_t y) const { return overdraw_[index(x, y)]; }
   uint8_t quad_coverage(uint32_t x, uint32_t y) const { return quad_coverage_[index(x, y)]; }
   uint8_t helper_mask(uint32_t x, uint32_t y) const { return helper_mask_[index(x, y)]; }
@@ -125,6 +167,12 @@ class Framebuffer {
   const uint8_t* quad_coverage_data() const { return quad_coverage_.data(); }
   uint8_t* helper_mask_data() { return helper_mask_.data(); }
   const uint8_t* helper_mask_data() const { return helper_mask_.data(); }
+
+  // The framebuffer resolved to one sample per pixel, as glBlitFramebuffer resolves it: each
+  // colour the average of its samples (summed in sample order), depth and the ids those of
+  // sample 0 (GL leaves depth to the implementation and takes one sample of an integer
+  // attachment), the fragment counts and quad masks as they are. A copy when single-sample.
+  Framebuffer resolved() const;
 
   void clear_color(glm::vec4 value, uint32_t attachment = 0);
   void clear_depth(float value = 1.0f);

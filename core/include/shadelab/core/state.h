@@ -92,6 +92,12 @@ struct PipelineState {
 glm::vec4 blend_colors(const BlendState& blend, const glm::vec4& source,
                        const glm::vec4& destination);
 
+// glDepthFunc's test of a fragment's depth `incoming` against the stored depth.
+bool depth_test_passes(CompareFunc func, float incoming, float stored);
+
+// glColorMask: the channels `mask` enables, from `value` into `destination`.
+void write_color_masked(const ColorMask& mask, const glm::vec4& value, glm::vec4& destination);
+
 // The pixels a draw may write: its viewport (its size resolved: GL's default of the
 // framebuffer's size already applied), the scissor where it has one, and the framebuffer,
 // intersected. Empty where they do not meet.

@@ -49,7 +49,7 @@ struct DrawStatistics {
   uint64_t early_depth_rejects = 0;  // covered samples that failed the depth test before shading
   uint64_t late_depth_rejects = 0;   // samples that failed the depth test after shading
   uint64_t discarded_fragments = 0;  // samples the fragment shader discarded
-  uint64_t samples_passed = 0;       // GL_SAMPLES_PASSED: fragments that reached the framebuffer
+  uint64_t samples_passed = 0;       // GL_SAMPLES_PASSED: samples that reached the framebuffer
   // Of fragment_shader_invocations + helper_invocations, those shaded in a batch of quads
   // from more than one triangle (fragment_stage.h), which cost more per lane than a batch
   // of one triangle's (docs/benchmarks.md, "Shading by the kind of batch"). Depends on the

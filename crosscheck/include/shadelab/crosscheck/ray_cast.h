@@ -223,8 +223,6 @@ class RayCaster {
   std::vector<double> ray_space_w_;  // by vertex id: w of the vertex after the inverse projection
 };
 
-bool depth_test_passes(CompareFunc func, float incoming, float stored);
-
 }  // namespace shadelab::crosscheck
 
 SHADELAB_API_END

@@ -80,8 +80,10 @@ struct InterpolationError {
 };
 
 struct RenderResult {
-  Framebuffer framebuffer;    // colour 0, depth, primitive id, draw id; the fragment
-                              // counts when the scene's outputs ask for them
+  // Colour 0, depth, primitive id, draw id; the fragment counts when the scene's outputs ask
+  // for them. Resolved to one sample per pixel (Framebuffer::resolved()) when the scene has
+  // several.
+  Framebuffer framebuffer;
   DrawStatistics statistics;  // summed over the draws
   std::vector<DrawStatistics> per_object;
   std::vector<DrawTrace> traces;  // per object, when the render traced pixels

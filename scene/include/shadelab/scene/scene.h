@@ -107,6 +107,7 @@ struct Scene {
   std::string source;   // the scene file, for messages
   std::string caption;  // what the figure shows (the gallery labels images with it)
   uint32_t width = 512, height = 512;
+  uint32_t samples = 1;    // per pixel: 1, 2, 4 or 8; images are of the resolved framebuffer
   uint32_t threads = 0;    // 0: one per hardware thread
   uint32_t tile_size = 0;  // 0: the renderer's default
   glm::vec4 background{0.0f, 0.0f, 0.0f, 1.0f};
