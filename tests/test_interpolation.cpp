@@ -163,6 +163,10 @@ void with_varying_shader(Qualifier declared, F&& f) {
     case Qualifier::Flat:
       f.template operator()<VaryingShader<Qualifier::Flat>>();
       return;
+    case Qualifier::Centroid:
+    case Qualifier::NoPerspectiveCentroid:
+      ADD_FAILURE() << "centroid is tested in test_multisample";
+      return;
   }
 }
 

@@ -259,6 +259,123 @@ TEST(MultisampleDepth, PerSampleDepthAndTest) {
   EXPECT_EQ(framebuffer.sample_depth(31, 5, 1), cleared);
 }
 
+// Colour = (x, y) of a noperspective centroid window position, then (x, y) at the centre;
+// attribute 1 holds each vertex's window position.
+struct CentroidShader {
+  struct Uniforms {};
+  static constexpr std::array varyings{Varying{"at_centroid", 2, Qualifier::NoPerspectiveCentroid},
+                                       Varying{"at_centre", 2, Qualifier::NoPerspective}};
+  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<4>& out) {
+    out.position = in[0];
+    out.varyings = {in[1].x, in[1].y, in[1].x, in[1].y};
+  }
+  static void fragment(const Fragment<4>& in, const Uniforms&, FragmentOutput& out) {
+    out.color[0] = glm::vec4(in.varying(0), in.varying(1), in.varying(2), in.varying(3));
+  }
+};
+
+// A draw of window-space vertices (x, y, w) whose attribute 1 is (x, y).
+struct WindowDraw {
+  std::vector<float> positions, windows;
+  std::vector<VertexAttribute> attributes;
+  DrawInput input;
+  explicit WindowDraw(const std::vector<std::array<double, 3>>& vertices) {
+    for (const auto& [x, y, w] : vertices) {
+      const glm::vec4 clip = testing::clip_from_window(x, y, 0.5, w, kSize, kSize);
+      positions.insert(positions.end(), {clip.x, clip.y, clip.z, clip.w});
+      windows.insert(windows.end(), {float(x), float(y), 0.0f, 1.0f});
+    }
+    attributes = {{positions, 4}, {windows, 4}};
+    input.attributes = attributes;
+    input.count = uint32_t(vertices.size());
+  }
+};
+
+// The right edge at x = 2.5 crosses rows 0 to 63; the others lie far to the left.
+const std::vector<std::array<double, 3>> kRightEdgeAt2_5{
+    {2.5, -100.0, 1.0}, {2.5, 100.0, 1.0}, {-200.0, 0.0, 1.0}};
+
+TEST(MultisampleCentroid, PartlyCoveredPixelsInterpolateAtTheFirstCoveredSample) {
+  WindowDraw draw(kRightEdgeAt2_5);
+  Renderer renderer({.threads = 1});
+  Framebuffer framebuffer(kSize, kSize, {.samples = 4});
+  renderer.draw<CentroidShader>(framebuffer, PipelineState{}, draw.input, {});
+  for (uint32_t y = 0; y < uint32_t(kSize); ++y) {
+    for (uint32_t x = 0; x < 3; ++x) {
+      // Column 2 covers samples 0 (0.375, 0.125) and 2: its centroid is sample 0.
+      const glm::vec4 c = framebuffer.sample_color(x, y, 0);
+      const double centroid_x = x + (x == 2 ? 0.375 : 0.5);
+      const double centroid_y = y + (x == 2 ? 0.125 : 0.5);
+      EXPECT_NEAR(c.x, centroid_x, 1e-4) << x << ", " << y;
+      EXPECT_NEAR(c.y, centroid_y, 1e-4) << x << ", " << y;
+      EXPECT_NEAR(c.z, x + 0.5, 1e-4) << x << ", " << y;  // the centre, outside at x = 2
+      EXPECT_NEAR(c.w, y + 0.5, 1e-4) << x << ", " << y;
+    }
+  }
+}
+
+// Colour.r = a smooth centroid scalar, .g the same scalar smooth at the centre.
+struct SmoothCentroidShader {
+  struct Uniforms {};
+  static constexpr std::array varyings{Varying{"at_centroid", 1, Qualifier::Centroid},
+                                       Varying{"at_centre", 1, Qualifier::Smooth}};
+  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<2>& out) {
+    out.position = in[0];
+    out.varyings = {in[1].x, in[1].x};
+  }
+  static void fragment(const Fragment<2>& in, const Uniforms&, FragmentOutput& out) {
+    out.color[0] = glm::vec4(in.varying(0), in.varying(1), 0.0f, 1.0f);
+  }
+};
+
+// The perspective-correct value of attribute 1's x (the window x) at window point (px, py).
+double perspective_value(const std::vector<std::array<double, 3>>& v, double px, double py) {
+  const auto area = [](double ax, double ay, double bx, double by, double cx, double cy) {
+    return (bx - ax) * (cy - ay) - (cx - ax) * (by - ay);
+  };
+  const double total = area(v[0][0], v[0][1], v[1][0], v[1][1], v[2][0], v[2][1]);
+  const std::array<double, 3> lambda{
+      area(px, py, v[1][0], v[1][1], v[2][0], v[2][1]) / total,
+      area(v[0][0], v[0][1], px, py, v[2][0], v[2][1]) / total,
+      area(v[0][0], v[0][1], v[1][0], v[1][1], px, py) / total};
+  double numerator = 0, denominator = 0;
+  for (int i = 0; i < 3; ++i) {
+    numerator += lambda[i] * v[i][0] / v[i][2];
+    denominator += lambda[i] / v[i][2];
+  }
+  return numerator / denominator;
+}
+
+TEST(MultisampleCentroid, SmoothCentroidIsPerspectiveCorrectAtTheSample) {
+  const std::vector<std::array<double, 3>> vertices{
+      {2.5, -100.0, 1.0}, {2.5, 100.0, 4.0}, {-200.0, 0.0, 2.0}};
+  WindowDraw draw(vertices);
+  Renderer renderer({.threads = 1});
+  Framebuffer framebuffer(kSize, kSize, {.samples = 4});
+  renderer.draw<SmoothCentroidShader>(framebuffer, PipelineState{}, draw.input, {});
+  for (uint32_t y = 0; y < uint32_t(kSize); y += 7) {
+    const glm::vec4 partial = framebuffer.sample_color(2, y, 0);
+    const double expected = perspective_value(vertices, 2.375, y + 0.125);
+    EXPECT_NEAR(partial.r, expected, 1e-4 * std::abs(expected) + 1e-5) << y;
+    EXPECT_NEAR(partial.g, perspective_value(vertices, 2.5, y + 0.5), 1e-4) << y;
+    const glm::vec4 whole = framebuffer.sample_color(1, y, 0);
+    EXPECT_EQ(whole.r, whole.g) << y;  // every sample covered: the centre, bit for bit
+  }
+}
+
+TEST(MultisampleCentroid, IsTheCentreInASingleSampleFramebuffer) {
+  WindowDraw draw(kRightEdgeAt2_5);
+  Renderer renderer({.threads = 1});
+  Framebuffer framebuffer(kSize, kSize);
+  renderer.draw<CentroidShader>(framebuffer, PipelineState{}, draw.input, {});
+  for (uint32_t y = 0; y < uint32_t(kSize); ++y)
+    for (uint32_t x = 0; x < 2; ++x) {
+      const glm::vec4 c = framebuffer.color(x, y);
+      EXPECT_EQ(c.x, c.z);
+      EXPECT_EQ(c.y, c.w);
+    }
+}
+
 TEST(MultisampleDraw, TracingIsRefusedWithAReason) {
   const std::vector<glm::vec4> clip{{-1, -1, 0, 1}, {1, -1, 0, 1}, {-1, 1, 0, 1}};
   testing::ScalarDraw draw(clip);
@@ -281,6 +398,20 @@ TEST(MultisampleScene, SamplesAreReadAndChecked) {
     const std::string message = testing::error_message([&] { parse(bad); });
     EXPECT_NE(message.find("inline.json: samples: expected"), std::string::npos) << message;
   }
+}
+
+TEST(MultisampleScene, CentroidQualifiersInGlslsWords) {
+  const auto qualifier = [](const char* word) {
+    const std::string text = std::string(R"({"pipeline": {"qualifiers": {"v": ")") + word +
+                             R"("}}, "objects": [{"mesh": {"procedural": "cube"}}]})";
+    return scene::parse_scene(text, "inline.json", ".").qualifiers.at(0).second;
+  };
+  EXPECT_EQ(qualifier("centroid"), Qualifier::Centroid);
+  EXPECT_EQ(qualifier("smooth centroid"), Qualifier::Centroid);
+  EXPECT_EQ(qualifier("noperspective centroid"), Qualifier::NoPerspectiveCentroid);
+  const std::string message = testing::error_message([&] { qualifier("flat centroid"); });
+  EXPECT_NE(message.find("pipeline.qualifiers.v: centroid together with flat"), std::string::npos)
+      << message;
 }
 
 TEST(MultisampleScene, RendersTheResolvedImage) {

@@ -375,12 +375,15 @@ Expectation per_vertex(DoubleModel model, Qualifier color = Qualifier::Smooth,
     const std::array<glm::dvec3, 3> colors{vertex_color(model, t, 0, reverse_normal),
                                            vertex_color(model, t, 1, reverse_normal),
                                            vertex_color(model, t, 2, reverse_normal)};
-    switch (color) {
+    // Single-sample frames: centroid is the centre.
+    switch (interpolation_of(color)) {
       case Qualifier::Smooth:
         return interpolate(w.perspective, colors);
       case Qualifier::NoPerspective:
         return interpolate(w.screen, colors);
       case Qualifier::Flat:
+      case Qualifier::Centroid:
+      case Qualifier::NoPerspectiveCentroid:
         break;
     }
     return colors[provoking];

@@ -70,7 +70,8 @@ ExactReference exact_reference(const FragmentTrace& fragment) {
   const size_t components = fragment.qualifier.size();
   for (size_t c = 0; c < components; ++c) {
     double value = 0;
-    switch (fragment.qualifier[c]) {
+    // A trace is of a single-sample draw, where centroid is the centre.
+    switch (interpolation_of(fragment.qualifier[c])) {
       case Qualifier::Smooth:
         for (int i = 0; i < 3; ++i)
           value +=
@@ -83,6 +84,9 @@ ExactReference exact_reference(const FragmentTrace& fragment) {
       case Qualifier::Flat:
         value = fragment.vertex_varyings[provoking_setup_vertex(fragment) * components + c];
         break;
+      case Qualifier::Centroid:
+      case Qualifier::NoPerspectiveCentroid:
+        break;  // interpolation_of() leaves neither
     }
     reference.varyings.push_back(value);
     if (c < fragment.varyings.size()) {

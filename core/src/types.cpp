@@ -82,6 +82,10 @@ std::string to_string(Qualifier qualifier) {
       return "noperspective";
     case Qualifier::Flat:
       return "flat";
+    case Qualifier::Centroid:
+      return "centroid";
+    case Qualifier::NoPerspectiveCentroid:
+      return "noperspective centroid";
   }
   return "unknown";
 }

@@ -786,7 +786,8 @@ void interpolate_lanes(const PreparedDraw& draw, uint32_t primitive, CastLanes& 
       const float v1 = draw.varyings[size_t(corner[1]) * n + c];
       const float v2 = draw.varyings[size_t(corner[2]) * n + c];
       float value = 0;
-      switch (draw.qualifier[c]) {
+      // The ray cast draws single-sample framebuffers, where centroid is the centre.
+      switch (interpolation_of(draw.qualifier[c])) {
         case Qualifier::Smooth:
           value = float(l[0] * v0 + l[1] * v1 + l[2] * v2);
           break;
@@ -796,6 +797,9 @@ void interpolate_lanes(const PreparedDraw& draw, uint32_t primitive, CastLanes& 
         case Qualifier::Flat:
           value = draw.varyings[size_t(corner[draw.provoking[primitive]]) * n + c];
           break;
+        case Qualifier::Centroid:
+        case Qualifier::NoPerspectiveCentroid:
+          break;  // interpolation_of() leaves neither
       }
       lanes.varyings[c][lane] = value;
     }

@@ -80,9 +80,19 @@ class BatchTimer {
 };
 
 Qualifier qualifier_of(InterpolationMode mode) {
-  return mode == InterpolationMode::Smooth          ? Qualifier::Smooth
-         : mode == InterpolationMode::NoPerspective ? Qualifier::NoPerspective
-                                                    : Qualifier::Flat;
+  switch (mode) {
+    case InterpolationMode::Smooth:
+      return Qualifier::Smooth;
+    case InterpolationMode::NoPerspective:
+      return Qualifier::NoPerspective;
+    case InterpolationMode::Flat:
+      return Qualifier::Flat;
+    case InterpolationMode::SmoothCentroid:
+      return Qualifier::Centroid;
+    case InterpolationMode::NoPerspectiveCentroid:
+      return Qualifier::NoPerspectiveCentroid;
+  }
+  return Qualifier::Smooth;
 }
 
 }  // namespace
@@ -129,11 +139,15 @@ void split_raster_time(const FragmentCounters& fragments, uint64_t pass_cycles, 
 // ---- The batch's lanes, as the steps compute them ----
 
 // Multisample draws only: each lane's covered samples (bit s; after a depth test, those
-// that passed it) and each sample's window depth, clamped (depth[s][lane]).
+// that passed it), each sample's window depth, clamped (depth[s][lane]), and, where a
+// varying is centroid, where it is interpolated and its weights there.
 template <FragmentInstrumentation I>
 struct FragmentStage<I>::SampleLanes {
   std::array<uint32_t, kBatchLanes> mask;
   alignas(64) std::array<LaneArray, kMaxSamples> depth;
+  std::array<uint8_t, kBatchLanes> centroid;  // the sample, or kCentroidAtCentre
+  alignas(64) LaneArray centroid_b1, centroid_b2;  // screen-space barycentrics there
+  alignas(64) LaneArray centroid_p1, centroid_p2;  // perspective weights there
 };
 
 template <FragmentInstrumentation I>
@@ -227,6 +241,10 @@ template <FragmentInstrumentation I>
   SampleLanes samples;
   lanes.samples = &samples;
   FragmentKernelInput in = kernel_input(lanes);
+  in.weights[size_t(InterpolationMode::SmoothCentroid)] = {&samples.centroid_p1,
+                                                           &samples.centroid_p2};
+  in.weights[size_t(InterpolationMode::NoPerspectiveCentroid)] = {&samples.centroid_b1,
+                                                                  &samples.centroid_b2};
   auto shade = [&](QuadBatch& batch) { shade_batch<true>(batch, lanes, in, counters, trace); };
   rasterize_tile<true>(tile, rect, chunks, state_.samples, shade);
 }
@@ -237,8 +255,10 @@ FragmentKernelInput FragmentStage<I>::kernel_input(Lanes& lanes) const {
   in.frag_z = &lanes.depth;
   in.frag_w = &lanes.inv_w;
   in.modes = state_.mode.data();
-  in.perspective_weights = {&lanes.p1, &lanes.p2};
-  in.linear_weights = {&lanes.b1, &lanes.b2};
+  // One sample: the centroid is the centre.
+  const std::array<const LaneArray*, 2> perspective{&lanes.p1, &lanes.p2};
+  const std::array<const LaneArray*, 2> linear{&lanes.b1, &lanes.b2};
+  in.weights = {perspective, linear, linear, perspective, linear};
   return in;
 }
 
@@ -591,7 +611,9 @@ template <FragmentInstrumentation I>
 void FragmentStage<I>::interpolate_samples(const QuadBatch& batch, Lanes& lanes) const {
   const SamplePattern& pattern = state_.samples;
   const uint32_t samples = pattern.count, all = (1u << samples) - 1u;
-  for (uint32_t quad = 0; quad < batch.quad_count; ++quad) {
+  // The padding quads too (they repeat quad 0's triangle and cover nothing), so that the
+  // kernel reads set values in every lane.
+  for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
     const TriangleSetup& tri = *batch.triangle[quad];
     std::array<std::array<int64_t, kMaxSamples>, 3> to_sample;
     for (int e = 0; e < 3; ++e) {
@@ -602,7 +624,9 @@ void FragmentStage<I>::interpolate_samples(const QuadBatch& batch, Lanes& lanes)
     }
     for (uint32_t i = 0; i < 4; ++i) {
       const uint32_t lane = 4 * quad + i;
-      lanes.samples->mask[lane] = (batch.sample_coverage[quad] >> (samples * i)) & all;
+      lanes.samples->mask[lane] =
+          quad < batch.quad_count ? (batch.sample_coverage[quad] >> (samples * i)) & all : 0u;
+      if (state_.any_centroid) centroid_weights(tri, to_sample, lane, lanes);
       for (uint32_t s = 0; s < samples; ++s) {
         const float b1 = float(lanes.edge[1][lane] + to_sample[1][s]) * tri.inv_twice_area;
         const float b2 = float(lanes.edge[2][lane] + to_sample[2][s]) * tri.inv_twice_area;
@@ -611,6 +635,33 @@ void FragmentStage<I>::interpolate_samples(const QuadBatch& batch, Lanes& lanes)
       }
     }
   }
+}
+
+// Where lane `lane`'s centroid varyings are interpolated, as llvmpipe chooses (docs/gl-rules.md,
+// "Multisampling"): at the centre where every sample is covered (or none: a helper), else
+// at the lowest-numbered covered sample; and the screen-space and perspective weights there,
+// computed as shade() computes the centre's, so that a centre centroid is the centre bit for
+// bit.
+template <FragmentInstrumentation I>
+void FragmentStage<I>::centroid_weights(
+    const TriangleSetup& tri, const std::array<std::array<int64_t, kMaxSamples>, 3>& to_sample,
+    uint32_t lane, Lanes& lanes) const {
+  SampleLanes& samples = *lanes.samples;
+  const uint32_t covered = samples.mask[lane], all = (1u << state_.samples.count) - 1u;
+  std::array<float, 3> b{lanes.b0[lane], lanes.b1[lane], lanes.b2[lane]};
+  samples.centroid[lane] = kCentroidAtCentre;
+  if (covered != 0 && covered != all) {
+    const uint32_t s = uint32_t(std::countr_zero(covered));
+    samples.centroid[lane] = uint8_t(s);
+    for (int e = 0; e < 3; ++e)
+      b[size_t(e)] = float(lanes.edge[e][lane] + to_sample[e][s]) * tri.inv_twice_area;
+  }
+  const float q0 = b[0] * tri.inv_w[0], q1 = b[1] * tri.inv_w[1], q2 = b[2] * tri.inv_w[2];
+  const float normalize = 1.0f / (q0 + q1 + q2);
+  samples.centroid_b1[lane] = b[1];
+  samples.centroid_b2[lane] = b[2];
+  samples.centroid_p1[lane] = q1 * normalize;
+  samples.centroid_p2[lane] = q2 * normalize;
 }
 
 // The depth test of each covered sample of the lanes of `mask`, against that sample's

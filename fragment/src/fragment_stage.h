@@ -45,6 +45,9 @@
 
 namespace shadelab {
 
+// SampleLanes::centroid of a lane whose centroid is its pixel's centre.
+inline constexpr uint8_t kCentroidAtCentre = 0xFF;
+
 struct FragmentState {
   bool depth_test = false;
   bool depth_write = false;
@@ -58,7 +61,7 @@ struct FragmentState {
   uint32_t draw_id = 0;                 // written where the framebuffer has a draw-id attachment
   bool discards = false;                // the shader may discard
   bool writes_depth = false;            // the shader writes gl_FragDepth
-  bool any_perspective = false;         // some component is smooth: compute perspective weights
+  bool any_centroid = false;            // some component is centroid
   bool time_stages = false;             // sample the stage split (DrawStatistics)
   const TraceRequest* trace = nullptr;  // the pixels to trace, when the draw traces
   std::array<InterpolationMode, kMaxVaryingComponents> mode{};
@@ -206,6 +209,9 @@ class FragmentStage {
   // The multisample steps' own parts: each lane's covered samples and their depths; the
   // depth test and the writes per sample.
   void interpolate_samples(const QuadBatch& batch, Lanes& lanes) const;
+  void centroid_weights(const TriangleSetup& tri,
+                        const std::array<std::array<int64_t, kMaxSamples>, 3>& to_sample,
+                        uint32_t lane, Lanes& lanes) const;
   uint16_t depth_test_samples(Lanes& lanes, uint16_t mask, bool fragment_depth) const;
   void write_samples(const QuadBatch& batch, const Lanes& lanes, const BatchOutput& out,
                      uint16_t live) const;

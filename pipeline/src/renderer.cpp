@@ -214,13 +214,20 @@ FragmentState make_fragment_state(const PipelineState& state, const Framebuffer&
     switch (qualifier[c]) {
       case Qualifier::Smooth:
         fragment.mode[c] = InterpolationMode::Smooth;
-        fragment.any_perspective = true;
         break;
       case Qualifier::NoPerspective:
         fragment.mode[c] = InterpolationMode::NoPerspective;
         break;
       case Qualifier::Flat:
         fragment.mode[c] = InterpolationMode::Flat;
+        break;
+      case Qualifier::Centroid:
+        fragment.mode[c] = InterpolationMode::SmoothCentroid;
+        fragment.any_centroid = true;
+        break;
+      case Qualifier::NoPerspectiveCentroid:
+        fragment.mode[c] = InterpolationMode::NoPerspectiveCentroid;
+        fragment.any_centroid = true;
         break;
     }
   }
@@ -446,7 +453,7 @@ DrawPlan Renderer::Impl::plan_draw(uint64_t draw_id, const Framebuffer& framebuf
                        (kGuardBandPixels - viewport.offset_y) / viewport.scale_y);
   primitive.noperspective.fill(false);
   for (uint32_t c = 0; c < kernel.components; ++c)
-    primitive.noperspective[c] = qualifier[c] == Qualifier::NoPerspective;
+    primitive.noperspective[c] = is_noperspective(qualifier[c]);
 
   plan.fragment = make_fragment_state(resolved, framebuffer, kernel, qualifier, draw_id);
   plan.fragment.samples = primitive.setup.samples;

@@ -180,9 +180,11 @@ constexpr std::array kCompare{
     std::pair{"equal", CompareFunc::Equal},         std::pair{"lequal", CompareFunc::LessEqual},
     std::pair{"greater", CompareFunc::Greater},     std::pair{"notequal", CompareFunc::NotEqual},
     std::pair{"gequal", CompareFunc::GreaterEqual}, std::pair{"always", CompareFunc::Always}};
-constexpr std::array kQualifiers{std::pair{"smooth", Qualifier::Smooth},
-                                 std::pair{"noperspective", Qualifier::NoPerspective},
-                                 std::pair{"flat", Qualifier::Flat}};
+constexpr std::array kQualifiers{
+    std::pair{"smooth", Qualifier::Smooth}, std::pair{"noperspective", Qualifier::NoPerspective},
+    std::pair{"flat", Qualifier::Flat}, std::pair{"centroid", Qualifier::Centroid},
+    std::pair{"smooth centroid", Qualifier::Centroid},
+    std::pair{"noperspective centroid", Qualifier::NoPerspectiveCentroid}};
 constexpr std::array kEncodings{std::pair{"linear", ColorEncoding::Linear},
                                 std::pair{"srgb", ColorEncoding::Srgb}};
 constexpr std::array kAovs{std::pair{"depth", AovKind::Depth},
@@ -197,12 +199,18 @@ constexpr std::array kAovs{std::pair{"depth", AovKind::Depth},
                            std::pair{"helper_mask", AovKind::HelperMask},
                            std::pair{"interpolation_error", AovKind::InterpolationError}};
 
-// {"varying name": "smooth" | "noperspective" | "flat", ...}
+// {"varying name": "smooth" | "noperspective" | "flat" | "centroid" | ..., ...}, in GLSL's
+// words.
 std::vector<std::pair<std::string, Qualifier>> parse_qualifiers(const Node& node) {
   if (!node.value().is_object()) node.fail("expected an object of varying: qualifier");
   std::vector<std::pair<std::string, Qualifier>> qualifiers;
-  for (const auto& [name, value] : node.value().items())
-    qualifiers.emplace_back(name, node[name.c_str()].choice(kQualifiers));
+  for (const auto& [name, value] : node.value().items()) {
+    const Node qualifier = node[name.c_str()];
+    if (value.is_string() && (value == "flat centroid" || value == "centroid flat"))
+      qualifier.fail("centroid together with flat: a flat varying is the provoking vertex's "
+                     "value, interpolated nowhere");
+    qualifiers.emplace_back(name, qualifier.choice(kQualifiers));
+  }
   return qualifiers;
 }
 

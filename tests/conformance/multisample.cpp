@@ -6,7 +6,9 @@
 // equal Framebuffer::resolved().
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
+#include <type_traits>
 #include <string>
 #include <vector>
 
@@ -35,6 +37,23 @@ layout(location = 0) out vec4 o_count;
 void main() { o_count = vec4(1.0, v_flat.x, 0.0, 1.0); }
 )";
 
+// The window position where a fragment's centroid varyings are interpolated: attribute 1
+// holds each vertex's window position.
+constexpr const char* kCentroidVertexShader = R"(#version 450 core
+layout(location = 0) in vec4 a_position;
+layout(location = 1) in vec4 a_window;
+noperspective centroid out vec2 v_window;
+void main() {
+  gl_Position = a_position;
+  v_window = a_window.xy;
+}
+)";
+constexpr const char* kCentroidFragmentShader = R"(#version 450 core
+noperspective centroid in vec2 v_window;
+layout(location = 0) out vec4 o_position;
+void main() { o_position = vec4(v_window, 0.0, 1.0); }
+)";
+
 // Copies sample `sample_index` of the multisample texture to a single-sample target.
 constexpr const char* kSampleCopyVertexShader = R"(#version 450 core
 void main() {
@@ -53,7 +72,7 @@ void main() { o_sample = texelFetch(samples, ivec2(gl_FragCoord.xy), sample_inde
 using SampleImage = std::vector<vec4>;
 
 struct MultisampleGl {
-  GLuint draw_program = 0, copy_program = 0, vao = 0, vbo = 0;
+  GLuint draw_program = 0, centroid_program = 0, copy_program = 0, vao = 0, vbo = 0;
   GLuint samples_texture = 0, samples_fbo = 0, single_texture = 0, single_fbo = 0;
 };
 
@@ -95,8 +114,9 @@ class Multisample : public ::testing::Test {
       GTEST_SKIP() << no_llvmpipe_reason(error);
     }
     gl_.draw_program = link(kVertexShader, kFragmentShader, error);
+    gl_.centroid_program = link(kCentroidVertexShader, kCentroidFragmentShader, error);
     gl_.copy_program = link(kSampleCopyVertexShader, kSampleCopyFragmentShader, error);
-    ASSERT_TRUE(gl_.draw_program && gl_.copy_program) << error;
+    ASSERT_TRUE(gl_.draw_program && gl_.centroid_program && gl_.copy_program) << error;
     gl_.single_texture = color_target(GL_TEXTURE_2D, gl_.single_fbo);
     gl_.samples_texture = color_target(GL_TEXTURE_2D_MULTISAMPLE, gl_.samples_fbo);
     ASSERT_EQ(glCheckFramebufferStatus(GL_FRAMEBUFFER), GLenum(GL_FRAMEBUFFER_COMPLETE));
@@ -107,7 +127,7 @@ class Multisample : public ::testing::Test {
     glBindVertexArray(gl_.vao);
     glGenBuffers(1, &gl_.vbo);
     glBindBuffer(GL_ARRAY_BUFFER, gl_.vbo);
-    for (GLuint i : {0u, 2u}) {
+    for (GLuint i : {0u, 1u, 2u}) {
       glEnableVertexAttribArray(i);
       glVertexAttribPointer(i, 4, GL_FLOAT, GL_FALSE, sizeof(Vertex),
                             reinterpret_cast<const void*>(uintptr_t(i * 4 * sizeof(float))));
@@ -117,15 +137,20 @@ class Multisample : public ::testing::Test {
   }
   void TearDown() override { llvmpipe::release_llvmpipe_context(context_); }
 
-  // The triangles drawn additively into the multisample target, which stays bound.
-  void draw(const std::vector<Vertex>& vertices) {
+  // The triangles drawn into the multisample target, which stays bound: additively with
+  // the counting program, or overwriting with the centroid one.
+  void draw(const std::vector<Vertex>& vertices, bool centroid = false) {
     glBindFramebuffer(GL_FRAMEBUFFER, gl_.samples_fbo);
     glViewport(0, 0, kW, kH);
     const float zero[4] = {0, 0, 0, 0};
     glClearBufferfv(GL_COLOR, 0, zero);
-    glEnable(GL_BLEND);
-    glBlendFunc(GL_ONE, GL_ONE);
-    glUseProgram(gl_.draw_program);
+    if (centroid) {
+      glDisable(GL_BLEND);
+    } else {
+      glEnable(GL_BLEND);
+      glBlendFunc(GL_ONE, GL_ONE);
+    }
+    glUseProgram(centroid ? gl_.centroid_program : gl_.draw_program);
     glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(vertices.size() * sizeof(Vertex)), vertices.data(),
                  GL_STREAM_DRAW);
     glDrawArrays(GL_TRIANGLES, 0, GLsizei(vertices.size()));
@@ -176,25 +201,41 @@ struct CountShader {
   }
 };
 
+// Colour = the window position of attribute 1, noperspective centroid: the centroid.
+struct CentroidShader {
+  struct Uniforms {};
+  static constexpr std::array varyings{
+      sl::Varying{"window", 2, sl::Qualifier::NoPerspectiveCentroid}};
+  static void vertex(const sl::VertexAttributes& in, const Uniforms&, sl::VertexOutput<2>& out) {
+    out.position = in[0];
+    out.write(0, in[1].x);
+    out.write(1, in[1].y);
+  }
+  static void fragment(const sl::Fragment<2>& in, const Uniforms&, sl::FragmentOutput& out) {
+    out.color[0] = vec4(in.varying(0), in.varying(1), 0.0f, 1.0f);
+  }
+};
+
+template <class Shader = CountShader>
 sl::Framebuffer render_shadelab_samples(const std::vector<Vertex>& vertices) {
   sl::Renderer renderer({.threads = 1});
   sl::Framebuffer framebuffer(kW, kH, {.samples = kSamples, .depth = false});
-  std::vector<float> pos, unused, flat;
+  std::vector<float> pos, attr, flat;
   for (const Vertex& v : vertices) {
     pos.insert(pos.end(), {v.pos.x, v.pos.y, v.pos.z, v.pos.w});
+    attr.insert(attr.end(), {v.attr.x, v.attr.y, v.attr.z, v.attr.w});
     flat.insert(flat.end(), {v.flat.x, v.flat.y, v.flat.z, v.flat.w});
   }
-  unused.assign(pos.size(), 0.0f);
   const std::array<sl::VertexAttribute, 3> attributes{
-      sl::VertexAttribute{pos, 4}, sl::VertexAttribute{unused, 4}, sl::VertexAttribute{flat, 4}};
+      sl::VertexAttribute{pos, 4}, sl::VertexAttribute{attr, 4}, sl::VertexAttribute{flat, 4}};
   sl::DrawInput input;
   input.attributes = attributes;
   input.count = uint32_t(vertices.size());
   sl::PipelineState state;
-  state.blend.enabled = true;
+  state.blend.enabled = std::is_same_v<Shader, CountShader>;
   state.blend.src_rgb = state.blend.dst_rgb = sl::BlendFactor::One;
   state.blend.src_alpha = state.blend.dst_alpha = sl::BlendFactor::One;
-  renderer.draw<CountShader>(framebuffer, state, input, {});
+  renderer.draw<Shader>(framebuffer, state, input, {});
   return framebuffer;
 }
 
@@ -280,6 +321,53 @@ TEST_F(Multisample, PerSampleCoverageIsLlvmpipes) {
         ADD_FAILURE() << family.name << ": resolved pixel " << p << ": llvmpipe "
                       << str(gl_resolved[p]) << ", shadelab " << str(resolved.color_data()[p]);
     EXPECT_EQ(resolve_differences, 0) << family.name;
+  }
+}
+
+// Each sample holds the centroid of the last fragment written there: llvmpipe's and
+// shadelab's must be the same choice of position. llvmpipe's is the candidate (the centre
+// or one of the 4 samples, 1/4 pixel apart or more each way) nearest its interpolated value
+// (vertices on the 1/256 grid, so both start from the same window positions). Not on
+// slivers: there llvmpipe's float plane equations put the value up to 0.65 pixel off, so
+// its choice cannot be read back.
+int nearest_candidate(const vec4& value, int x, int y) {
+  const auto positions = sl::sample_positions(kSamples);
+  int best = -1;
+  double best_distance = std::hypot(value.x - (x + 0.5), value.y - (y + 0.5));
+  for (int s = 0; s < int(kSamples); ++s) {
+    const double d = std::hypot(value.x - (x + double(positions[size_t(s)].x)),
+                                value.y - (y + double(positions[size_t(s)].y)));
+    if (d < best_distance) {
+      best = s;
+      best_distance = d;
+    }
+  }
+  return best;
+}
+
+TEST_F(Multisample, CentroidPositionsAreLlvmpipes) {
+  for (const Family& family : families()) {
+    if (std::string(family.name) == "slivers") continue;
+    std::vector<Vertex> vertices;
+    for (const gen::WindowTriangle& t : family.triangles)
+      for (const auto& [x, y] : t)
+        vertices.push_back(
+            {clip_from_window(x, y, 0.5, 1.0), vec4(float(x), float(y), 0.0f, 1.0f), vec4(0.0f)});
+    draw(vertices, true);
+    const SampleImage gl = read_samples();
+    const sl::Framebuffer ours = render_shadelab_samples<CentroidShader>(vertices);
+    int differences = 0;
+    for (size_t i = 0; i < gl.size(); ++i) {
+      const vec4 a = gl[i], b = ours.color_data()[i];
+      const int x = int(i / kSamples) % kW, y = int(i / kSamples / kW);
+      const bool same = a.w == b.w && (a.w == 0 || nearest_candidate(a, x, y) ==
+                                                       nearest_candidate(b, x, y));
+      if (!same && ++differences <= 5)
+        ADD_FAILURE() << family.name << ": pixel (" << (i / kSamples) % kW << ", "
+                      << i / kSamples / kW << ") sample " << i % kSamples << ": llvmpipe "
+                      << str(a) << ", shadelab " << str(b);
+    }
+    EXPECT_EQ(differences, 0) << family.name;
   }
 }
 

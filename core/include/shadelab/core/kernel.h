@@ -31,8 +31,9 @@ SHADELAB_API_BEGIN
 
 namespace shadelab {
 
-// Bumped with every change to a layout or a signature in this file.
-inline constexpr uint32_t kKernelAbiVersion = 1;
+// Bumped with every change to a layout or a signature in this file (2: weights per
+// interpolation mode, for centroid).
+inline constexpr uint32_t kKernelAbiVersion = 2;
 
 // GL_MAX_VERTEX_ATTRIBS (GL 4.6 guarantees 16).
 inline constexpr uint32_t kMaxVertexAttributes = 16;
@@ -109,8 +110,15 @@ struct VertexKernelOutput {
 };
 
 // How each varying component interpolates, decided at setup from the shader's qualifiers
-// and the draw's overrides.
-enum class InterpolationMode : uint8_t { Smooth = 0, NoPerspective = 1, Flat = 2 };
+// and the draw's overrides: with which of FragmentKernelInput's weights.
+enum class InterpolationMode : uint8_t {
+  Smooth = 0,
+  NoPerspective = 1,
+  Flat = 2,
+  SmoothCentroid = 3,
+  NoPerspectiveCentroid = 4,
+};
+inline constexpr size_t kInterpolationModes = 5;
 
 // What a fragment kernel reads for one batch. The fixed-function part (coverage,
 // barycentrics, depth, the perspective weights) is the library's; interpolating the
@@ -119,9 +127,10 @@ enum class InterpolationMode : uint8_t { Smooth = 0, NoPerspective = 1, Flat = 2
 //   - interpolated (`varyings` null): component c of a lane is
 //       f0[c] + w1 * d1[c] + w2 * d2[c],
 //     with (f0, d1 = f1 - f0, d2 = f2 - f0) the lane's quad's triangle's data at
-//     interpolation[quad] (`components` floats each, one after the other) and (w1, w2) the
-//     perspective weights for Smooth, the screen-space ones for NoPerspective; a Flat
-//     component is f0[c] (setup stores the provoking vertex's value there);
+//     interpolation[quad] (`components` floats each, one after the other) and (w1, w2)
+//     weights[modes[c]]: perspective or screen-space barycentrics at the pixel's centre
+//     (Smooth, NoPerspective) or at its centroid (the centroid modes); a Flat component is
+//     f0[c] (setup stores the provoking vertex's value there);
 //   - given per lane (`varyings` not null: varyings[c][lane]), as the ray cast computes
 //     them.
 // Quads past quad_count repeat quad 0's data, so every array can be read in full.
@@ -136,9 +145,9 @@ struct FragmentKernelInput {
 
   std::array<const float*, kBatchQuads> interpolation{};
   bool one_triangle = false;  // every quad is the same triangle's: its data is read once
-  const InterpolationMode* modes = nullptr;               // per component
-  std::array<const LaneArray*, 2> perspective_weights{};  // w1, w2 of Smooth components
-  std::array<const LaneArray*, 2> linear_weights{};       // w1, w2 of NoPerspective ones
+  const InterpolationMode* modes = nullptr;  // per component
+  // w1, w2 of each mode's components; Flat's are any valid arrays, never read.
+  std::array<std::array<const LaneArray*, 2>, kInterpolationModes> weights{};
 
   const LaneArray* varyings = nullptr;  // per component: the values given per lane, or null
   LaneArray* varyings_out = nullptr;    // when not null, the lanes' varyings are copied here

@@ -211,15 +211,11 @@ namespace kernel_detail {
 template <uint32_t N, bool kOneTriangle>
 [[gnu::always_inline]] inline void interpolate(const FragmentKernelInput& in,
                                                std::array<LaneArray, N>& out) {
-  const LaneArray& p1 = *in.perspective_weights[0];
-  const LaneArray& p2 = *in.perspective_weights[1];
-  const LaneArray& b1 = *in.linear_weights[0];
-  const LaneArray& b2 = *in.linear_weights[1];
   for (uint32_t c = 0; c < N; ++c) {
     LaneArray& value = out[c];
     const InterpolationMode mode = in.modes[c];
-    const LaneArray& w1 = mode == InterpolationMode::Smooth ? p1 : b1;
-    const LaneArray& w2 = mode == InterpolationMode::Smooth ? p2 : b2;
+    const LaneArray& w1 = *in.weights[size_t(mode)][0];
+    const LaneArray& w2 = *in.weights[size_t(mode)][1];
     if constexpr (kOneTriangle) {
       const float* f0 = in.interpolation[0];
       if (mode == InterpolationMode::Flat) {

@@ -43,12 +43,30 @@ enum class ProvokingVertex : uint8_t {
   Last,   // GL_LAST_VERTEX_CONVENTION (GL's default)
 };
 
-// Interpolation qualifier of a varying, as GLSL declares it.
+// Interpolation qualifier of a varying, as GLSL declares it, with its auxiliary storage
+// qualifier: `centroid` interpolates at a covered sample where the pixel is not wholly
+// covered (docs/gl-rules.md, "Multisampling"); in a single-sample framebuffer it is the
+// qualifier without it.
 enum class Qualifier : uint8_t {
-  Smooth,         // perspective-correct (GLSL's default)
-  NoPerspective,  // linear in window space
-  Flat,           // the provoking vertex's value, bit for bit
+  Smooth,                 // perspective-correct (GLSL's default)
+  NoPerspective,          // linear in window space
+  Flat,                   // the provoking vertex's value, bit for bit
+  Centroid,               // smooth centroid
+  NoPerspectiveCentroid,  // noperspective centroid
 };
+
+constexpr bool is_noperspective(Qualifier q) {
+  return q == Qualifier::NoPerspective || q == Qualifier::NoPerspectiveCentroid;
+}
+constexpr bool is_centroid(Qualifier q) {
+  return q == Qualifier::Centroid || q == Qualifier::NoPerspectiveCentroid;
+}
+// The interpolation without its auxiliary qualifier: Smooth, NoPerspective or Flat.
+constexpr Qualifier interpolation_of(Qualifier q) {
+  return q == Qualifier::Centroid                ? Qualifier::Smooth
+         : q == Qualifier::NoPerspectiveCentroid ? Qualifier::NoPerspective
+                                                 : q;
+}
 
 enum class FrontFace : uint8_t {
   CounterClockwise,  // GL_CCW (default)

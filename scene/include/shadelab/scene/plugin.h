@@ -39,7 +39,8 @@ namespace shadelab::scene {
 // Bumped with every change to either; load_plugin also requires the same shadelab major
 // and minor version, since before 1.0 a minor version may change any of it.
 // 5: a plugin lists kernels instead of instantiating the pipeline for its shaders.
-inline constexpr uint32_t kPluginAbiVersion = 5;
+// 6: kernel ABI 2 (centroid weights in FragmentKernelInput).
+inline constexpr uint32_t kPluginAbiVersion = 6;
 
 // The entry point's name, as SHADELAB_PLUGIN defines it.
 inline constexpr const char* kPluginEntryPoint = "shadelab_plugin_entry";
