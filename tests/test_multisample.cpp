@@ -8,6 +8,7 @@
 #include <map>
 
 #include "reference_raster.h"
+#include "shadelab/crosscheck/scene_crosscheck.h"
 #include "shadelab/scene/render.h"
 #include "shadelab/scene/scene_file.h"
 #include "shadelab/scene/shader_registry.h"
@@ -376,16 +377,60 @@ TEST(MultisampleCentroid, IsTheCentreInASingleSampleFramebuffer) {
     }
 }
 
-TEST(MultisampleDraw, TracingIsRefusedWithAReason) {
-  const std::vector<glm::vec4> clip{{-1, -1, 0, 1}, {1, -1, 0, 1}, {-1, 1, 0, 1}};
-  testing::ScalarDraw draw(clip);
+// Pixel (2, 10) of the right edge at x = 2.5: samples 0 and 2 covered, 1 and 3 not; the
+// centroid is sample 0; the traced values match the framebuffer and the exact reference.
+TEST(MultisampleTrace, RecordsEverySample) {
+  WindowDraw draw(kRightEdgeAt2_5);
   Renderer renderer({.threads = 1});
-  Framebuffer framebuffer(8, 8, {.samples = 2});
-  DrawTrace trace{TraceRequest{{0, 0, 1, 1}}, {}};
-  const std::string message = testing::error_message([&] {
-    renderer.draw<FragCoordShader>(framebuffer, PipelineState{}, draw.input, {}, &trace);
-  });
-  EXPECT_NE(message.find("framebuffer of 2 samples"), std::string::npos) << message;
+  Framebuffer framebuffer(kSize, kSize, {.samples = 4});
+  renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = 1.0f});
+  PipelineState state;
+  state.depth.test = true;
+  DrawTrace trace{TraceRequest{{2, 10, 2, 10}}, {}};
+  renderer.draw<CentroidShader>(framebuffer, state, draw.input, {}, &trace);
+  ASSERT_EQ(trace.fragments.size(), 1u);
+  const FragmentTrace& f = trace.fragments[0];
+  ASSERT_EQ(f.samples.size(), 4u);
+  EXPECT_EQ(f.centroid_sample, 0);
+  const auto positions = sample_positions(4);
+  for (uint32_t s = 0; s < 4; ++s) {
+    const SampleTrace& sample = f.samples[s];
+    const bool covered = s == 0 || s == 2;
+    EXPECT_EQ(sample.x, 2.0f + positions[s].x);
+    EXPECT_EQ(sample.y, 10.0f + positions[s].y);
+    EXPECT_EQ(sample.covered, covered) << s;
+    // Every edge value at a covered sample passes the tie rule; an uncovered one fails one.
+    bool inside = true;
+    for (int e = 0; e < 3; ++e)
+      inside = inside && (sample.edge[e] > 0 || (sample.edge[e] == 0 && f.edge_inclusive[e]));
+    EXPECT_EQ(inside, covered) << s;
+    EXPECT_EQ(sample.depth_test, covered ? DepthTestResult::Passed : DepthTestResult::NotTested);
+    EXPECT_EQ(sample.stored_depth, covered ? 1.0f : 0.0f);
+    EXPECT_EQ(sample.written, covered) << s;
+    EXPECT_EQ(sample.written_color, framebuffer.sample_color(2, 10, s)) << s;
+    EXPECT_EQ(sample.depth, covered ? framebuffer.sample_depth(2, 10, s) : sample.depth);
+  }
+  // The centroid varyings against the exact reference at sample 0, the others at the centre.
+  const ExactReference exact = exact_reference(f);
+  ASSERT_EQ(exact.varyings.size(), 4u);
+  EXPECT_NEAR(exact.varyings[0], 2.375, 1e-9);
+  EXPECT_NEAR(exact.varyings[1], 10.125, 1e-9);
+  EXPECT_NEAR(exact.varyings[2], 2.5, 1e-9);
+  EXPECT_NEAR(exact.varyings[3], 10.5, 1e-9);
+  for (int64_t ulps : exact.error_ulps) EXPECT_LE(ulps, 64);
+}
+
+TEST(MultisampleScene, TheCrosscheckTakesSingleSampleScenes) {
+  scene::Scene four = scene::parse_scene(
+      R"({"resolution": [16, 16], "samples": 4, "objects": [{"mesh": {"procedural": "cube"}}]})",
+      "four.json", ".");
+  Renderer renderer({.threads = 1});
+  scene::SceneMeshes meshes = scene::build_meshes(four);
+  const std::string message = testing::error_message(
+      [&] { crosscheck::crosscheck_scene(four, renderer, meshes, crosscheck::Tolerance{}); });
+  EXPECT_NE(message.find("four.json: samples: the ray cast draws one sample per pixel"),
+            std::string::npos)
+      << message;
 }
 
 TEST(MultisampleScene, SamplesAreReadAndChecked) {

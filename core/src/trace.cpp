@@ -49,44 +49,54 @@ int provoking_setup_vertex(const FragmentTrace& fragment) {
   return 0;
 }
 
-ExactReference exact_reference(const FragmentTrace& fragment) {
-  ExactReference reference;
-  reference.numerator = fragment.edge;
-  reference.denominator = fragment.twice_area;
+namespace {
+
+// Screen-space and perspective barycentrics from exact edge values, in double.
+void barycentrics(const FragmentTrace& fragment, const std::array<int64_t, 3>& edge,
+                  std::array<double, 3>& screen, std::array<double, 3>& perspective) {
   const double area = double(fragment.twice_area);
   double perspective_sum = 0;
   for (int i = 0; i < 3; ++i) {
     // The edge values and twice the area are exact integers below 2^61; the ratio is
     // rounded once, to double.
-    reference.screen_barycentric[i] = double(fragment.edge[i]) / area;
-    reference.perspective_barycentric[i] =
-        reference.screen_barycentric[i] * double(fragment.inv_w[i]);
-    perspective_sum += reference.perspective_barycentric[i];
+    screen[i] = double(edge[i]) / area;
+    perspective[i] = screen[i] * double(fragment.inv_w[i]);
+    perspective_sum += perspective[i];
   }
-  for (double& value : reference.perspective_barycentric) value /= perspective_sum;
+  for (double& value : perspective) value /= perspective_sum;
+}
+
+}  // namespace
+
+ExactReference exact_reference(const FragmentTrace& fragment) {
+  ExactReference reference;
+  reference.numerator = fragment.edge;
+  reference.denominator = fragment.twice_area;
+  barycentrics(fragment, fragment.edge, reference.screen_barycentric,
+               reference.perspective_barycentric);
   for (int i = 0; i < 3; ++i)
     reference.depth += reference.screen_barycentric[i] * double(fragment.window_z[i]);
+  // Where centroid components are interpolated: the centre unless a sample was chosen.
+  std::array<double, 3> centroid_screen = reference.screen_barycentric;
+  std::array<double, 3> centroid_perspective = reference.perspective_barycentric;
+  if (fragment.centroid_sample >= 0)
+    barycentrics(fragment, fragment.samples.at(size_t(fragment.centroid_sample)).edge,
+                 centroid_screen, centroid_perspective);
 
   const size_t components = fragment.qualifier.size();
   for (size_t c = 0; c < components; ++c) {
+    const Qualifier qualifier = fragment.qualifier[c];
+    const bool centroid = is_centroid(qualifier);
+    const std::array<double, 3>& screen = centroid ? centroid_screen : reference.screen_barycentric;
+    const std::array<double, 3>& perspective =
+        centroid ? centroid_perspective : reference.perspective_barycentric;
     double value = 0;
-    // A trace is of a single-sample draw, where centroid is the centre.
-    switch (interpolation_of(fragment.qualifier[c])) {
-      case Qualifier::Smooth:
-        for (int i = 0; i < 3; ++i)
-          value +=
-              reference.perspective_barycentric[i] * fragment.vertex_varyings[i * components + c];
-        break;
-      case Qualifier::NoPerspective:
-        for (int i = 0; i < 3; ++i)
-          value += reference.screen_barycentric[i] * fragment.vertex_varyings[i * components + c];
-        break;
-      case Qualifier::Flat:
-        value = fragment.vertex_varyings[provoking_setup_vertex(fragment) * components + c];
-        break;
-      case Qualifier::Centroid:
-      case Qualifier::NoPerspectiveCentroid:
-        break;  // interpolation_of() leaves neither
+    if (qualifier == Qualifier::Flat) {
+      value = fragment.vertex_varyings[provoking_setup_vertex(fragment) * components + c];
+    } else {
+      const std::array<double, 3>& weights = is_noperspective(qualifier) ? screen : perspective;
+      for (int i = 0; i < 3; ++i)
+        value += weights[i] * fragment.vertex_varyings[i * components + c];
     }
     reference.varyings.push_back(value);
     if (c < fragment.varyings.size()) {

@@ -27,6 +27,9 @@ SceneCrosscheck crosscheck_scene(const scene::Scene& scene, Renderer& renderer,
                                  scene::SceneMeshes& meshes, const Tolerance& tolerance,
                                  const scene::Progress& progress, const TraceRequest* trace,
                                  const scene::ShaderRegistry& registry) {
+  if (scene.samples > 1)
+    throw Error(scene.source + ": samples: the ray cast draws one sample per pixel, so the " +
+                "cross-check and the probe take single-sample scenes for now (\"samples\": 1)");
   const std::vector<const scene::ShaderProgram*> programs = scene::object_programs(scene, registry);
 
   auto start = std::chrono::steady_clock::now();

@@ -190,6 +190,9 @@ struct FragmentStage<I>::TraceRecord {
   bool interpolated = false;  // the perspective weights were computed
   const BatchOutput* out = nullptr;
   alignas(64) std::array<LaneArray, kMaxVaryingComponents> varyings;  // as the kernel had them
+  // Multisample draws: each lane's covered samples and their depths before the batch.
+  std::array<uint32_t, kBatchLanes> covered_samples{};
+  alignas(64) std::array<LaneArray, kMaxSamples> stored_sample_depth;
 };
 
 template <FragmentInstrumentation I>
@@ -346,7 +349,14 @@ auto FragmentStage<I>::begin_trace(const QuadBatch& batch, const Lanes& lanes, c
     // A covered lane's only: an uncovered one never reads the buffer, and another quad of
     // its batch may be about to write there, on one tile size and not on another.
     const bool covered = batch.coverage & (1u << lane);
-    record.stored_depth[lane] = depth_ && covered ? depth_[lanes.pixel[lane]] : 0.0f;
+    const uint32_t samples = state_.samples.count;
+    const size_t first = size_t(lanes.pixel[lane]) * samples;  // sample 0's
+    record.stored_depth[lane] = depth_ && covered ? depth_[first] : 0.0f;
+    if (!lanes.samples) continue;
+    record.covered_samples[lane] = covered ? lanes.samples->mask[lane] : 0u;
+    for (uint32_t s = 0; s < samples; ++s)
+      record.stored_sample_depth[s][lane] =
+          depth_ && ((record.covered_samples[lane] >> s) & 1u) ? depth_[first + s] : 0.0f;
   }
   record.batch = &batch;
   record.values = &lanes;
@@ -801,7 +811,48 @@ void FragmentStage<I>::trace_values(const TraceRecord& r, uint32_t lane, Fragmen
     f.shader_color = glm::vec4(r.out->color[0][0][lane], r.out->color[0][1][lane],
                                r.out->color[0][2][lane], r.out->color[0][3][lane]);
   f.written = masks.written & bit;
-  if (f.written && state_.color_attachments > 0) f.written_color = color_[0][lanes.pixel[lane]];
+  const size_t first = size_t(lanes.pixel[lane]) * state_.samples.count;  // sample 0's
+  if (f.written && state_.color_attachments > 0) f.written_color = color_[0][first];
+  if (lanes.samples) trace_samples(r, lane, f);
+}
+
+// Each sample of a multisample lane: its position, exact edge values, coverage, depth
+// test and what was written there; and where the centroid varyings were interpolated.
+template <FragmentInstrumentation I>
+void FragmentStage<I>::trace_samples(const TraceRecord& r, uint32_t lane, FragmentTrace& f) const {
+  const Lanes& lanes = *r.values;
+  const Masks& masks = *r.masks;
+  const SamplePattern& pattern = state_.samples;
+  const std::span<const SamplePosition> positions = sample_positions(pattern.count);
+  const TriangleSetup& tri = *r.batch->triangle[lane / 4];
+  const uint16_t bit = uint16_t(1u << lane);
+  const uint32_t passed = lanes.samples->mask[lane];  // after the depth tests
+  const size_t first = size_t(lanes.pixel[lane]) * pattern.count;
+  for (uint32_t s = 0; s < pattern.count; ++s) {
+    SampleTrace& sample = f.samples.emplace_back();
+    sample.x = float(f.x) + positions[s].x;
+    sample.y = float(f.y) + positions[s].y;
+    for (int e = 0; e < 3; ++e) {
+      const EdgeFunction edge = shadelab::edge(tri, e);
+      sample.edge[e] = lanes.edge[e][lane] + int64_t(edge.a) * (pattern.x[s] - kSubpixelHalf) +
+                       int64_t(edge.b) * (pattern.y[s] - kSubpixelHalf);
+    }
+    sample.covered = (r.covered_samples[lane] >> s) & 1u;
+    const bool late = !state_.early_depth && (masks.late_tested & bit);
+    sample.depth = late && state_.writes_depth ? lanes.depth[lane] : lanes.samples->depth[s][lane];
+    sample.stored_depth = r.stored_sample_depth[s][lane];
+    const bool sample_passed = (passed >> s) & 1u;
+    if (sample.covered && state_.depth_test) {
+      if (state_.early_depth)
+        sample.depth_test = sample_passed ? DepthTestResult::Passed : DepthTestResult::FailedEarly;
+      else if (late)
+        sample.depth_test = sample_passed ? DepthTestResult::Passed : DepthTestResult::FailedLate;
+    }
+    sample.written = sample.covered && sample_passed && (masks.written & bit);
+    if (sample.written && state_.color_attachments > 0) sample.written_color = color_[0][first + s];
+  }
+  const uint8_t centroid = lanes.samples->centroid[lane];
+  f.centroid_sample = state_.any_centroid && centroid != kCentroidAtCentre ? int(centroid) : -1;
 }
 
 template class FragmentStage<kPlainFragments>;

@@ -222,6 +222,7 @@ class FragmentStage {
                            std::vector<FragmentTrace>& sink, TraceRecord& record) const;
   void write_trace(const TraceRecord& record) const;
   void trace_values(const TraceRecord& record, uint32_t lane, FragmentTrace& trace) const;
+  void trace_samples(const TraceRecord& record, uint32_t lane, FragmentTrace& trace) const;
 
   const FragmentState& state_;
   const ShaderKernel& kernel_;

@@ -352,9 +352,6 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   check_uniforms(draw_id, kernel, uniforms);
   DrawPlan plan = r.plan_draw(draw_id, framebuffer, state, input, kernel);
   std::vector<std::vector<FragmentTrace>> tile_traces;
-  if (trace && framebuffer.samples() > 1)
-    fail(draw_id, "tracing a draw into a framebuffer of ", framebuffer.samples(),
-         " samples is not supported yet: a trace records one sample per pixel");
   if (trace) {
     plan.fragment.trace = &trace->request;
     tile_traces.resize(plan.primitive.grid.count());

@@ -37,6 +37,18 @@ enum class DepthTestResult : uint8_t {
 };
 const char* to_string(DepthTestResult result);
 
+// One sample of a traced fragment's pixel, in a multisample framebuffer.
+struct SampleTrace {
+  float x = 0, y = 0;            // its window position (sample_positions() in its pixel)
+  std::array<int64_t, 3> edge{};  // exact edge values there, fixed units^2
+  bool covered = false;           // every edge test passed there (the tie rule)
+  float depth = 0;                // the depth tested there (interpolated, or gl_FragDepth)
+  float stored_depth = 0;         // the sample's depth before this fragment (0 where not covered)
+  DepthTestResult depth_test = DepthTestResult::NotTested;
+  bool written = false;           // this fragment's outputs reached the sample
+  glm::vec4 written_color{0.0f};  // colour 0 of the sample after this fragment
+};
+
 struct FragmentTrace {
   uint64_t draw_id = 0;
   uint32_t primitive_id = 0;
@@ -71,7 +83,14 @@ struct FragmentTrace {
   std::vector<float> varyings;  // interpolated (empty when the shader did not run)
   float frag_w = 0;             // gl_FragCoord.w, the interpolated 1 / w
 
-  // Per-fragment operations.
+  // Multisample draws: the pixel's samples in sample order, and where centroid varyings
+  // were interpolated (a sample of `samples`, or -1: the pixel's centre). Empty and -1 in a
+  // single-sample framebuffer, where `covered`, `depth` and the rest are the centre's.
+  std::vector<SampleTrace> samples;
+  int centroid_sample = -1;
+
+  // Per-fragment operations (in a multisample framebuffer: the centre's depth and sample
+  // 0's stored depth and colour; `samples` has each sample's).
   float depth = 0;         // the fragment's depth (gl_FragDepth when written)
   float stored_depth = 0;  // the depth buffer's value before this fragment (0 where not covered)
   DepthTestResult depth_test = DepthTestResult::NotTested;
@@ -105,7 +124,8 @@ struct DrawTrace {
 
 // The exact reference of a traced fragment: its barycentrics from the snapped integer
 // vertices as exact ratios, and its varyings recomputed in double precision from the
-// set-up vertices' values, with the float path's error.
+// set-up vertices' values, with the float path's error. Centroid components are recomputed
+// at the centroid (FragmentTrace::centroid_sample), the others at the centre.
 struct ExactReference {
   std::array<int64_t, 3> numerator{};  // screen barycentric i = numerator[i] / denominator
   int64_t denominator = 0;

@@ -45,7 +45,8 @@ struct SceneCrosscheck {
 
 // `trace`: also trace these pixels: the rasterizer's fragments (raster.traces) and the
 // surfaces the rays found there (ObjectCast::hits). `registry`: where the scene's shader
-// names are looked up.
+// names are looked up. Throws shadelab::Error for a multisample scene: the ray cast draws
+// one sample per pixel.
 SceneCrosscheck crosscheck_scene(
     const scene::Scene& scene, Renderer& renderer, scene::SceneMeshes& meshes,
     const Tolerance& tolerance, const scene::Progress& progress = {},
