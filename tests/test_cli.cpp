@@ -617,6 +617,47 @@ TEST_F(CommandLine, ProbeShowsThePixelHistoryAsTextAndJson) {
     EXPECT_EQ(f["varyings"].size(), 3u);
 }
 
+TEST_F(CommandLine, ProbeShowsEverySampleOfAMultisampleScene) {
+  const fs::path scene = write("scene.json", kUpperSphere);
+  const RunResult json_run = run("probe " + scene.string() + " --pixel 32,8 --json --set samples=4");
+  ASSERT_EQ(json_run.status, 0) << json_run.output;
+  const nlohmann::json json = nlohmann::json::parse(json_run.output);
+  EXPECT_EQ(json["samples"], 4);
+  EXPECT_EQ(json["crosscheck_class"], nullptr);
+  // Each fragment lists the pixel's 4 samples, covered exactly where every edge value there
+  // passes the tie rule; inside the sphere, some fragment covers each sample and writes it.
+  const double positions[4][2] = {{0.375, 0.125}, {0.875, 0.375}, {0.125, 0.625}, {0.625, 0.875}};
+  std::array<bool, 4> covered{}, written{};
+  for (const nlohmann::json& f : json["draws"][0]["fragments"]) {
+    const nlohmann::json& samples = f["samples"];
+    ASSERT_EQ(samples.size(), 4u);
+    for (size_t s = 0; s < 4; ++s) {
+      EXPECT_EQ(samples[s]["position"][0].get<double>(), 32 + positions[s][0]);
+      EXPECT_EQ(samples[s]["position"][1].get<double>(), 39 + positions[s][1]);
+      bool inside = true;
+      for (int e = 0; e < 3; ++e) {
+        const int64_t value = samples[s]["edges"][e].get<int64_t>();
+        inside = inside && (value > 0 || (value == 0 && f["edges"][e]["inclusive"].get<bool>()));
+      }
+      EXPECT_EQ(samples[s]["covered"].get<bool>(), inside) << f.dump();
+      covered[s] = covered[s] || inside;
+      written[s] = written[s] || samples[s]["written"].get<bool>();
+    }
+  }
+  EXPECT_EQ(covered, (std::array<bool, 4>{true, true, true, true}));
+  EXPECT_EQ(written, (std::array<bool, 4>{true, true, true, true}));
+  const RunResult text = run("probe " + scene.string() + " --pixel 32,8 --set samples=4");
+  ASSERT_EQ(text.status, 0) << text.output;
+  EXPECT_NE(text.output.find("4 samples, not cross-checked"), std::string::npos) << text.output;
+  EXPECT_NE(text.output.find("sample 3 at [32.625,39.875]: edges"), std::string::npos)
+      << text.output;
+  const RunResult crosscheck = run("crosscheck " + scene.string() + " --set samples=4");
+  EXPECT_EQ(crosscheck.status, 1) << crosscheck.output;
+  EXPECT_NE(crosscheck.output.find("samples: the ray cast draws one sample per pixel"),
+            std::string::npos)
+      << crosscheck.output;
+}
+
 TEST_F(CommandLine, ProbeBadInputAndEmptyPixels) {
   const fs::path scene = write("scene.json", kUpperSphere);
   struct Case {

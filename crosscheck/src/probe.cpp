@@ -34,6 +34,21 @@ const PixelHit* matching_hit(const ObjectCast& cast, uint32_t primitive) {
   return nullptr;
 }
 
+// A multisample fragment's samples (core/trace.h's SampleTrace).
+json samples_json(const FragmentTrace& f) {
+  json samples = json::array();
+  for (const SampleTrace& s : f.samples)
+    samples.push_back({{"position", {s.x, s.y}},
+                       {"edges", triple(s.edge)},
+                       {"covered", s.covered},
+                       {"depth", s.depth},
+                       {"stored_depth", s.stored_depth},
+                       {"depth_test", to_string(s.depth_test)},
+                       {"written", s.written},
+                       {"written_color", s.written ? color(s.written_color) : json(nullptr)}});
+  return samples;
+}
+
 json fragment_json(const FragmentTrace& f, const std::vector<std::string>& names,
                    const ObjectCast& cast) {
   const ExactReference exact = exact_reference(f);
@@ -102,6 +117,9 @@ json fragment_json(const FragmentTrace& f, const std::vector<std::string>& names
       {"shader_color", color(f.shader_color)},
       {"written", f.written},
       {"written_color", f.written ? color(f.written_color) : json(nullptr)},
+      {"samples", samples_json(f)},
+      {"centroid_sample", f.samples.empty() || f.centroid_sample < 0 ? json(nullptr)
+                                                                      : json(f.centroid_sample)},
   };
   // The ray cast's barycentrics for the same primitive, against these.
   const PixelHit* hit = matching_hit(cast, f.primitive_id);
@@ -111,6 +129,27 @@ json fragment_json(const FragmentTrace& f, const std::vector<std::string>& names
   else
     out["ray_cast_difference"] = nullptr;
   return out;
+}
+
+// A multisample scene's traced render, without the ray cast (which draws one sample per
+// pixel): the objects' names and draws, no hits and no comparison.
+SceneCrosscheck traced_render(const scene::Scene& scene, Renderer& renderer,
+                              scene::SceneMeshes& meshes, const TraceRequest& request,
+                              const scene::ShaderRegistry& registry) {
+  SceneCrosscheck result{scene::render_scene(scene, renderer, meshes, registry, {}, {}, &request),
+                         RayCastTarget(1, 1),
+                         {},
+                         {},
+                         {},
+                         {},
+                         0,
+                         0,
+                         0};
+  const std::vector<const scene::ShaderProgram*> programs = scene::object_programs(scene, registry);
+  for (size_t i = 0; i < scene.objects.size(); ++i)
+    result.objects.push_back({scene.objects[i].name, programs[i]->name(),
+                              uint32_t(result.raster.per_object[i].draw_id), {}, {}});
+  return result;
 }
 
 }  // namespace
@@ -126,12 +165,15 @@ ProbeResult probe_scene(const scene::Scene& scene, Renderer& renderer, scene::Sc
   std::vector<std::vector<std::string>> component_names;
   for (const scene::ShaderProgram* program : scene::object_programs(scene, registry))
     component_names.push_back(varying_component_names(program->varyings()));
-  return ProbeResult{image_x,
-                     image_y,
-                     window_x,
-                     window_y,
-                     crosscheck_scene(scene, renderer, meshes, Tolerance{}, {}, &request, registry),
-                     std::move(component_names)};
+  return ProbeResult{
+      image_x,
+      image_y,
+      window_x,
+      window_y,
+      scene.samples > 1
+          ? traced_render(scene, renderer, meshes, request, registry)
+          : crosscheck_scene(scene, renderer, meshes, Tolerance{}, {}, &request, registry),
+      std::move(component_names)};
 }
 
 json probe_json(const scene::Scene& scene, const ProbeResult& probe) {
@@ -168,9 +210,40 @@ json probe_json(const scene::Scene& scene, const ProbeResult& probe) {
             {"primitive_id", raster.primitive_id_data()[i] == kNoPrimitive
                                  ? json(nullptr)
                                  : json(raster.primitive_id_data()[i])}}},
-          {"crosscheck_class", to_string(probe.check.comparison.classes[i])},
+          {"samples", scene.samples},
+          {"crosscheck_class", probe.check.comparison.classes.empty()
+                                   ? json(nullptr)
+                                   : json(to_string(probe.check.comparison.classes[i]))},
           {"draws", draws}};
 }
+
+namespace {
+
+// A multisample fragment's samples, and where its centroid varyings were interpolated.
+void print_samples(const json& f, std::ostringstream& out) {
+  int index = 0;
+  for (const json& s : f["samples"]) {
+    out << "    sample " << index++ << " at " << s["position"].dump() << ": edges "
+        << s["edges"].dump() << " -> " << (s["covered"].get<bool>() ? "covered" : "not covered");
+    if (s["covered"].get<bool>())
+      out << "; depth " << s["depth"] << " vs stored " << s["stored_depth"] << ": "
+          << s["depth_test"].get<std::string>()
+          << (s["written"].get<bool>() ? "; wrote " + s["written_color"].dump() : "; not written");
+    out << "\n";
+  }
+  if (f["samples"].empty()) return;
+  bool centroid = false;
+  for (const json& v : f["varyings"])
+    centroid = centroid || v["qualifier"].get<std::string>().find("centroid") != std::string::npos;
+  if (!centroid) return;
+  if (f["centroid_sample"].is_null())
+    out << "    centroid varyings at the centre: every sample covered (or none: a helper)\n";
+  else
+    out << "    centroid varyings at sample " << f["centroid_sample"]
+        << ": the lowest-numbered covered one of a partly covered pixel\n";
+}
+
+}  // namespace
 
 std::string probe_text(const scene::Scene& scene, const ProbeResult& probe, const json& j) {
   std::ostringstream out;
@@ -179,7 +252,13 @@ std::string probe_text(const scene::Scene& scene, const ProbeResult& probe, cons
       << probe.window_x + 0.5 << ", " << probe.window_y + 0.5 << ")\n";
   out << "  final colour " << j["final"]["color"].dump() << ", depth " << j["final"]["depth"]
       << ", draw " << j["final"]["draw_id"] << ", primitive " << j["final"]["primitive_id"]
-      << "; cross-check: " << j["crosscheck_class"].get<std::string>() << "\n";
+      << "; cross-check: "
+      << (j["crosscheck_class"].is_null()
+              ? std::to_string(j["samples"].get<int>()) + " samples, not cross-checked (the ray "
+                                                          "cast draws one sample per pixel)"
+              : j["crosscheck_class"].get<std::string>())
+      << (j["samples"].get<int>() > 1 ? "; colour resolved, depth and ids of sample 0" : "")
+      << "\n";
   size_t fragments = 0;
   for (const json& draw : j["draws"]) {
     out << "draw " << draw["draw_id"] << " (" << draw["object"].get<std::string>() << ", "
@@ -197,7 +276,9 @@ std::string probe_text(const scene::Scene& scene, const ProbeResult& probe, cons
       for (const json& e : f["edges"])
         out << " " << e["value"] << (e["inclusive"].get<bool>() ? " (inclusive)" : " (exclusive)");
       out << "; twice the area " << f["twice_area"] << " -> "
-          << (f["covered"].get<bool>() ? "covered" : "not covered")
+          << (f["samples"].empty() ? (f["covered"].get<bool>() ? "covered" : "not covered")
+                                   : (f["covered"].get<bool>() ? "a sample covered (below)"
+                                                               : "no sample covered"))
           << (f["helper"].get<bool>() ? ", helper invocation" : "") << "\n";
       out << "    screen barycentrics " << f["screen_barycentrics"]["float"].dump() << " (exact "
           << f["screen_barycentrics"]["exact"].dump() << ")\n";
@@ -215,6 +296,7 @@ std::string probe_text(const scene::Scene& scene, const ProbeResult& probe, cons
           << "; shader colour " << f["shader_color"].dump()
           << (f["written"].get<bool>() ? "; wrote " + f["written_color"].dump() : "; not written")
           << "\n";
+      print_samples(f, out);
       if (!f["ray_cast_difference"].is_null())
         out << "    minus the ray cast's barycentrics: " << f["ray_cast_difference"].dump() << "\n";
     }

@@ -56,7 +56,7 @@ struct FragmentTrace {
   // Helper invocation: shaded for derivatives, never written (not covered, or rejected
   // by the early depth test).
   bool helper = false;
-  bool covered = false;  // every edge test passed at the sample
+  bool covered = false;  // every edge test passed at the centre (multisample: at a sample)
 
   // The set-up triangle, counter-clockwise, edge i opposite vertex i (triangle_setup.h).
   std::array<int32_t, 3> fixed_x{}, fixed_y{};  // snapped window vertices, 1/256 pixel
