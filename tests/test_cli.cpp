@@ -619,7 +619,8 @@ TEST_F(CommandLine, ProbeShowsThePixelHistoryAsTextAndJson) {
 
 TEST_F(CommandLine, ProbeShowsEverySampleOfAMultisampleScene) {
   const fs::path scene = write("scene.json", kUpperSphere);
-  const RunResult json_run = run("probe " + scene.string() + " --pixel 32,8 --json --set samples=4");
+  const RunResult json_run =
+      run("probe " + scene.string() + " --pixel 32,8 --json --set samples=4");
   ASSERT_EQ(json_run.status, 0) << json_run.output;
   const nlohmann::json json = nlohmann::json::parse(json_run.output);
   EXPECT_EQ(json["samples"], 4);

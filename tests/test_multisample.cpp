@@ -4,6 +4,7 @@
 // resolve, determinism over threads and tiles, and the errors.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <map>
 
@@ -45,8 +46,8 @@ TEST(SamplePositions, AreTheStandardPatterns) {
 
 TEST(MultisampleFramebuffer, RefusesOtherSampleCounts) {
   for (uint32_t samples : {0u, 3u, 16u}) {
-    const std::string message = testing::error_message(
-        [&] { Framebuffer(8, 8, {.samples = samples}); });
+    const std::string message =
+        testing::error_message([&] { Framebuffer(8, 8, {.samples = samples}); });
     EXPECT_NE(message.find(std::to_string(samples) + " samples per pixel"), std::string::npos)
         << message;
   }
@@ -69,10 +70,12 @@ std::vector<int> reference_sample_counts(const std::vector<FixedPoint>& vertices
   for (int y = 0; y < kSize; ++y)
     for (int x = 0; x < kSize; ++x)
       for (uint32_t s = 0; s < samples; ++s) {
-        const FixedPoint p{int64_t(x) * 256 + table[s][0] * 16, int64_t(y) * 256 + table[s][1] * 16};
+        const FixedPoint p{int64_t(x) * 256 + table[s][0] * 16,
+                           int64_t(y) * 256 + table[s][1] * 16};
         int count = 0;
         for (size_t t = 0; t + 2 < vertices.size(); t += 3)
-          count += testing::reference_covers_point(vertices[t], vertices[t + 1], vertices[t + 2], p);
+          count +=
+              testing::reference_covers_point(vertices[t], vertices[t + 1], vertices[t + 2], p);
         counts.push_back(count);
       }
   return counts;
@@ -160,7 +163,8 @@ TEST(MultisampleCoverage, HalfCoveredPixelsByHand) {
   // Column 2's samples lie at x = 2 + sample x: with 4 samples, 0 (0.375) and 2 (0.125) are
   // left of 2.5, 1 (0.875) and 3 (0.625) right of it.
   DrawStatistics stats;
-  const Framebuffer framebuffer = draw_counting_samples(left_rectangle(), 4, {.threads = 1}, &stats);
+  const Framebuffer framebuffer =
+      draw_counting_samples(left_rectangle(), 4, {.threads = 1}, &stats);
   for (uint32_t y = 0; y < uint32_t(kSize); ++y) {
     for (uint32_t s = 0; s < 4; ++s) {
       EXPECT_EQ(framebuffer.sample_color(0, y, s).r, 1.0f);
@@ -189,8 +193,7 @@ TEST(MultisampleCoverage, SameForEveryThreadCountAndTileSize) {
   for (RendererOptions options : {RendererOptions{.threads = 2, .tile_size = 8},
                                   RendererOptions{.threads = 2, .tile_size = 16},
                                   RendererOptions{.threads = 2, .tile_size = 128}})
-    EXPECT_EQ(sample_counts(draw_counting_samples(vertices, 8, options)), one)
-        << options.tile_size;
+    EXPECT_EQ(sample_counts(draw_counting_samples(vertices, 8, options)), one) << options.tile_size;
 }
 
 // A triangle no pixel centre lies in that covers a sample: drawn at 4 samples, not at 1.
@@ -238,8 +241,7 @@ TEST(MultisampleDepth, PerSampleDepthAndTest) {
   renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = cleared});
   PipelineState state;
   state.depth.test = true;
-  const DrawStatistics stats =
-      renderer.draw<FragCoordShader>(framebuffer, state, draw.input, {});
+  const DrawStatistics stats = renderer.draw<FragCoordShader>(framebuffer, state, draw.input, {});
   const auto positions = sample_positions(4);
   uint64_t passed = 0;
   for (uint32_t x = 0; x < uint32_t(kSize); ++x) {
@@ -335,10 +337,9 @@ double perspective_value(const std::vector<std::array<double, 3>>& v, double px,
     return (bx - ax) * (cy - ay) - (cx - ax) * (by - ay);
   };
   const double total = area(v[0][0], v[0][1], v[1][0], v[1][1], v[2][0], v[2][1]);
-  const std::array<double, 3> lambda{
-      area(px, py, v[1][0], v[1][1], v[2][0], v[2][1]) / total,
-      area(v[0][0], v[0][1], px, py, v[2][0], v[2][1]) / total,
-      area(v[0][0], v[0][1], v[1][0], v[1][1], px, py) / total};
+  const std::array<double, 3> lambda{area(px, py, v[1][0], v[1][1], v[2][0], v[2][1]) / total,
+                                     area(v[0][0], v[0][1], px, py, v[2][0], v[2][1]) / total,
+                                     area(v[0][0], v[0][1], v[1][0], v[1][1], px, py) / total};
   double numerator = 0, denominator = 0;
   for (int i = 0; i < 3; ++i) {
     numerator += lambda[i] * v[i][0] / v[i][2];
@@ -433,6 +434,38 @@ TEST(MultisampleScene, TheCrosscheckTakesSingleSampleScenes) {
       << message;
 }
 
+// A triangle over the whole framebuffer: every sample covered.
+const std::vector<FixedPoint> kWholeFramebuffer{{0, 0}, {2 * kSize * 256, 0}, {0, 2 * kSize * 256}};
+
+TEST(MultisampleSampleMask, RemovesSamplesFromEveryFragment) {
+  for (const uint32_t mask : {0b0101u, 0b1000u, 0u}) {
+    std::vector<glm::vec4> clip;
+    for (const FixedPoint& v : kWholeFramebuffer)
+      clip.push_back(testing::clip_from_fixed(v, kSize));
+    Renderer renderer({.threads = 2});
+    Framebuffer framebuffer(kSize, kSize, {.samples = 4});
+    PipelineState state;
+    state.multisample.sample_mask = mask;
+    const DrawStatistics stats = testing::draw_counting(renderer, framebuffer, clip, state);
+    for (uint32_t s = 0; s < 4; ++s)
+      EXPECT_EQ(framebuffer.sample_color(9, 13, s).r, (mask >> s) & 1u ? 1.0f : 0.0f) << mask;
+    const uint64_t pixels = uint64_t(kSize) * kSize;
+    EXPECT_EQ(stats.samples_passed, pixels * uint64_t(std::popcount(mask)));
+    EXPECT_EQ(stats.fragment_shader_invocations, mask ? pixels : 0u);
+  }
+}
+
+TEST(MultisampleSampleMask, ASingleSampleFramebufferIgnoresIt) {
+  std::vector<glm::vec4> clip;
+  for (const FixedPoint& v : kWholeFramebuffer) clip.push_back(testing::clip_from_fixed(v, kSize));
+  Renderer renderer({.threads = 1});
+  Framebuffer framebuffer(kSize, kSize);
+  PipelineState state;
+  state.multisample.sample_mask = 0u;
+  testing::draw_counting(renderer, framebuffer, clip, state);
+  EXPECT_EQ(framebuffer.color(9, 13).r, 1.0f);
+}
+
 TEST(MultisampleScene, SamplesAreReadAndChecked) {
   const auto parse = [](const std::string& text) {
     return scene::parse_scene(text, "inline.json", ".");
@@ -443,6 +476,15 @@ TEST(MultisampleScene, SamplesAreReadAndChecked) {
     const std::string message = testing::error_message([&] { parse(bad); });
     EXPECT_NE(message.find("inline.json: samples: expected"), std::string::npos) << message;
   }
+  EXPECT_EQ(
+      parse(R"({"pipeline": {"sample_mask": 5}, "objects": [{"mesh": {"procedural": "cube"}}]})")
+          .pipeline.multisample.sample_mask,
+      5u);
+  const std::string message =
+      testing::error_message([&] { parse(R"({"pipeline": {"sample_mask": 256}})"); });
+  EXPECT_NE(message.find("pipeline.sample_mask: expected an integer from 0 to 255"),
+            std::string::npos)
+      << message;
 }
 
 TEST(MultisampleScene, CentroidQualifiersInGlslsWords) {
@@ -462,7 +504,8 @@ TEST(MultisampleScene, CentroidQualifiersInGlslsWords) {
 TEST(MultisampleScene, RendersTheResolvedImage) {
   scene::Scene four = scene::parse_scene(
       R"({"resolution": [32, 32], "samples": 4,
-          "objects": [{"mesh": {"procedural": "sphere"}}]})", "four.json", ".");
+          "objects": [{"mesh": {"procedural": "sphere"}}]})",
+      "four.json", ".");
   scene::Scene one = four;
   one.samples = 1;
   const scene::ShaderRegistry& registry = scene::ShaderRegistry::built_in();
@@ -477,8 +520,10 @@ TEST(MultisampleScene, RendersTheResolvedImage) {
   for (uint32_t y = 0; y < 32; ++y)
     for (uint32_t x = 0; x < 32; ++x) {
       const glm::vec4 a = multi.framebuffer.color(x, y), b = single.framebuffer.color(x, y);
-      if (a == b) ++interior;
-      else ++partial;
+      if (a == b)
+        ++interior;
+      else
+        ++partial;
     }
   EXPECT_GT(partial, 10);
   EXPECT_GT(interior, 500);

@@ -118,8 +118,8 @@ json fragment_json(const FragmentTrace& f, const std::vector<std::string>& names
       {"written", f.written},
       {"written_color", f.written ? color(f.written_color) : json(nullptr)},
       {"samples", samples_json(f)},
-      {"centroid_sample", f.samples.empty() || f.centroid_sample < 0 ? json(nullptr)
-                                                                      : json(f.centroid_sample)},
+      {"centroid_sample",
+       f.samples.empty() || f.centroid_sample < 0 ? json(nullptr) : json(f.centroid_sample)},
   };
   // The ray cast's barycentrics for the same primitive, against these.
   const PixelHit* hit = matching_hit(cast, f.primitive_id);
@@ -147,8 +147,11 @@ SceneCrosscheck traced_render(const scene::Scene& scene, Renderer& renderer,
                          0};
   const std::vector<const scene::ShaderProgram*> programs = scene::object_programs(scene, registry);
   for (size_t i = 0; i < scene.objects.size(); ++i)
-    result.objects.push_back({scene.objects[i].name, programs[i]->name(),
-                              uint32_t(result.raster.per_object[i].draw_id), {}, {}});
+    result.objects.push_back({scene.objects[i].name,
+                              programs[i]->name(),
+                              uint32_t(result.raster.per_object[i].draw_id),
+                              {},
+                              {}});
   return result;
 }
 
@@ -165,15 +168,14 @@ ProbeResult probe_scene(const scene::Scene& scene, Renderer& renderer, scene::Sc
   std::vector<std::vector<std::string>> component_names;
   for (const scene::ShaderProgram* program : scene::object_programs(scene, registry))
     component_names.push_back(varying_component_names(program->varyings()));
-  return ProbeResult{
-      image_x,
-      image_y,
-      window_x,
-      window_y,
-      scene.samples > 1
-          ? traced_render(scene, renderer, meshes, request, registry)
-          : crosscheck_scene(scene, renderer, meshes, Tolerance{}, {}, &request, registry),
-      std::move(component_names)};
+  return ProbeResult{image_x,
+                     image_y,
+                     window_x,
+                     window_y,
+                     scene.samples > 1 ? traced_render(scene, renderer, meshes, request, registry)
+                                       : crosscheck_scene(scene, renderer, meshes, Tolerance{}, {},
+                                                          &request, registry),
+                     std::move(component_names)};
 }
 
 json probe_json(const scene::Scene& scene, const ProbeResult& probe) {
@@ -253,10 +255,10 @@ std::string probe_text(const scene::Scene& scene, const ProbeResult& probe, cons
   out << "  final colour " << j["final"]["color"].dump() << ", depth " << j["final"]["depth"]
       << ", draw " << j["final"]["draw_id"] << ", primitive " << j["final"]["primitive_id"]
       << "; cross-check: "
-      << (j["crosscheck_class"].is_null()
-              ? std::to_string(j["samples"].get<int>()) + " samples, not cross-checked (the ray "
-                                                          "cast draws one sample per pixel)"
-              : j["crosscheck_class"].get<std::string>())
+      << (j["crosscheck_class"].is_null() ? std::to_string(j["samples"].get<int>()) +
+                                                " samples, not cross-checked (the ray "
+                                                "cast draws one sample per pixel)"
+                                          : j["crosscheck_class"].get<std::string>())
       << (j["samples"].get<int>() > 1 ? "; colour resolved, depth and ids of sample 0" : "")
       << "\n";
   size_t fragments = 0;
@@ -276,9 +278,9 @@ std::string probe_text(const scene::Scene& scene, const ProbeResult& probe, cons
       for (const json& e : f["edges"])
         out << " " << e["value"] << (e["inclusive"].get<bool>() ? " (inclusive)" : " (exclusive)");
       out << "; twice the area " << f["twice_area"] << " -> "
-          << (f["samples"].empty() ? (f["covered"].get<bool>() ? "covered" : "not covered")
-                                   : (f["covered"].get<bool>() ? "a sample covered (below)"
-                                                               : "no sample covered"))
+          << (f["samples"].empty()
+                  ? (f["covered"].get<bool>() ? "covered" : "not covered")
+                  : (f["covered"].get<bool>() ? "a sample covered (below)" : "no sample covered"))
           << (f["helper"].get<bool>() ? ", helper invocation" : "") << "\n";
       out << "    screen barycentrics " << f["screen_barycentrics"]["float"].dump() << " (exact "
           << f["screen_barycentrics"]["exact"].dump() << ")\n";

@@ -145,7 +145,7 @@ template <FragmentInstrumentation I>
 struct FragmentStage<I>::SampleLanes {
   std::array<uint32_t, kBatchLanes> mask;
   alignas(64) std::array<LaneArray, kMaxSamples> depth;
-  std::array<uint8_t, kBatchLanes> centroid;  // the sample, or kCentroidAtCentre
+  std::array<uint8_t, kBatchLanes> centroid;       // the sample, or kCentroidAtCentre
   alignas(64) LaneArray centroid_b1, centroid_b2;  // screen-space barycentrics there
   alignas(64) LaneArray centroid_p1, centroid_p2;  // perspective weights there
 };
@@ -307,9 +307,11 @@ void FragmentStage<I>::run(const QuadBatch& batch, Lanes& lanes, FragmentKernelI
     counters.timed_batches += timed ? 1 : 0;
   }
   BatchTimer timer(timed);
-  masks.live = batch.coverage;
+  // Multisampled, the lanes the sample mask left a sample.
+  const uint16_t covered = kMultisample ? sampled_lanes(lanes, batch.coverage) : batch.coverage;
+  masks.live = covered;
   if (state_.early_depth) {
-    masks.live = masks.early_passed = early_depth<kMultisample>(lanes, batch.coverage, counters);
+    masks.live = masks.early_passed = early_depth<kMultisample>(lanes, covered, counters);
     if (masks.live == 0) {
       timer.lap(counters.output_cycles);
       if (record) write_trace(*record);
@@ -635,7 +637,9 @@ void FragmentStage<I>::interpolate_samples(const QuadBatch& batch, Lanes& lanes)
     for (uint32_t i = 0; i < 4; ++i) {
       const uint32_t lane = 4 * quad + i;
       lanes.samples->mask[lane] =
-          quad < batch.quad_count ? (batch.sample_coverage[quad] >> (samples * i)) & all : 0u;
+          quad < batch.quad_count
+              ? (batch.sample_coverage[quad] >> (samples * i)) & all & state_.sample_mask
+              : 0u;
       if (state_.any_centroid) centroid_weights(tri, to_sample, lane, lanes);
       for (uint32_t s = 0; s < samples; ++s) {
         const float b1 = float(lanes.edge[1][lane] + to_sample[1][s]) * tri.inv_twice_area;
@@ -645,6 +649,16 @@ void FragmentStage<I>::interpolate_samples(const QuadBatch& batch, Lanes& lanes)
       }
     }
   }
+}
+
+// The lanes of `covered` with a sample left in lanes.samples (after the sample mask).
+template <FragmentInstrumentation I>
+uint16_t FragmentStage<I>::sampled_lanes(const Lanes& lanes, uint16_t covered) const {
+  uint16_t out = 0;
+  for_each_lane(covered, [&](uint32_t lane) {
+    out |= uint16_t(lanes.samples->mask[lane] != 0 ? 1u << lane : 0u);
+  });
+  return out;
 }
 
 // Where lane `lane`'s centroid varyings are interpolated, as llvmpipe chooses (docs/gl-rules.md,

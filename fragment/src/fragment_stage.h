@@ -65,7 +65,8 @@ struct FragmentState {
   bool time_stages = false;             // sample the stage split (DrawStatistics)
   const TraceRequest* trace = nullptr;  // the pixels to trace, when the draw traces
   std::array<InterpolationMode, kMaxVaryingComponents> mode{};
-  SamplePattern samples;  // the framebuffer's
+  SamplePattern samples;       // the framebuffer's
+  uint32_t sample_mask = ~0u;  // glSampleMaski's (all samples when disabled)
 };
 
 // A cheap monotonic count for splitting a tile's time between stages: the time-stamp
@@ -209,6 +210,7 @@ class FragmentStage {
   // The multisample steps' own parts: each lane's covered samples and their depths; the
   // depth test and the writes per sample.
   void interpolate_samples(const QuadBatch& batch, Lanes& lanes) const;
+  uint16_t sampled_lanes(const Lanes& lanes, uint16_t covered) const;
   void centroid_weights(const TriangleSetup& tri,
                         const std::array<std::array<int64_t, kMaxSamples>, 3>& to_sample,
                         uint32_t lane, Lanes& lanes) const;

@@ -454,6 +454,7 @@ DrawPlan Renderer::Impl::plan_draw(uint64_t draw_id, const Framebuffer& framebuf
 
   plan.fragment = make_fragment_state(resolved, framebuffer, kernel, qualifier, draw_id);
   plan.fragment.samples = primitive.setup.samples;
+  plan.fragment.sample_mask = state.multisample.sample_mask.value_or(~0u);
   plan.fragment.time_stages = time_stages;
   return plan;
 }

@@ -161,8 +161,9 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
       clip_triangle(state.clip_planes, a, b, c, shaded.components, state.noperspective, polygon);
       for (uint32_t i = 1; i + 1 < polygon.vertex_count; ++i) {
         ++counters.clipping_output;
-        setup_clipped<kMultisample>(state, {&polygon.vertex[0], &polygon.vertex[i], &polygon.vertex[i + 1]},
-                      provoking_varyings, primitive, bins, counters);
+        setup_clipped<kMultisample>(
+            state, {&polygon.vertex[0], &polygon.vertex[i], &polygon.vertex[i + 1]},
+            provoking_varyings, primitive, bins, counters);
       }
     }
     tally.add_to(counters);

@@ -181,8 +181,10 @@ constexpr std::array kCompare{
     std::pair{"greater", CompareFunc::Greater},     std::pair{"notequal", CompareFunc::NotEqual},
     std::pair{"gequal", CompareFunc::GreaterEqual}, std::pair{"always", CompareFunc::Always}};
 constexpr std::array kQualifiers{
-    std::pair{"smooth", Qualifier::Smooth}, std::pair{"noperspective", Qualifier::NoPerspective},
-    std::pair{"flat", Qualifier::Flat}, std::pair{"centroid", Qualifier::Centroid},
+    std::pair{"smooth", Qualifier::Smooth},
+    std::pair{"noperspective", Qualifier::NoPerspective},
+    std::pair{"flat", Qualifier::Flat},
+    std::pair{"centroid", Qualifier::Centroid},
     std::pair{"smooth centroid", Qualifier::Centroid},
     std::pair{"noperspective centroid", Qualifier::NoPerspectiveCentroid}};
 constexpr std::array kEncodings{std::pair{"linear", ColorEncoding::Linear},
@@ -207,8 +209,9 @@ std::vector<std::pair<std::string, Qualifier>> parse_qualifiers(const Node& node
   for (const auto& [name, value] : node.value().items()) {
     const Node qualifier = node[name.c_str()];
     if (value.is_string() && (value == "flat centroid" || value == "centroid flat"))
-      qualifier.fail("centroid together with flat: a flat varying is the provoking vertex's "
-                     "value, interpolated nowhere");
+      qualifier.fail(
+          "centroid together with flat: a flat varying is the provoking vertex's "
+          "value, interpolated nowhere");
     qualifiers.emplace_back(name, qualifier.choice(kQualifiers));
   }
   return qualifiers;
@@ -406,8 +409,8 @@ shaders::PointLight parse_light(const Node& node, const glm::mat4& view) {
 }
 
 void parse_pipeline(const Node& node, Scene& scene) {
-  node.expect_object(
-      {"provoking", "cull", "front_face", "depth_test", "depth_func", "depth_write", "qualifiers"});
+  node.expect_object({"provoking", "cull", "front_face", "depth_test", "depth_func", "depth_write",
+                      "sample_mask", "qualifiers"});
   PipelineState& state = scene.pipeline;
   if (node.has("provoking")) state.provoking_vertex = node["provoking"].choice(kProvoking);
   if (node.has("cull")) state.rasterizer.cull = node["cull"].choice(kCull);
@@ -415,6 +418,10 @@ void parse_pipeline(const Node& node, Scene& scene) {
   if (node.has("depth_test")) state.depth.test = node["depth_test"].boolean();
   if (node.has("depth_func")) state.depth.func = node["depth_func"].choice(kCompare);
   if (node.has("depth_write")) state.depth.write = node["depth_write"].boolean();
+  // glSampleMaski: bit s keeps sample s (GL_MAX_SAMPLE_MASK_WORDS is 1 at 8 samples).
+  if (node.has("sample_mask"))
+    state.multisample.sample_mask =
+        uint32_t(node["sample_mask"].integer(0, (1 << kMaxSamples) - 1));
   if (node.has("qualifiers")) scene.qualifiers = parse_qualifiers(node["qualifiers"]);
 }
 

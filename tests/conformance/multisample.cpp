@@ -8,8 +8,9 @@
 
 #include <cmath>
 #include <cstdio>
-#include <type_traits>
+#include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "conformance.h"
@@ -78,8 +79,8 @@ struct MultisampleGl {
 
 GLuint link(const char* vertex, const char* fragment, std::string& error) {
   const GLuint program = glCreateProgram();
-  for (auto [type, source] : {std::pair{GL_VERTEX_SHADER, vertex},
-                              std::pair{GL_FRAGMENT_SHADER, fragment}}) {
+  for (auto [type, source] :
+       {std::pair{GL_VERTEX_SHADER, vertex}, std::pair{GL_FRAGMENT_SHADER, fragment}}) {
     const GLuint shader = llvmpipe::compile_shader(type, {source}, error);
     if (!shader) return 0;
     glAttachShader(program, shader);
@@ -139,8 +140,15 @@ class Multisample : public ::testing::Test {
 
   // The triangles drawn into the multisample target, which stays bound: additively with
   // the counting program, or overwriting with the centroid one.
-  void draw(const std::vector<Vertex>& vertices, bool centroid = false) {
+  void draw(const std::vector<Vertex>& vertices, bool centroid = false,
+            std::optional<uint32_t> sample_mask = std::nullopt) {
     glBindFramebuffer(GL_FRAMEBUFFER, gl_.samples_fbo);
+    if (sample_mask) {
+      glEnable(GL_SAMPLE_MASK);
+      glSampleMaski(0, *sample_mask);
+    } else {
+      glDisable(GL_SAMPLE_MASK);
+    }
     glViewport(0, 0, kW, kH);
     const float zero[4] = {0, 0, 0, 0};
     glClearBufferfv(GL_COLOR, 0, zero);
@@ -169,7 +177,8 @@ class Multisample : public ::testing::Test {
       glUniform1i(glGetUniformLocation(gl_.copy_program, "sample_index"), GLint(s));
       glDrawArrays(GL_TRIANGLES, 0, 3);
       glReadPixels(0, 0, kW, kH, GL_RGBA, GL_FLOAT, plane.data());
-      for (size_t pixel = 0; pixel < plane.size(); ++pixel) image[pixel * kSamples + s] = plane[pixel];
+      for (size_t pixel = 0; pixel < plane.size(); ++pixel)
+        image[pixel * kSamples + s] = plane[pixel];
     }
     return image;
   }
@@ -217,7 +226,8 @@ struct CentroidShader {
 };
 
 template <class Shader = CountShader>
-sl::Framebuffer render_shadelab_samples(const std::vector<Vertex>& vertices) {
+sl::Framebuffer render_shadelab_samples(const std::vector<Vertex>& vertices,
+                                        std::optional<uint32_t> sample_mask = std::nullopt) {
   sl::Renderer renderer({.threads = 1});
   sl::Framebuffer framebuffer(kW, kH, {.samples = kSamples, .depth = false});
   std::vector<float> pos, attr, flat;
@@ -233,6 +243,7 @@ sl::Framebuffer render_shadelab_samples(const std::vector<Vertex>& vertices) {
   input.count = uint32_t(vertices.size());
   sl::PipelineState state;
   state.blend.enabled = std::is_same_v<Shader, CountShader>;
+  state.multisample.sample_mask = sample_mask;
   state.blend.src_rgb = state.blend.dst_rgb = sl::BlendFactor::One;
   state.blend.src_alpha = state.blend.dst_alpha = sl::BlendFactor::One;
   renderer.draw<Shader>(framebuffer, state, input, {});
@@ -254,8 +265,12 @@ TEST_F(Multisample, SamplePositionsAreLlvmpipes) {
 TEST_F(Multisample, SampleOrientationByCoverage) {
   std::vector<Vertex> vertices;
   const double top = 0.3;
-  for (const auto& [x, y] : {std::pair{0.0, 0.0}, {double(kW), 0.0}, {double(kW), top},
-                             {0.0, 0.0}, {double(kW), top}, {0.0, top}})
+  for (const auto& [x, y] : {std::pair{0.0, 0.0},
+                             {double(kW), 0.0},
+                             {double(kW), top},
+                             {0.0, 0.0},
+                             {double(kW), top},
+                             {0.0, top}})
     vertices.push_back({clip_from_window(x, y, 0.5, 1.0), vec4(0.0f), vec4(1.0f)});
   draw(vertices);
   const SampleImage gl = read_samples();
@@ -283,12 +298,14 @@ struct Family {
 std::vector<Family> families() {
   gen::Rng rng(7007);
   std::vector<Family> out;
-  out.push_back({"random on the 1/256 grid",
-                 gen::triangles(300, [&] { return gen::random_triangle(rng, gen::Quantize::Grid); })});
+  out.push_back({"random on the 1/256 grid", gen::triangles(300, [&] {
+                   return gen::random_triangle(rng, gen::Quantize::Grid);
+                 })});
   out.push_back({"random on pixel corners", gen::triangles(300, [&] {
                    return gen::random_triangle(rng, gen::Quantize::PixelCorner);
                  })});
-  out.push_back({"axis-aligned", gen::triangles(400, [&] { return gen::axis_aligned_triangle(rng); })});
+  out.push_back(
+      {"axis-aligned", gen::triangles(400, [&] { return gen::axis_aligned_triangle(rng); })});
   out.push_back({"small", gen::triangles(2000, [&] { return gen::small_triangle(rng); })});
   out.push_back({"slivers", gen::triangles(2000, [&] { return gen::sliver_triangle(rng); })});
   for (Family& family : out) gen::shuffle_winding(rng, family.triangles);
@@ -309,8 +326,8 @@ TEST_F(Multisample, PerSampleCoverageIsLlvmpipes) {
       covered += a.x > 0 ? 1 : 0;
       if ((a.x != b.x || a.y != b.y) && ++differences <= 5)
         ADD_FAILURE() << family.name << ": pixel (" << (i / kSamples) % kW << ", "
-                      << i / kSamples / kW << ") sample " << i % kSamples << ": llvmpipe "
-                      << str(a) << ", shadelab " << str(b);
+                      << i / kSamples / kW << ") sample " << i % kSamples << ": llvmpipe " << str(a)
+                      << ", shadelab " << str(b);
     }
     EXPECT_EQ(differences, 0) << family.name;
     EXPECT_GT(covered, 2000u) << family.name;  // the scene covers samples at all
@@ -360,15 +377,34 @@ TEST_F(Multisample, CentroidPositionsAreLlvmpipes) {
     for (size_t i = 0; i < gl.size(); ++i) {
       const vec4 a = gl[i], b = ours.color_data()[i];
       const int x = int(i / kSamples) % kW, y = int(i / kSamples / kW);
-      const bool same = a.w == b.w && (a.w == 0 || nearest_candidate(a, x, y) ==
-                                                       nearest_candidate(b, x, y));
+      const bool same =
+          a.w == b.w && (a.w == 0 || nearest_candidate(a, x, y) == nearest_candidate(b, x, y));
       if (!same && ++differences <= 5)
         ADD_FAILURE() << family.name << ": pixel (" << (i / kSamples) % kW << ", "
-                      << i / kSamples / kW << ") sample " << i % kSamples << ": llvmpipe "
-                      << str(a) << ", shadelab " << str(b);
+                      << i / kSamples / kW << ") sample " << i % kSamples << ": llvmpipe " << str(a)
+                      << ", shadelab " << str(b);
     }
     EXPECT_EQ(differences, 0) << family.name;
   }
+}
+
+// glSampleMaski: the same samples left, on the random triangles, for a few masks.
+TEST_F(Multisample, SampleMaskIsLlvmpipes) {
+  const std::vector<Vertex> vertices = counting_vertices(families()[0].triangles);
+  for (const uint32_t mask : {0b0110u, 0b1001u, 0b0001u}) {
+    draw(vertices, false, mask);
+    const SampleImage gl = read_samples();
+    const sl::Framebuffer ours = render_shadelab_samples(vertices, mask);
+    int differences = 0;
+    for (size_t i = 0; i < gl.size(); ++i)
+      if ((gl[i].x != ours.color_data()[i].x || gl[i].y != ours.color_data()[i].y) &&
+          ++differences <= 5)
+        ADD_FAILURE() << "mask " << mask << ": pixel (" << (i / kSamples) % kW << ", "
+                      << i / kSamples / kW << ") sample " << i % kSamples << ": llvmpipe "
+                      << str(gl[i]) << ", shadelab " << str(ours.color_data()[i]);
+    EXPECT_EQ(differences, 0) << mask;
+  }
+  glDisable(GL_SAMPLE_MASK);
 }
 
 }  // namespace

@@ -67,6 +67,13 @@ struct ColorMask {
   bool none() const { return !r && !g && !b && !a; }
 };
 
+// The multisample fragment operations. glSampleMaski(0, mask) with GL_SAMPLE_MASK enabled
+// when present: bit s clear removes sample s from every fragment's coverage. They apply to
+// multisample framebuffers only, as in GL.
+struct MultisampleState {
+  std::optional<uint32_t> sample_mask;
+};
+
 // A run-time change of one varying's interpolation qualifier, so a user can flip a
 // varying between smooth, noperspective and flat without recompiling the shader.
 struct QualifierOverride {
@@ -81,6 +88,7 @@ struct PipelineState {
   DepthRange depth_range;
   std::optional<ScissorRect> scissor;
   RasterizerState rasterizer;
+  MultisampleState multisample;
   DepthState depth;
   BlendState blend;
   ColorMask color_mask;

@@ -39,7 +39,7 @@ const char* to_string(DepthTestResult result);
 
 // One sample of a traced fragment's pixel, in a multisample framebuffer.
 struct SampleTrace {
-  float x = 0, y = 0;            // its window position (sample_positions() in its pixel)
+  float x = 0, y = 0;             // its window position (sample_positions() in its pixel)
   std::array<int64_t, 3> edge{};  // exact edge values there, fixed units^2
   bool covered = false;           // every edge test passed there (the tie rule)
   float depth = 0;                // the depth tested there (interpolated, or gl_FragDepth)
