@@ -79,18 +79,6 @@ struct VaryingShader {
   }
 };
 
-// Writes gl_FragCoord as the colour.
-struct FragCoordShader {
-  struct Uniforms {};
-  static constexpr std::array<Varying, 0> varyings{};
-  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<0>& out) {
-    out.position = in[0];
-  }
-  static void fragment(const Fragment<0>& in, const Uniforms&, FragmentOutput& out) {
-    out.color[0] = in.frag_coord();
-  }
-};
-
 // One scalar varying g (attribute 1's x) with qualifier Q; writes (dFdx g, dFdy g,
 // fwidth g, gl_HelperInvocation) through the per-fragment interface.
 template <Qualifier Q>
@@ -607,7 +595,7 @@ TEST(Interpolation, FragCoordIsPixelCentreWindowDepthAndInverseW) {
     state.depth_range = c.depth_range;
     Framebuffer framebuffer(kPiglitSize, kPiglitSize);
     framebuffer.clear_color(kClearColor);
-    draw_triangle<FragCoordShader>(renderer, framebuffer, state, clip, Triangle{});
+    draw_triangle<testing::FragCoordShader>(renderer, framebuffer, state, clip, Triangle{});
     const ReferenceTriangle reference(clip, mapping_of(state, framebuffer));
 
     // Depth and 1/w are linear in screen space; the tolerance argument of kRelativeTolerance

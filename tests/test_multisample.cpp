@@ -214,19 +214,6 @@ TEST(MultisampleCoverage, TriangleBetweenPixelCentres) {
   EXPECT_EQ(framebuffer.sample_primitive_id(10, 10, 1), kNoPrimitive);
 }
 
-// Colour = gl_FragCoord.xy: shading runs once, at the pixel's centre.
-struct FragCoordShader {
-  struct Uniforms {};
-  static constexpr std::array<Varying, 0> varyings{};
-  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<0>& out) {
-    out.position = in[0];
-  }
-  static void fragment(const Fragment<0>& in, const Uniforms&, FragmentOutput& out) {
-    const glm::vec4 coord = in.frag_coord();
-    out.color[0] = glm::vec4(coord.x, coord.y, coord.z, 1.0f);
-  }
-};
-
 TEST(MultisampleDepth, PerSampleDepthAndTest) {
   // One triangle over the framebuffer with window depth z = x / 128, depth-tested against
   // a cleared 31.5 / 128: pixel 31's samples 0 and 2 (x = 31.375, 31.125) pass and 1 and 3
@@ -241,7 +228,8 @@ TEST(MultisampleDepth, PerSampleDepthAndTest) {
   renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = cleared});
   PipelineState state;
   state.depth.test = true;
-  const DrawStatistics stats = renderer.draw<FragCoordShader>(framebuffer, state, draw.input, {});
+  const DrawStatistics stats =
+      renderer.draw<testing::FragCoordShader>(framebuffer, state, draw.input, {});
   const auto positions = sample_positions(4);
   uint64_t passed = 0;
   for (uint32_t x = 0; x < uint32_t(kSize); ++x) {

@@ -70,6 +70,18 @@ struct ThreeQualifierShader {
   }
 };
 
+// Writes gl_FragCoord as the colour.
+struct FragCoordShader {
+  struct Uniforms {};
+  static constexpr std::array<Varying, 0> varyings{};
+  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<0>& out) {
+    out.position = in[0];
+  }
+  static void fragment(const Fragment<0>& in, const Uniforms&, FragmentOutput& out) {
+    out.color[0] = in.frag_coord();
+  }
+};
+
 // Red = gl_FrontFacing; the vertex shader passes attribute 0 through as the clip position.
 struct FacingShader {
   struct Uniforms {};

@@ -230,14 +230,8 @@ sl::Framebuffer render_shadelab_samples(const std::vector<Vertex>& vertices,
                                         std::optional<uint32_t> sample_mask = std::nullopt) {
   sl::Renderer renderer({.threads = 1});
   sl::Framebuffer framebuffer(kW, kH, {.samples = kSamples, .depth = false});
-  std::vector<float> pos, attr, flat;
-  for (const Vertex& v : vertices) {
-    pos.insert(pos.end(), {v.pos.x, v.pos.y, v.pos.z, v.pos.w});
-    attr.insert(attr.end(), {v.attr.x, v.attr.y, v.attr.z, v.attr.w});
-    flat.insert(flat.end(), {v.flat.x, v.flat.y, v.flat.z, v.flat.w});
-  }
-  const std::array<sl::VertexAttribute, 3> attributes{
-      sl::VertexAttribute{pos, 4}, sl::VertexAttribute{attr, 4}, sl::VertexAttribute{flat, 4}};
+  const VertexStreams streams(vertices);
+  const std::array<sl::VertexAttribute, 3> attributes = streams.attributes();
   sl::DrawInput input;
   input.attributes = attributes;
   input.count = uint32_t(vertices.size());

@@ -70,20 +70,22 @@ Scene counting_scene(const std::string& name, const std::vector<ClipTriangle>& t
   return scene;
 }
 
+VertexStreams::VertexStreams(const std::vector<Vertex>& vertices) {
+  for (const Vertex& v : vertices) {
+    pos.insert(pos.end(), {v.pos.x, v.pos.y, v.pos.z, v.pos.w});
+    attr.insert(attr.end(), {v.attr.x, v.attr.y, v.attr.z, v.attr.w});
+    flat.insert(flat.end(), {v.flat.x, v.flat.y, v.flat.z, v.flat.w});
+  }
+}
+
 Image render_shadelab(const Scene& scene) {
   sl::Renderer renderer({.threads = 1});
   sl::Framebuffer framebuffer(kW, kH, {.color_attachments = 4, .depth = true});
   for (uint32_t a = 0; a < 4; ++a) framebuffer.clear_color(vec4(0.0f), a);
   framebuffer.clear_depth(1.0f);
   for (const DrawCall& draw : scene.draws) {
-    std::vector<float> pos, attr, flat;
-    for (const Vertex& v : draw.vertices) {
-      pos.insert(pos.end(), {v.pos.x, v.pos.y, v.pos.z, v.pos.w});
-      attr.insert(attr.end(), {v.attr.x, v.attr.y, v.attr.z, v.attr.w});
-      flat.insert(flat.end(), {v.flat.x, v.flat.y, v.flat.z, v.flat.w});
-    }
-    const std::array<sl::VertexAttribute, 3> attributes{
-        sl::VertexAttribute{pos, 4}, sl::VertexAttribute{attr, 4}, sl::VertexAttribute{flat, 4}};
+    const VertexStreams streams(draw.vertices);
+    const std::array<sl::VertexAttribute, 3> attributes = streams.attributes();
     sl::DrawInput input;
     input.attributes = attributes;
     input.count = uint32_t(draw.vertices.size());

@@ -100,6 +100,16 @@ struct Rendered {
   Image gl, sl;
 };
 
+// Vertices as shadelab's three attributes (the position, attr and flat), owning their floats.
+struct VertexStreams {
+  std::vector<float> pos, attr, flat;
+  explicit VertexStreams(const std::vector<Vertex>& vertices);
+  std::array<sl::VertexAttribute, 3> attributes() const {
+    return {sl::VertexAttribute{pos, 4}, sl::VertexAttribute{attr, 4},
+            sl::VertexAttribute{flat, 4}};
+  }
+};
+
 // The scene drawn by shadelab on one thread (the images are the same on any number).
 Image render_shadelab(const Scene& scene);
 
