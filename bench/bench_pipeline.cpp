@@ -76,8 +76,9 @@ DrawStatistics draw_frame(Renderer& renderer, Framebuffer& framebuffer, const Fr
 }
 
 // The timed loop: whole frames (clear colour and depth, draw), then the last frame's counts.
-void run_frames(benchmark::State& state, Renderer& renderer, const Frame& frame) {
-  Framebuffer framebuffer(kWidth, kHeight);
+void run_frames(benchmark::State& state, Renderer& renderer, const Frame& frame,
+                const FramebufferLayout& layout = {}) {
+  Framebuffer framebuffer(kWidth, kHeight, layout);
   // One untimed frame first: the first frame touches the renderer's scratch memory for the
   // first time (page faults worth several frames on the dragon), and a benchmark that runs
   // a frame only once or twice would time that instead of the steady frame rate.
@@ -158,6 +159,24 @@ void BM_DragonFrame(benchmark::State& state) {
 BENCHMARK(BM_DragonFrame)
     ->ArgNames({"threads", "per_vertex", "cull"})
     ->ArgsProduct({{1, 2}, {0, 1}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The dragon frame (per-fragment Phong, no culling) into a framebuffer of 1, 2, 4 or 8
+// samples, shaded once per pixel: what multisampling costs (issue 30's frame at 4).
+void BM_MultisampleDragonFrame(benchmark::State& state) {
+  const Mesh* mesh = dragon();
+  if (!mesh) {
+    state.SkipWithError("the dragon is not fetched: run tools/fetch_dragon.sh");
+    return;
+  }
+  Renderer renderer({.threads = uint32_t(state.range(0))});
+  run_frames(state, renderer, dragon_frame(*mesh, false, false),
+             {.samples = uint32_t(state.range(1))});
+}
+BENCHMARK(BM_MultisampleDragonFrame)
+    ->ArgNames({"threads", "samples"})
+    ->ArgsProduct({{1, 2}, {1, 2, 4, 8}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
