@@ -43,7 +43,11 @@ struct QuadBatch {
     for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
       const uint32_t same_place =
           uint32_t(quad < quad_count) & uint32_t(quad_x[quad] == x) & uint32_t(quad_y[quad] == y);
-      shared |= same_place ? (uint32_t(coverage) >> (4 * quad)) & lanes : 0u;
+      // Probability 1/2 tells GCC the choice is unpredictable: it selects (cmov) instead of
+      // branching, which a mesh's coin tosses mispredict.
+      shared |= __builtin_expect_with_probability(same_place, 1u, 0.5)
+                    ? (uint32_t(coverage) >> (4 * quad)) & lanes
+                    : 0u;
     }
     return shared != 0;
   }
