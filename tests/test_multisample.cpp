@@ -397,7 +397,11 @@ TEST(MultisampleTrace, RecordsEverySample) {
     EXPECT_EQ(sample.stored_depth, covered ? 1.0f : 0.0f);
     EXPECT_EQ(sample.written, covered) << s;
     EXPECT_EQ(sample.written_color, framebuffer.sample_color(2, 10, s)) << s;
-    EXPECT_EQ(sample.depth, covered ? framebuffer.sample_depth(2, 10, s) : sample.depth);
+    // The triangle lies at depth 1/2: every sample interpolates exactly that.
+    EXPECT_EQ(sample.depth, 0.5f) << s;
+    if (covered) {
+      EXPECT_EQ(framebuffer.sample_depth(2, 10, s), 0.5f) << s;
+    }
   }
   // The centroid varyings against the exact reference at sample 0, the others at the centre.
   const ExactReference exact = exact_reference(f);

@@ -76,13 +76,6 @@ bool depth_test_passes(CompareFunc func, float incoming, float stored) {
   return false;
 }
 
-void write_color_masked(const ColorMask& mask, const glm::vec4& value, glm::vec4& destination) {
-  if (mask.r) destination.r = value.r;
-  if (mask.g) destination.g = value.g;
-  if (mask.b) destination.b = value.b;
-  if (mask.a) destination.a = value.a;
-}
-
 glm::vec4 blend_colors(const BlendState& blend, const glm::vec4& source,
                        const glm::vec4& destination) {
   const glm::vec4 src_rgb = blend_factor(blend.src_rgb, source, destination);

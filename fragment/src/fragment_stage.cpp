@@ -605,14 +605,10 @@ inline void FragmentStage<I>::write_colors(const Lanes& lanes, const BatchOutput
       glm::vec4& destination = color[lanes.pixel[lane]];
       glm::vec4 value(channel[0][lane], channel[1][lane], channel[2][lane], channel[3][lane]);
       if (state_.blend.enabled) value = blend_colors(state_.blend, value, destination);
-      if (mask.all()) {
+      if (mask.all())
         destination = value;
-      } else {
-        if (mask.r) destination.r = value.r;
-        if (mask.g) destination.g = value.g;
-        if (mask.b) destination.b = value.b;
-        if (mask.a) destination.a = value.a;
-      }
+      else
+        write_color_masked(mask, value, destination);
     });
   }
 }
@@ -627,13 +623,7 @@ void FragmentStage<I>::interpolate_samples(const QuadBatch& batch, Lanes& lanes)
   // kernel reads set values in every lane.
   for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
     const TriangleSetup& tri = *batch.triangle[quad];
-    std::array<std::array<int64_t, kMaxSamples>, 3> to_sample;
-    for (int e = 0; e < 3; ++e) {
-      const EdgeFunction edge = shadelab::edge(tri, e);
-      for (uint32_t s = 0; s < samples; ++s)
-        to_sample[e][s] = int64_t(edge.a) * (pattern.x[s] - kSubpixelHalf) +
-                          int64_t(edge.b) * (pattern.y[s] - kSubpixelHalf);
-    }
+    const SampleSteps to_sample = sample_steps(tri, pattern);
     for (uint32_t i = 0; i < 4; ++i) {
       const uint32_t lane = 4 * quad + i;
       lanes.samples->mask[lane] =
@@ -667,9 +657,8 @@ uint16_t FragmentStage<I>::sampled_lanes(const Lanes& lanes, uint16_t covered) c
 // computed as shade() computes the centre's, so that a centre centroid is the centre bit for
 // bit.
 template <FragmentInstrumentation I>
-void FragmentStage<I>::centroid_weights(
-    const TriangleSetup& tri, const std::array<std::array<int64_t, kMaxSamples>, 3>& to_sample,
-    uint32_t lane, Lanes& lanes) const {
+void FragmentStage<I>::centroid_weights(const TriangleSetup& tri, const SampleSteps& to_sample,
+                                        uint32_t lane, Lanes& lanes) const {
   SampleLanes& samples = *lanes.samples;
   const uint32_t covered = samples.mask[lane], all = (1u << state_.samples.count) - 1u;
   std::array<float, 3> b{lanes.b0[lane], lanes.b1[lane], lanes.b2[lane]};
@@ -838,21 +827,17 @@ void FragmentStage<I>::trace_samples(const TraceRecord& r, uint32_t lane, Fragme
   const Masks& masks = *r.masks;
   const SamplePattern& pattern = state_.samples;
   const std::span<const SamplePosition> positions = sample_positions(pattern.count);
-  const TriangleSetup& tri = *r.batch->triangle[lane / 4];
+  const SampleSteps to_sample = sample_steps(*r.batch->triangle[lane / 4], pattern);
   const uint16_t bit = uint16_t(1u << lane);
   const uint32_t passed = lanes.samples->mask[lane];  // after the depth tests
   const size_t first = size_t(lanes.pixel[lane]) * pattern.count;
+  const bool late = !state_.early_depth && (masks.late_tested & bit);
   for (uint32_t s = 0; s < pattern.count; ++s) {
     SampleTrace& sample = f.samples.emplace_back();
     sample.x = float(f.x) + positions[s].x;
     sample.y = float(f.y) + positions[s].y;
-    for (int e = 0; e < 3; ++e) {
-      const EdgeFunction edge = shadelab::edge(tri, e);
-      sample.edge[e] = lanes.edge[e][lane] + int64_t(edge.a) * (pattern.x[s] - kSubpixelHalf) +
-                       int64_t(edge.b) * (pattern.y[s] - kSubpixelHalf);
-    }
+    for (int e = 0; e < 3; ++e) sample.edge[e] = lanes.edge[e][lane] + to_sample[e][s];
     sample.covered = (r.covered_samples[lane] >> s) & 1u;
-    const bool late = !state_.early_depth && (masks.late_tested & bit);
     sample.depth = late && state_.writes_depth ? lanes.depth[lane] : lanes.samples->depth[s][lane];
     sample.stored_depth = r.stored_sample_depth[s][lane];
     const bool sample_passed = (passed >> s) & 1u;

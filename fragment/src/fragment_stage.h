@@ -176,14 +176,13 @@ class FragmentStage {
   // The steps, each its own function to read, compiled into run() as one (always_inline):
   // called apart, the lanes' arrays go through memory between them, and the frames slow
   // down measurably (docs/performance.md).
-  // Shades `batch` (1 to kBatchQuads quads), after padding it (QuadBatch::pad), in the
-  // tile's `lanes` and kernel input `in` (shade_tile).
   void shade_tile_samples(uint32_t tile, const PixelRect& rect, std::span<const TileBins> chunks,
                           FragmentCounters& counters, std::vector<FragmentTrace>* trace) const;
   // The kernel's input with its pointers into `lanes`, and the draw's modes.
   FragmentKernelInput kernel_input(Lanes& lanes) const;
-  // kMultisample: the framebuffer has several samples (compiled apart, so that a
-  // single-sample draw has no code for them).
+  // Shades `batch` (1 to kBatchQuads quads), after padding it (QuadBatch::pad), in the
+  // tile's `lanes` and kernel input `in` (shade_tile). kMultisample: the framebuffer has
+  // several samples (compiled apart, so that a single-sample draw has no code for them).
   template <bool kMultisample>
   void shade_batch(QuadBatch& batch, Lanes& lanes, FragmentKernelInput& in,
                    FragmentCounters& counters, std::vector<FragmentTrace>* trace) const;
@@ -211,9 +210,8 @@ class FragmentStage {
   // depth test and the writes per sample.
   void interpolate_samples(const QuadBatch& batch, Lanes& lanes) const;
   uint16_t sampled_lanes(const Lanes& lanes, uint16_t covered) const;
-  void centroid_weights(const TriangleSetup& tri,
-                        const std::array<std::array<int64_t, kMaxSamples>, 3>& to_sample,
-                        uint32_t lane, Lanes& lanes) const;
+  void centroid_weights(const TriangleSetup& tri, const SampleSteps& to_sample, uint32_t lane,
+                        Lanes& lanes) const;
   uint16_t depth_test_samples(Lanes& lanes, uint16_t mask, bool fragment_depth) const;
   void write_samples(const QuadBatch& batch, const Lanes& lanes, const BatchOutput& out,
                      uint16_t live) const;

@@ -147,11 +147,11 @@ void rasterize_triangle(const TriangleSetup& tri, const PixelBounds& bounds,
 // are `value` (less nothing: the real values), bit samples * i + s for sample s of lane i.
 // `to_sample[e][s]` is edge e's change from a pixel's centre to its sample s, less the
 // edge's min_covered.
-inline uint32_t quad_sample_coverage(
-    const std::array<int64_t, 3>& value, const std::array<int64_t, 3>& step_x,
-    const std::array<int64_t, 3>& step_y,
-    const std::array<std::array<int64_t, kMaxSamples>, 3>& to_sample, uint32_t samples,
-    uint32_t inside) {
+inline uint32_t quad_sample_coverage(const std::array<int64_t, 3>& value,
+                                     const std::array<int64_t, 3>& step_x,
+                                     const std::array<int64_t, 3>& step_y,
+                                     const SampleSteps& to_sample, uint32_t samples,
+                                     uint32_t inside) {
   uint32_t covered = 0;
   for (uint32_t lane = 0; lane < 4; ++lane) {
     if (!(inside & (1u << lane))) continue;
@@ -178,15 +178,13 @@ void rasterize_triangle_samples(const TriangleSetup& tri, const PixelBounds& bou
   const int32_t quad_x0 = rect.min_x & ~1;
   const int32_t quad_y0 = rect.min_y & ~1;
   std::array<int64_t, 3> row_start, step_x, step_y;
-  std::array<std::array<int64_t, kMaxSamples>, 3> to_sample;
+  SampleSteps to_sample = sample_steps(tri, pattern);
   for (int e = 0; e < 3; ++e) {
     const EdgeFunction edge = shadelab::edge(tri, e);
     row_start[e] = evaluate_edge(edge, pixel_center_fixed(quad_x0), pixel_center_fixed(quad_y0));
     step_x[e] = edge.step_x();
     step_y[e] = edge.step_y();
-    for (uint32_t s = 0; s < pattern.count; ++s)
-      to_sample[e][s] = int64_t(edge.a) * (pattern.x[s] - kSubpixelHalf) +
-                        int64_t(edge.b) * (pattern.y[s] - kSubpixelHalf) - edge.min_covered;
+    for (uint32_t s = 0; s < pattern.count; ++s) to_sample[e][s] -= edge.min_covered;
   }
   for (int32_t y = quad_y0; y <= rect.max_y; y += 2) {
     uint32_t rows = 0xF;

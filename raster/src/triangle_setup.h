@@ -102,6 +102,20 @@ inline EdgeFunction edge(const TriangleSetup& tri, int i) {
                       (tri.flags & (TriangleSetup::kInclusiveEdge0 << i)) ? 0 : 1};
 }
 
+// Each edge's exact change from a pixel's centre to each of the pattern's samples:
+// steps[e][s] for edge e (edge()) and sample s.
+using SampleSteps = std::array<std::array<int64_t, kMaxSamples>, 3>;
+inline SampleSteps sample_steps(const TriangleSetup& tri, const SamplePattern& pattern) {
+  SampleSteps steps{};
+  for (int e = 0; e < 3; ++e) {
+    const EdgeFunction function = edge(tri, e);
+    for (uint32_t s = 0; s < pattern.count; ++s)
+      steps[e][s] = int64_t(function.a) * (pattern.x[s] - kSubpixelHalf) +
+                    int64_t(function.b) * (pattern.y[s] - kSubpixelHalf);
+  }
+  return steps;
+}
+
 // What setup needs from the draw, decided once per draw.
 struct SetupState {
   ViewportTransform viewport;

@@ -104,7 +104,13 @@ glm::vec4 blend_colors(const BlendState& blend, const glm::vec4& source,
 bool depth_test_passes(CompareFunc func, float incoming, float stored);
 
 // glColorMask: the channels `mask` enables, from `value` into `destination`.
-void write_color_masked(const ColorMask& mask, const glm::vec4& value, glm::vec4& destination);
+inline void write_color_masked(const ColorMask& mask, const glm::vec4& value,
+                               glm::vec4& destination) {
+  if (mask.r) destination.r = value.r;
+  if (mask.g) destination.g = value.g;
+  if (mask.b) destination.b = value.b;
+  if (mask.a) destination.a = value.a;
+}
 
 // The pixels a draw may write: its viewport (its size resolved: GL's default of the
 // framebuffer's size already applied), the scissor where it has one, and the framebuffer,
