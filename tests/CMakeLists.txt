@@ -44,6 +44,7 @@ shadelab_test(test_shaders)
 shadelab_test(test_mesh COST 10)
 shadelab_test(test_scene_file LIBS shadelab::scene)
 shadelab_test(test_multisample LIBS shadelab::scene shadelab::crosscheck)
+shadelab_test(test_sample_shading LIBS shadelab::scene)
 # The import's child process is tested through its internal header, which only a static
 # build links (a shared library exports the public API alone).
 if(NOT BUILD_SHARED_LIBS)

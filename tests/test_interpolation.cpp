@@ -153,7 +153,9 @@ void with_varying_shader(Qualifier declared, F&& f) {
       return;
     case Qualifier::Centroid:
     case Qualifier::NoPerspectiveCentroid:
-      ADD_FAILURE() << "centroid is tested in test_multisample";
+    case Qualifier::Sample:
+    case Qualifier::NoPerspectiveSample:
+      ADD_FAILURE() << "centroid and sample are tested in test_multisample";
       return;
   }
 }

@@ -265,29 +265,14 @@ struct CentroidShader {
   }
 };
 
-// A draw of window-space vertices (x, y, w) whose attribute 1 is (x, y).
-struct WindowDraw {
-  std::vector<float> positions, windows;
-  std::vector<VertexAttribute> attributes;
-  DrawInput input;
-  explicit WindowDraw(const std::vector<std::array<double, 3>>& vertices) {
-    for (const auto& [x, y, w] : vertices) {
-      const glm::vec4 clip = testing::clip_from_window(x, y, 0.5, w, kSize, kSize);
-      positions.insert(positions.end(), {clip.x, clip.y, clip.z, clip.w});
-      windows.insert(windows.end(), {float(x), float(y), 0.0f, 1.0f});
-    }
-    attributes = {{positions, 4}, {windows, 4}};
-    input.attributes = attributes;
-    input.count = uint32_t(vertices.size());
-  }
-};
+using testing::WindowDraw;
 
 // The right edge at x = 2.5 crosses rows 0 to 63; the others lie far to the left.
 const std::vector<std::array<double, 3>> kRightEdgeAt2_5{
     {2.5, -100.0, 1.0}, {2.5, 100.0, 1.0}, {-200.0, 0.0, 1.0}};
 
 TEST(MultisampleCentroid, PartlyCoveredPixelsInterpolateAtTheFirstCoveredSample) {
-  WindowDraw draw(kRightEdgeAt2_5);
+  WindowDraw draw(kRightEdgeAt2_5, kSize);
   Renderer renderer({.threads = 1});
   Framebuffer framebuffer(kSize, kSize, {.samples = 4});
   renderer.draw<CentroidShader>(framebuffer, PipelineState{}, draw.input, {});
@@ -339,7 +324,7 @@ double perspective_value(const std::vector<std::array<double, 3>>& v, double px,
 TEST(MultisampleCentroid, SmoothCentroidIsPerspectiveCorrectAtTheSample) {
   const std::vector<std::array<double, 3>> vertices{
       {2.5, -100.0, 1.0}, {2.5, 100.0, 4.0}, {-200.0, 0.0, 2.0}};
-  WindowDraw draw(vertices);
+  WindowDraw draw(vertices, kSize);
   Renderer renderer({.threads = 1});
   Framebuffer framebuffer(kSize, kSize, {.samples = 4});
   renderer.draw<SmoothCentroidShader>(framebuffer, PipelineState{}, draw.input, {});
@@ -354,7 +339,7 @@ TEST(MultisampleCentroid, SmoothCentroidIsPerspectiveCorrectAtTheSample) {
 }
 
 TEST(MultisampleCentroid, IsTheCentreInASingleSampleFramebuffer) {
-  WindowDraw draw(kRightEdgeAt2_5);
+  WindowDraw draw(kRightEdgeAt2_5, kSize);
   Renderer renderer({.threads = 1});
   Framebuffer framebuffer(kSize, kSize);
   renderer.draw<CentroidShader>(framebuffer, PipelineState{}, draw.input, {});
@@ -369,7 +354,7 @@ TEST(MultisampleCentroid, IsTheCentreInASingleSampleFramebuffer) {
 // Pixel (2, 10) of the right edge at x = 2.5: samples 0 and 2 covered, 1 and 3 not; the
 // centroid is sample 0; the traced values match the framebuffer and the exact reference.
 TEST(MultisampleTrace, RecordsEverySample) {
-  WindowDraw draw(kRightEdgeAt2_5);
+  WindowDraw draw(kRightEdgeAt2_5, kSize);
   Renderer renderer({.threads = 1});
   Framebuffer framebuffer(kSize, kSize, {.samples = 4});
   renderer.clear(framebuffer, {.color = glm::vec4(0.0f), .depth = 1.0f});

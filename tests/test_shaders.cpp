@@ -375,7 +375,7 @@ Expectation per_vertex(DoubleModel model, Qualifier color = Qualifier::Smooth,
     const std::array<glm::dvec3, 3> colors{vertex_color(model, t, 0, reverse_normal),
                                            vertex_color(model, t, 1, reverse_normal),
                                            vertex_color(model, t, 2, reverse_normal)};
-    // Single-sample frames: centroid is the centre.
+    // Single-sample frames: centroid and sample are the centre.
     switch (interpolation_of(color)) {
       case Qualifier::Smooth:
         return interpolate(w.perspective, colors);
@@ -384,6 +384,8 @@ Expectation per_vertex(DoubleModel model, Qualifier color = Qualifier::Smooth,
       case Qualifier::Flat:
       case Qualifier::Centroid:
       case Qualifier::NoPerspectiveCentroid:
+      case Qualifier::Sample:
+      case Qualifier::NoPerspectiveSample:
         break;
     }
     return colors[provoking];

@@ -54,6 +54,27 @@ struct ScalarDraw {
   ScalarDraw& operator=(const ScalarDraw&) = delete;
 };
 
+// A draw of window-space vertices (x, y, w) at depth 1/2 of a size x size framebuffer,
+// whose attribute 1 is (x, y, 0, 1). It owns the data its DrawInput points into.
+struct WindowDraw {
+  std::vector<float> positions, windows;
+  std::vector<VertexAttribute> attributes;
+  DrawInput input;
+
+  WindowDraw(const std::vector<std::array<double, 3>>& vertices, uint32_t size) {
+    for (const auto& [x, y, w] : vertices) {
+      const glm::vec4 clip = clip_from_window(x, y, 0.5, w, size, size);
+      positions.insert(positions.end(), {clip.x, clip.y, clip.z, clip.w});
+      windows.insert(windows.end(), {float(x), float(y), 0.0f, 1.0f});
+    }
+    attributes = {{positions, 4}, {windows, 4}};
+    input.attributes = attributes;
+    input.count = uint32_t(vertices.size());
+  }
+  WindowDraw(const WindowDraw&) = delete;
+  WindowDraw& operator=(const WindowDraw&) = delete;
+};
+
 // Colour = (smooth, noperspective, flat, 1) of attribute 1's x, one varying of each
 // qualifier; attribute 0 is the clip position.
 struct ThreeQualifierShader {

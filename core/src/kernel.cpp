@@ -7,7 +7,7 @@ namespace {
 std::string varying_problem(uint32_t index, const Varying& varying) {
   const std::string which = "varying " + std::to_string(index);
   if (!varying.name) return which + " has no name";
-  if (uint32_t(varying.qualifier) > uint32_t(Qualifier::NoPerspectiveCentroid))
+  if (uint32_t(varying.qualifier) > uint32_t(Qualifier::NoPerspectiveSample))
     return which + " (" + printable(varying.name) + ") has qualifier " +
            std::to_string(uint32_t(varying.qualifier)) + ", which is none of GLSL's";
   if (varying.components < 1 || varying.components > 4)

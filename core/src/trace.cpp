@@ -20,6 +20,20 @@ const char* to_string(DepthTestResult result) {
   return "unknown";
 }
 
+const char* to_string(InterpolationSite site) {
+  switch (site) {
+    case InterpolationSite::Centre:
+      return "centre";
+    case InterpolationSite::Centroid:
+      return "centroid";
+    case InterpolationSite::Sample:
+      return "sample";
+    case InterpolationSite::None:
+      return "none (flat)";
+  }
+  return "unknown";
+}
+
 std::vector<std::string> varying_component_names(std::span<const Varying> varyings) {
   std::vector<std::string> names;
   for (const Varying& varying : varyings)
@@ -76,20 +90,33 @@ ExactReference exact_reference(const FragmentTrace& fragment) {
                reference.perspective_barycentric);
   for (int i = 0; i < 3; ++i)
     reference.depth += reference.screen_barycentric[i] * double(fragment.window_z[i]);
-  // Where centroid components are interpolated: the centre unless a sample was chosen.
+  // Where centroid components are interpolated: the centre unless a sample was chosen;
+  // and the shaded sample, shaded per sample.
   std::array<double, 3> centroid_screen = reference.screen_barycentric;
   std::array<double, 3> centroid_perspective = reference.perspective_barycentric;
   if (fragment.centroid_sample >= 0)
     barycentrics(fragment, fragment.samples.at(size_t(fragment.centroid_sample)).edge,
                  centroid_screen, centroid_perspective);
+  std::array<double, 3> sample_screen = reference.screen_barycentric;
+  std::array<double, 3> sample_perspective = reference.perspective_barycentric;
+  if (fragment.sample_id >= 0)
+    barycentrics(fragment, fragment.samples.at(size_t(fragment.sample_id)).edge, sample_screen,
+                 sample_perspective);
 
   const size_t components = fragment.qualifier.size();
   for (size_t c = 0; c < components; ++c) {
     const Qualifier qualifier = fragment.qualifier[c];
-    const bool centroid = is_centroid(qualifier);
-    const std::array<double, 3>& screen = centroid ? centroid_screen : reference.screen_barycentric;
-    const std::array<double, 3>& perspective =
-        centroid ? centroid_perspective : reference.perspective_barycentric;
+    const InterpolationSite site = c < fragment.site.size() ? fragment.site[c]
+                                   : is_centroid(qualifier) ? InterpolationSite::Centroid
+                                                            : InterpolationSite::Centre;
+    const bool centroid = site == InterpolationSite::Centroid;
+    const bool sample = site == InterpolationSite::Sample;
+    const std::array<double, 3>& screen = centroid ? centroid_screen
+                                          : sample ? sample_screen
+                                                   : reference.screen_barycentric;
+    const std::array<double, 3>& perspective = centroid ? centroid_perspective
+                                               : sample ? sample_perspective
+                                                        : reference.perspective_barycentric;
     double value = 0;
     if (qualifier == Qualifier::Flat) {
       value = fragment.vertex_varyings[provoking_setup_vertex(fragment) * components + c];

@@ -86,6 +86,10 @@ std::string to_string(Qualifier qualifier) {
       return "centroid";
     case Qualifier::NoPerspectiveCentroid:
       return "noperspective centroid";
+    case Qualifier::Sample:
+      return "sample";
+    case Qualifier::NoPerspectiveSample:
+      return "noperspective sample";
   }
   return "unknown";
 }

@@ -626,6 +626,11 @@ RayCastStatistics RayCaster::draw(RayCastTarget& target, const PipelineState& st
   // the pool's loops.
   const PipelineFloatMode mode;
   if (const std::optional<std::string> problem = kernel_problem(kernel)) fail(draws_, *problem);
+  // Its rays give each lane its varyings, not the planes interpolate_at_* evaluates.
+  if (kernel.interpolates_at)
+    fail(draws_,
+         "the shader calls interpolateAtCentroid, -Sample or -Offset, which the ray cast "
+         "cannot evaluate");
   if (uniforms.size != kernel.uniforms_size)
     fail(draws_, "the shader reads ", kernel.uniforms_size, " bytes of uniforms but the draw ",
          "passes ", uniforms.size);
@@ -786,7 +791,8 @@ void interpolate_lanes(const PreparedDraw& draw, uint32_t primitive, CastLanes& 
       const float v1 = draw.varyings[size_t(corner[1]) * n + c];
       const float v2 = draw.varyings[size_t(corner[2]) * n + c];
       float value = 0;
-      // The ray cast draws single-sample framebuffers, where centroid is the centre.
+      // The ray cast draws single-sample framebuffers, where centroid and sample are the
+      // centre.
       switch (interpolation_of(draw.qualifier[c])) {
         case Qualifier::Smooth:
           value = float(l[0] * v0 + l[1] * v1 + l[2] * v2);
@@ -799,7 +805,9 @@ void interpolate_lanes(const PreparedDraw& draw, uint32_t primitive, CastLanes& 
           break;
         case Qualifier::Centroid:
         case Qualifier::NoPerspectiveCentroid:
-          break;  // interpolation_of() leaves neither
+        case Qualifier::Sample:
+        case Qualifier::NoPerspectiveSample:
+          break;  // interpolation_of() leaves none of these
       }
       lanes.varyings[c][lane] = value;
     }
@@ -822,6 +830,14 @@ FragmentKernelInput kernel_input(int32_t qx, int32_t qy, uint32_t primitive,
   in.frag_z = &lanes.frag_z;
   in.frag_w = &lanes.frag_w;
   in.varyings = lanes.varyings.data();
+  // One sample per pixel: gl_SampleMaskIn is the pixel's one sample.
+  static constexpr std::array<uint32_t, kBatchLanes> kOneSample = [] {
+    std::array<uint32_t, kBatchLanes> mask{};
+    mask.fill(1u);
+    return mask;
+  }();
+  in.sample_positions = sample_positions(1).data();
+  in.sample_mask_in = &kOneSample;
   return in;
 }
 

@@ -79,6 +79,18 @@ class BatchTimer {
   uint64_t mark_;
 };
 
+// Where a component of `mode` is interpolated (trace.h).
+InterpolationSite site_of(InterpolationMode mode, bool multisample, bool all_at_sample) {
+  if (mode == InterpolationMode::Flat) return InterpolationSite::None;
+  if (!multisample) return InterpolationSite::Centre;
+  if (all_at_sample || mode == InterpolationMode::SmoothSample ||
+      mode == InterpolationMode::NoPerspectiveSample)
+    return InterpolationSite::Sample;
+  if (mode == InterpolationMode::SmoothCentroid || mode == InterpolationMode::NoPerspectiveCentroid)
+    return InterpolationSite::Centroid;
+  return InterpolationSite::Centre;
+}
+
 Qualifier qualifier_of(InterpolationMode mode) {
   switch (mode) {
     case InterpolationMode::Smooth:
@@ -91,6 +103,10 @@ Qualifier qualifier_of(InterpolationMode mode) {
       return Qualifier::Centroid;
     case InterpolationMode::NoPerspectiveCentroid:
       return Qualifier::NoPerspectiveCentroid;
+    case InterpolationMode::SmoothSample:
+      return Qualifier::Sample;
+    case InterpolationMode::NoPerspectiveSample:
+      return Qualifier::NoPerspectiveSample;
   }
   return Qualifier::Smooth;
 }
@@ -139,15 +155,21 @@ void split_raster_time(const FragmentCounters& fragments, uint64_t pass_cycles, 
 // ---- The batch's lanes, as the steps compute them ----
 
 // Multisample draws only: each lane's covered samples (bit s; after a depth test, those
-// that passed it), each sample's window depth, clamped (depth[s][lane]), and, where a
-// varying is centroid, where it is interpolated and its weights there.
+// that passed it; shaded per sample, those of the sample shaded), each sample's window
+// depth, clamped (depth[s][lane]), and, where a varying is centroid, where it is
+// interpolated and its weights there. Where the shader runs per sample or interpolates at
+// samples: the samples' screen-space barycentrics (at_sample[3 s + i], the shaded one's
+// and, for interpolate_at_*, every one's), and the shaded sample's perspective weights.
 template <FragmentInstrumentation I>
 struct FragmentStage<I>::SampleLanes {
   std::array<uint32_t, kBatchLanes> mask;
+  std::array<uint32_t, kBatchLanes> mask_in;  // gl_SampleMaskIn
   alignas(64) std::array<LaneArray, kMaxSamples> depth;
   std::array<uint8_t, kBatchLanes> centroid;       // the sample, or kCentroidAtCentre
   alignas(64) LaneArray centroid_b1, centroid_b2;  // screen-space barycentrics there
   alignas(64) LaneArray centroid_p1, centroid_p2;  // perspective weights there
+  alignas(64) std::array<LaneArray, 3 * kMaxSamples> at_sample;
+  alignas(64) LaneArray sample_p1, sample_p2, sample_inv_w;
 };
 
 template <FragmentInstrumentation I>
@@ -164,6 +186,8 @@ struct FragmentStage<I>::Lanes {
   // Each lane's triangle's 1 / w at its vertices (batches of several triangles only).
   alignas(64) LaneArray inv_w0, inv_w1, inv_w2;
   alignas(64) LaneArray p1, p2, inv_w;  // perspective weights b_i / w_i normalized, and 1 / w
+  // Each quad's barycentric planes, where the kernel interpolates at offsets (kernel.h).
+  std::array<std::array<float, 9>, kBatchQuads> plane;
 };
 
 // Which lanes got how far.
@@ -190,6 +214,7 @@ struct FragmentStage<I>::TraceRecord {
   bool interpolated = false;  // the perspective weights were computed
   const BatchOutput* out = nullptr;
   alignas(64) std::array<LaneArray, kMaxVaryingComponents> varyings;  // as the kernel had them
+  int sample_id = -1;  // the sample shaded, when the batch is shaded per sample
   // Multisample draws: each lane's covered samples and their depths before the batch.
   std::array<uint32_t, kBatchLanes> covered_samples{};
   alignas(64) std::array<LaneArray, kMaxSamples> stored_sample_depth;
@@ -248,6 +273,10 @@ template <FragmentInstrumentation I>
                                                            &samples.centroid_p2};
   in.weights[size_t(InterpolationMode::NoPerspectiveCentroid)] = {&samples.centroid_b1,
                                                                   &samples.centroid_b2};
+  in.sample_count = state_.samples.count;
+  in.sample_positions = sample_positions(state_.samples.count).data();
+  in.sample_mask_in = &samples.mask_in;
+  for (size_t i = 0; i < 3 * kMaxSamples; ++i) in.at_sample[i] = &samples.at_sample[i];
   auto shade = [&](QuadBatch& batch) { shade_batch<true>(batch, lanes, in, counters, trace); };
   rasterize_tile<true>(tile, rect, chunks, state_.samples, shade);
 }
@@ -258,10 +287,20 @@ FragmentKernelInput FragmentStage<I>::kernel_input(Lanes& lanes) const {
   in.frag_z = &lanes.depth;
   in.frag_w = &lanes.inv_w;
   in.modes = state_.mode.data();
-  // One sample: the centroid is the centre.
+  // One sample: the centroid and the sample are the centre, and cover the pixel.
   const std::array<const LaneArray*, 2> perspective{&lanes.p1, &lanes.p2};
   const std::array<const LaneArray*, 2> linear{&lanes.b1, &lanes.b2};
-  in.weights = {perspective, linear, linear, perspective, linear};
+  in.weights = {perspective, linear, linear, perspective, linear, perspective, linear};
+  static constexpr std::array<uint32_t, kBatchLanes> kOneSample = [] {
+    std::array<uint32_t, kBatchLanes> mask{};
+    mask.fill(1u);
+    return mask;
+  }();
+  in.sample_positions = sample_positions(1).data();
+  in.sample_mask_in = &kOneSample;
+  in.at_centre = {&lanes.b0, &lanes.b1, &lanes.b2};
+  for (size_t i = 0; i < 3; ++i) in.at_sample[i] = in.at_centre[i];
+  for (uint32_t quad = 0; quad < kBatchQuads; ++quad) in.plane[quad] = &lanes.plane[quad];
   return in;
 }
 
@@ -284,6 +323,8 @@ template <bool kOneTriangle, bool kMultisample>
 void FragmentStage<I>::run(const QuadBatch& batch, Lanes& lanes, FragmentKernelInput& in,
                            FragmentCounters& counters, std::vector<FragmentTrace>* trace) const {
   interpolate<kOneTriangle>(batch, lanes);
+  if (state_.interpolates_at) [[unlikely]]
+    interpolation_planes(batch, lanes);
   if constexpr (kMultisample) interpolate_samples(batch, lanes);
   Masks masks;
 
@@ -319,6 +360,13 @@ void FragmentStage<I>::run(const QuadBatch& batch, Lanes& lanes, FragmentKernelI
     }
   }
   timer.lap(counters.output_cycles);
+  if constexpr (kMultisample) {
+    if (state_.sample_shading) {
+      shade_per_sample<kOneTriangle>(batch, lanes, masks, in, counters, record);
+      timer.lap(counters.shading_cycles);
+      return;
+    }
+  }
 
   BatchOutput out;
   in.varyings_out = record ? record->varyings.data() : nullptr;
@@ -517,6 +565,9 @@ inline uint16_t FragmentStage<I>::late_tests(Lanes& lanes, const BatchOutput& ou
     masks.live &= uint16_t(~discarded);
   }
   masks.discarded = uint16_t(masks.shaded & ~masks.live);
+  if constexpr (kMultisample)
+    if (state_.alpha_to_coverage || state_.writes_sample_mask)
+      masks.live = shaded_coverage(lanes, out, masks.live);
   if (!state_.early_depth && state_.depth_test) {
     if (state_.writes_depth)
       for (uint32_t lane = 0; lane < lanes.count; ++lane)
@@ -630,7 +681,9 @@ void FragmentStage<I>::interpolate_samples(const QuadBatch& batch, Lanes& lanes)
           quad < batch.quad_count
               ? (batch.sample_coverage[quad] >> (samples * i)) & all & state_.sample_mask
               : 0u;
-      if (state_.any_centroid) centroid_weights(tri, to_sample, lane, lanes);
+      lanes.samples->mask_in[lane] = lanes.samples->mask[lane];
+      if (state_.any_centroid || state_.interpolates_at)
+        centroid_weights(tri, to_sample, lane, lanes);
       for (uint32_t s = 0; s < samples; ++s) {
         const float b1 = float(lanes.edge[1][lane] + to_sample[1][s]) * tri.inv_twice_area;
         const float b2 = float(lanes.edge[2][lane] + to_sample[2][s]) * tri.inv_twice_area;
@@ -639,6 +692,8 @@ void FragmentStage<I>::interpolate_samples(const QuadBatch& batch, Lanes& lanes)
       }
     }
   }
+  if (state_.interpolates_at)
+    for (uint32_t s = 0; s < samples; ++s) sample_weights(batch, lanes, s);
 }
 
 // The lanes of `covered` with a sample left in lanes.samples (after the sample mask).
@@ -675,6 +730,129 @@ void FragmentStage<I>::centroid_weights(const TriangleSetup& tri, const SampleSt
   samples.centroid_b2[lane] = b[2];
   samples.centroid_p1[lane] = q1 * normalize;
   samples.centroid_p2[lane] = q2 * normalize;
+}
+
+// Per-sample shading: the batch's fragments are shaded once per sample they cover, sample
+// by sample as llvmpipe loops, each pass like a batch of its own: the lanes covering sample
+// s are its invocations, the other lanes of their quads its helpers (derivatives are then
+// between the same sample of neighbouring pixels), and its outputs go to sample s alone.
+template <FragmentInstrumentation I>
+template <bool kOneTriangle>
+void FragmentStage<I>::shade_per_sample(const QuadBatch& batch, Lanes& lanes, const Masks& masks,
+                                        FragmentKernelInput& in, FragmentCounters& counters,
+                                        TraceRecord* record) const {
+  SampleLanes& samples = *lanes.samples;
+  const std::array<uint32_t, kBatchLanes> covered = samples.mask;  // after early depth
+  for (uint32_t s = 0; s < state_.samples.count; ++s) {
+    Masks pass = masks;
+    pass.live = 0;
+    for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
+      samples.mask[lane] = (masks.live >> lane) & 1u ? covered[lane] & (1u << s) : 0u;
+      samples.mask_in[lane] = samples.mask[lane];
+      pass.live |= uint16_t(samples.mask[lane] ? 1u << lane : 0u);
+    }
+    BatchOutput out;
+    if (pass.live != 0) {
+      if (!state_.interpolates_at) sample_weights(batch, lanes, s);  // else done for all
+      shade_at_sample(in, lanes, s);
+      in.varyings_out = record ? record->varyings.data() : nullptr;
+      shade<kOneTriangle>(batch, lanes, pass, in, out, counters);
+      if (late_tests<true>(lanes, out, pass, counters) != 0) write<true>(batch, lanes, pass, out);
+    }
+    if (record) [[unlikely]] {
+      record->interpolated = pass.live != 0;
+      record->out = pass.live != 0 ? &out : nullptr;
+      record->masks = &pass;
+      record->sample_id = int(s);
+      write_trace(*record);
+    }
+  }
+}
+
+// Sample s's screen-space barycentrics in every lane, and its perspective weights and
+// 1 / w, computed as centroid_weights() computes a sample centroid's.
+template <FragmentInstrumentation I>
+void FragmentStage<I>::sample_weights(const QuadBatch& batch, Lanes& lanes, uint32_t s) const {
+  SampleLanes& samples = *lanes.samples;
+  for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+    const TriangleSetup& tri = *batch.triangle[quad];
+    const SampleSteps to_sample = sample_steps(tri, state_.samples);
+    for (uint32_t lane = 4 * quad; lane < 4 * quad + 4; ++lane) {
+      std::array<float, 3> b;
+      for (int e = 0; e < 3; ++e) {
+        b[size_t(e)] = float(lanes.edge[e][lane] + to_sample[e][s]) * tri.inv_twice_area;
+        samples.at_sample[3 * s + uint32_t(e)][lane] = b[size_t(e)];
+      }
+      const float q0 = b[0] * tri.inv_w[0], q1 = b[1] * tri.inv_w[1], q2 = b[2] * tri.inv_w[2];
+      const float inv_w = q0 + q1 + q2;
+      const float normalize = 1.0f / inv_w;
+      samples.sample_inv_w[lane] = inv_w;
+      samples.sample_p1[lane] = q1 * normalize;
+      samples.sample_p2[lane] = q2 * normalize;
+    }
+  }
+}
+
+// The kernel's input for a pass shaded at sample s: gl_SampleID, gl_FragCoord's z and w
+// there, and the sample modes' weights (every mode's under minimum sample shading, as
+// llvmpipe interpolates then).
+template <FragmentInstrumentation I>
+void FragmentStage<I>::shade_at_sample(FragmentKernelInput& in, Lanes& lanes, uint32_t s) const {
+  SampleLanes& samples = *lanes.samples;
+  in.sample_id = int32_t(s);
+  in.frag_z = &samples.depth[s];
+  in.frag_w = &samples.sample_inv_w;
+  const std::array<const LaneArray*, 2> perspective{&samples.sample_p1, &samples.sample_p2};
+  const std::array<const LaneArray*, 2> linear{&samples.at_sample[3 * s + 1],
+                                               &samples.at_sample[3 * s + 2]};
+  in.weights[size_t(InterpolationMode::SmoothSample)] = perspective;
+  in.weights[size_t(InterpolationMode::NoPerspectiveSample)] = linear;
+  if (state_.all_at_sample) {
+    for (InterpolationMode mode : {InterpolationMode::Smooth, InterpolationMode::SmoothCentroid})
+      in.weights[size_t(mode)] = perspective;
+    for (InterpolationMode mode :
+         {InterpolationMode::NoPerspective, InterpolationMode::NoPerspectiveCentroid})
+      in.weights[size_t(mode)] = linear;
+  }
+}
+
+// Each quad's barycentric planes for interpolate_at_offset (kernel.h): the screen-space
+// barycentrics' change per pixel, and 1 / w at the vertices.
+template <FragmentInstrumentation I>
+void FragmentStage<I>::interpolation_planes(const QuadBatch& batch, Lanes& lanes) const {
+  for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
+    const TriangleSetup& tri = *batch.triangle[quad];
+    std::array<float, 9>& plane = lanes.plane[quad];
+    for (int e = 0; e < 3; ++e) {
+      const EdgeFunction function = shadelab::edge(tri, e);
+      plane[size_t(2 * e)] = float(function.step_x()) * tri.inv_twice_area;
+      plane[size_t(2 * e + 1)] = float(function.step_y()) * tri.inv_twice_area;
+      plane[size_t(6 + e)] = tri.inv_w[size_t(e)];
+    }
+  }
+}
+
+// The coverage the shader's outputs leave of the lanes of `live`: alpha to coverage keeps
+// sample s where colour 0's alpha exceeds s / samples (llvmpipe's test, without dithering),
+// and gl_SampleMask clears its zero bits. Returns the lanes with a sample left.
+template <FragmentInstrumentation I>
+uint16_t FragmentStage<I>::shaded_coverage(Lanes& lanes, const BatchOutput& out,
+                                           uint16_t live) const {
+  const uint32_t samples = state_.samples.count;
+  uint16_t left = 0;
+  for_each_lane(live, [&](uint32_t lane) {
+    uint32_t& mask = lanes.samples->mask[lane];
+    if (state_.alpha_to_coverage) {
+      const float alpha = out.color[0][3][lane];
+      uint32_t kept = 0;
+      for (uint32_t s = 0; s < samples; ++s)
+        kept |= alpha > float(s) / float(samples) ? 1u << s : 0u;
+      mask &= kept;
+    }
+    if (state_.writes_sample_mask) mask &= out.sample_mask[lane];
+    left |= uint16_t(mask ? 1u << lane : 0u);
+  });
+  return left;
 }
 
 // The depth test of each covered sample of the lanes of `mask`, against that sample's
@@ -758,7 +936,9 @@ template <FragmentInstrumentation I>
   for (uint32_t lane = 0; lane < 4 * batch.quad_count; ++lane) {
     const uint16_t bit = uint16_t(1u << lane);
     const uint32_t quad = lane / 4;
-    const bool covered = batch.coverage & bit;
+    // Shaded per sample, a record per sample the lane covers.
+    const bool covered = r.sample_id < 0 ? (batch.coverage & bit) != 0
+                                         : ((r.covered_samples[lane] >> r.sample_id) & 1u) != 0;
     const bool quad_shaded = r.out && ((r.masks->shaded >> (4 * quad)) & 0xFu);
     if (!(r.lanes & bit) || (!covered && !quad_shaded)) continue;
     FragmentTrace f;
@@ -769,6 +949,7 @@ template <FragmentInstrumentation I>
     f.covered = covered;
     f.shaded = quad_shaded;
     f.helper = quad_shaded && !(r.masks->shaded & bit);
+    f.sample_id = r.sample_id;
     trace_values(r, lane, f);
     r.sink->push_back(std::move(f));
   }
@@ -786,7 +967,10 @@ void FragmentStage<I>::trace_values(const TraceRecord& r, uint32_t lane, Fragmen
   // The set-up triangle's values at its vertices; the renderer replaces them with the
   // vertex shader's own where a set-up vertex is one of the primitive's.
   const float* data = r.batch->interpolation[lane / 4];
-  for (uint32_t c = 0; c < n; ++c) f.qualifier.push_back(qualifier_of(state_.mode[c]));
+  for (uint32_t c = 0; c < n; ++c) {
+    f.qualifier.push_back(qualifier_of(state_.mode[c]));
+    f.site.push_back(site_of(state_.mode[c], lanes.samples != nullptr, state_.all_at_sample));
+  }
   for (uint32_t v = 0; v < 3; ++v)
     for (uint32_t c = 0; c < n; ++c)
       f.vertex_varyings.push_back(v == 0 ? data[c] : data[c] + data[v * n + c]);
@@ -817,6 +1001,13 @@ void FragmentStage<I>::trace_values(const TraceRecord& r, uint32_t lane, Fragmen
   const size_t first = size_t(lanes.pixel[lane]) * state_.samples.count;  // sample 0's
   if (f.written && state_.color_attachments > 0) f.written_color = color_[0][first];
   if (lanes.samples) trace_samples(r, lane, f);
+  if (r.sample_id >= 0) {
+    const SampleTrace& sample = f.samples[size_t(r.sample_id)];
+    f.depth = sample.depth;
+    f.stored_depth = sample.stored_depth;
+    f.depth_test = sample.depth_test;
+    f.written_color = sample.written_color;
+  }
 }
 
 // Each sample of a multisample lane: its position, exact edge values, coverage, depth
@@ -838,6 +1029,8 @@ void FragmentStage<I>::trace_samples(const TraceRecord& r, uint32_t lane, Fragme
     sample.y = float(f.y) + positions[s].y;
     for (int e = 0; e < 3; ++e) sample.edge[e] = lanes.edge[e][lane] + to_sample[e][s];
     sample.covered = (r.covered_samples[lane] >> s) & 1u;
+    // Shaded per sample, the record's tests and writes are its sample's alone.
+    if (r.sample_id >= 0 && int(s) != r.sample_id) continue;
     sample.depth = late && state_.writes_depth ? lanes.depth[lane] : lanes.samples->depth[s][lane];
     sample.stored_depth = r.stored_sample_depth[s][lane];
     const bool sample_passed = (passed >> s) & 1u;

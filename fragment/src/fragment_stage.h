@@ -11,7 +11,8 @@
 // FragmentCounters.
 // Multisampling: a fragment is a pixel with a covered sample; it is shaded once, at the
 // pixel's centre, and the depth test, depth and colour writes and ids are per covered sample,
-// depth interpolated at the sample from its exact edge values.
+// depth interpolated at the sample from its exact edge values. Shaded per sample, a batch
+// is shaded once for each sample, its outputs going to that sample alone.
 // Guarantees: barycentrics come from the exact edge values; smooth varyings are
 // perspective-correct, noperspective linear in window space, flat the provoking value bit
 // for bit; a varying equal at the three vertices interpolates to exactly that value; helper
@@ -62,11 +63,20 @@ struct FragmentState {
   bool discards = false;                // the shader may discard
   bool writes_depth = false;            // the shader writes gl_FragDepth
   bool any_centroid = false;            // some component is centroid
+  bool interpolates_at = false;         // the kernel calls interpolate_at_*
   bool time_stages = false;             // sample the stage split (DrawStatistics)
   const TraceRequest* trace = nullptr;  // the pixels to trace, when the draw traces
   std::array<InterpolationMode, kMaxVaryingComponents> mode{};
-  SamplePattern samples;       // the framebuffer's
-  uint32_t sample_mask = ~0u;  // glSampleMaski's (all samples when disabled)
+  SamplePattern samples;  // the framebuffer's
+  // Multisample framebuffers only (renderer.cpp, add_multisample_state): the samples
+  // glSampleMaski and glSampleCoverage leave (all when disabled); whether the shader runs
+  // once per covered sample, and with every varying at its sample (minimum sample
+  // shading) or only the sample ones; alpha to coverage; gl_SampleMask written.
+  uint32_t sample_mask = ~0u;
+  bool sample_shading = false;
+  bool all_at_sample = false;
+  bool alpha_to_coverage = false;
+  bool writes_sample_mask = false;
 };
 
 // A cheap monotonic count for splitting a tile's time between stages: the time-stamp
@@ -212,6 +222,15 @@ class FragmentStage {
   uint16_t sampled_lanes(const Lanes& lanes, uint16_t covered) const;
   void centroid_weights(const TriangleSetup& tri, const SampleSteps& to_sample, uint32_t lane,
                         Lanes& lanes) const;
+  // Per-sample shading and interpolation at samples and offsets.
+  template <bool kOneTriangle>
+  void shade_per_sample(const QuadBatch& batch, Lanes& lanes, const Masks& masks,
+                        FragmentKernelInput& in, FragmentCounters& counters,
+                        TraceRecord* record) const;
+  void sample_weights(const QuadBatch& batch, Lanes& lanes, uint32_t sample) const;
+  void shade_at_sample(FragmentKernelInput& in, Lanes& lanes, uint32_t sample) const;
+  void interpolation_planes(const QuadBatch& batch, Lanes& lanes) const;
+  uint16_t shaded_coverage(Lanes& lanes, const BatchOutput& out, uint16_t live) const;
   uint16_t depth_test_samples(Lanes& lanes, uint16_t mask, bool fragment_depth) const;
   void write_samples(const QuadBatch& batch, const Lanes& lanes, const BatchOutput& out,
                      uint16_t live) const;

@@ -188,6 +188,26 @@ PipelineState resolve_state(uint64_t draw_id, const PipelineState& state,
   return resolved;
 }
 
+InterpolationMode interpolation_mode(Qualifier qualifier) {
+  switch (qualifier) {
+    case Qualifier::Smooth:
+      return InterpolationMode::Smooth;
+    case Qualifier::NoPerspective:
+      return InterpolationMode::NoPerspective;
+    case Qualifier::Flat:
+      return InterpolationMode::Flat;
+    case Qualifier::Centroid:
+      return InterpolationMode::SmoothCentroid;
+    case Qualifier::NoPerspectiveCentroid:
+      return InterpolationMode::NoPerspectiveCentroid;
+    case Qualifier::Sample:
+      return InterpolationMode::SmoothSample;
+    case Qualifier::NoPerspectiveSample:
+      return InterpolationMode::NoPerspectiveSample;
+  }
+  return InterpolationMode::Smooth;
+}
+
 FragmentState make_fragment_state(const PipelineState& state, const Framebuffer& framebuffer,
                                   const ShaderKernel& kernel,
                                   const std::array<Qualifier, kMaxVaryingComponents>& qualifier,
@@ -211,27 +231,44 @@ FragmentState make_fragment_state(const PipelineState& state, const Framebuffer&
   fragment.write_primitive_id = framebuffer.has_primitive_id();
   fragment.draw_id = uint32_t(draw_id);
   for (uint32_t c = 0; c < kernel.components; ++c) {
-    switch (qualifier[c]) {
-      case Qualifier::Smooth:
-        fragment.mode[c] = InterpolationMode::Smooth;
-        break;
-      case Qualifier::NoPerspective:
-        fragment.mode[c] = InterpolationMode::NoPerspective;
-        break;
-      case Qualifier::Flat:
-        fragment.mode[c] = InterpolationMode::Flat;
-        break;
-      case Qualifier::Centroid:
-        fragment.mode[c] = InterpolationMode::SmoothCentroid;
-        fragment.any_centroid = true;
-        break;
-      case Qualifier::NoPerspectiveCentroid:
-        fragment.mode[c] = InterpolationMode::NoPerspectiveCentroid;
-        fragment.any_centroid = true;
-        break;
-    }
+    fragment.mode[c] = interpolation_mode(qualifier[c]);
+    fragment.any_centroid = fragment.any_centroid || is_centroid(qualifier[c]);
+    fragment.sample_shading = fragment.sample_shading || is_sample(qualifier[c]);
   }
+  fragment.interpolates_at = kernel.interpolates_at;
   return fragment;
+}
+
+// The multisample part of the fragment state: how often the shader runs, and the coverage
+// the fixed-function stages take away (docs/gl-rules.md, "Multisampling"). Nothing in a
+// single-sample framebuffer, as in GL.
+void add_multisample_state(uint64_t draw_id, const MultisampleState& state,
+                           const ShaderKernel& kernel, uint32_t samples, FragmentState& fragment) {
+  if (!std::isfinite(state.min_sample_shading))
+    fail(draw_id, "min sample shading ", state.min_sample_shading, " is not finite");
+  if (state.sample_coverage && !std::isfinite(state.sample_coverage->value))
+    fail(draw_id, "sample coverage value ", state.sample_coverage->value, " is not finite");
+  if (samples == 1) {
+    fragment.sample_shading = false;
+    return;
+  }
+  // glMinSampleShading clamps to [0, 1]; llvmpipe shades ceil(value * samples) samples,
+  // and at every sample once that is more than one.
+  const float min_sample_shading = std::clamp(state.min_sample_shading, 0.0f, 1.0f);
+  fragment.all_at_sample = min_sample_shading * float(samples) > 1.0f;
+  fragment.sample_shading =
+      fragment.sample_shading || fragment.all_at_sample || kernel.sample_shading;
+  fragment.sample_mask = state.sample_mask.value_or(~0u);
+  if (state.sample_coverage) {
+    const float value = std::clamp(state.sample_coverage->value, 0.0f, 1.0f);
+    const uint32_t kept = uint32_t(value * float(samples));
+    const uint32_t mask = (1u << kept) - 1u;
+    fragment.sample_mask &= state.sample_coverage->invert ? ~mask : mask;
+  }
+  fragment.alpha_to_coverage = state.alpha_to_coverage;
+  fragment.writes_sample_mask = kernel.writes_sample_mask;
+  // Coverage decided by the shader's outputs must be known before a depth is written.
+  if (fragment.alpha_to_coverage || fragment.writes_sample_mask) fragment.early_depth = false;
 }
 
 void check_uniforms(uint64_t draw_id, const ShaderKernel& kernel, const UniformBlock& uniforms) {
@@ -454,7 +491,7 @@ DrawPlan Renderer::Impl::plan_draw(uint64_t draw_id, const Framebuffer& framebuf
 
   plan.fragment = make_fragment_state(resolved, framebuffer, kernel, qualifier, draw_id);
   plan.fragment.samples = primitive.setup.samples;
-  plan.fragment.sample_mask = state.multisample.sample_mask.value_or(~0u);
+  add_multisample_state(draw_id, state.multisample, kernel, framebuffer.samples(), plan.fragment);
   plan.fragment.time_stages = time_stages;
   return plan;
 }

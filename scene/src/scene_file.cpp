@@ -186,7 +186,10 @@ constexpr std::array kQualifiers{
     std::pair{"flat", Qualifier::Flat},
     std::pair{"centroid", Qualifier::Centroid},
     std::pair{"smooth centroid", Qualifier::Centroid},
-    std::pair{"noperspective centroid", Qualifier::NoPerspectiveCentroid}};
+    std::pair{"noperspective centroid", Qualifier::NoPerspectiveCentroid},
+    std::pair{"sample", Qualifier::Sample},
+    std::pair{"smooth sample", Qualifier::Sample},
+    std::pair{"noperspective sample", Qualifier::NoPerspectiveSample}};
 constexpr std::array kEncodings{std::pair{"linear", ColorEncoding::Linear},
                                 std::pair{"srgb", ColorEncoding::Srgb}};
 constexpr std::array kAovs{std::pair{"depth", AovKind::Depth},
@@ -208,10 +211,12 @@ std::vector<std::pair<std::string, Qualifier>> parse_qualifiers(const Node& node
   std::vector<std::pair<std::string, Qualifier>> qualifiers;
   for (const auto& [name, value] : node.value().items()) {
     const Node qualifier = node[name.c_str()];
-    if (value.is_string() && (value == "flat centroid" || value == "centroid flat"))
-      qualifier.fail(
-          "centroid together with flat: a flat varying is the provoking vertex's "
-          "value, interpolated nowhere");
+    for (const char* auxiliary : {"centroid", "sample"})
+      if (value.is_string() &&
+          (value == std::string("flat ") + auxiliary || value == std::string(auxiliary) + " flat"))
+        qualifier.fail(std::string(auxiliary) +
+                       " together with flat: a flat varying is the provoking vertex's "
+                       "value, interpolated nowhere");
     qualifiers.emplace_back(name, qualifier.choice(kQualifiers));
   }
   return qualifiers;
@@ -410,7 +415,8 @@ shaders::PointLight parse_light(const Node& node, const glm::mat4& view) {
 
 void parse_pipeline(const Node& node, Scene& scene) {
   node.expect_object({"provoking", "cull", "front_face", "depth_test", "depth_func", "depth_write",
-                      "sample_mask", "qualifiers"});
+                      "sample_mask", "sample_coverage", "alpha_to_coverage", "min_sample_shading",
+                      "qualifiers"});
   PipelineState& state = scene.pipeline;
   if (node.has("provoking")) state.provoking_vertex = node["provoking"].choice(kProvoking);
   if (node.has("cull")) state.rasterizer.cull = node["cull"].choice(kCull);
@@ -422,6 +428,17 @@ void parse_pipeline(const Node& node, Scene& scene) {
   if (node.has("sample_mask"))
     state.multisample.sample_mask =
         uint32_t(node["sample_mask"].integer(0, (1 << kMaxSamples) - 1));
+  if (node.has("sample_coverage")) {
+    const Node coverage = node["sample_coverage"];
+    coverage.expect_object({"value", "invert"});
+    SampleCoverage& value = state.multisample.sample_coverage.emplace();
+    if (coverage.has("value")) value.value = coverage["value"].float_in(0.0, 1.0);
+    if (coverage.has("invert")) value.invert = coverage["invert"].boolean();
+  }
+  if (node.has("alpha_to_coverage"))
+    state.multisample.alpha_to_coverage = node["alpha_to_coverage"].boolean();
+  if (node.has("min_sample_shading"))
+    state.multisample.min_sample_shading = node["min_sample_shading"].float_in(0.0, 1.0);
   if (node.has("qualifiers")) scene.qualifiers = parse_qualifiers(node["qualifiers"]);
 }
 

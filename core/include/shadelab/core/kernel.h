@@ -32,8 +32,8 @@ SHADELAB_API_BEGIN
 namespace shadelab {
 
 // Bumped with every change to a layout or a signature in this file (2: weights per
-// interpolation mode, for centroid).
-inline constexpr uint32_t kKernelAbiVersion = 2;
+// interpolation mode, for centroid; 3: sample shading, interpolateAt*, gl_SampleMask).
+inline constexpr uint32_t kKernelAbiVersion = 3;
 
 // GL_MAX_VERTEX_ATTRIBS (GL 4.6 guarantees 16).
 inline constexpr uint32_t kMaxVertexAttributes = 16;
@@ -117,8 +117,16 @@ enum class InterpolationMode : uint8_t {
   Flat = 2,
   SmoothCentroid = 3,
   NoPerspectiveCentroid = 4,
+  SmoothSample = 5,
+  NoPerspectiveSample = 6,
 };
-inline constexpr size_t kInterpolationModes = 5;
+inline constexpr size_t kInterpolationModes = 7;
+
+constexpr bool is_noperspective(InterpolationMode mode) {
+  return mode == InterpolationMode::NoPerspective ||
+         mode == InterpolationMode::NoPerspectiveCentroid ||
+         mode == InterpolationMode::NoPerspectiveSample;
+}
 
 // What a fragment kernel reads for one batch. The fixed-function part (coverage,
 // barycentrics, depth, the perspective weights) is the library's; interpolating the
@@ -129,8 +137,9 @@ inline constexpr size_t kInterpolationModes = 5;
 //     with (f0, d1 = f1 - f0, d2 = f2 - f0) the lane's quad's triangle's data at
 //     interpolation[quad] (`components` floats each, one after the other) and (w1, w2)
 //     weights[modes[c]]: perspective or screen-space barycentrics at the pixel's centre
-//     (Smooth, NoPerspective) or at its centroid (the centroid modes); a Flat component is
-//     f0[c] (setup stores the provoking vertex's value there);
+//     (Smooth, NoPerspective), at its centroid (the centroid modes) or at the sample the
+//     batch is shaded for (the sample modes, and under minimum sample shading all of
+//     them); a Flat component is f0[c] (setup stores the provoking vertex's value there);
 //   - given per lane (`varyings` not null: varyings[c][lane]), as the ray cast computes
 //     them.
 // Quads past quad_count repeat quad 0's data, so every array can be read in full.
@@ -151,6 +160,21 @@ struct FragmentKernelInput {
 
   const LaneArray* varyings = nullptr;  // per component: the values given per lane, or null
   LaneArray* varyings_out = nullptr;    // when not null, the lanes' varyings are copied here
+
+  // Multisampling. A batch shaded per sample is shaded for one sample of every lane
+  // (gl_SampleID); otherwise sample_id is -1 and the batch is shaded per pixel.
+  uint32_t sample_count = 1;
+  int32_t sample_id = -1;
+  const SamplePosition* sample_positions = nullptr;  // sample_count of them (one: the centre)
+  const std::array<uint32_t, kBatchLanes>* sample_mask_in = nullptr;  // gl_SampleMaskIn
+  // interpolateAt*, where the kernel says it calls them (ShaderKernel::interpolates_at;
+  // null otherwise): the screen-space barycentrics b0, b1, b2 at the pixel's centre and at
+  // each sample (exact, from the edge values: at_sample[3 * s + i]), and each quad's
+  // triangle's gradients (db0/dx, db0/dy, db1/dx, db1/dy, db2/dx, db2/dy per pixel) and
+  // 1 / w at its vertices, for an offset from the centre.
+  std::array<const LaneArray*, 3> at_centre{};
+  std::array<const LaneArray*, 3 * kMaxSamples> at_sample{};
+  std::array<const std::array<float, 9>*, kBatchQuads> plane{};
 };
 
 // What a fragment kernel writes.
@@ -159,6 +183,8 @@ struct BatchOutput {
       std::array<std::array<LaneArray, 4>, kMaxColorAttachments> color;  // [output][channel][lane]
   alignas(64) LaneArray depth;  // gl_FragDepth, read only when the shader writes depth
   uint16_t discard_mask = 0;    // bit l set: lane l discarded
+  // gl_SampleMask per lane, read only when the shader writes it: bit s clear removes sample s.
+  std::array<uint32_t, kBatchLanes> sample_mask;
 };
 
 using VertexKernel = void (*)(const void* uniforms, const VertexBatch& in,
@@ -174,7 +200,10 @@ struct ShaderKernel {
   uint32_t color_outputs = 1;  // 1 to kMaxColorAttachments
   bool discards = false;       // either one turns early depth testing off, as in GL
   bool writes_depth = false;
-  size_t uniforms_size = 0;  // sizeof the uniforms the kernel reads (checked by every draw)
+  bool sample_shading = false;      // reads gl_SampleID or gl_SamplePosition: runs per sample
+  bool writes_sample_mask = false;  // writes gl_SampleMask
+  bool interpolates_at = false;     // calls interpolateAtCentroid, -Sample or -Offset
+  size_t uniforms_size = 0;         // sizeof the uniforms the kernel reads (checked by every draw)
   VertexKernel shade_vertices = nullptr;
   FragmentKernel shade_fragments = nullptr;
 

@@ -11,23 +11,27 @@
 //
 // Optional members: `static constexpr bool discards` and `writes_depth` (both false when
 // absent; either one turns early depth testing off, as in GL), `color_outputs` (1 when
-// absent). A shader that wants SIMD speed, or derivatives of arbitrary expressions, defines
-// `fragment_batch(const FragmentBatch<N>&, const Uniforms&, BatchOutput&)` instead of
-// `fragment` and evaluates a batch of 2x2 quads in lockstep, one value per lane. Likewise
-// `vertex_batch(const VertexBatch&, const Uniforms&, VertexBatchOutput<N>&)` instead of
-// `vertex` shades kVertexBatchSize vertices in lockstep.
+// absent), and the multisample ones, false when absent: `sample_shading` (the shader reads
+// gl_SampleID or gl_SamplePosition, so it runs per sample), `writes_sample_mask`
+// (gl_SampleMask) and `interpolates_at` (it calls interpolate_at_*). A shader that wants SIMD
+// speed, or derivatives of arbitrary expressions, defines `fragment_batch(const FragmentBatch<N>&,
+// const Uniforms&, BatchOutput&)` instead of `fragment` and evaluates a batch of 2x2 quads in
+// lockstep, one value per lane. Likewise `vertex_batch(const VertexBatch&, const Uniforms&,
+// VertexBatchOutput<N>&)` instead of `vertex` shades kVertexBatchSize vertices in lockstep.
 #pragma once
 
 #include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <type_traits>
 
 #include <glm/vec4.hpp>
 
 #include "shadelab/api.h"
 #include "shadelab/core/kernel.h"
+#include "shadelab/core/types.h"
 
 SHADELAB_API_BEGIN
 
@@ -68,7 +72,8 @@ using VertexBatchOutput = std::array<VertexOutput<N>, kVertexBatchSize>;
 template <uint32_t N>
 struct FragmentBatch {
   alignas(64) std::array<LaneArray, N> varyings;  // varyings[component][lane]
-  // gl_FragCoord: (x + 0.5, y + 0.5, z_window, 1 / w_clip).
+  // gl_FragCoord: (x + 0.5, y + 0.5, z_window, 1 / w_clip); shaded per sample, x and y are
+  // the sample's position and z and 1 / w are the sample's.
   alignas(64) LaneArray frag_x;
   alignas(64) LaneArray frag_y;
   alignas(64) LaneArray frag_z;
@@ -77,9 +82,67 @@ struct FragmentBatch {
   std::array<uint32_t, kBatchQuads> primitive_id;  // gl_PrimitiveID of each quad's triangle
   uint16_t front_facing_mask;  // bit l set: lane l's triangle is front-facing (gl_FrontFacing)
   uint16_t helper_mask;        // bit l set: lane l is a helper invocation
+  const FragmentKernelInput* input;  // what the batch was filled from (interpolate_at_*)
 
   bool front_facing(uint32_t lane) const { return (front_facing_mask >> lane) & 1u; }
   uint32_t primitive_id_of(uint32_t lane) const { return primitive_id[lane / 4]; }
+
+  // gl_SampleID: the sample the batch is shaded for, or -1 where it is shaded per pixel.
+  int32_t sample_id() const { return input->sample_id; }
+  // gl_SamplePosition: that sample's place in its pixel; the centre when shaded per pixel.
+  SamplePosition sample_position() const {
+    return input->sample_id < 0 ? SamplePosition{0.5f, 0.5f}
+                                : input->sample_positions[input->sample_id];
+  }
+  // gl_SampleMaskIn[0]: the lane's covered samples (after the sample mask); shaded per
+  // sample, the lane's sample alone.
+  uint32_t sample_mask_in(uint32_t lane) const { return (*input->sample_mask_in)[lane]; }
+
+  // interpolateAtOffset: component c of lane `lane` at `offset` pixels from its pixel's
+  // centre, evaluated from the triangle's barycentric planes, in float.
+  float interpolate_at_offset(uint32_t c, uint32_t lane, float dx, float dy) const {
+    const std::array<float, 9>& plane = *input->plane[lane / 4];
+    std::array<float, 3> b;
+    for (uint32_t i = 0; i < 3; ++i)
+      b[i] = (*input->at_centre[i])[lane] + plane[2 * i] * dx + plane[2 * i + 1] * dy;
+    return value_at(c, lane, b);
+  }
+  // interpolateAtSample: component c at sample `sample` of the lane's pixel, exactly as
+  // a `sample` varying is. A sample the framebuffer does not have is an Error (GL leaves
+  // the position undefined).
+  float interpolate_at_sample(uint32_t c, uint32_t lane, int32_t sample) const {
+    if (sample < 0 || uint32_t(sample) >= input->sample_count)
+      throw Error("interpolateAtSample: sample " + std::to_string(sample) + " of a " +
+                  std::to_string(input->sample_count) + "-sample framebuffer (samples are 0 to " +
+                  std::to_string(input->sample_count - 1) + ")");
+    const auto at = [&](uint32_t i) { return (*input->at_sample[3 * size_t(sample) + i])[lane]; };
+    return value_at(c, lane, {at(0), at(1), at(2)});
+  }
+  // interpolateAtCentroid: component c at the lane's centroid, exactly as a `centroid`
+  // varying is.
+  float interpolate_at_centroid(uint32_t c, uint32_t lane) const {
+    const InterpolationMode mode = input->modes[c];
+    const float* data = input->interpolation[lane / 4];
+    if (mode == InterpolationMode::Flat) return data[c];
+    const auto& weights =
+        input->weights[size_t(is_noperspective(mode) ? InterpolationMode::NoPerspectiveCentroid
+                                                     : InterpolationMode::SmoothCentroid)];
+    return data[c] + (*weights[0])[lane] * data[N + c] + (*weights[1])[lane] * data[2 * N + c];
+  }
+
+ private:
+  // Component c from screen-space barycentrics b: as the library interpolates at a
+  // centroid or a sample, operation for operation, so that the two agree bit for bit.
+  float value_at(uint32_t c, uint32_t lane, const std::array<float, 3>& b) const {
+    const InterpolationMode mode = input->modes[c];
+    const float* data = input->interpolation[lane / 4];
+    if (mode == InterpolationMode::Flat) return data[c];
+    if (is_noperspective(mode)) return data[c] + b[1] * data[N + c] + b[2] * data[2 * N + c];
+    const std::array<float, 9>& plane = *input->plane[lane / 4];
+    const float q0 = b[0] * plane[6], q1 = b[1] * plane[7], q2 = b[2] * plane[8];
+    const float normalize = 1.0f / (q0 + q1 + q2);
+    return data[c] + (q1 * normalize) * data[N + c] + (q2 * normalize) * data[2 * N + c];
+  }
 };
 
 // Fine derivatives within each lane's quad (GL_ARB_derivative_control's dFdxFine and
@@ -122,6 +185,20 @@ class Fragment {
   bool front_facing() const { return batch_.front_facing(lane_); }
   uint32_t primitive_id() const { return batch_.primitive_id_of(lane_); }
   bool helper_invocation() const { return (batch_.helper_mask >> lane_) & 1u; }
+
+  // The multisample built-ins and interpolation functions (FragmentBatch has them all).
+  int32_t sample_id() const { return batch_.sample_id(); }
+  SamplePosition sample_position() const { return batch_.sample_position(); }
+  uint32_t sample_mask_in() const { return batch_.sample_mask_in(lane_); }
+  float interpolate_at_offset(uint32_t component, float dx, float dy) const {
+    return batch_.interpolate_at_offset(component, lane_, dx, dy);
+  }
+  float interpolate_at_sample(uint32_t component, int32_t sample) const {
+    return batch_.interpolate_at_sample(component, lane_, sample);
+  }
+  float interpolate_at_centroid(uint32_t component) const {
+    return batch_.interpolate_at_centroid(component, lane_);
+  }
   // The lane within its quad: 0 to 3.
   uint32_t lane() const { return lane_ & 3u; }
 
@@ -132,7 +209,8 @@ class Fragment {
 
 struct FragmentOutput {
   std::array<glm::vec4, kMaxColorAttachments> color{};
-  float depth = 0.0f;  // gl_FragDepth, read only when the shader writes depth
+  float depth = 0.0f;          // gl_FragDepth, read only when the shader writes depth
+  uint32_t sample_mask = ~0u;  // gl_SampleMask[0], read only when the shader writes it
   bool discarded = false;
   void discard() { discarded = true; }
 };
@@ -179,6 +257,22 @@ constexpr bool shader_discards() {
 template <class S>
 constexpr bool shader_writes_depth() {
   if constexpr (requires { S::writes_depth; }) return S::writes_depth;
+  return false;
+}
+
+template <class S>
+constexpr bool shader_sample_shading() {
+  if constexpr (requires { S::sample_shading; }) return S::sample_shading;
+  return false;
+}
+template <class S>
+constexpr bool shader_writes_sample_mask() {
+  if constexpr (requires { S::writes_sample_mask; }) return S::writes_sample_mask;
+  return false;
+}
+template <class S>
+constexpr bool shader_interpolates_at() {
+  if constexpr (requires { S::interpolates_at; }) return S::interpolates_at;
   return false;
 }
 
@@ -255,10 +349,12 @@ template <uint32_t N, bool kOneTriangle>
 template <uint32_t N>
 [[gnu::always_inline]] inline void fill_batch(const FragmentKernelInput& in,
                                               FragmentBatch<N>& batch) {
+  const SamplePosition at =
+      in.sample_id < 0 ? SamplePosition{0.5f, 0.5f} : in.sample_positions[in.sample_id];
   for (uint32_t quad = 0; quad < kBatchQuads; ++quad) {
     for (uint32_t i = 0; i < 4; ++i) {
-      batch.frag_x[4 * quad + i] = float(in.quad_x[quad] + int32_t(i & 1)) + 0.5f;
-      batch.frag_y[4 * quad + i] = float(in.quad_y[quad] + int32_t(i >> 1)) + 0.5f;
+      batch.frag_x[4 * quad + i] = float(in.quad_x[quad] + int32_t(i & 1)) + at.x;
+      batch.frag_y[4 * quad + i] = float(in.quad_y[quad] + int32_t(i >> 1)) + at.y;
     }
   }
   batch.frag_z = *in.frag_z;
@@ -267,6 +363,7 @@ template <uint32_t N>
   batch.primitive_id = in.primitive_id;
   batch.front_facing_mask = in.front_facing_mask;
   batch.helper_mask = in.helper_mask;
+  batch.input = &in;
   if constexpr (N > 0) {
     if (in.varyings)
       std::copy(in.varyings, in.varyings + N, batch.varyings.begin());
@@ -320,6 +417,7 @@ void shade_fragments(const void* uniforms, const FragmentKernelInput& in, BatchO
         for (int channel = 0; channel < 4; ++channel)
           out.color[k][channel][lane] = lane_out.color[k][channel];
       out.depth[lane] = lane_out.depth;
+      out.sample_mask[lane] = lane_out.sample_mask;
       if (lane_out.discarded) out.discard_mask |= uint16_t(1u << lane);
     }
   }
@@ -337,6 +435,9 @@ inline constexpr ShaderKernel kShaderKernel{
     .color_outputs = shader_color_outputs<S>(),
     .discards = shader_discards<S>(),
     .writes_depth = shader_writes_depth<S>(),
+    .sample_shading = shader_sample_shading<S>(),
+    .writes_sample_mask = shader_writes_sample_mask<S>(),
+    .interpolates_at = shader_interpolates_at<S>(),
     .uniforms_size = sizeof(typename S::Uniforms),
     .shade_vertices = &kernel_detail::shade_vertices<S>,
     .shade_fragments = &kernel_detail::shade_fragments<S>,

@@ -67,11 +67,28 @@ struct ColorMask {
   bool none() const { return !r && !g && !b && !a; }
 };
 
-// The multisample fragment operations. glSampleMaski(0, mask) with GL_SAMPLE_MASK enabled
-// when present: bit s clear removes sample s from every fragment's coverage. They apply to
-// multisample framebuffers only, as in GL.
+// glSampleCoverage(value, invert) with GL_SAMPLE_COVERAGE enabled: the fragment keeps the
+// samples below floor(value * samples), or, inverted, the others (as llvmpipe builds the
+// mask; docs/gl-rules.md, "Multisampling").
+struct SampleCoverage {
+  float value = 1.0f;  // clamped to [0, 1], as glSampleCoverage clamps it
+  bool invert = false;
+};
+
+// The multisample state. They apply to multisample framebuffers only, as in GL.
+//   sample_mask: glSampleMaski(0, mask) with GL_SAMPLE_MASK enabled when present: bit s
+//     clear removes sample s from every fragment's coverage, before shading.
+//   sample_coverage: glSampleCoverage, likewise.
+//   alpha_to_coverage: GL_SAMPLE_ALPHA_TO_COVERAGE: after shading, sample s stays covered
+//     where colour 0's alpha exceeds s / samples.
+//   min_sample_shading: glMinSampleShading with GL_SAMPLE_SHADING enabled (0: disabled).
+//     Where it times the sample count exceeds 1, the shader runs once per covered sample,
+//     every varying interpolated at its sample (as llvmpipe shades: at every sample).
 struct MultisampleState {
   std::optional<uint32_t> sample_mask;
+  std::optional<SampleCoverage> sample_coverage;
+  bool alpha_to_coverage = false;
+  float min_sample_shading = 0.0f;  // 0 to 1
 };
 
 // A run-time change of one varying's interpolation qualifier, so a user can flip a

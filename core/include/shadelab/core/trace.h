@@ -37,6 +37,13 @@ enum class DepthTestResult : uint8_t {
 };
 const char* to_string(DepthTestResult result);
 
+// Where a varying component was interpolated, and why: at the pixel's centre (no auxiliary
+// qualifier, or a single-sample framebuffer), at the centroid (`centroid`: the centre or
+// FragmentTrace::centroid_sample), at the shaded sample (`sample`, or every varying under
+// minimum sample shading: FragmentTrace::sample_id), or nowhere (flat).
+enum class InterpolationSite : uint8_t { Centre, Centroid, Sample, None };
+const char* to_string(InterpolationSite site);
+
 // One sample of a traced fragment's pixel, in a multisample framebuffer.
 struct SampleTrace {
   float x = 0, y = 0;             // its window position (sample_positions() in its pixel)
@@ -88,6 +95,11 @@ struct FragmentTrace {
   // single-sample framebuffer, where `covered`, `depth` and the rest are the centre's.
   std::vector<SampleTrace> samples;
   int centroid_sample = -1;
+  // Shaded per sample (a `sample` varying, minimum sample shading, or a shader reading
+  // gl_SampleID): the invocation's sample (gl_SampleID), of which `covered`, `depth` and
+  // the depth test are; a fragment has one record per sample it covers. -1 per pixel.
+  int sample_id = -1;
+  std::vector<InterpolationSite> site;  // per varying component
 
   // Per-fragment operations (in a multisample framebuffer: the centre's depth and sample
   // 0's stored depth and colour; `samples` has each sample's).
@@ -124,8 +136,8 @@ struct DrawTrace {
 
 // The exact reference of a traced fragment: its barycentrics from the snapped integer
 // vertices as exact ratios, and its varyings recomputed in double precision from the
-// set-up vertices' values, with the float path's error. Centroid components are recomputed
-// at the centroid (FragmentTrace::centroid_sample), the others at the centre.
+// set-up vertices' values, with the float path's error. Each component is recomputed where
+// it was interpolated (FragmentTrace::site).
 struct ExactReference {
   std::array<int64_t, 3> numerator{};  // screen barycentric i = numerator[i] / denominator
   int64_t denominator = 0;

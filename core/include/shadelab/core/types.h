@@ -45,7 +45,8 @@ enum class ProvokingVertex : uint8_t {
 
 // Interpolation qualifier of a varying, as GLSL declares it, with its auxiliary storage
 // qualifier: `centroid` interpolates at a covered sample where the pixel is not wholly
-// covered (docs/gl-rules.md, "Multisampling"); in a single-sample framebuffer it is the
+// covered, `sample` at each sample, with the shader run once per covered sample
+// (docs/gl-rules.md, "Multisampling"); in a single-sample framebuffer either is the
 // qualifier without it.
 enum class Qualifier : uint8_t {
   Smooth,                 // perspective-correct (GLSL's default)
@@ -53,19 +54,25 @@ enum class Qualifier : uint8_t {
   Flat,                   // the provoking vertex's value, bit for bit
   Centroid,               // smooth centroid
   NoPerspectiveCentroid,  // noperspective centroid
+  Sample,                 // smooth sample
+  NoPerspectiveSample,    // noperspective sample
 };
 
 constexpr bool is_noperspective(Qualifier q) {
-  return q == Qualifier::NoPerspective || q == Qualifier::NoPerspectiveCentroid;
+  return q == Qualifier::NoPerspective || q == Qualifier::NoPerspectiveCentroid ||
+         q == Qualifier::NoPerspectiveSample;
 }
 constexpr bool is_centroid(Qualifier q) {
   return q == Qualifier::Centroid || q == Qualifier::NoPerspectiveCentroid;
 }
+constexpr bool is_sample(Qualifier q) {
+  return q == Qualifier::Sample || q == Qualifier::NoPerspectiveSample;
+}
 // The interpolation without its auxiliary qualifier: Smooth, NoPerspective or Flat.
 constexpr Qualifier interpolation_of(Qualifier q) {
-  return q == Qualifier::Centroid                ? Qualifier::Smooth
-         : q == Qualifier::NoPerspectiveCentroid ? Qualifier::NoPerspective
-                                                 : q;
+  return q == Qualifier::Flat  ? q
+         : is_noperspective(q) ? Qualifier::NoPerspective
+                               : Qualifier::Smooth;
 }
 
 enum class FrontFace : uint8_t {

@@ -40,7 +40,8 @@ namespace shadelab::scene {
 // and minor version, since before 1.0 a minor version may change any of it.
 // 5: a plugin lists kernels instead of instantiating the pipeline for its shaders.
 // 6: kernel ABI 2 (centroid weights in FragmentKernelInput).
-inline constexpr uint32_t kPluginAbiVersion = 6;
+// 7: kernel ABI 3 (sample shading, interpolateAt*, gl_SampleMask).
+inline constexpr uint32_t kPluginAbiVersion = 7;
 
 // The entry point's name, as SHADELAB_PLUGIN defines it.
 inline constexpr const char* kPluginEntryPoint = "shadelab_plugin_entry";
