@@ -8,7 +8,7 @@ if(NOT TARGET shadelab_llvmpipe_context)
 endif()
 add_executable(test_conformance_llvmpipe
   coverage.cpp provoking_vertex.cpp interpolation.cpp facing.cpp clipping.cpp viewport_exit.cpp
-  multisample.cpp conformance.cpp comparison.cpp expectations.cpp gl_render.cpp references.cpp
+  multisample.cpp multisample_gl.cpp sample_shading.cpp conformance.cpp comparison.cpp expectations.cpp gl_render.cpp references.cpp
   scene.cpp)
 target_link_libraries(test_conformance_llvmpipe PRIVATE shadelab::pipeline shadelab_llvmpipe_context
                       GTest::gtest_main shadelab_options)
