@@ -659,6 +659,40 @@ TEST_F(CommandLine, ProbeShowsEverySampleOfAMultisampleScene) {
       << crosscheck.output;
 }
 
+// Shaded per sample, the probe lists a fragment per covered sample, each naming its sample,
+// with every varying at that sample's window position.
+TEST_F(CommandLine, ProbeShowsAFragmentPerSampleShadedPerSample) {
+  const fs::path scene = write("scene.json", kUpperSphere);
+  const std::string sets = " --set samples=4 --set pipeline.min_sample_shading=1";
+  const RunResult json_run = run("probe " + scene.string() + " --pixel 32,8 --json" + sets);
+  ASSERT_EQ(json_run.status, 0) << json_run.output;
+  const nlohmann::json json = nlohmann::json::parse(json_run.output);
+  const double positions[4][2] = {{0.375, 0.125}, {0.875, 0.375}, {0.125, 0.625}, {0.625, 0.875}};
+  std::array<int, 4> shaded{};
+  for (const nlohmann::json& f : json["draws"][0]["fragments"]) {
+    ASSERT_TRUE(f["sample_id"].is_number()) << f.dump();
+    const size_t s = f["sample_id"].get<size_t>();
+    ASSERT_LT(s, 4u);
+    // A helper lane of a quad shaded for sample s, or a fragment covering sample s.
+    EXPECT_EQ(f["samples"][s]["covered"].get<bool>(), !f["helper"].get<bool>()) << f.dump();
+    EXPECT_EQ(f["covered"], f["samples"][s]["covered"]);
+    shaded[s] += f["helper"].get<bool>() ? 0 : 1;
+    for (const nlohmann::json& v : f["varyings"]) {
+      const nlohmann::json& at = v["interpolated_at"];
+      EXPECT_EQ(at["site"], "sample");
+      EXPECT_EQ(at["sample"], s);
+      EXPECT_EQ(at["position"][0].get<double>(), 32 + positions[s][0]);
+      EXPECT_EQ(at["position"][1].get<double>(), 39 + positions[s][1]);
+    }
+  }
+  for (size_t s = 0; s < 4; ++s) EXPECT_GE(shaded[s], 1) << "sample " << s;
+  const RunResult text = run("probe " + scene.string() + " --pixel 32,8" + sets);
+  ASSERT_EQ(text.status, 0) << text.output;
+  EXPECT_NE(text.output.find("shaded for sample 3 (per-sample shading)"), std::string::npos)
+      << text.output;
+  EXPECT_NE(text.output.find("at sample 3 [32.625,39.875]"), std::string::npos) << text.output;
+}
+
 TEST_F(CommandLine, ProbeBadInputAndEmptyPixels) {
   const fs::path scene = write("scene.json", kUpperSphere);
   struct Case {

@@ -49,6 +49,20 @@ json samples_json(const FragmentTrace& f) {
   return samples;
 }
 
+// Where component c was interpolated: its site (trace.h) and the window position, null for
+// a flat one.
+json interpolated_at(const FragmentTrace& f, size_t c) {
+  const InterpolationSite site = c < f.site.size() ? f.site[c] : InterpolationSite::Centre;
+  int sample = -1;
+  if (site == InterpolationSite::Centroid) sample = f.centroid_sample;
+  if (site == InterpolationSite::Sample) sample = f.sample_id;
+  json position = json::array({f.x + 0.5, f.y + 0.5});
+  if (sample >= 0) position = {f.samples.at(size_t(sample)).x, f.samples.at(size_t(sample)).y};
+  return {{"site", to_string(site)},
+          {"sample", sample >= 0 ? json(sample) : json(nullptr)},
+          {"position", site == InterpolationSite::None ? json(nullptr) : position}};
+}
+
 json fragment_json(const FragmentTrace& f, const std::vector<std::string>& names,
                    const ObjectCast& cast) {
   const ExactReference exact = exact_reference(f);
@@ -69,7 +83,8 @@ json fragment_json(const FragmentTrace& f, const std::vector<std::string>& names
                     {"vertices",
                      {f.vertex_varyings[c], f.vertex_varyings[components + c],
                       f.vertex_varyings[2 * components + c]}},
-                    {"exact", exact.varyings[c]}};
+                    {"exact", exact.varyings[c]},
+                    {"interpolated_at", interpolated_at(f, c)}};
     // A flat varying takes one vertex's value: which one the user debugging the provoking
     // vertex asks first.
     varying["taken_from"] =
@@ -120,6 +135,7 @@ json fragment_json(const FragmentTrace& f, const std::vector<std::string>& names
       {"samples", samples_json(f)},
       {"centroid_sample",
        f.samples.empty() || f.centroid_sample < 0 ? json(nullptr) : json(f.centroid_sample)},
+      {"sample_id", f.sample_id >= 0 ? json(f.sample_id) : json(nullptr)},
   };
   // The ray cast's barycentrics for the same primitive, against these.
   const PixelHit* hit = matching_hit(cast, f.primitive_id);
@@ -272,6 +288,8 @@ std::string probe_text(const scene::Scene& scene, const ProbeResult& probe, cons
           << ", provoking #" << f["provoking"] << " (" << f["convention"].get<std::string>() << ")"
           << (f["clipped"].get<bool>() ? ", a piece made by the clipper" : "")
           << (f["front_facing"].get<bool>() ? ", front-facing" : ", back-facing") << "\n";
+      if (!f["sample_id"].is_null())
+        out << "    shaded for sample " << f["sample_id"] << " (per-sample shading)\n";
       out << "    window (fixed, 1/256 px) " << f["window"]["fixed"].dump() << ", w "
           << f["window"]["w"].dump() << "\n";
       out << "    edges";
@@ -291,6 +309,12 @@ std::string probe_text(const scene::Scene& scene, const ProbeResult& probe, cons
             << "): vertices " << v["vertices"].dump() << " -> " << v["value"];
         if (!v["taken_from"].is_null())
           out << " (set-up vertex " << v["taken_from"] << "'s: the provoking vertex's value)";
+        const json& at = v["interpolated_at"];
+        if (!at["position"].is_null()) {
+          out << " at " << at["site"].get<std::string>();
+          if (!at["sample"].is_null()) out << " " << at["sample"];
+          out << " " << at["position"].dump();
+        }
         out << " (double " << v["exact"] << ", " << v["error_ulps"] << " ulp)\n";
       }
       out << "    depth " << f["depth"] << " vs stored " << f["stored_depth"] << ": "
