@@ -2,8 +2,10 @@
 // count against the textbook coverage rule, the quad masks of the winning fragment against
 // coverage and the depth order worked out per lane, the provoking vertex against GL's table
 // (the last or first index of each listed triangle), 1/w against the double-precision plane
-// of 1/w over the snapped window triangle, and the frame-wide interpolation error against
-// exact barycentrics from integer edge functions.
+// of 1/w over the snapped window triangle, the frame-wide interpolation error against
+// exact barycentrics from integer edge functions, and the sample outputs (coverage per
+// sample, the centroid, the interpolation position) against a double-precision projection
+// of a quad's corners tested at the standard sample positions.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -453,6 +455,80 @@ TEST(SceneInterpolationError, FlatAndConstantVaryingsAreExact) {
   EXPECT_EQ(measured.largest_error.error, 0.0);
   EXPECT_EQ(measured.largest_ulps.ulps, 0);
   EXPECT_EQ(*std::max_element(measured.max_error.begin(), measured.max_error.end()), 0.0f);
+}
+
+// A 2 x 2 plane, turned about y and seen from above at an angle, at 4x: its window quad in
+// double precision decides each sample's coverage, and so the centroid, where no edge
+// passes within 1/1000 pixel of a sample and no diagonal through the pixel splits the
+// visible fragment from its neighbour.
+TEST(SceneSampleOutputs, CoverageCentroidAndPositionAgainstTheProjectedQuad) {
+  const scene::Scene scene = scene::parse_scene(R"({
+    "resolution": [40, 32], "samples": 4,
+    "camera": {"eye": [0, 2.5, 3.2], "target": [0, 0, 0], "fovy": 45},
+    "pipeline": {"qualifiers": {"eye_position": "centroid", "eye_normal": "centroid"}},
+    "objects": [{"mesh": {"procedural": "plane", "width": 2, "depth": 2, "subdivisions": [1, 1]},
+                 "transform": {"rotate": {"angle": 17, "axis": [0, 1, 0]}},
+                 "shader": {"name": "phong"}}]
+  })",
+                                                "plane.json", ".");
+  Renderer renderer({.threads = 2});
+  scene::SceneMeshes meshes = scene::build_meshes(scene);
+  const scene::SampleView view = scene::measure_samples(scene, renderer, meshes);
+  // The plane's corners in window coordinates, in order around it.
+  const glm::dmat4 to_clip = glm::dmat4(scene.camera.projection) * glm::dmat4(scene.camera.view) *
+                             glm::dmat4(scene.objects[0].model);
+  std::vector<glm::dvec2> corner;
+  for (const auto& [x, z] : {std::pair{-1.0, -1.0}, {1.0, -1.0}, {1.0, 1.0}, {-1.0, 1.0}}) {
+    const glm::dvec4 clip = to_clip * glm::dvec4(x, 0.0, z, 1.0);
+    corner.push_back(
+        {(clip.x / clip.w + 1) / 2 * scene.width, (clip.y / clip.w + 1) / 2 * scene.height});
+  }
+  // Signed distances from the quad's edges (positive inside, whichever the winding) and from
+  // its diagonals.
+  const auto distance = [](glm::dvec2 a, glm::dvec2 b, glm::dvec2 p) {
+    const glm::dvec2 d = b - a;
+    return (d.x * (p.y - a.y) - d.y * (p.x - a.x)) / std::hypot(d.x, d.y);
+  };
+  const double winding = distance(corner[0], corner[1], corner[2]) > 0 ? 1.0 : -1.0;
+  const double positions[4][2] = {{0.375, 0.125}, {0.875, 0.375}, {0.125, 0.625}, {0.625, 0.875}};
+  int checked = 0, partial = 0;
+  for (uint32_t y = 0; y < scene.height; ++y)
+    for (uint32_t x = 0; x < scene.width; ++x) {
+      uint32_t expected = 0;
+      bool clear = true;
+      for (uint32_t s = 0; s < 4; ++s) {
+        const glm::dvec2 p(x + positions[s][0], y + positions[s][1]);
+        bool inside = true;
+        for (int e = 0; e < 4; ++e) {
+          const double d = winding * distance(corner[e], corner[(e + 1) % 4], p);
+          clear = clear && std::abs(d) > 1e-3;
+          inside = inside && d > 0;
+        }
+        expected |= inside ? 1u << s : 0u;
+      }
+      const glm::dvec2 centre(x + 0.5, y + 0.5);
+      const bool near_diagonal = std::abs(distance(corner[0], corner[2], centre)) < 0.8 ||
+                                 std::abs(distance(corner[1], corner[3], centre)) < 0.8;
+      if (!clear) continue;
+      ++checked;
+      const size_t pixel = size_t(y) * scene.width + x;
+      EXPECT_EQ(view.coverage[pixel], expected) << x << ", " << y;
+      if (expected == 0) {
+        EXPECT_EQ(view.centroid[pixel], scene::kNoVertex) << x << ", " << y;
+        EXPECT_EQ(view.position[2 * pixel], -1.0f);
+        continue;
+      }
+      if (near_diagonal) continue;
+      const uint32_t centroid = expected == 0xFu ? 0u : uint32_t(std::countr_zero(expected)) + 1;
+      partial += centroid != 0 ? 1 : 0;
+      EXPECT_EQ(view.centroid[pixel], centroid) << x << ", " << y;
+      const float px = centroid == 0 ? 0.5f : float(positions[centroid - 1][0]);
+      const float py = centroid == 0 ? 0.5f : float(positions[centroid - 1][1]);
+      EXPECT_EQ(view.position[2 * pixel], px) << x << ", " << y;
+      EXPECT_EQ(view.position[2 * pixel + 1], py) << x << ", " << y;
+    }
+  EXPECT_GT(checked, 1000);
+  EXPECT_GT(partial, 25);  // partly covered pixels with a sample centroid
 }
 
 }  // namespace

@@ -5,6 +5,9 @@
 #include "shadelab/scene/render.h"
 
 #include <algorithm>
+#include <array>
+#include <bit>
+#include <functional>
 
 #include "shadelab/core/memory_budget.h"
 #include "shadelab/core/types.h"
@@ -215,6 +218,46 @@ RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& m
   return result;
 }
 
+namespace {
+
+// Renders the scene once per band of rows with that band traced, and hands each band's
+// render to `visit`. A traced fragment takes a few hundred bytes; bands of 2^16 pixels keep
+// a band's traces near 100 MB at a few fragments per pixel, helpers included.
+void for_each_traced_band(const Scene& scene, Renderer& renderer, SceneMeshes& meshes,
+                          const ShaderRegistry& registry, const Progress& progress,
+                          const std::string& what,
+                          const std::function<void(const RenderResult&)>& visit) {
+  constexpr uint32_t kTracedPixelsPerBand = 1u << 16;
+  const uint32_t rows = std::clamp(kTracedPixelsPerBand / scene.width, 1u, scene.height);
+  for (uint32_t first_row = 0; first_row < scene.height; first_row += rows) {
+    const uint32_t last_row = std::min(scene.height, first_row + rows) - 1;
+    if (progress)
+      progress(what + ": rows " + std::to_string(first_row) + " to " + std::to_string(last_row));
+    const TraceRequest band{{0, int32_t(first_row), int32_t(scene.width) - 1, int32_t(last_row)}};
+    visit(render_scene(scene, renderer, meshes, registry, {}, {}, &band));
+  }
+}
+
+// Where a trace's component c was interpolated, in its pixel.
+std::array<float, 2> site_position(const FragmentTrace& f, size_t c) {
+  int sample = -1;
+  if (f.site[c] == InterpolationSite::Centroid) sample = f.centroid_sample;
+  if (f.site[c] == InterpolationSite::Sample) sample = f.sample_id;
+  if (sample < 0) return {0.5f, 0.5f};
+  const SampleTrace& at = f.samples[size_t(sample)];
+  return {at.x - float(f.x), at.y - float(f.y)};
+}
+
+// A fragment's centroid as SampleView::centroid holds it.
+uint32_t centroid_of(const FragmentTrace& f) {
+  uint32_t covered = 0;
+  for (size_t s = 0; s < f.samples.size(); ++s) covered |= f.samples[s].covered ? 1u << s : 0u;
+  const uint32_t all = f.samples.empty() ? 0u : (1u << f.samples.size()) - 1u;
+  return covered == 0 || covered == all ? 0u : uint32_t(std::countr_zero(covered)) + 1u;
+}
+
+}  // namespace
+
 InterpolationError measure_interpolation_error(const Scene& scene, Renderer& renderer,
                                                SceneMeshes& meshes, const ShaderRegistry& registry,
                                                const Progress& progress) {
@@ -227,17 +270,7 @@ InterpolationError measure_interpolation_error(const Scene& scene, Renderer& ren
   const size_t pixels = size_t(scene.width) * scene.height;
   result.max_error.assign(pixels, 0.0f);
   result.max_ulps.assign(pixels, 0.0f);
-  // A traced fragment takes a few hundred bytes; bands of 2^16 pixels keep a band's traces
-  // near 100 MB at a few fragments per pixel, helpers included.
-  constexpr uint32_t kTracedPixelsPerBand = 1u << 16;
-  const uint32_t rows = std::clamp(kTracedPixelsPerBand / scene.width, 1u, scene.height);
-  for (uint32_t first_row = 0; first_row < scene.height; first_row += rows) {
-    const uint32_t last_row = std::min(scene.height, first_row + rows) - 1;
-    if (progress)
-      progress("interpolation error: rows " + std::to_string(first_row) + " to " +
-               std::to_string(last_row));
-    const TraceRequest band{{0, int32_t(first_row), int32_t(scene.width) - 1, int32_t(last_row)}};
-    const RenderResult render = render_scene(scene, renderer, meshes, registry, {}, {}, &band);
+  const auto measure = [&](const RenderResult& render) {
     for (size_t object = 0; object < render.traces.size(); ++object) {
       for (const FragmentTrace& fragment : render.traces[object].fragments) {
         if (fragment.helper || fragment.varyings.empty()) continue;
@@ -264,8 +297,44 @@ InterpolationError measure_interpolation_error(const Scene& scene, Renderer& ren
         }
       }
     }
-  }
+  };
+  for_each_traced_band(scene, renderer, meshes, registry, progress, "interpolation error", measure);
   return result;
+}
+
+SampleView measure_samples(const Scene& scene, Renderer& renderer, SceneMeshes& meshes,
+                           const ShaderRegistry& registry, const Progress& progress) {
+  SampleView view;
+  view.width = scene.width;
+  view.height = scene.height;
+  const size_t pixels = size_t(scene.width) * scene.height;
+  view.coverage.assign(pixels, 0u);
+  view.centroid.assign(pixels, kNoVertex);
+  view.position.assign(2 * pixels, -1.0f);
+  const auto measure = [&](const RenderResult& render) {
+    // Traces come in draw order, then primitive order: the last fragment written to a
+    // sample of the pixel is the visible one.
+    for (const DrawTrace& draw : render.traces) {
+      for (const FragmentTrace& f : draw.fragments) {
+        const size_t pixel = size_t(f.y) * scene.width + size_t(f.x);
+        for (size_t s = 0; s < f.samples.size(); ++s)
+          view.coverage[pixel] |= f.samples[s].written ? 1u << s : 0u;
+        if (f.samples.empty() && f.written) view.coverage[pixel] |= 1u;
+        if (!f.written) continue;
+        view.centroid[pixel] = centroid_of(f);
+        view.position[2 * pixel] = view.position[2 * pixel + 1] = -1.0f;
+        for (size_t c = 0; c < f.site.size(); ++c) {
+          if (f.site[c] == InterpolationSite::None) continue;
+          const std::array<float, 2> at = site_position(f, c);
+          view.position[2 * pixel] = at[0];
+          view.position[2 * pixel + 1] = at[1];
+          break;
+        }
+      }
+    }
+  };
+  for_each_traced_band(scene, renderer, meshes, registry, progress, "samples", measure);
+  return view;
 }
 
 RenderResult render_and_write(const Scene& scene, Renderer& renderer,
@@ -291,6 +360,7 @@ RenderResult render_and_write(const Scene& scene, Renderer& renderer,
     write_color_image(result.framebuffer, *color, scene.outputs.encoding, scene.outputs.scale);
   const Framebuffer& framebuffer = result.framebuffer;
   const uint32_t width = scene.width, height = scene.height;
+  std::optional<SampleView> samples;
   for (const AovRequest& aov : scene.outputs.aovs) {
     switch (aov.kind) {
       case AovKind::Depth:
@@ -346,6 +416,18 @@ RenderResult render_and_write(const Scene& scene, Renderer& renderer,
           if (pass.framebuffer.primitive_id_data()[p] != kNoPrimitive)
             ids[p] = uint32_t(pass.framebuffer.color_data()[p].r);
         write_uint_image(width, height, ids.data(), "id", aov.path);
+        break;
+      }
+      case AovKind::SampleCoverage:
+      case AovKind::InterpolationPosition:
+      case AovKind::CentroidSample: {
+        if (!samples) samples = measure_samples(scene, renderer, meshes, registry, progress);
+        if (aov.kind == AovKind::SampleCoverage)
+          write_uint_image(width, height, samples->coverage.data(), "mask", aov.path);
+        else if (aov.kind == AovKind::CentroidSample)
+          write_uint_image(width, height, samples->centroid.data(), "sample", aov.path);
+        else
+          write_float_image(width, height, samples->position.data(), {"x", "y"}, aov.path);
         break;
       }
       case AovKind::InterpolationError: {

@@ -202,7 +202,10 @@ constexpr std::array kAovs{std::pair{"depth", AovKind::Depth},
                            std::pair{"overdraw", AovKind::Overdraw},
                            std::pair{"quad_coverage", AovKind::QuadCoverage},
                            std::pair{"helper_mask", AovKind::HelperMask},
-                           std::pair{"interpolation_error", AovKind::InterpolationError}};
+                           std::pair{"interpolation_error", AovKind::InterpolationError},
+                           std::pair{"sample_coverage", AovKind::SampleCoverage},
+                           std::pair{"interpolation_position", AovKind::InterpolationPosition},
+                           std::pair{"centroid_sample", AovKind::CentroidSample}};
 
 // {"varying name": "smooth" | "noperspective" | "flat" | "centroid" | ..., ...}, in GLSL's
 // words.

@@ -79,6 +79,22 @@ struct InterpolationError {
   InterpolationErrorAt largest_error, largest_ulps;  // the frame's two maxima
 };
 
+// Where a frame's fragments reached and were interpolated, sample by sample, from a traced
+// render as measure_interpolation_error takes it. Per pixel, window rows (row 0 the bottom):
+//   coverage: bit s set where some fragment was written to sample s (a single-sample
+//     frame's bit 0 where one was written);
+//   centroid: where the visible fragment (the last one written to any of the pixel's
+//     samples) has its centroid: 0 at the centre (it covers every sample, or the frame has
+//     one), s + 1 at sample s; kNoVertex where nothing was drawn;
+//   position: where its first varying that is not flat was interpolated, in the pixel
+//     ((0.5, 0.5) the centre), two floats a pixel; -1 where nothing was drawn or every
+//     varying is flat.
+struct SampleView {
+  uint32_t width = 0, height = 0;
+  std::vector<uint32_t> coverage, centroid;
+  std::vector<float> position;
+};
+
 struct RenderResult {
   // Colour 0, depth, primitive id, draw id; the fragment counts when the scene's outputs ask
   // for them. Resolved to one sample per pixel (Framebuffer::resolved()) when the scene has
@@ -101,6 +117,11 @@ using Progress = std::function<void(std::string_view)>;
 InterpolationError measure_interpolation_error(
     const Scene& scene, Renderer& renderer, SceneMeshes& meshes,
     const ShaderRegistry& registry = ShaderRegistry::built_in(), const Progress& progress = {});
+
+// The frame's SampleView, from the scene rendered with every pixel traced, in bands.
+SampleView measure_samples(const Scene& scene, Renderer& renderer, SceneMeshes& meshes,
+                           const ShaderRegistry& registry = ShaderRegistry::built_in(),
+                           const Progress& progress = {});
 
 // Renders with the scene's shaders; `shader_override` (a registry name) replaces every
 // object's shader, which is how the normal and barycentric outputs are rendered.

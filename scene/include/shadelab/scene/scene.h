@@ -71,17 +71,20 @@ struct Camera {
 
 // Arbitrary output variables a render can write besides the colour image.
 enum class AovKind {
-  Depth,               // window depth (float), the depth buffer
-  PrimitiveId,         // gl_PrimitiveID of the visible fragment (uint32)
-  Normal,              // eye-space unit normal of the visible fragment (float xyz)
-  Barycentrics,        // perspective-correct barycentrics (float xyz)
-  ScreenBarycentrics,  // screen-space (noperspective) barycentrics (float xyz)
-  ProvokingVertex,     // gl_VertexID of the visible fragment's provoking vertex (uint32)
-  InverseW,            // gl_FragCoord.w of the visible fragment, the interpolated 1/w (float)
-  Overdraw,            // fragments the rasterizer generated at the pixel, every draw (uint32)
-  QuadCoverage,        // which lanes of the visible fragment's 2x2 quad are covered (uint32)
-  HelperMask,          // which lanes of that quad ran as helper invocations (uint32)
-  InterpolationError,  // the largest interpolation error at the pixel, absolute and in ulps
+  Depth,                  // window depth (float), the depth buffer
+  PrimitiveId,            // gl_PrimitiveID of the visible fragment (uint32)
+  Normal,                 // eye-space unit normal of the visible fragment (float xyz)
+  Barycentrics,           // perspective-correct barycentrics (float xyz)
+  ScreenBarycentrics,     // screen-space (noperspective) barycentrics (float xyz)
+  ProvokingVertex,        // gl_VertexID of the visible fragment's provoking vertex (uint32)
+  InverseW,               // gl_FragCoord.w of the visible fragment, the interpolated 1/w (float)
+  Overdraw,               // fragments the rasterizer generated at the pixel, every draw (uint32)
+  QuadCoverage,           // which lanes of the visible fragment's 2x2 quad are covered (uint32)
+  HelperMask,             // which lanes of that quad ran as helper invocations (uint32)
+  InterpolationError,     // the largest interpolation error at the pixel, absolute and in ulps
+  SampleCoverage,         // which samples a fragment reached (uint32, bit s: sample s)
+  InterpolationPosition,  // where the visible fragment's varyings were interpolated (float xy)
+  CentroidSample,         // the visible fragment's centroid: 0 the centre, s + 1 sample s (uint32)
 };
 
 // The provoking_vertex output where no fragment was drawn.
