@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <filesystem>
 #include <optional>
 #include <sstream>
@@ -18,6 +19,7 @@
 #include "shadelab/mesh/assets.h"
 #include "shadelab/scene/scene_file.h"
 #include "shadelab/shaders/lighting_shaders.h"
+#include "test_support.h"
 
 namespace shadelab::crosscheck {
 namespace {
@@ -94,11 +96,15 @@ TEST(Crosscheck, EveryGalleryFigureAgreesUnderBothConventions) {
   std::sort(files.begin(), files.end());
   ASSERT_GE(files.size(), 30u);
   for (const std::filesystem::path& file : files) {
+    // The checkerboard figures: see check_every_shader.
+    if (file.filename().string().find("checkerboard") != std::string::npos) continue;
     // The meshes are the same under both conventions: loaded once per figure.
     std::optional<scene::SceneMeshes> meshes;
     for (const char* provoking : {"last", "first"}) {
-      const std::string override = std::string("pipeline.provoking=") + provoking;
-      const scene::Scene scene = scene::load_scene(file, std::span(&override, 1));
+      // The ray cast draws one sample per pixel: multisample figures at one.
+      const std::array<std::string, 2> overrides{std::string("pipeline.provoking=") + provoking,
+                                                 "samples=1"};
+      const scene::Scene scene = scene::load_scene(file, overrides);
       if (!meshes) meshes = scene::build_meshes(scene);
       expect_agreement(run(scene, *meshes), file.filename().string() + ", " + provoking);
     }
@@ -113,6 +119,10 @@ void check_every_shader(const std::string& json, const std::string& what) {
   scene::SceneMeshes meshes = scene::build_meshes(base);
   const scene::ShaderRegistry& registry = scene::ShaderRegistry::built_in();
   for (const std::string& name : registry.names()) {
+    // The checkerboards step at every cell border, where the two renders' barycentrics
+    // (which differ by rounding) can fall either side; the supersampled one calls
+    // interpolateAtOffset, which the ray cast refuses (RefusesInterpolateAtShaders).
+    if (name.starts_with("checkerboard")) continue;
     const std::span<const Varying> varyings = registry.get(name).varyings();
     for (const int qualifier :
          {-1, int(Qualifier::Smooth), int(Qualifier::NoPerspective), int(Qualifier::Flat)}) {
@@ -137,6 +147,19 @@ void check_every_shader(const std::string& json, const std::string& what) {
 TEST(Crosscheck, EveryShaderQualifierAndConventionOnAClippedScene) {
   check_every_shader(clipped_scene_json(asset_path("bunny.obj").string(), 160),
                      "clipped scene with the bunny");
+}
+
+TEST(Crosscheck, RefusesInterpolateAtShaders) {
+  scene::Scene scene = scene::parse_scene(clipped_scene_json(asset_path("bunny.obj").string(), 64),
+                                          "bunny.json", ".");
+  for (scene::SceneObject& object : scene.objects)
+    object.shader = shader_spec("checkerboard-supersampled");
+  scene::SceneMeshes meshes = scene::build_meshes(scene);
+  const std::string message = testing::error_message([&] { run(scene, meshes); });
+  EXPECT_NE(message.find("the shader calls interpolateAtCentroid, -Sample or -Offset, which the "
+                         "ray cast cannot evaluate"),
+            std::string::npos)
+      << message;
 }
 
 TEST(Crosscheck, EveryShaderQualifierAndConventionOnTheDragon) {

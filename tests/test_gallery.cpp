@@ -19,6 +19,7 @@
 #include "shadelab/scene/image_io.h"
 #include "shadelab/scene/render.h"
 #include "shadelab/scene/scene_file.h"
+#include "shadelab/shaders/debug_views.h"
 
 namespace shadelab::scene {
 namespace {
@@ -287,6 +288,66 @@ Pixels contact_sheet(const std::vector<std::string>& captions) {
   const Pixels pixels = read_pixels(folder / "sheet.png");
   std::filesystem::remove_all(folder);
   return pixels;
+}
+
+// The covered pixels whose colour matches `pure` at none of: a resolve's blends.
+template <class Pure>
+size_t blended_pixels(const Framebuffer& fb, Pure&& pure) {
+  size_t count = 0;
+  for (size_t p = 0; p < fb.pixel_count(); ++p)
+    count += covered(fb, p) && !pure(p, fb.color_data()[p]) ? 1 : 0;
+  return count;
+}
+
+TEST(Gallery, ThinTrianglesBlendOnlyWithSamples) {
+  const std::vector<std::string> small{"resolution=[160,160]"};
+  // At one sample each covered pixel is its triangle's own colour; at four, the partly
+  // covered pixels along the strips' edges resolve to blends.
+  const auto own_color = [](const Framebuffer& fb) {
+    return [&fb](size_t p, const glm::vec4& c) {
+      return c == shaders::primitive_id_color(fb.primitive_id_data()[p]);
+    };
+  };
+  const RenderResult one = render("35-thin-triangles-1x", small);
+  const RenderResult four = render("36-thin-triangles-4x", small);
+  EXPECT_EQ(blended_pixels(one.framebuffer, own_color(one.framebuffer)), 0u);
+  EXPECT_GT(blended_pixels(four.framebuffer, own_color(four.framebuffer)),
+            covered_count(four.framebuffer) / 4);
+}
+
+size_t red_pixels(const Framebuffer& fb) {
+  size_t count = 0;
+  for (size_t p = 0; p < fb.pixel_count(); ++p) count += fb.color_data()[p].r > 0.0f ? 1 : 0;
+  return count;
+}
+
+TEST(Gallery, CentroidRemovesTheMagentaOfCentresOutsideTheTriangle) {
+  // Red is the magenta of a negative barycentric, which only a centre outside the
+  // triangle gives: never at one sample, along the edges at four, never with centroid.
+  EXPECT_EQ(red_pixels(render("37-centroid-artefact", {"samples=1"}).framebuffer), 0u);
+  EXPECT_GT(red_pixels(render("37-centroid-artefact").framebuffer), 200u);
+  EXPECT_EQ(red_pixels(render("38-centroid-fixes-it").framebuffer), 0u);
+}
+
+// Covered pixels neither black nor white: the checkerboard's cells averaged within a pixel.
+size_t grey_pixels(const Framebuffer& fb) {
+  return blended_pixels(fb, [](size_t, const glm::vec4& c) { return c.r == 0.0f || c.r == 1.0f; });
+}
+
+TEST(Gallery, SampleShadingAndOffsetsAverageTheFineCheckerboard) {
+  const RenderResult pixel = render("39-checkerboard-pixel-shading");
+  const RenderResult sample = render("40-checkerboard-sample-shading");
+  const RenderResult offsets = render("41-checkerboard-interpolate-at-offset");
+  // Shaded per pixel, a pixel is grey only where the plane's border crosses it.
+  EXPECT_GT(grey_pixels(sample.framebuffer), 10 * grey_pixels(pixel.framebuffer));
+  EXPECT_GT(grey_pixels(offsets.framebuffer), 10 * grey_pixels(pixel.framebuffer));
+  // Four invocations a covered sample against one a pixel; the offsets cost none.
+  const double ratio = double(sample.statistics.fragment_shader_invocations) /
+                       double(pixel.statistics.fragment_shader_invocations);
+  EXPECT_GT(ratio, 3.9);
+  EXPECT_LE(ratio, 4.0);
+  EXPECT_LE(offsets.statistics.fragment_shader_invocations,
+            pixel.statistics.fragment_shader_invocations);
 }
 
 TEST(ContactSheet, EveryCaptionStaysInsideItsCell) {

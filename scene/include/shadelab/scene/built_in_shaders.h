@@ -11,6 +11,7 @@
 #include "shadelab/shaders/debug_views.h"
 #include "shadelab/shaders/diffuse.h"
 #include "shadelab/shaders/gooch.h"
+#include "shadelab/shaders/multisample_views.h"
 #include "shadelab/shaders/phong.h"
 
 SHADELAB_API_BEGIN
@@ -66,6 +67,10 @@ void for_each_built_in_shader(Add&& add) {
   add.template operator()<shaders::InverseWShader>("inverse-w", {});
   add.template operator()<shaders::ProvokingVertexShader>("provoking-vertex", {});
   add.template operator()<shaders::OverdrawShader>("overdraw", {.additive_blending = true});
+  add.template operator()<shaders::BarycentricSqrtShader>("barycentric-sqrt",
+                                                          {.corner_barycentrics = true});
+  add.template operator()<shaders::CheckerboardShader>("checkerboard", {});
+  add.template operator()<shaders::CheckerboardSupersampledShader>("checkerboard-supersampled", {});
 }
 
 // The draw state a shader's traits ask for: the overdraw counter adds every fragment, so
