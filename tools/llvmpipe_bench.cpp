@@ -6,11 +6,13 @@
 // 16 screen-filling quads drawn far to near (BM_OverdrawFrame).
 //
 //   LP_NUM_THREADS=1 llvmpipe_bench [--frames N] [--width W --height H] [--float]
-//                                   [--default-malloc] [-v]
+//                                   [--samples S] [--default-malloc] [-v]
 //   LP_NUM_THREADS=2 llvmpipe_bench ...
 //
-// -v prints every timed frame. The columns "CPUs used" and "other CPU" (see Result and
-// CpuTimes) say how many cores llvmpipe kept busy and whether another process took some.
+// --samples S draws into multisample renderbuffers of S samples (llvmpipe has 4 only), as
+// BM_MultisampleDragonFrame does (no resolve in the frame). -v prints every timed frame. The
+// columns "CPUs used" and "other CPU" (see Result and CpuTimes) say how many cores llvmpipe kept
+// busy and whether another process took some.
 //
 // A frame is glClear (colour and depth), the draw and glFinish, so the whole frame's work
 // is inside the timing, as in the benchmark's loop. Each case runs 3 untimed frames (the
@@ -211,6 +213,7 @@ struct CpuTimes {
 struct Options {
   int frames = 20;
   int width = 1920, height = 1080;
+  int samples = 1;
   bool float_color = false;
   bool verbose = false;  // print every frame's time, in the order they ran
   bool default_malloc = false;
@@ -242,11 +245,13 @@ std::optional<Options> parse_options(int argc, char** argv) {
       ++i;
     } else if (arg == "--height" && has_value && parse_int(argv[i + 1], 1, 16384, options.height)) {
       ++i;
+    } else if (arg == "--samples" && has_value && parse_int(argv[i + 1], 1, 8, options.samples)) {
+      ++i;
     } else {
       std::fprintf(stderr,
                    "llvmpipe_bench: bad argument '%s'\n"
                    "usage: LP_NUM_THREADS=T llvmpipe_bench [--frames N] [--width W --height H] "
-                   "[--float] [--default-malloc] [-v]\n",
+                   "[--float] [--samples S] [--default-malloc] [-v]\n",
                    arg.c_str());
       return std::nullopt;
     }
@@ -344,6 +349,32 @@ void draw_frame(const Case& c) {
   glFinish();
 }
 
+// The bound framebuffer's colour as RGBA bytes; a multisample one resolved first
+// (glReadPixels refuses to read one), through a single-sample copy.
+void read_resolved(const Options& options, std::vector<uint8_t>& pixels) {
+  if (options.samples == 1) {
+    glReadPixels(0, 0, options.width, options.height, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
+    return;
+  }
+  GLint drawn = 0;
+  glGetIntegerv(GL_FRAMEBUFFER_BINDING, &drawn);
+  GLuint fbo = 0, color = 0;
+  glGenFramebuffers(1, &fbo);
+  glGenRenderbuffers(1, &color);
+  glBindRenderbuffer(GL_RENDERBUFFER, color);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, options.width, options.height);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo);
+  glFramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, GLuint(drawn));
+  glBlitFramebuffer(0, 0, options.width, options.height, 0, 0, options.width, options.height,
+                    GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
+  glReadPixels(0, 0, options.width, options.height, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
+  glBindFramebuffer(GL_FRAMEBUFFER, GLuint(drawn));
+  glDeleteRenderbuffers(1, &color);
+  glDeleteFramebuffers(1, &fbo);
+}
+
 Result run_case(const Case& c, GLuint program, const Options& options) {
   set_uniforms(program, c.uniforms);
   if (c.cull) {
@@ -389,7 +420,7 @@ Result run_case(const Case& c, GLuint program, const Options& options) {
   // pixels from the background whatever the colour format (GL converts to unsigned bytes).
   std::vector<uint8_t> pixels(size_t(options.width) * options.height * 4);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, options.width, options.height, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
+  read_resolved(options, pixels);
   for (size_t i = 3; i < pixels.size(); i += 4) result.covered_pixels += pixels[i] != 0;
   return result;
 }
@@ -416,9 +447,10 @@ int run_cases(const Options& options) {
   std::printf("GL_RENDERER: %s\nGL_VERSION: %s\n", renderer->c_str(),
               reinterpret_cast<const char*>(glGetString(GL_VERSION)));
   std::printf("LP_NUM_THREADS=%s\n", threads ? threads : "(unset: llvmpipe's default)");
-  std::printf("framebuffer %dx%d, %s + DEPTH_COMPONENT32F, %d timed frames after 3 warm-up\n",
-              options.width, options.height, options.float_color ? "RGBA32F" : "RGBA8",
-              options.frames);
+  std::printf(
+      "framebuffer %dx%d, %d sample(s), %s + DEPTH_COMPONENT32F, %d timed frames after 3 warm-up\n",
+      options.width, options.height, options.samples, options.float_color ? "RGBA32F" : "RGBA8",
+      options.frames);
   std::printf("malloc: %s\n",
               options.default_malloc ? "glibc defaults" : "pinned (no mmap, no trimming)");
 
@@ -427,12 +459,14 @@ int run_cases(const Options& options) {
   glBindFramebuffer(GL_FRAMEBUFFER, fbo);
   glGenRenderbuffers(1, &color);
   glBindRenderbuffer(GL_RENDERBUFFER, color);
-  glRenderbufferStorage(GL_RENDERBUFFER, options.float_color ? GL_RGBA32F : GL_RGBA8, options.width,
-                        options.height);
+  const GLenum color_format = options.float_color ? GL_RGBA32F : GL_RGBA8;
+  glRenderbufferStorageMultisample(GL_RENDERBUFFER, options.samples > 1 ? options.samples : 0,
+                                   color_format, options.width, options.height);
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color);
   glGenRenderbuffers(1, &depth);
   glBindRenderbuffer(GL_RENDERBUFFER, depth);
-  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, options.width, options.height);
+  glRenderbufferStorageMultisample(GL_RENDERBUFFER, options.samples > 1 ? options.samples : 0,
+                                   GL_DEPTH_COMPONENT32F, options.width, options.height);
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth);
   if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
     std::fprintf(stderr, "llvmpipe_bench: framebuffer incomplete\n");

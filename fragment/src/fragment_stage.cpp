@@ -256,7 +256,7 @@ void FragmentStage<I>::shade_tile(uint32_t tile, const PixelRect& rect,
   Lanes lanes;
   FragmentKernelInput in = kernel_input(lanes);
   auto shade = [&](QuadBatch& batch) { shade_batch<false>(batch, lanes, in, counters, trace); };
-  rasterize_tile<false>(tile, rect, chunks, state_.samples, shade);
+  rasterize_tile<1>(tile, rect, chunks, state_.samples, shade);
 }
 
 // A function of its own, so that its sample arrays leave shade_tile's stack frame, and
@@ -278,7 +278,17 @@ template <FragmentInstrumentation I>
   in.sample_mask_in = &samples.mask_in;
   for (size_t i = 0; i < 3 * kMaxSamples; ++i) in.at_sample[i] = &samples.at_sample[i];
   auto shade = [&](QuadBatch& batch) { shade_batch<true>(batch, lanes, in, counters, trace); };
-  rasterize_tile<true>(tile, rect, chunks, state_.samples, shade);
+  switch (state_.samples.count) {
+    case 2:
+      rasterize_tile<2>(tile, rect, chunks, state_.samples, shade);
+      break;
+    case 4:
+      rasterize_tile<4>(tile, rect, chunks, state_.samples, shade);
+      break;
+    default:
+      rasterize_tile<8>(tile, rect, chunks, state_.samples, shade);
+      break;
+  }
 }
 
 template <FragmentInstrumentation I>

@@ -143,33 +143,53 @@ void rasterize_triangle(const TriangleSetup& tri, const PixelBounds& bounds,
   }
 }
 
-// The covered samples of the lanes `inside` of a quad whose edge values at lane 0's centre
-// are `value` (less nothing: the real values), bit samples * i + s for sample s of lane i.
-// `to_sample[e][s]` is edge e's change from a pixel's centre to its sample s, less the
-// edge's min_covered.
-inline uint32_t quad_sample_coverage(const std::array<int64_t, 3>& value,
-                                     const std::array<int64_t, 3>& step_x,
-                                     const std::array<int64_t, 3>& step_y,
-                                     const SampleSteps& to_sample, uint32_t samples,
-                                     uint32_t inside) {
-  uint32_t covered = 0;
-  for (uint32_t lane = 0; lane < 4; ++lane) {
-    if (!(inside & (1u << lane))) continue;
-    std::array<int64_t, 3> centre;
-    for (int e = 0; e < 3; ++e)
-      centre[e] = value[e] + (lane & 1 ? step_x[e] : 0) + (lane & 2 ? step_y[e] : 0);
-    for (uint32_t s = 0; s < samples; ++s) {
-      const bool in = centre[0] + to_sample[0][s] >= 0 && centre[1] + to_sample[1][s] >= 0 &&
-                      centre[2] + to_sample[2][s] >= 0;
-      covered |= uint32_t(in) << (samples * lane + s);
+// A multisample triangle's offsets from lane 0's centre to every sample of a quad: for
+// edge e and k = kSamples * lane + s, the edge's exact change to sample s of lane `lane`,
+// less its min_covered (the tie rule), so that the sample is covered where every edge's
+// value at lane 0 plus its offset is >= 0. One fixed-length row per edge, so that a quad's
+// tests are a few vector additions and comparisons.
+template <uint32_t kSamples>
+struct QuadSampleOffsets {
+  static constexpr uint32_t kCount = 4 * kSamples;
+  alignas(64) std::array<std::array<int64_t, kCount>, 3> offset;
+
+  QuadSampleOffsets(const TriangleSetup& tri, const SamplePattern& pattern) {
+    const SampleSteps to_sample = sample_steps(tri, pattern);
+    for (int e = 0; e < 3; ++e) {
+      const EdgeFunction edge = shadelab::edge(tri, e);
+      for (uint32_t k = 0; k < kCount; ++k) {
+        const uint32_t lane = k / kSamples, sample = k % kSamples;
+        offset[e][k] = (lane & 1 ? edge.step_x() : 0) + (lane & 2 ? edge.step_y() : 0) +
+                       to_sample[e][sample] - edge.min_covered;
+      }
     }
   }
-  return covered;
+
+  // The covered samples of a quad whose edge values at lane 0's centre are `value`, bit
+  // kSamples * lane + s for sample s of lane `lane`.
+  uint32_t covered(const std::array<int64_t, 3>& value) const {
+    uint32_t bits = 0;
+    for (uint32_t k = 0; k < kCount; ++k)
+      bits |= uint32_t(value[0] + offset[0][k] >= 0 && value[1] + offset[1][k] >= 0 &&
+                       value[2] + offset[2][k] >= 0)
+              << k;
+    return bits;
+  }
+};
+
+// The lanes of a quad with a covered sample, from its sample bits (QuadSampleOffsets).
+template <uint32_t kSamples>
+constexpr uint32_t lanes_with_samples(uint32_t samples) {
+  constexpr uint32_t all = (1u << kSamples) - 1u;
+  uint32_t lanes = 0;
+  for (uint32_t lane = 0; lane < 4; ++lane)
+    lanes |= uint32_t(((samples >> (kSamples * lane)) & all) != 0) << lane;
+  return lanes;
 }
 
 // Adds a multisample triangle's quads to `batch` (add_quad): every quad in its bounds,
-// each lane's samples tested.
-template <class Shade>
+// each sample of its lanes in `rect` tested.
+template <uint32_t kSamples, class Shade>
 void rasterize_triangle_samples(const TriangleSetup& tri, const PixelBounds& bounds,
                                 const float* interpolation, const PixelRect& tile,
                                 const SamplePattern& pattern, Shade& shade, QuadBatch& batch) {
@@ -177,15 +197,15 @@ void rasterize_triangle_samples(const TriangleSetup& tri, const PixelBounds& bou
   if (rect.empty()) return;
   const int32_t quad_x0 = rect.min_x & ~1;
   const int32_t quad_y0 = rect.min_y & ~1;
+  const QuadSampleOffsets<kSamples> offsets(tri, pattern);
   std::array<int64_t, 3> row_start, step_x, step_y;
-  SampleSteps to_sample = sample_steps(tri, pattern);
   for (int e = 0; e < 3; ++e) {
     const EdgeFunction edge = shadelab::edge(tri, e);
     row_start[e] = evaluate_edge(edge, pixel_center_fixed(quad_x0), pixel_center_fixed(quad_y0));
     step_x[e] = edge.step_x();
     step_y[e] = edge.step_y();
-    for (uint32_t s = 0; s < pattern.count; ++s) to_sample[e][s] -= edge.min_covered;
   }
+  constexpr uint32_t lane_samples = (1u << kSamples) - 1u;
   for (int32_t y = quad_y0; y <= rect.max_y; y += 2) {
     uint32_t rows = 0xF;
     if (y < rect.min_y) rows &= 0b1100;
@@ -195,13 +215,14 @@ void rasterize_triangle_samples(const TriangleSetup& tri, const PixelBounds& bou
       uint32_t inside = rows;
       if (x < rect.min_x) inside &= 0b1010;
       if (x + 1 > rect.max_x) inside &= 0b0101;
-      const uint32_t samples =
-          quad_sample_coverage(value, step_x, step_y, to_sample, pattern.count, inside);
-      uint32_t lanes = 0;
+      // The samples of lanes outside `rect` (another tile's, or past the bounds) go.
+      uint32_t keep = 0;
       for (uint32_t lane = 0; lane < 4; ++lane)
-        lanes |= uint32_t(((samples >> (pattern.count * lane)) & ((1u << pattern.count) - 1)) != 0)
-                 << lane;
-      if (lanes) add_quad<true>(tri, interpolation, x, y, lanes, value, shade, batch, samples);
+        keep |= (inside >> lane & 1u) ? lane_samples << (kSamples * lane) : 0u;
+      const uint32_t samples = offsets.covered(value) & keep;
+      if (samples)
+        add_quad<true>(tri, interpolation, x, y, lanes_with_samples<kSamples>(samples), value,
+                       shade, batch, samples);
       for (int e = 0; e < 3; ++e) value[e] += 2 * step_x[e];
     }
     for (int e = 0; e < 3; ++e) row_start[e] += 2 * step_y[e];
@@ -213,9 +234,9 @@ void rasterize_triangle_samples(const TriangleSetup& tri, const PixelBounds& bou
 inline constexpr uint32_t kPrefetchTrianglesAhead = 8;
 
 // Rasterizes tile `tile` (pixel rectangle `rect`, inside the draw's scissor) with the
-// framebuffer's samples `pattern` (several when kMultisample): every chunk's row for the
-// tile, chunks in order, so triangles reach `shade` in primitive order.
-template <bool kMultisample, class Shade>
+// framebuffer's kSamples samples `pattern`: every chunk's row for the tile, chunks in
+// order, so triangles reach `shade` in primitive order.
+template <uint32_t kSamples, class Shade>
 void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBins> chunks,
                     const SamplePattern& pattern, Shade& shade) {
   QuadBatch batch;
@@ -236,9 +257,9 @@ void rasterize_tile(uint32_t tile, const PixelRect& rect, std::span<const TileBi
       }
       const uint32_t index = bins.entries[k];
       const float* interpolation = bins.interpolation.data() + size_t(index) * stride;
-      if constexpr (kMultisample)
-        rasterize_triangle_samples(bins.triangles[index], bins.bounds[index], interpolation, rect,
-                                   pattern, shade, batch);
+      if constexpr (kSamples > 1)
+        rasterize_triangle_samples<kSamples>(bins.triangles[index], bins.bounds[index],
+                                             interpolation, rect, pattern, shade, batch);
       else
         rasterize_triangle(bins.triangles[index], bins.bounds[index], interpolation, rect, shade,
                            batch);
