@@ -180,6 +180,26 @@ BENCHMARK(BM_MultisampleDragonFrame)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// The same frame at 4 samples shaded per sample (min_sample_shading 1: Phong at every
+// covered sample), against BM_MultisampleDragonFrame's per-pixel 4x frame.
+void BM_SampleShadedDragonFrame(benchmark::State& state) {
+  const Mesh* mesh = dragon();
+  if (!mesh) {
+    state.SkipWithError("the dragon is not fetched: run tools/fetch_dragon.sh");
+    return;
+  }
+  Renderer renderer({.threads = uint32_t(state.range(0))});
+  Frame frame = dragon_frame(*mesh, false, false);
+  frame.pipeline.multisample.min_sample_shading = 1.0f;
+  run_frames(state, renderer, frame, {.samples = 4});
+}
+BENCHMARK(BM_SampleShadedDragonFrame)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 // What tracing costs: the dragon frame (2 threads, per-fragment Phong) drawn without a
 // trace (arg 0), with one traced pixel at the image centre (1), and with a 32x32 traced
 // rectangle there (2). Without a trace the fragment stage tests one pointer per batch.
