@@ -3,7 +3,9 @@
 // image, back faces culled, depth test GL_LESS. Each run reports, besides the frame time,
 // the counts and stage times tools/bench_report.py plots (docs/benchmarks.md has the
 // list): what per-vertex and per-fragment lighting cost as triangles per covered pixel
-// grow, and where the two cross.
+// grow, and where the two cross. The sample count is a dimension too: per-fragment Phong
+// into 4 samples shaded per pixel and per sample (min_sample_shading 1), the multisample
+// version of the same question.
 //
 // Run names: sweep/MESH/WxH/MODEL/threads:N. tools/bench_sweep.sh runs all of them and
 // writes the report; --benchmark_filter picks a subset (e.g. sweep/sphere-.*/256x256/).
@@ -118,8 +120,10 @@ DrawStatistics draw_with(Renderer& renderer, Framebuffer& framebuffer, const Pip
 }
 
 struct Model {
-  const char* name;  // the registry's name (docs/scene-format.md)
+  const char* name;  // the registry's name (docs/scene-format.md), or a multisample one
   DrawFunction draw;
+  uint32_t samples = 1;
+  float min_sample_shading = 0.0f;
 };
 const Model kModels[] = {
     {"phong.per-vertex", draw_with<shaders::PhongPerVertexShader<>>},
@@ -128,6 +132,8 @@ const Model kModels[] = {
     {"diffuse.per-fragment", draw_with<shaders::DiffusePerFragmentShader<>>},
     {"phong.per-vertex.flat",
      draw_with<shaders::PhongPerVertexShader<shaders::Sides::One, Qualifier::Flat>>},
+    {"phong.per-pixel-4x", draw_with<shaders::PhongPerFragmentShader<>>, 4, 0.0f},
+    {"phong.per-sample-4x", draw_with<shaders::PhongPerFragmentShader<>>, 4, 1.0f},
 };
 
 double ms(uint64_t ns) {
@@ -142,10 +148,11 @@ void run_sweep(benchmark::State& state, SweepMesh& sweep_mesh, Resolution resolu
   PipelineState pipeline;
   pipeline.depth.test = true;
   pipeline.rasterizer.cull = CullMode::Back;
+  pipeline.multisample.min_sample_shading = model.min_sample_shading;
   const shaders::ShadingUniforms uniforms = framing_uniforms(mesh, resolution);
   // The split of the tile pass (RendererOptions::time_stages) is what the report fits.
   Renderer renderer({.threads = threads, .time_stages = true});
-  Framebuffer framebuffer(resolution.width, resolution.height);
+  Framebuffer framebuffer(resolution.width, resolution.height, {.samples = model.samples});
   // A frame is a clear and the draw; the clear is timed apart, as no stage of the draw.
   uint64_t clear_ns = 0;
   const auto frame = [&] {
@@ -171,9 +178,10 @@ void run_sweep(benchmark::State& state, SweepMesh& sweep_mesh, Resolution resolu
   const double frames = double(state.iterations());
   const auto mean_ms = [frames](uint64_t total_ns) { return ms(total_ns) / frames; };
 
+  // A pixel is covered where its sample 0 is (the one a resolve takes the depth of).
   uint64_t covered = 0;
   for (size_t p = 0; p < framebuffer.pixel_count(); ++p)
-    covered += framebuffer.depth_data()[p] < 1.0f ? 1 : 0;
+    covered += framebuffer.depth_data()[p * model.samples] < 1.0f ? 1 : 0;
   const uint64_t lanes = last.fragment_shader_invocations + last.helper_invocations;
   auto& c = state.counters;
   c["triangles"] = double(mesh.indices.size() / 3);
@@ -199,6 +207,7 @@ void run_sweep(benchmark::State& state, SweepMesh& sweep_mesh, Resolution resolu
   c["Mfrag/s"] = benchmark::Counter(double(last.fragment_shader_invocations) * frames / 1e6,
                                     benchmark::Counter::kIsRate);
   c["threads"] = double(renderer.threads());
+  c["samples"] = double(model.samples);
   c["width"] = double(resolution.width);
   c["height"] = double(resolution.height);
 }

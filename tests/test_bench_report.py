@@ -312,6 +312,24 @@ def sparse_sweep():
             "benchmarks": entries}
 
 
+# The same spheres into 4 samples, per pixel and per sample (ms): per sample costs 3.1 times
+# per pixel on the coarsest sphere and 1.2 times on the finest, and never less.
+SAMPLED_SPHERES = [(4.0, 12.4), (5.0, 12.0), (30.0, 45.0), (300.0, 360.0)]
+
+
+def sampled_sweep():
+    """sparse_sweep() with SAMPLED_SPHERES' per-pixel-4x and per-sample-4x runs added."""
+    document = sparse_sweep()
+    for (mesh, n, covered, _, _), times in zip(SPARSE_SPHERES, SAMPLED_SPHERES):
+        for evaluation, frame_ms in zip(("per-pixel-4x", "per-sample-4x"), times):
+            document["benchmarks"].append(
+                {"name": f"sweep/{mesh}/1280x720/phong.{evaluation}/threads:2/real_time",
+                 "run_type": "iteration", "real_time": frame_ms, "time_unit": "ms",
+                 "triangles": 2 * n * (n - 1), "vertices": n * (n - 1) + 2,
+                 "covered_pixels": covered})
+    return document
+
+
 def load_report_module():
     """tools/bench_report.py as a module, to look at the figures it draws."""
     spec = importlib.util.spec_from_file_location("bench_report", SCRIPT)
@@ -347,7 +365,8 @@ class BenchReportTest(unittest.TestCase):
                     "batch_kind_lanes_out_of_range":
                         with_batch_kind_lanes_out_of_range(cls.document),
                     "missing_counters": without_counters(cls.document),
-                    "sparse_sweep": sparse_sweep()}
+                    "sparse_sweep": sparse_sweep(),
+                    "sampled_sweep": sampled_sweep()}
         cls.documents = {"sample": cls.document, **variants}
         cls.inputs = inputs
         for name, variant in variants.items():
@@ -468,6 +487,26 @@ class BenchReportTest(unittest.TestCase):
                     self.assertIsNone(result["triangles_per_pixel"])
                     self.assertIsNone(result["vertices_per_pixel"])
             self.assertIn(f"{cheaper} is cheaper over the whole sweep", readme)
+
+    def test_per_pixel_against_per_sample(self):
+        summary, readme = self.report("sampled_sweep")
+        (result,) = summary["sample_crossovers"]
+        self.assertEqual(result["evaluations"], ["per-pixel-4x", "per-sample-4x"])
+        self.assertEqual(result["cheaper_everywhere"], "per-pixel-4x")
+        self.assertIsNone(result["triangles_per_pixel"])
+        ratios = [sample / pixel for pixel, sample in SAMPLED_SPHERES]
+        self.assertAlmostEqual(result["cost_ratio"][0], min(ratios))
+        self.assertAlmostEqual(result["cost_ratio"][1], max(ratios))
+        self.assertIn(f"| phong | 1280x720 | 2 | — | {min(ratios):.2f} to {max(ratios):.2f} | "
+                      "per-pixel-4x is cheaper over the whole sweep |", readme)
+        self.assertIn("cost_vs_density_samples_phong_1280x720_t2.png", readme)
+        # The lighting crossover is the sparse sweep's, whatever the multisample runs.
+        (lighting,) = summary["crossovers"]
+        (sparse,) = self.report("sparse_sweep")[0]["crossovers"]
+        self.assertEqual(lighting["triangles_per_pixel"], sparse["triangles_per_pixel"])
+        # A sweep without them has no such section.
+        self.assertEqual(self.report("sparse_sweep")[0]["sample_crossovers"], [])
+        self.assertNotIn("Per pixel against per sample", self.report("sparse_sweep")[1])
 
     def test_linearity_fits_equal_closed_form_relative_least_squares(self):
         summary, _ = self.report("sample")

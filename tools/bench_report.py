@@ -36,7 +36,13 @@ USED_COUNTERS = ["triangles", "vertices", "covered_pixels", "vs_invocations", "f
                  "helpers", *STAGES, "ns_per_vertex", "ns_per_fragment"]
 # The sweep's own order; a model it does not know sorts after these, by name.
 MODEL_ORDER = ["phong.per-vertex", "phong.per-fragment", "diffuse.per-vertex",
-               "diffuse.per-fragment", "phong.per-vertex.flat"]
+               "diffuse.per-fragment", "phong.per-vertex.flat", "phong.per-pixel-4x",
+               "phong.per-sample-4x"]
+# The two comparisons the report makes of a family's evaluations: (first, second), the
+# crossover being where the second becomes cheaper than the first. Per pixel against per
+# sample at 4 samples is the multisample version of per vertex against per fragment.
+LIGHTING = ("per-vertex", "per-fragment")
+SAMPLING = ("per-pixel-4x", "per-sample-4x")
 # Per stage the linearity fit covers: the counters whose sum is x, and the one that is y.
 FIT_COUNTERS = {"vertex": (["vs_invocations"], "vertex_ms"),
                 "shading": (["fs_invocations", "helpers"], "shading_ms")}
@@ -224,53 +230,59 @@ def sign_change(points):
     return crossing, changes
 
 
-def crossovers(runs, notes):
-    """Per model family, resolution and thread count: the density at which per-fragment
-    lighting becomes cheaper than per-vertex lighting, over the sphere series."""
+def crossovers(runs, notes, evaluations=LIGHTING):
+    """Per model family, resolution and thread count: the density at which the second of
+    `evaluations` (per-fragment lighting) becomes cheaper than the first (per-vertex), over
+    the sphere series; and the range of the second's frame time over the first's."""
+    first_name, second_name = evaluations
     results = []
     groups = sorted({(run.family, run.width, run.height, run.threads) for run in runs},
-                    key=lambda group: (model_order(f"{group[0]}.per-vertex"),
+                    key=lambda group: (model_order(f"{group[0]}.{first_name}"),
                                        group[1] * group[2], group[3]))
     for family, width, height, threads in groups:
-        per_vertex, per_fragment = f"{family}.per-vertex", f"{family}.per-fragment"
+        first, second = f"{family}.{first_name}", f"{family}.{second_name}"
         group = {(run.mesh, run.model): run for run in runs if run.family == family
                  and (run.width, run.height, run.threads) == (width, height, threads)}
-        if not {per_vertex, per_fragment} <= {model for _, model in group}:
+        if not {first, second} <= {model for _, model in group}:
             continue  # nothing to compare in this family
-        # Both runs of a mesh draw the same geometry, so the per-vertex run's counters serve.
-        pairs = [(pv, group[(mesh, per_fragment)]) for (mesh, model), pv in group.items()
-                 if model == per_vertex and pv.is_sphere and (mesh, per_fragment) in group
-                 and pv.per_covered_pixel("triangles")]
+        # Both runs of a mesh draw the same geometry, so the first run's counters serve.
+        pairs = [(a, group[(mesh, second)]) for (mesh, model), a in group.items()
+                 if model == first and a.is_sphere and (mesh, second) in group
+                 and a.per_covered_pixel("triangles")]
         label = f"{family} at {width}x{height}, {threads_text(threads)}"
         if len(pairs) < 2:
-            notes.append(f"{label}: fewer than 2 sphere meshes with both evaluations and "
-                         "triangles and covered_pixels; no crossover")
+            notes.append(f"{label}: fewer than 2 sphere meshes with both {first_name} and "
+                         f"{second_name} and triangles and covered_pixels; no crossover")
             continue
         # The log of the ratio, not the difference: same sign, and its zero in log10(x) is
         # where the cost plot's log-log segments cross (sign_change).
-        log_ratio = [math.log10(pv.frame_ms) - math.log10(pf.frame_ms) for pv, pf in pairs]
-        triangles, sign_changes = sign_change([(pv.per_covered_pixel("triangles"), r)
-                                               for (pv, _), r in zip(pairs, log_ratio)])
-        vertex_points = [(pv.per_covered_pixel("vertices"), r) for (pv, _), r
-                         in zip(pairs, log_ratio) if pv.per_covered_pixel("vertices")]
+        log_ratio = [math.log10(a.frame_ms) - math.log10(b.frame_ms) for a, b in pairs]
+        triangles, sign_changes = sign_change([(a.per_covered_pixel("triangles"), r)
+                                               for (a, _), r in zip(pairs, log_ratio)])
+        vertex_points = [(a.per_covered_pixel("vertices"), r) for (a, _), r
+                         in zip(pairs, log_ratio) if a.per_covered_pixel("vertices")]
         vertices = sign_change(vertex_points)[0] if len(vertex_points) == len(pairs) else None
         cheaper = None
         if triangles is None and max(log_ratio) < 0:
-            cheaper = "per-vertex"
+            cheaper = first_name
         elif triangles is None and min(log_ratio) > 0:
-            cheaper = "per-fragment"
+            cheaper = second_name
+        ratios = [b.frame_ms / a.frame_ms for a, b in pairs]
         results.append({"family": family, "resolution": f"{width}x{height}", "threads": threads,
+                        "evaluations": list(evaluations),
                         "triangles_per_pixel": triangles, "vertices_per_pixel": vertices,
-                        "cheaper_everywhere": cheaper, "sign_changes": sign_changes})
+                        "cheaper_everywhere": cheaper, "sign_changes": sign_changes,
+                        "cost_ratio": [min(ratios), max(ratios)]})
     return results
 
 
 def crossover_note(result):
     """What the crossover table says besides the numbers."""
+    first, second = result.get("evaluations", LIGHTING)
     if result["cheaper_everywhere"]:
         return f"{result['cheaper_everywhere']} is cheaper over the whole sweep"
     if result["triangles_per_pixel"] is None:
-        return "per-fragment is cheaper at low density, per-vertex at high: no crossover"
+        return f"{second} is cheaper at low density, {first} at high: no crossover"
     if result.get("sign_changes", 1) > 1:
         return (f"the difference changes sign {result['sign_changes']} times: below the "
                 "crossover the two cost the same within the noise")
@@ -497,9 +509,10 @@ def plot_costs(figure_type, runs, results, out):
     names = []
     for result in results:
         family, resolution, threads = result["family"], result["resolution"], result["threads"]
+        evaluations = result.get("evaluations", LIGHTING)
         figure = figure_type(figsize=(8, 5.5))
         axes = figure.subplots()
-        for evaluation, color in EVALUATION_COLORS.items():
+        for evaluation, color in zip(evaluations, EVALUATION_COLORS.values()):
             plot_against_density(axes, [run for run in runs if run.resolution == resolution
                                         and run.threads == threads
                                         and run.model == f"{family}.{evaluation}"],
@@ -509,11 +522,13 @@ def plot_costs(figure_type, runs, results, out):
                          label=f"crossover: {result['triangles_per_pixel']:.3g} tri/px")
         else:
             axes.plot([], [], " ", label=crossover_note(result))
+        what = ("lighting" if tuple(evaluations) == LIGHTING else "shading")
         axes.set(xscale="log", yscale="log", xlabel="triangles per covered pixel",
                  ylabel="frame time (ms)",
-                 title=f"{family}: per-vertex against per-fragment lighting, {resolution}, "
-                       f"{threads_text(threads)}")
-        name = f"cost_vs_density_{family}_{resolution}_t{threads}.png"
+                 title=f"{family}: {evaluations[0]} against {evaluations[1]} {what}, "
+                       f"{resolution}, {threads_text(threads)}")
+        kind = "" if tuple(evaluations) == LIGHTING else "samples_"
+        name = f"cost_vs_density_{kind}{family}_{resolution}_t{threads}.png"
         names.append(save(figure, axes, out, name))
     return names
 
@@ -669,7 +684,7 @@ def crossover_sentences(results):
     return sentences
 
 
-def readme(path, context, runs, results, fits, spread, images, notes):
+def readme(path, context, runs, results, sampling, fits, spread, images, notes):
     largest = largest_resolution(runs)
     machine = (f"{context.get('host_name', 'an unknown host')} ({context.get('num_cpus', '?')} "
                f"CPUs at {context.get('mhz_per_cpu', '?')} MHz)")
@@ -688,7 +703,22 @@ def readme(path, context, runs, results, fits, spread, images, notes):
                    [[r["family"], r["resolution"], str(r["threads"]),
                      number(r["triangles_per_pixel"]), number(r["vertices_per_pixel"]),
                      crossover_note(r)] for r in results])
-    lines += [*crossover_sentences(results), "", "## Linearity", "",
+    lines += [*crossover_sentences(results), ""]
+    if sampling:
+        lines += ["## Per pixel against per sample (4 samples)", "",
+                  "The same crossover for per-fragment Phong into a 4-sample framebuffer, "
+                  "shaded once per pixel (per-pixel-4x) and once per covered sample "
+                  "(per-sample-4x, min_sample_shading 1): the density at which shading per "
+                  "sample would become the cheaper, and the range over the spheres of its "
+                  "frame time over per-pixel shading's. As triangles shrink below a pixel, "
+                  "each covers fewer of a pixel's samples and the two converge.", ""]
+        lines += table(["family", "resolution", "threads", "triangles/pixel",
+                        "per-sample / per-pixel", "note"],
+                       [[r["family"], r["resolution"], str(r["threads"]),
+                         number(r["triangles_per_pixel"]),
+                         f"{r['cost_ratio'][0]:.2f} to {r['cost_ratio'][1]:.2f}",
+                         crossover_note(r)] for r in sampling])
+    lines += ["## Linearity", "",
               f"y = a + b x, y being each run's fastest repetition of the stage, over the runs "
               f"with x ≥ {LINEARITY_MIN_INVOCATIONS} invocations. The target (±"
               f"{LINEARITY_TOLERANCE:.0%} of linear) asks whether some line has every run "
@@ -775,6 +805,7 @@ def write_report(path, out):
     notes = []
     context, runs = load_runs(path, notes)
     results = crossovers(runs, notes)
+    sampling = crossovers(runs, notes, SAMPLING)
     fits = linearity(runs, notes)
     spread = vertex_stage_spread(runs)
     figure_type = load_figure_type()
@@ -782,7 +813,7 @@ def write_report(path, out):
         raise ReportError(f"{out}: not a folder, so it cannot hold the report")
     try:
         out.mkdir(parents=True, exist_ok=True)
-        images = plot_costs(figure_type, runs, results, out)
+        images = plot_costs(figure_type, runs, results + sampling, out)
         largest = largest_resolution(runs)
         for resolution in dict.fromkeys([largest, "256x256"]):
             threads = [run.threads for run in runs if run.resolution == resolution]
@@ -791,13 +822,13 @@ def write_report(path, out):
         images.append(plot_thread_scaling(figure_type, runs, largest, out, notes))
         images.append(plot_linearity(figure_type, fits, out))
         images = [image for image in images if image]
-        summary = {"crossovers": results,
+        summary = {"crossovers": results, "sample_crossovers": sampling,
                    "linearity": [{key: value for key, value in fit.items() if key != "data"}
                                  for fit in fits],
                    "vertex_stage_spread": spread, "runs": len(runs), "notes": notes}
         (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-        (out / "README.md").write_text(readme(path, context, runs, results, fits, spread, images,
-                                              notes),
+        (out / "README.md").write_text(readme(path, context, runs, results, sampling, fits,
+                                              spread, images, notes),
                                        encoding="utf-8")
     except OSError as error:
         raise ReportError(f"{error.filename or out}: cannot write: {error.strerror}") from None
