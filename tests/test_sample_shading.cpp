@@ -395,6 +395,59 @@ TEST(InterpolateAt, ASampleOutOfRangeIsAnError) {
   EXPECT_NE(message.find("sample -1 of a 4-sample"), std::string::npos) << message;
 }
 
+// Colour = (dFdx, dFdy) of the window x and y, noperspective sample, and the values.
+struct SampleDerivativeShader {
+  struct Uniforms {};
+  static constexpr std::array varyings{Varying{"window", 2, Qualifier::NoPerspectiveSample}};
+  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<2>& out) {
+    out.position = in[0];
+    out.write(0, in[1].x);
+    out.write(1, in[1].y);
+  }
+  static void fragment(const Fragment<2>& in, const Uniforms&, FragmentOutput& out) {
+    out.color[0] = glm::vec4(in.dFdx(0), in.dFdy(1), in.varying(0), in.varying(1));
+  }
+};
+
+// Shaded per sample, the quad's four lanes are the same sample of four pixels, helpers
+// included (GL: derivatives between the sample's neighbours): the window position's
+// derivatives are 1 and 1, even for a sliver that covers one sample of one pixel of its
+// quad and leans on three helpers.
+TEST(SampleShadingDerivatives, AreBetweenTheSameSampleOfNeighbouringPixels) {
+  // A sliver over sample 1 of pixel (5, 5) alone: (5.875, 5.375) lies inside it. Its
+  // vertices are on the 1/64 grid, where snapping moves nothing.
+  const std::vector<std::array<double, 3>> sliver{
+      {5.8125, 5.3125, 1.0}, {5.953125, 5.34375, 1.0}, {5.84375, 5.453125, 1.0}};
+  for (const bool whole : {true, false}) {
+    WindowDraw draw(whole ? kWhole : sliver, kSize);
+    Renderer renderer({.threads = 1});
+    Framebuffer framebuffer(kSize, kSize, {.samples = 4});
+    renderer.clear(framebuffer, {.color = glm::vec4(-1.0f)});
+    const DrawStatistics stats =
+        renderer.draw<SampleDerivativeShader>(framebuffer, PipelineState{}, draw.input, {});
+    int written = 0;
+    for (uint32_t y = 0; y < kSize; ++y)
+      for (uint32_t x = 0; x < kSize; ++x)
+        for (uint32_t s = 0; s < 4; ++s) {
+          const glm::vec4 c = framebuffer.sample_color(x, y, s);
+          if (c.x == -1.0f) continue;
+          ++written;
+          EXPECT_NEAR(c.x, 1.0, 1e-4) << x << ", " << y << " sample " << s;
+          EXPECT_NEAR(c.y, 1.0, 1e-4) << x << ", " << y << " sample " << s;
+          EXPECT_NEAR(c.z, x + kFour[s][0], 1e-4);
+          EXPECT_NEAR(c.w, y + kFour[s][1], 1e-4);
+        }
+    if (!whole) {
+      EXPECT_EQ(written, 1);
+      EXPECT_NE(framebuffer.sample_color(5, 5, 1).x, -1.0f);
+      EXPECT_EQ(stats.fragment_shader_invocations, 1u);
+      EXPECT_EQ(stats.helper_invocations, 3u);
+    } else {
+      EXPECT_EQ(written, kSize * kSize * 4);
+    }
+  }
+}
+
 // Shaded per sample, a traced pixel has a record per covered sample, each with its sample,
 // its sites and an exact reference at that sample.
 TEST(SampleTrace, OneRecordPerCoveredSample) {
