@@ -654,7 +654,7 @@ TEST_F(CommandLine, ProbeShowsEverySampleOfAMultisampleScene) {
       << text.output;
   const RunResult crosscheck = run("crosscheck " + scene.string() + " --set samples=4");
   EXPECT_EQ(crosscheck.status, 1) << crosscheck.output;
-  EXPECT_NE(crosscheck.output.find("samples: the ray cast draws one sample per pixel"),
+  EXPECT_NE(crosscheck.output.find("samples: the ray cast goes through each sample"),
             std::string::npos)
       << crosscheck.output;
 }

@@ -9,6 +9,7 @@
 #include <map>
 
 #include "reference_raster.h"
+#include "shadelab/crosscheck/ray_cast.h"
 #include "shadelab/crosscheck/scene_crosscheck.h"
 #include "shadelab/scene/render.h"
 #include "shadelab/scene/scene_file.h"
@@ -398,7 +399,7 @@ TEST(MultisampleTrace, RecordsEverySample) {
   for (int64_t ulps : exact.error_ulps) EXPECT_LE(ulps, 64);
 }
 
-TEST(MultisampleScene, TheCrosscheckTakesSingleSampleScenes) {
+TEST(MultisampleScene, TheCrosscheckRefusesScenesShadedPerPixel) {
   scene::Scene four = scene::parse_scene(
       R"({"resolution": [16, 16], "samples": 4, "objects": [{"mesh": {"procedural": "cube"}}]})",
       "four.json", ".");
@@ -406,9 +407,83 @@ TEST(MultisampleScene, TheCrosscheckTakesSingleSampleScenes) {
   scene::SceneMeshes meshes = scene::build_meshes(four);
   const std::string message = testing::error_message(
       [&] { crosscheck::crosscheck_scene(four, renderer, meshes, crosscheck::Tolerance{}); });
-  EXPECT_NE(message.find("four.json: samples: the ray cast draws one sample per pixel"),
+  EXPECT_NE(message.find("four.json: samples: the ray cast goes through each sample, and so "
+                         "takes multisample scenes shaded at every sample"),
             std::string::npos)
       << message;
+}
+
+// Shaded at every sample, a multisample scene is cast through each sample and each
+// sample's plane agrees with the rays through it: every shader of a lit scene, 4 and 8
+// samples. Cast through the neighbouring sample instead, the planes disagree.
+TEST(MultisampleScene, TheCrosscheckCastsThroughEverySample) {
+  for (const uint32_t samples : {4u, 8u}) {
+    scene::Scene scene = scene::parse_scene(
+        R"({"resolution": [48, 40], "pipeline": {"min_sample_shading": 1},
+            "camera": {"eye": [0.4, 0.6, 3.2], "target": [0, 0, 0], "fovy": 40},
+            "objects": [{"mesh": {"procedural": "torus"},
+                         "transform": {"rotate": {"angle": 35, "axis": [1, 0.3, 0]}},
+                         "shader": {"name": "phong"}}]})",
+        "torus.json", ".");
+    scene.samples = samples;
+    Renderer renderer({.threads = 2});
+    scene::SceneMeshes meshes = scene::build_meshes(scene);
+    const crosscheck::SceneCrosscheck result =
+        crosscheck::crosscheck_scene(scene, renderer, meshes, crosscheck::Tolerance{});
+    ASSERT_EQ(result.per_sample.size(), samples);
+    for (uint32_t s = 0; s < samples; ++s) {
+      EXPECT_TRUE(result.per_sample[s].passed()) << samples << " samples, sample " << s;
+      EXPECT_GT(result.per_sample[s].compared_pixels, 400u);
+    }
+    EXPECT_TRUE(result.comparison.report.passed());
+    EXPECT_EQ(result.ray_statistics.rays, uint64_t(samples) * 48 * 40);
+    EXPECT_EQ(result.raster.framebuffer.samples(), 1u);  // resolved, as a render's
+  }
+}
+
+TEST(MultisampleScene, ThePlanesDisagreeWithAnotherSamplesRays) {
+  scene::Scene scene = scene::parse_scene(
+      R"({"resolution": [48, 40], "samples": 4, "pipeline": {"min_sample_shading": 1},
+          "camera": {"eye": [0.4, 0.6, 3.2], "target": [0, 0, 0], "fovy": 40},
+          "objects": [{"mesh": {"procedural": "torus"}, "shader": {"name": "phong"}}]})",
+      "torus.json", ".");
+  Renderer renderer({.threads = 2});
+  scene::SceneMeshes meshes = scene::build_meshes(scene);
+  const scene::RenderResult raster = scene::render_scene(
+      scene, renderer, meshes, scene::ShaderRegistry::built_in(), {}, {}, nullptr, false);
+  const scene::ShaderProgram& program = scene::ShaderRegistry::built_in().get("phong.per-fragment");
+  const Mesh& mesh = scene::object_mesh(meshes, 0, program);
+  const std::vector<VertexAttribute> attributes = mesh.attributes();
+  crosscheck::RayCaster caster(renderer);
+  for (const auto& [plane, cast] : {std::pair{0u, 0}, std::pair{0u, 1}}) {
+    crosscheck::RayCastTarget target(48, 40);
+    target.framebuffer.clear_color(scene.background);
+    target.framebuffer.clear_depth(1.0f);
+    target.framebuffer.clear_primitive_id(kNoPrimitive);
+    target.framebuffer.clear_draw_id(kNoDraw);
+    std::vector<crosscheck::DrawGeometry> geometry(1);
+    crosscheck::RayCastDrawSettings settings{glm::inverse(glm::dmat4(scene.camera.projection)),
+                                             uint32_t(raster.per_object[0].draw_id)};
+    settings.sample = cast;
+    settings.samples = 4;
+    const shaders::ShadingUniforms uniforms = scene::object_uniforms(scene, scene.objects[0]);
+    caster.draw(target, scene::object_state(scene, scene.objects[0], program),
+                indexed_draw(attributes, mesh.indices), program.kernel(),
+                UniformBlock::of(uniforms), settings, &geometry[0]);
+    Framebuffer sample(48, 40, {.primitive_id = true, .draw_id = true});
+    for (uint32_t y = 0; y < 40; ++y)
+      for (uint32_t x = 0; x < 48; ++x) {
+        sample.color_data()[sample.index(x, y)] = raster.framebuffer.sample_color(x, y, plane);
+        sample.depth_data()[sample.index(x, y)] = raster.framebuffer.sample_depth(x, y, plane);
+        sample.primitive_id_data()[sample.index(x, y)] =
+            raster.framebuffer.sample_primitive_id(x, y, plane);
+        sample.draw_id_data()[sample.index(x, y)] =
+            raster.framebuffer.draw_id_data()[raster.framebuffer.sample_index(x, y, plane)];
+      }
+    const crosscheck::Comparison comparison =
+        crosscheck::compare_frames(sample, target, geometry, crosscheck::Tolerance{});
+    EXPECT_EQ(comparison.report.passed(), cast == int32_t(plane)) << "sample " << cast;
+  }
 }
 
 // A triangle over the whole framebuffer: every sample covered.

@@ -61,7 +61,8 @@ class GeometryIndex {
   std::map<uint32_t, const DrawGeometry*> by_id_;
 };
 
-// The signed distance in pixels from the pixel centre to the boundary of the part of the
+// The signed distance in pixels from the pixel centre (or the sample the rays went
+// through) to the boundary of the part of the
 // triangle the view volume keeps: positive inside, negative outside, the smallest over its
 // three edges and the lines where the near and far planes cut its plane (window_geometry.h:
 // each constraint l . p >= 0 is a line in the window, for any w).
@@ -69,7 +70,7 @@ double boundary_distance(const DrawGeometry& draw, uint32_t primitive, uint32_t 
   const WindowTriangle triangle = window_triangle(draw, primitive);
   if (triangle.det == 0 || !std::isfinite(triangle.det)) return 0.0;  // no area: all edge
   const double orientation = triangle.det > 0 ? 1.0 : -1.0;
-  const glm::dvec3 p(x + 0.5, y + 0.5, 1.0);
+  const glm::dvec3 p(x + draw.ray_x, y + draw.ray_y, 1.0);
   double nearest = std::numeric_limits<double>::infinity();
   auto constrain = [&](const glm::dvec3& l) {
     const double length = std::hypot(l.x, l.y);
@@ -104,7 +105,7 @@ double plane_depth(const DrawGeometry& draw, uint32_t primitive, double x, doubl
 // depth buffer resolves (four ulps) plus how far snapping can move each one's depth there.
 bool depth_tie(const DrawGeometry& a, uint32_t a_primitive, const DrawGeometry& b,
                uint32_t b_primitive, uint32_t x, uint32_t y) {
-  const double px = x + 0.5, py = y + 0.5;
+  const double px = x + a.ray_x, py = y + a.ray_y;
   const double za = plane_depth(a, a_primitive, px, py), zb = plane_depth(b, b_primitive, px, py);
   double allowed = 4.0 * double(std::nextafter(float(za), 2.0f) - float(za));
   for (const auto& [draw, primitive, z] :

@@ -147,13 +147,14 @@ json fragment_json(const FragmentTrace& f, const std::vector<std::string>& names
   return out;
 }
 
-// A multisample scene's traced render, without the ray cast (which draws one sample per
-// pixel): the objects' names and draws, no hits and no comparison.
+// A multisample scene's traced render, without the ray cast (whose samples the probe does
+// not show yet): the objects' names and draws, no hits and no comparison.
 SceneCrosscheck traced_render(const scene::Scene& scene, Renderer& renderer,
                               scene::SceneMeshes& meshes, const TraceRequest& request,
                               const scene::ShaderRegistry& registry) {
   SceneCrosscheck result{scene::render_scene(scene, renderer, meshes, registry, {}, {}, &request),
                          RayCastTarget(1, 1),
+                         {},
                          {},
                          {},
                          {},

@@ -58,6 +58,10 @@ struct PreparedDraw {
   uint32_t draw_id = 0;
   double sample_shift = 0;    // sample_shift_pixels() of the framebuffer
   bool probe_layers = false;  // blends: look for layer edges near each pixel (layer_edge)
+  // Where in its pixel each ray goes: the centre, or sample `sample` of `samples`.
+  double ray_x = 0.5, ray_y = 0.5;
+  int32_t sample = -1;
+  uint32_t samples = 1;
 };
 
 namespace {
@@ -402,6 +406,16 @@ PreparedDraw RayCaster::prepare(const Framebuffer& framebuffer, const PipelineSt
   resolve_qualifiers(kernel, state, draw);
   resolve_window(framebuffer, state, draw);
   resolve_operations(framebuffer, state, kernel, draw);
+  if (settings.sample >= 0) {
+    if (!valid_sample_count(settings.samples) || uint32_t(settings.sample) >= settings.samples)
+      fail(draw.draw_number, "sample ", settings.sample, " of ", settings.samples,
+           " samples: a framebuffer has 1, 2, 4 or 8, numbered from 0");
+    const SamplePosition at = sample_positions(settings.samples)[size_t(settings.sample)];
+    draw.sample = settings.sample;
+    draw.samples = settings.samples;
+    draw.ray_x = at.x;
+    draw.ray_y = at.y;
+  }
   return draw;
 }
 
@@ -578,7 +592,8 @@ void RayCaster::trace_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
     }
     return count;
   };
-  if (trace(0, 0, hits) == 0 || !draw.probe_layers) return;
+  const double at_x = draw.ray_x - 0.5, at_y = draw.ray_y - 0.5;
+  if (trace(at_x, at_y, hits) == 0 || !draw.probe_layers) return;
 
   // A line within d of the centre leaves at least one corner of the square of half-width d
   // on its other side, so four diagonal neighbours find every edge that close.
@@ -586,7 +601,7 @@ void RayCaster::trace_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
   for (const auto& [dx, dy] :
        {std::pair{1, 1}, std::pair{1, -1}, std::pair{-1, 1}, std::pair{-1, -1}}) {
     probe.clear();
-    trace(dx / double(kSubpixelOne), dy / double(kSubpixelOne), probe);
+    trace(at_x + dx / double(kSubpixelOne), at_y + dy / double(kSubpixelOne), probe);
     // Both lists are sorted by ray, then primitive: compare each ray's primitives.
     size_t a = 0, b = 0;
     for (uint32_t ray = 0; ray < kRays; ++ray) {
@@ -652,6 +667,8 @@ RayCastStatistics RayCaster::draw(RayCastTarget& target, const PipelineState& st
     geometry->depth_near = draw.depth_near;
     geometry->depth_far = draw.depth_far;
     geometry->sample_shift = draw.sample_shift;
+    geometry->ray_x = draw.ray_x;
+    geometry->ray_y = draw.ray_y;
   }
   return stats;
 }
@@ -814,11 +831,18 @@ void interpolate_lanes(const PreparedDraw& draw, uint32_t primitive, CastLanes& 
   }
 }
 
+// gl_SampleMaskIn of a fragment shaded for sample s alone: that sample's bit, in every lane.
+constexpr std::array<std::array<uint32_t, kBatchLanes>, kMaxSamples> kSampleMasks = [] {
+  std::array<std::array<uint32_t, kBatchLanes>, kMaxSamples> masks{};
+  for (uint32_t s = 0; s < kMaxSamples; ++s) masks[s].fill(1u << s);
+  return masks;
+}();
+
 // The kernel's input for `lanes`: the varyings as given per lane (the ray cast interpolates
-// its own); gl_FragCoord.xy stays the pixel centre, from the quad's place: snapping moves
-// the barycentrics only.
-FragmentKernelInput kernel_input(int32_t qx, int32_t qy, uint32_t primitive,
-                                 const CastLanes& lanes) {
+// its own); gl_FragCoord.xy stays the pixel centre, or the sample cast through, from the
+// quad's place: snapping moves the barycentrics only.
+FragmentKernelInput kernel_input(const PreparedDraw& draw, int32_t qx, int32_t qy,
+                                 uint32_t primitive, const CastLanes& lanes) {
   FragmentKernelInput in;
   in.quad_count = kBatchQuads;
   in.quad_x.fill(qx);
@@ -838,6 +862,12 @@ FragmentKernelInput kernel_input(int32_t qx, int32_t qy, uint32_t primitive,
   }();
   in.sample_positions = sample_positions(1).data();
   in.sample_mask_in = &kOneSample;
+  if (draw.sample >= 0) {
+    in.sample_count = draw.samples;
+    in.sample_id = draw.sample;
+    in.sample_positions = sample_positions(draw.samples).data();
+    in.sample_mask_in = &kSampleMasks[size_t(draw.sample)];
+  }
   return in;
 }
 
@@ -919,8 +949,8 @@ void RayCaster::lane_barycentrics(const PreparedDraw& draw, uint32_t primitive, 
       lanes.live |= uint16_t(1u << lane);
     } else {
       lanes.lambda[lane] =
-          plane.barycentrics(qx + int32_t(sample & 1) + 0.5 + kShift[shift][0] * h,
-                             qy + int32_t(sample >> 1) + 0.5 + kShift[shift][1] * h);
+          plane.barycentrics(qx + int32_t(sample & 1) + draw.ray_x + kShift[shift][0] * h,
+                             qy + int32_t(sample >> 1) + draw.ray_y + kShift[shift][1] * h);
     }
   }
 }
@@ -953,7 +983,7 @@ void RayCaster::shade_block(const PreparedDraw& draw, int32_t x0, int32_t y0,
       lane_barycentrics(draw, primitive, qx, qy, quad_hits, first_ray, lanes);
       interpolate_lanes(draw, primitive, lanes);
       BatchOutput out;
-      kernel.shade_fragments(uniforms, kernel_input(qx, qy, primitive, lanes), out);
+      kernel.shade_fragments(uniforms, kernel_input(draw, qx, qy, primitive, lanes), out);
       stats.fragment_shader_invocations += uint64_t(std::popcount(unsigned(lanes.live)));
       stats.helper_invocations += 4 - uint64_t(std::popcount(unsigned(lanes.live)));
       keep_fragments(draw, kernel, target.framebuffer, qx, qy, primitive, lanes, out, fragments);

@@ -186,7 +186,8 @@ std::vector<const ShaderProgram*> object_programs(const Scene& scene,
 
 RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& meshes,
                           const ShaderRegistry& registry, const Progress& progress,
-                          std::string_view shader_override, const TraceRequest* trace) {
+                          std::string_view shader_override, const TraceRequest* trace,
+                          bool resolve) {
   if (meshes.meshes.size() != scene.objects.size())
     throw Error(scene.source + ": the meshes were built for another scene");
   // Every name is looked up before anything is drawn, so a bad name costs no render.
@@ -214,7 +215,8 @@ RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& m
     result.per_object.push_back(statistics);
     result.statistics += statistics;
   }
-  if (result.framebuffer.samples() > 1) result.framebuffer = result.framebuffer.resolved();
+  if (resolve && result.framebuffer.samples() > 1)
+    result.framebuffer = result.framebuffer.resolved();
   return result;
 }
 

@@ -88,6 +88,12 @@ struct RayCastDrawSettings {
   // When set, every surface the rays through these pixels found goes to `hits`.
   const TraceRequest* record_hits_at = nullptr;
   std::vector<PixelHit>* hits = nullptr;
+  // Cast through sample `sample` of `samples` (sample_positions()) instead of the pixel
+  // centre, and shade there as a fragment shaded per sample (gl_SampleID, gl_FragCoord at
+  // the sample): the sample's plane of a multisample frame shaded per sample, with every
+  // varying at its sample. -1: the centre, one sample.
+  int32_t sample = -1;
+  uint32_t samples = 1;
 };
 
 // The per-pixel data the ray cast writes besides a framebuffer.
@@ -124,6 +130,8 @@ struct DrawGeometry {
   WindowTransform window;
   double depth_near = 0, depth_far = 1;
   double sample_shift = 0;  // sample_shift_pixels() of the framebuffer
+  // Where in its pixel each ray went (RayCastDrawSettings::sample): the centre, or a sample.
+  double ray_x = 0.5, ray_y = 0.5;
 };
 
 struct RayCastStatistics {

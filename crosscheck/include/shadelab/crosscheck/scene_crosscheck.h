@@ -40,13 +40,17 @@ struct SceneCrosscheck {
   std::vector<ObjectCast> objects;
   RayCastStatistics ray_statistics;  // summed over the objects
   Comparison comparison;
+  // A multisample scene's: each sample's comparison (`comparison` holds them together,
+  // each pixel's class its worst sample's; `ray` and `geometry` are sample 0's).
+  std::vector<ComparisonReport> per_sample;
   double raster_ms = 0, ray_ms = 0, compare_ms = 0;
 };
 
 // `trace`: also trace these pixels: the rasterizer's fragments (raster.traces) and the
 // surfaces the rays found there (ObjectCast::hits). `registry`: where the scene's shader
-// names are looked up. Throws shadelab::Error for a multisample scene: the ray cast draws
-// one sample per pixel.
+// names are looked up. A multisample scene is cast once per sample, through it, and each
+// sample's plane compared: only where every varying is interpolated at its sample
+// (min_sample_shading above 1 / samples); any other is an Error naming the field.
 SceneCrosscheck crosscheck_scene(
     const scene::Scene& scene, Renderer& renderer, scene::SceneMeshes& meshes,
     const Tolerance& tolerance, const scene::Progress& progress = {},

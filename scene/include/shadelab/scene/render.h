@@ -125,11 +125,12 @@ SampleView measure_samples(const Scene& scene, Renderer& renderer, SceneMeshes& 
 
 // Renders with the scene's shaders; `shader_override` (a registry name) replaces every
 // object's shader, which is how the normal and barycentric outputs are rendered.
-// `trace`: trace these pixels in every draw (RenderResult::traces).
+// `trace`: trace these pixels in every draw (RenderResult::traces). `resolve` false keeps a
+// multisample framebuffer's samples (the cross-check compares them one by one).
 RenderResult render_scene(const Scene& scene, Renderer& renderer, SceneMeshes& meshes,
                           const ShaderRegistry& registry = ShaderRegistry::built_in(),
                           const Progress& progress = {}, std::string_view shader_override = {},
-                          const TraceRequest* trace = nullptr);
+                          const TraceRequest* trace = nullptr, bool resolve = true);
 
 // Renders and writes the scene's outputs: the colour image (`color_path` when given,
 // else the scene's) and every requested output variable. Returns the main render.
