@@ -652,9 +652,11 @@ TEST_F(CommandLine, ProbeShowsEverySampleOfAMultisampleScene) {
   EXPECT_NE(text.output.find("4 samples, not cross-checked"), std::string::npos) << text.output;
   EXPECT_NE(text.output.find("sample 3 at [32.625,39.875]: edges"), std::string::npos)
       << text.output;
+  // The cross-check casts it sample by sample.
   const RunResult crosscheck = run("crosscheck " + scene.string() + " --set samples=4");
-  EXPECT_EQ(crosscheck.status, 1) << crosscheck.output;
-  EXPECT_NE(crosscheck.output.find("samples: the ray cast goes through each sample"),
+  EXPECT_EQ(crosscheck.status, 0) << crosscheck.output;
+  EXPECT_NE(crosscheck.output.find("4 samples, each cast through and compared: 0 passed 1 passed "
+                                   "2 passed 3 passed"),
             std::string::npos)
       << crosscheck.output;
 }

@@ -83,9 +83,11 @@ void expect_agreement(const SceneCrosscheck& result, const std::string& what) {
   EXPECT_EQ(report.count(PixelClass::OneMethodInterior), 0u) << what;
   EXPECT_EQ(report.count(PixelClass::ShadingDiffers), 0u) << what;
   EXPECT_LE(report.worst_ratio, 1.0) << what;
-  // The check compared something: most covered pixels are the same primitive in both.
-  const uint64_t covered =
-      report.width * uint64_t(report.height) - report.count(PixelClass::Background);
+  // The check compared something: most covered pixels (samples, in a multisample frame)
+  // are the same primitive in both.
+  uint64_t classified = 0;
+  for (const uint64_t count : report.counts) classified += count;
+  const uint64_t covered = classified - report.count(PixelClass::Background);
   EXPECT_GT(report.compared_pixels, covered * 9 / 10) << what;
 }
 
@@ -101,10 +103,9 @@ TEST(Crosscheck, EveryGalleryFigureAgreesUnderBothConventions) {
     // The meshes are the same under both conventions: loaded once per figure.
     std::optional<scene::SceneMeshes> meshes;
     for (const char* provoking : {"last", "first"}) {
-      // The ray cast draws one sample per pixel: multisample figures at one.
-      const std::array<std::string, 2> overrides{std::string("pipeline.provoking=") + provoking,
-                                                 "samples=1"};
-      const scene::Scene scene = scene::load_scene(file, overrides);
+      // Multisample figures at their own samples, cast through each.
+      const std::string override = std::string("pipeline.provoking=") + provoking;
+      const scene::Scene scene = scene::load_scene(file, std::span(&override, 1));
       if (!meshes) meshes = scene::build_meshes(scene);
       expect_agreement(run(scene, *meshes), file.filename().string() + ", " + provoking);
     }

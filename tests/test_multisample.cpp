@@ -399,18 +399,37 @@ TEST(MultisampleTrace, RecordsEverySample) {
   for (int64_t ulps : exact.error_ulps) EXPECT_LE(ulps, 64);
 }
 
-TEST(MultisampleScene, TheCrosscheckRefusesScenesShadedPerPixel) {
-  scene::Scene four = scene::parse_scene(
-      R"({"resolution": [16, 16], "samples": 4, "objects": [{"mesh": {"procedural": "cube"}}]})",
-      "four.json", ".");
-  Renderer renderer({.threads = 1});
-  scene::SceneMeshes meshes = scene::build_meshes(four);
-  const std::string message = testing::error_message(
-      [&] { crosscheck::crosscheck_scene(four, renderer, meshes, crosscheck::Tolerance{}); });
-  EXPECT_NE(message.find("four.json: samples: the ray cast goes through each sample, and so "
-                         "takes multisample scenes shaded at every sample"),
-            std::string::npos)
-      << message;
+// Shaded per pixel, each sample's plane holds the fragment of the primitive its ray finds,
+// shaded at the centre or the centroid: the cast agrees for every qualifier, and on the
+// centroid artefact's magenta (a centre outside its triangle).
+TEST(MultisampleScene, TheCrosscheckCastsScenesShadedPerPixel) {
+  struct Case {
+    const char* shader;
+    const char* qualifier;
+  };
+  for (const Case& c :
+       {Case{"phong", "smooth"}, Case{"phong", "centroid"}, Case{"phong", "noperspective centroid"},
+        Case{"phong", "sample"}, Case{"phong", "flat"}, Case{"barycentric-sqrt", "smooth"},
+        Case{"barycentric-sqrt", "centroid"}}) {
+    const std::string varying = std::string(c.shader) == "phong" ? "eye_normal" : "barycentric";
+    scene::Scene scene = scene::parse_scene(std::string(R"({"resolution": [48, 40], "samples": 4,
+            "camera": {"eye": [0.4, 0.6, 3.2], "target": [0, 0, 0], "fovy": 40},
+            "pipeline": {"qualifiers": {")") + varying +
+                                                R"(": ")" + c.qualifier + R"("}},
+            "objects": [{"mesh": {"procedural": "sphere", "stacks": 8, "slices": 12},
+                         "shader": {"name": ")" +
+                                                c.shader + R"("}}]})",
+                                            "sphere.json", ".");
+    Renderer renderer({.threads = 2});
+    scene::SceneMeshes meshes = scene::build_meshes(scene);
+    const crosscheck::SceneCrosscheck result =
+        crosscheck::crosscheck_scene(scene, renderer, meshes, crosscheck::Tolerance{});
+    ASSERT_EQ(result.per_sample.size(), 4u);
+    for (uint32_t s = 0; s < 4; ++s)
+      EXPECT_TRUE(result.per_sample[s].passed())
+          << c.shader << ", " << c.qualifier << ", sample " << s;
+    EXPECT_GT(result.comparison.report.compared_pixels, 4 * 600u);
+  }
 }
 
 // Shaded at every sample, a multisample scene is cast through each sample and each
@@ -441,49 +460,68 @@ TEST(MultisampleScene, TheCrosscheckCastsThroughEverySample) {
   }
 }
 
-TEST(MultisampleScene, ThePlanesDisagreeWithAnotherSamplesRays) {
-  scene::Scene scene = scene::parse_scene(
-      R"({"resolution": [48, 40], "samples": 4, "pipeline": {"min_sample_shading": 1},
-          "camera": {"eye": [0.4, 0.6, 3.2], "target": [0, 0, 0], "fovy": 40},
-          "objects": [{"mesh": {"procedural": "torus"}, "shader": {"name": "phong"}}]})",
-      "torus.json", ".");
+// Whether sample `plane` of `raster`'s frame passes the comparison with `ray`'s objects cast
+// through sample `cast` (the two scenes draw the same mesh, their states may differ).
+bool plane_passes(const scene::Scene& raster, const scene::Scene& ray, uint32_t plane,
+                  int32_t cast) {
   Renderer renderer({.threads = 2});
-  scene::SceneMeshes meshes = scene::build_meshes(scene);
-  const scene::RenderResult raster = scene::render_scene(
-      scene, renderer, meshes, scene::ShaderRegistry::built_in(), {}, {}, nullptr, false);
-  const scene::ShaderProgram& program = scene::ShaderRegistry::built_in().get("phong.per-fragment");
+  scene::SceneMeshes meshes = scene::build_meshes(raster);
+  const scene::RenderResult frame = scene::render_scene(
+      raster, renderer, meshes, scene::ShaderRegistry::built_in(), {}, {}, nullptr, false);
+  const scene::ShaderProgram& program =
+      scene::ShaderRegistry::built_in().get(scene::registry_name(ray.objects[0].shader));
   const Mesh& mesh = scene::object_mesh(meshes, 0, program);
   const std::vector<VertexAttribute> attributes = mesh.attributes();
   crosscheck::RayCaster caster(renderer);
-  for (const auto& [plane, cast] : {std::pair{0u, 0}, std::pair{0u, 1}}) {
-    crosscheck::RayCastTarget target(48, 40);
-    target.framebuffer.clear_color(scene.background);
-    target.framebuffer.clear_depth(1.0f);
-    target.framebuffer.clear_primitive_id(kNoPrimitive);
-    target.framebuffer.clear_draw_id(kNoDraw);
-    std::vector<crosscheck::DrawGeometry> geometry(1);
-    crosscheck::RayCastDrawSettings settings{glm::inverse(glm::dmat4(scene.camera.projection)),
-                                             uint32_t(raster.per_object[0].draw_id)};
-    settings.sample = cast;
-    settings.samples = 4;
-    const shaders::ShadingUniforms uniforms = scene::object_uniforms(scene, scene.objects[0]);
-    caster.draw(target, scene::object_state(scene, scene.objects[0], program),
-                indexed_draw(attributes, mesh.indices), program.kernel(),
-                UniformBlock::of(uniforms), settings, &geometry[0]);
-    Framebuffer sample(48, 40, {.primitive_id = true, .draw_id = true});
-    for (uint32_t y = 0; y < 40; ++y)
-      for (uint32_t x = 0; x < 48; ++x) {
-        sample.color_data()[sample.index(x, y)] = raster.framebuffer.sample_color(x, y, plane);
-        sample.depth_data()[sample.index(x, y)] = raster.framebuffer.sample_depth(x, y, plane);
-        sample.primitive_id_data()[sample.index(x, y)] =
-            raster.framebuffer.sample_primitive_id(x, y, plane);
-        sample.draw_id_data()[sample.index(x, y)] =
-            raster.framebuffer.draw_id_data()[raster.framebuffer.sample_index(x, y, plane)];
-      }
-    const crosscheck::Comparison comparison =
-        crosscheck::compare_frames(sample, target, geometry, crosscheck::Tolerance{});
-    EXPECT_EQ(comparison.report.passed(), cast == int32_t(plane)) << "sample " << cast;
-  }
+  crosscheck::RayCastTarget target(raster.width, raster.height);
+  target.framebuffer.clear_color(ray.background);
+  target.framebuffer.clear_depth(1.0f);
+  target.framebuffer.clear_primitive_id(kNoPrimitive);
+  target.framebuffer.clear_draw_id(kNoDraw);
+  std::vector<crosscheck::DrawGeometry> geometry(1);
+  crosscheck::RayCastDrawSettings settings{glm::inverse(glm::dmat4(ray.camera.projection)),
+                                           uint32_t(frame.per_object[0].draw_id)};
+  settings.sample = cast;
+  settings.samples = raster.samples;
+  const shaders::ShadingUniforms uniforms = scene::object_uniforms(ray, ray.objects[0]);
+  caster.draw(target, scene::object_state(ray, ray.objects[0], program),
+              indexed_draw(attributes, mesh.indices), program.kernel(), UniformBlock::of(uniforms),
+              settings, &geometry[0]);
+  Framebuffer sample(raster.width, raster.height, {.primitive_id = true, .draw_id = true});
+  for (uint32_t y = 0; y < raster.height; ++y)
+    for (uint32_t x = 0; x < raster.width; ++x) {
+      const size_t i = sample.index(x, y), from = frame.framebuffer.sample_index(x, y, plane);
+      sample.color_data()[i] = frame.framebuffer.color_data()[from];
+      sample.depth_data()[i] = frame.framebuffer.depth_data()[from];
+      sample.primitive_id_data()[i] = frame.framebuffer.primitive_id_data()[from];
+      sample.draw_id_data()[i] = frame.framebuffer.draw_id_data()[from];
+    }
+  return crosscheck::compare_frames(sample, target, geometry, crosscheck::Tolerance{})
+      .report.passed();
+}
+
+// The cast can fail: rays through another sample than the plane's, and centroid varyings
+// cast where the rasterizer interpolated them at the centre.
+TEST(MultisampleScene, TheCrosscheckFailsWhatDiffers) {
+  const auto parse = [](const char* pipeline, const char* shader) {
+    return scene::parse_scene(std::string(R"({"resolution": [48, 40], "samples": 4,
+        "camera": {"eye": [0.4, 0.6, 3.2], "target": [0, 0, 0], "fovy": 40},
+        "pipeline": )") + pipeline +
+                                  R"(, "objects": [{"mesh": {"procedural": "sphere",
+        "stacks": 8, "slices": 12}, "shader": {"name": ")" +
+                                  shader + R"("}}]})",
+                              "sphere.json", ".");
+  };
+  const scene::Scene per_sample = parse(R"({"min_sample_shading": 1})", "phong");
+  EXPECT_TRUE(plane_passes(per_sample, per_sample, 0, 0));
+  EXPECT_FALSE(plane_passes(per_sample, per_sample, 0, 1));
+  const scene::Scene centre =
+      parse(R"({"qualifiers": {"barycentric": "smooth"}})", "barycentric-sqrt");
+  const scene::Scene centroid =
+      parse(R"({"qualifiers": {"barycentric": "centroid"}})", "barycentric-sqrt");
+  EXPECT_TRUE(plane_passes(centre, centre, 2, 2));
+  EXPECT_TRUE(plane_passes(centroid, centroid, 2, 2));
+  EXPECT_FALSE(plane_passes(centre, centroid, 2, 2));
 }
 
 // A triangle over the whole framebuffer: every sample covered.

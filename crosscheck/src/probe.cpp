@@ -273,8 +273,8 @@ std::string probe_text(const scene::Scene& scene, const ProbeResult& probe, cons
       << ", draw " << j["final"]["draw_id"] << ", primitive " << j["final"]["primitive_id"]
       << "; cross-check: "
       << (j["crosscheck_class"].is_null() ? std::to_string(j["samples"].get<int>()) +
-                                                " samples, not cross-checked (the ray "
-                                                "cast draws one sample per pixel)"
+                                                " samples, not cross-checked here "
+                                                "(shadelab crosscheck casts each sample)"
                                           : j["crosscheck_class"].get<std::string>())
       << (j["samples"].get<int>() > 1 ? "; colour resolved, depth and ids of sample 0" : "")
       << "\n";

@@ -58,10 +58,15 @@ struct PreparedDraw {
   uint32_t draw_id = 0;
   double sample_shift = 0;    // sample_shift_pixels() of the framebuffer
   bool probe_layers = false;  // blends: look for layer edges near each pixel (layer_edge)
-  // Where in its pixel each ray goes: the centre, or sample `sample` of `samples`.
+  // Where in its pixel each ray goes: the centre, or sample `sample` of `samples`; then
+  // whether the fragment is shaded for that sample (gl_SampleID, gl_FragCoord there), and
+  // where each component is interpolated (the ray's point is Sample), as the fragment stage
+  // decides them (fragment_stage.cpp, site_of).
   double ray_x = 0.5, ray_y = 0.5;
   int32_t sample = -1;
   uint32_t samples = 1;
+  bool per_sample = false;
+  std::array<InterpolationSite, kMaxVaryingComponents> site{};
 };
 
 namespace {
@@ -305,6 +310,24 @@ void resolve_qualifiers(const ShaderKernel& kernel, const PipelineState& state,
   }
 }
 
+// A multisample draw's: whether it is shaded per sample and where each component is
+// interpolated, by GL's rules as the fragment stage applies them (docs/gl-rules.md,
+// "Multisampling"): every non-flat component at the sample under minimum sample shading,
+// else `sample` ones there, centroid ones at the centroid and the others at the centre.
+void resolve_sites(const ShaderKernel& kernel, const PipelineState& state, PreparedDraw& draw) {
+  const float min_sample_shading = std::clamp(state.multisample.min_sample_shading, 0.0f, 1.0f);
+  const bool all_at_sample = min_sample_shading * float(draw.samples) > 1.0f;
+  draw.per_sample = all_at_sample || kernel.sample_shading;
+  for (uint32_t c = 0; c < draw.components; ++c) {
+    const Qualifier q = draw.qualifier[c];
+    draw.per_sample = draw.per_sample || is_sample(q);
+    draw.site[c] = q == Qualifier::Flat            ? InterpolationSite::None
+                   : all_at_sample || is_sample(q) ? InterpolationSite::Sample
+                   : is_centroid(q)                ? InterpolationSite::Centroid
+                                                   : InterpolationSite::Centre;
+  }
+}
+
 // The viewport (0 x 0: the framebuffer's), the depth range, the pixels the draw may write.
 void resolve_window(const Framebuffer& framebuffer, const PipelineState& state,
                     PreparedDraw& draw) {
@@ -415,6 +438,7 @@ PreparedDraw RayCaster::prepare(const Framebuffer& framebuffer, const PipelineSt
     draw.samples = settings.samples;
     draw.ray_x = at.x;
     draw.ray_y = at.y;
+    resolve_sites(kernel, state, draw);
   }
   return draw;
 }
@@ -765,10 +789,16 @@ void RayCaster::trace_and_shade(const PreparedDraw& draw, const ShaderKernel& ke
 // lane l, quads 1 to 3 its samples displaced by the sample shift diagonally (for
 // snap_sensitivity, never written).
 struct CastLanes {
-  std::array<glm::dvec3, kBatchLanes> lambda;  // perspective-correct barycentrics
-  uint16_t live = 0;                           // quad 0's lanes the primitive's rays hit
+  // Perspective-correct barycentrics at the ray's point, and, casting a multisample draw,
+  // at the pixel's centre and at the primitive's centroid in the pixel (both the ray's
+  // point otherwise).
+  std::array<glm::dvec3, kBatchLanes> lambda, centre, centroid;
+  std::array<uint32_t, kBatchLanes> coverage{};       // the primitive's samples in the pixel
+  std::array<int8_t, kBatchLanes> centroid_choice{};  // the centroid's sample, -1 the centre
+  uint16_t live = 0;                                  // quad 0's lanes the primitive's rays hit
   bool front_facing = false;
   alignas(64) LaneArray frag_z, frag_w;
+  alignas(64) LaneArray ray_z;  // window depth at the ray's point: what the lane stores
   alignas(64) std::array<LaneArray, kMaxVaryingComponents> varyings;
 };
 
@@ -785,48 +815,61 @@ struct ShadedFragment {
   bool discarded;
 };
 
-// Depth, 1 / w and every varying at each lane, in double from the barycentrics, as the
-// qualifiers interpolate them; flat ones from the provoking vertex.
-void interpolate_lanes(const PreparedDraw& draw, uint32_t primitive, CastLanes& lanes) {
+// Component c of a primitive with corners `corner` at perspective-correct barycentrics l,
+// in double, as qualifier q interpolates it; flat ones from the provoking vertex.
+float interpolate_component(const PreparedDraw& draw, uint32_t primitive, uint32_t c,
+                            const glm::dvec3& l) {
   const uint32_t n = draw.components;
+  const std::array<uint32_t, 3>& corner = draw.triangles[primitive];
+  const float v0 = draw.varyings[size_t(corner[0]) * n + c];
+  const float v1 = draw.varyings[size_t(corner[1]) * n + c];
+  const float v2 = draw.varyings[size_t(corner[2]) * n + c];
+  switch (interpolation_of(draw.qualifier[c])) {
+    case Qualifier::Smooth:
+      return float(l[0] * v0 + l[1] * v1 + l[2] * v2);
+    case Qualifier::NoPerspective: {
+      // Screen-space barycentrics: lambda_i w_i / w.
+      const double w0 = draw.clip[corner[0]].w, w1 = draw.clip[corner[1]].w,
+                   w2 = draw.clip[corner[2]].w;
+      const double w = l[0] * w0 + l[1] * w1 + l[2] * w2;
+      return float((l[0] * w0 * v0 + l[1] * w1 * v1 + l[2] * w2 * v2) / w);
+    }
+    default:
+      return draw.varyings[size_t(corner[draw.provoking[primitive]]) * n + c];
+  }
+}
+
+// The window depth (clamped to the depth range) and the clip w at barycentrics l.
+std::pair<float, double> depth_at(const PreparedDraw& draw, uint32_t primitive,
+                                  const glm::dvec3& l) {
   const std::array<uint32_t, 3>& corner = draw.triangles[primitive];
   const glm::dvec4& c0 = draw.clip[corner[0]];
   const glm::dvec4& c1 = draw.clip[corner[1]];
   const glm::dvec4& c2 = draw.clip[corner[2]];
+  const double w = l[0] * c0.w + l[1] * c1.w + l[2] * c2.w;
+  const double z_ndc = (l[0] * c0.z + l[1] * c1.z + l[2] * c2.z) / w;
+  const double z_window =
+      (draw.depth_far - draw.depth_near) / 2 * z_ndc + (draw.depth_near + draw.depth_far) / 2;
+  return {std::min(std::max(float(z_window), draw.depth_min), draw.depth_max), w};
+}
+
+// gl_FragCoord's depth and 1 / w, the depth stored, and every varying at each lane, each
+// where the draw interpolates it (the ray's point, the centre or the centroid).
+void interpolate_lanes(const PreparedDraw& draw, uint32_t primitive, CastLanes& lanes) {
+  const bool multisample = draw.sample >= 0;
   for (uint32_t lane = 0; lane < kBatchLanes; ++lane) {
-    const glm::dvec3& l = lanes.lambda[lane];
-    const double w = l[0] * c0.w + l[1] * c1.w + l[2] * c2.w;
-    const double z_ndc = (l[0] * c0.z + l[1] * c1.z + l[2] * c2.z) / w;
-    const double z_window =
-        (draw.depth_far - draw.depth_near) / 2 * z_ndc + (draw.depth_near + draw.depth_far) / 2;
-    lanes.frag_z[lane] = std::min(std::max(float(z_window), draw.depth_min), draw.depth_max);
+    const glm::dvec3& at_coord =
+        multisample && !draw.per_sample ? lanes.centre[lane] : lanes.lambda[lane];
+    const auto [z, w] = depth_at(draw, primitive, at_coord);
+    lanes.frag_z[lane] = z;
     lanes.frag_w[lane] = float(1.0 / w);
-    // Screen-space barycentrics: lambda_i w_i / w.
-    const glm::dvec3 screen(l[0] * c0.w / w, l[1] * c1.w / w, l[2] * c2.w / w);
-    for (uint32_t c = 0; c < n; ++c) {
-      const float v0 = draw.varyings[size_t(corner[0]) * n + c];
-      const float v1 = draw.varyings[size_t(corner[1]) * n + c];
-      const float v2 = draw.varyings[size_t(corner[2]) * n + c];
-      float value = 0;
-      // The ray cast draws single-sample framebuffers, where centroid and sample are the
-      // centre.
-      switch (interpolation_of(draw.qualifier[c])) {
-        case Qualifier::Smooth:
-          value = float(l[0] * v0 + l[1] * v1 + l[2] * v2);
-          break;
-        case Qualifier::NoPerspective:
-          value = float(screen[0] * v0 + screen[1] * v1 + screen[2] * v2);
-          break;
-        case Qualifier::Flat:
-          value = draw.varyings[size_t(corner[draw.provoking[primitive]]) * n + c];
-          break;
-        case Qualifier::Centroid:
-        case Qualifier::NoPerspectiveCentroid:
-        case Qualifier::Sample:
-        case Qualifier::NoPerspectiveSample:
-          break;  // interpolation_of() leaves none of these
-      }
-      lanes.varyings[c][lane] = value;
+    lanes.ray_z[lane] = multisample ? depth_at(draw, primitive, lanes.lambda[lane]).first : z;
+    for (uint32_t c = 0; c < draw.components; ++c) {
+      const InterpolationSite site = multisample ? draw.site[c] : InterpolationSite::Sample;
+      const glm::dvec3& l = site == InterpolationSite::Centre     ? lanes.centre[lane]
+                            : site == InterpolationSite::Centroid ? lanes.centroid[lane]
+                                                                  : lanes.lambda[lane];
+      lanes.varyings[c][lane] = interpolate_component(draw, primitive, c, l);
     }
   }
 }
@@ -864,9 +907,12 @@ FragmentKernelInput kernel_input(const PreparedDraw& draw, int32_t qx, int32_t q
   in.sample_mask_in = &kOneSample;
   if (draw.sample >= 0) {
     in.sample_count = draw.samples;
-    in.sample_id = draw.sample;
     in.sample_positions = sample_positions(draw.samples).data();
-    in.sample_mask_in = &kSampleMasks[size_t(draw.sample)];
+    in.sample_mask_in = &lanes.coverage;
+    if (draw.per_sample) {
+      in.sample_id = draw.sample;
+      in.sample_mask_in = &kSampleMasks[size_t(draw.sample)];
+    }
   }
   return in;
 }
@@ -887,7 +933,7 @@ void keep_fragments(const PreparedDraw& draw, const ShaderKernel& kernel, const 
     }
     const float depth = kernel.writes_depth
                             ? std::min(std::max(out.depth[lane], draw.depth_min), draw.depth_max)
-                            : lanes.frag_z[lane];
+                            : lanes.ray_z[lane];
     fragments.push_back({uint32_t(target.index(uint32_t(x), uint32_t(y))), primitive, depth,
                          glm::vec4(out.color[0][0][lane], out.color[0][1][lane],
                                    out.color[0][2][lane], out.color[0][3][lane]),
@@ -927,6 +973,58 @@ void apply_fragment_operations(const PreparedDraw& draw, std::vector<ShadedFragm
 
 }  // namespace
 
+namespace {
+
+// How many times sample_shift_pixels() snapping can move the point a multisample draw's
+// pixel centre interpolates `primitive` at: snapping moves each vertex by up to that, which
+// moves the point with screen-space barycentrics b by up to that times sum |b_i|, 1 inside
+// the triangle and more the farther outside it the centre lies (a partly covered pixel's).
+// 1 where nothing is interpolated at the centre.
+double snap_reach(const PreparedDraw& draw, uint32_t primitive, const WindowTriangle& plane,
+                  int32_t x, int32_t y) {
+  if (draw.sample < 0 || draw.per_sample) return 1.0;
+  const glm::dvec3 l = plane.barycentrics(x + 0.5, y + 0.5);
+  const std::array<uint32_t, 3>& corner = draw.triangles[primitive];
+  double weighted[3], sum = 0;
+  for (int i = 0; i < 3; ++i) {
+    weighted[i] = l[i] * draw.clip[corner[i]].w;
+    sum += weighted[i];
+  }
+  if (sum == 0 || !std::isfinite(sum)) return 1.0;
+  double reach = 0;
+  for (const double w : weighted) reach += std::abs(w / sum);
+  return std::max(1.0, reach);
+}
+
+// A multisample draw's lane `lane` of pixel (px, py), displaced by (dx, dy): its centre, and
+// its centroid, the centre where the primitive's plane covers every sample of the pixel (or
+// none: a helper), else its lowest-numbered covered sample, as the rasterizer chooses
+// (docs/gl-rules.md). The coverage is displaced with the lane, so that a sample as close
+// to an edge as snapping reaches changes sides in some displaced lane; there the centroid
+// is the other choice's sample itself, so that the sensitivity counts the whole jump.
+void centre_and_centroid(const PreparedDraw& draw, const WindowTriangle& plane, int32_t px,
+                         int32_t py, double dx, double dy, uint32_t lane, CastLanes& lanes) {
+  const double x = px + dx, y = py + dy;
+  lanes.centre[lane] = plane.barycentrics(x + 0.5, y + 0.5);
+  const std::span<const SamplePosition> positions = sample_positions(draw.samples);
+  uint32_t covered = 0;
+  for (uint32_t s = 0; s < draw.samples; ++s) {
+    const glm::dvec3 at = plane.barycentrics(x + positions[s].x, y + positions[s].y);
+    covered |= at[0] >= 0 && at[1] >= 0 && at[2] >= 0 ? 1u << s : 0u;
+  }
+  lanes.coverage[lane] = covered;
+  const uint32_t all = (1u << draw.samples) - 1u;
+  const int choice = covered == 0 || covered == all ? -1 : std::countr_zero(covered);
+  lanes.centroid_choice[lane] = int8_t(choice);
+  const bool jumped = lane >= 4 && choice != lanes.centroid_choice[lane % 4];
+  const double cx = jumped ? px : x, cy = jumped ? py : y;
+  lanes.centroid[lane] = choice < 0 ? plane.barycentrics(cx + 0.5, cy + 0.5)
+                                    : plane.barycentrics(cx + positions[size_t(choice)].x,
+                                                         cy + positions[size_t(choice)].y);
+}
+
+}  // namespace
+
 // Barycentrics per lane: the hit's where the ray hit `primitive`, the primitive's plane's
 // elsewhere (helper lanes, lanes past the triangle, and the displaced samples): the
 // perspective-correct ones of the ray through that point.
@@ -943,15 +1041,18 @@ void RayCaster::lane_barycentrics(const PreparedDraw& draw, uint32_t primitive, 
       for (const RayHit& candidate : quad_hits)
         if (candidate.ray == first_ray + sample && candidate.primitive == primitive)
           hit = &candidate;
+    const int32_t px = qx + int32_t(sample & 1), py = qy + int32_t(sample >> 1);
+    const double reach = h * snap_reach(draw, primitive, plane, px, py);
+    const double x = px + kShift[shift][0] * reach, y = py + kShift[shift][1] * reach;
     if (hit) {
       lanes.lambda[lane] = hit_barycentrics(draw, *hit);
       lanes.front_facing = hit->front_facing;
       lanes.live |= uint16_t(1u << lane);
     } else {
-      lanes.lambda[lane] =
-          plane.barycentrics(qx + int32_t(sample & 1) + draw.ray_x + kShift[shift][0] * h,
-                             qy + int32_t(sample >> 1) + draw.ray_y + kShift[shift][1] * h);
+      lanes.lambda[lane] = plane.barycentrics(x + draw.ray_x, y + draw.ray_y);
     }
+    lanes.centre[lane] = lanes.centroid[lane] = lanes.lambda[lane];
+    if (draw.sample >= 0) centre_and_centroid(draw, plane, px, py, x - px, y - py, lane, lanes);
   }
 }
 

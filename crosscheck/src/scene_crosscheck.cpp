@@ -27,18 +27,6 @@ double ms(uint64_t ns) {
 
 namespace {
 
-// Why a multisample scene cannot be cast sample by sample, or nothing: the ray through a
-// sample gives the barycentrics there, which is what a fragment shaded per sample with
-// every varying at its sample reads (minimum sample shading), and nothing else.
-std::optional<std::string> sample_cast_problem(const scene::Scene& scene) {
-  const float value = scene.pipeline.multisample.min_sample_shading;
-  if (value * float(scene.samples) > 1.0f) return std::nullopt;
-  return scene.source + ": samples: the ray cast goes through each sample, and so takes " +
-         "multisample scenes shaded at every sample (pipeline.min_sample_shading above 1 / " +
-         "samples); this one shades once per pixel, at the centre or the centroid, which it " +
-         "does not cast yet (\"samples\": 1 cross-checks it at one sample)";
-}
-
 // Sample `sample` of a multisample framebuffer's colour 0, depth and ids, as a
 // single-sample framebuffer.
 Framebuffer sample_plane(const Framebuffer& framebuffer, uint32_t sample) {
@@ -105,9 +93,6 @@ SceneCrosscheck crosscheck_scene(const scene::Scene& scene, Renderer& renderer,
                                  scene::SceneMeshes& meshes, const Tolerance& tolerance,
                                  const scene::Progress& progress, const TraceRequest* trace,
                                  const scene::ShaderRegistry& registry) {
-  if (scene.samples > 1)
-    if (const std::optional<std::string> problem = sample_cast_problem(scene))
-      throw Error(*problem);
   const std::vector<const scene::ShaderProgram*> programs = scene::object_programs(scene, registry);
 
   auto start = std::chrono::steady_clock::now();

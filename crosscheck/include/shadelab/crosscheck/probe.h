@@ -27,7 +27,8 @@ struct ProbeResult {
 
 // Throws shadelab::Error naming the pixel and the image size when the pixel lies outside.
 // `registry`: where the scene's shader names are looked up. A multisample scene is traced
-// without the ray cast (which draws one sample per pixel): no hits, no comparison classes.
+// without the ray cast (crosscheck_scene casts it sample by sample): no hits, no
+// comparison classes.
 ProbeResult probe_scene(const scene::Scene& scene, Renderer& renderer, scene::SceneMeshes& meshes,
                         uint32_t image_x, uint32_t image_y,
                         const scene::ShaderRegistry& registry = scene::ShaderRegistry::built_in());

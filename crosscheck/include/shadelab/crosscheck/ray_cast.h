@@ -6,7 +6,8 @@
 // per pixel, how fast the written colour changes across its quad (what the comparison's
 // tolerance needs), with the statistics of the cast.
 // Guarantees: visibility and barycentrics come from Embree's watertight ray-triangle test
-// (RTC_SCENE_FLAG_ROBUST), one ray per pixel centre from the near plane to the far plane,
+// (RTC_SCENE_FLAG_ROBUST), one ray per pixel centre (or per pixel through one of its
+// samples, RayCastDrawSettings::sample) from the near plane to the far plane,
 // which is GL's clipping against -w <= z <= w; nothing of the rasterizer's setup, edge
 // functions, clipper or interpolation is used. Smooth varyings take the ray's barycentrics
 // (perspective-correct by construction), noperspective ones the screen-space barycentrics
@@ -89,9 +90,10 @@ struct RayCastDrawSettings {
   const TraceRequest* record_hits_at = nullptr;
   std::vector<PixelHit>* hits = nullptr;
   // Cast through sample `sample` of `samples` (sample_positions()) instead of the pixel
-  // centre, and shade there as a fragment shaded per sample (gl_SampleID, gl_FragCoord at
-  // the sample): the sample's plane of a multisample frame shaded per sample, with every
-  // varying at its sample. -1: the centre, one sample.
+  // centre: the sample's plane of a multisample frame. The primitive a ray finds is shaded
+  // where the rasterizer interpolates each component (the sample, the centre or the
+  // centroid; gl_FragCoord at the sample where shading is per sample). -1: the centre, one
+  // sample.
   int32_t sample = -1;
   uint32_t samples = 1;
 };

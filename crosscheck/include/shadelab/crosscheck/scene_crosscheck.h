@@ -49,8 +49,8 @@ struct SceneCrosscheck {
 // `trace`: also trace these pixels: the rasterizer's fragments (raster.traces) and the
 // surfaces the rays found there (ObjectCast::hits). `registry`: where the scene's shader
 // names are looked up. A multisample scene is cast once per sample, through it, and each
-// sample's plane compared: only where every varying is interpolated at its sample
-// (min_sample_shading above 1 / samples); any other is an Error naming the field.
+// sample's plane compared: the primitive each ray finds is shaded where the rasterizer
+// interpolates (the centre, the centroid or the sample).
 SceneCrosscheck crosscheck_scene(
     const scene::Scene& scene, Renderer& renderer, scene::SceneMeshes& meshes,
     const Tolerance& tolerance, const scene::Progress& progress = {},
