@@ -32,6 +32,11 @@ inline bool make_llvmpipe_context(LlvmpipeContext& context, std::string& error) 
   setenv("EGL_PLATFORM", "surfaceless", 0);
   setenv("GALLIUM_DRIVER", "llvmpipe", 0);
   setenv("LIBGL_ALWAYS_SOFTWARE", "1", 0);
+  // No shader cache: its writer thread may still be running when the process exits, where
+  // LeakSanitizer stops every thread to look for leaks (its tracer crashed once, after a
+  // passing test, under ctest's parallel load); the images do not depend on it, and the
+  // shaders compile in milliseconds.
+  setenv("MESA_SHADER_CACHE_DISABLE", "true", 0);
   const auto fail = [&](const std::string& message) {
     error = message;
     return false;
