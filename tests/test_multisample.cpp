@@ -305,23 +305,6 @@ struct SmoothCentroidShader {
   }
 };
 
-// The perspective-correct value of attribute 1's x (the window x) at window point (px, py).
-double perspective_value(const std::vector<std::array<double, 3>>& v, double px, double py) {
-  const auto area = [](double ax, double ay, double bx, double by, double cx, double cy) {
-    return (bx - ax) * (cy - ay) - (cx - ax) * (by - ay);
-  };
-  const double total = area(v[0][0], v[0][1], v[1][0], v[1][1], v[2][0], v[2][1]);
-  const std::array<double, 3> lambda{area(px, py, v[1][0], v[1][1], v[2][0], v[2][1]) / total,
-                                     area(v[0][0], v[0][1], px, py, v[2][0], v[2][1]) / total,
-                                     area(v[0][0], v[0][1], v[1][0], v[1][1], px, py) / total};
-  double numerator = 0, denominator = 0;
-  for (int i = 0; i < 3; ++i) {
-    numerator += lambda[i] * v[i][0] / v[i][2];
-    denominator += lambda[i] / v[i][2];
-  }
-  return numerator / denominator;
-}
-
 TEST(MultisampleCentroid, SmoothCentroidIsPerspectiveCorrectAtTheSample) {
   const std::vector<std::array<double, 3>> vertices{
       {2.5, -100.0, 1.0}, {2.5, 100.0, 4.0}, {-200.0, 0.0, 2.0}};
@@ -331,9 +314,9 @@ TEST(MultisampleCentroid, SmoothCentroidIsPerspectiveCorrectAtTheSample) {
   renderer.draw<SmoothCentroidShader>(framebuffer, PipelineState{}, draw.input, {});
   for (uint32_t y = 0; y < uint32_t(kSize); y += 7) {
     const glm::vec4 partial = framebuffer.sample_color(2, y, 0);
-    const double expected = perspective_value(vertices, 2.375, y + 0.125);
+    const double expected = testing::perspective_window_x(vertices, 2.375, y + 0.125);
     EXPECT_NEAR(partial.r, expected, 1e-4 * std::abs(expected) + 1e-5) << y;
-    EXPECT_NEAR(partial.g, perspective_value(vertices, 2.5, y + 0.5), 1e-4) << y;
+    EXPECT_NEAR(partial.g, testing::perspective_window_x(vertices, 2.5, y + 0.5), 1e-4) << y;
     const glm::vec4 whole = framebuffer.sample_color(1, y, 0);
     EXPECT_EQ(whole.r, whole.g) << y;  // every sample covered: the centre, bit for bit
   }

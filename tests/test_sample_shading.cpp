@@ -31,23 +31,6 @@ const std::vector<std::array<double, 3>> kWhole{
 const std::vector<std::array<double, 3>> kRightEdgeAt2_5{
     {2.5, -100.0, 1.0}, {2.5, 100.0, 1.0}, {-200.0, 0.0, 1.0}};
 
-// The perspective-correct value of the window x (attribute 1's) at window point (px, py).
-double perspective_x(const std::vector<std::array<double, 3>>& v, double px, double py) {
-  const auto area = [](double ax, double ay, double bx, double by, double cx, double cy) {
-    return (bx - ax) * (cy - ay) - (cx - ax) * (by - ay);
-  };
-  const double total = area(v[0][0], v[0][1], v[1][0], v[1][1], v[2][0], v[2][1]);
-  const std::array<double, 3> lambda{area(px, py, v[1][0], v[1][1], v[2][0], v[2][1]) / total,
-                                     area(v[0][0], v[0][1], px, py, v[2][0], v[2][1]) / total,
-                                     area(v[0][0], v[0][1], v[1][0], v[1][1], px, py) / total};
-  double numerator = 0, denominator = 0;
-  for (int i = 0; i < 3; ++i) {
-    numerator += lambda[i] * v[i][0] / v[i][2];
-    denominator += lambda[i] / v[i][2];
-  }
-  return numerator / denominator;
-}
-
 // Colour = (window x smooth at Q, window x smooth at the centre, window x and y
 // noperspective at Q), Q the first varying's qualifier.
 template <Qualifier Q>
@@ -85,9 +68,10 @@ TEST(SampleQualifier, InterpolatesAtEachSampleAndTheRestAtTheCentre) {
       for (uint32_t s = 0; s < 4; ++s) {
         const double sx = x + kFour[s][0], sy = y + kFour[s][1];
         const glm::vec4 c = framebuffer.sample_color(x, y, s);
-        EXPECT_NEAR(c.r, perspective_x(kWhole, sx, sy), 2e-5 * (1 + sx))
+        EXPECT_NEAR(c.r, testing::perspective_window_x(kWhole, sx, sy), 2e-5 * (1 + sx))
             << x << ", " << y << " " << s;
-        EXPECT_NEAR(c.g, perspective_x(kWhole, x + 0.5, y + 0.5), 2e-5 * (1 + x)) << x << ", " << y;
+        EXPECT_NEAR(c.g, testing::perspective_window_x(kWhole, x + 0.5, y + 0.5), 2e-5 * (1 + x))
+            << x << ", " << y;
         EXPECT_NEAR(c.b, sx, 1e-4) << x << ", " << y << " sample " << s;
         EXPECT_NEAR(c.a, sy, 1e-4) << x << ", " << y << " sample " << s;
       }
@@ -135,8 +119,10 @@ TEST(MinSampleShading, ShadesEverySampleOnceItAsksForMoreThanOne) {
     for (uint32_t s = 0; s < 4; ++s) {
       const double sx = per_sample ? 5 + kFour[s][0] : 5.5, sy = per_sample ? 6 + kFour[s][1] : 6.5;
       const glm::vec4 c = framebuffer.sample_color(5, 6, s);
-      EXPECT_NEAR(c.r, perspective_x(kWhole, sx, sy), 2e-4) << value << " sample " << s;
-      EXPECT_NEAR(c.g, perspective_x(kWhole, sx, sy), 2e-4) << value << " sample " << s;
+      EXPECT_NEAR(c.r, testing::perspective_window_x(kWhole, sx, sy), 2e-4)
+          << value << " sample " << s;
+      EXPECT_NEAR(c.g, testing::perspective_window_x(kWhole, sx, sy), 2e-4)
+          << value << " sample " << s;
       EXPECT_NEAR(c.b, sx, 1e-4) << value << " sample " << s;
       EXPECT_NEAR(c.a, sy, 1e-4) << value << " sample " << s;
     }
@@ -349,11 +335,12 @@ TEST(InterpolateAt, SampleAndCentroidEqualTheQualifiersAndOffsetTheExactValue) {
       const glm::vec4 f = functions.sample_color(x, y, 2), q = qualifiers.sample_color(x, y, 2);
       EXPECT_EQ(f.r, q.r) << x << ", " << y;
       EXPECT_EQ(f.g, q.g) << x << ", " << y;
-      const double offset = perspective_x(vertices, x + 0.75, y + 0.375);
+      const double offset = testing::perspective_window_x(vertices, x + 0.75, y + 0.375);
       EXPECT_NEAR(f.b, offset, 1e-4 * std::abs(offset) + 1e-5) << x << ", " << y;
     }
   // Column 2 covers samples 0 and 2: its centroid is sample 0, not the centre.
-  EXPECT_NEAR(functions.sample_color(2, 5, 0).g, perspective_x(vertices, 2.375, 5.125), 1e-4);
+  EXPECT_NEAR(functions.sample_color(2, 5, 0).g,
+              testing::perspective_window_x(vertices, 2.375, 5.125), 1e-4);
 }
 
 TEST(InterpolateAt, SingleSampleHasOnlySampleZeroAtTheCentre) {

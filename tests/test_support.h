@@ -75,6 +75,25 @@ struct WindowDraw {
   WindowDraw& operator=(const WindowDraw&) = delete;
 };
 
+// The perspective-correct value of WindowDraw's attribute 1 x (the window x) at window
+// point (px, py) of the triangle `v` ((x, y, w) each), in double.
+inline double perspective_window_x(const std::vector<std::array<double, 3>>& v, double px,
+                                   double py) {
+  const auto area = [](double ax, double ay, double bx, double by, double cx, double cy) {
+    return (bx - ax) * (cy - ay) - (cx - ax) * (by - ay);
+  };
+  const double total = area(v[0][0], v[0][1], v[1][0], v[1][1], v[2][0], v[2][1]);
+  const std::array<double, 3> lambda{area(px, py, v[1][0], v[1][1], v[2][0], v[2][1]) / total,
+                                     area(v[0][0], v[0][1], px, py, v[2][0], v[2][1]) / total,
+                                     area(v[0][0], v[0][1], v[1][0], v[1][1], px, py) / total};
+  double numerator = 0, denominator = 0;
+  for (int i = 0; i < 3; ++i) {
+    numerator += lambda[i] * v[i][0] / v[i][2];
+    denominator += lambda[i] / v[i][2];
+  }
+  return numerator / denominator;
+}
+
 // Colour = (smooth, noperspective, flat, 1) of attribute 1's x, one varying of each
 // qualifier; attribute 0 is the clip position.
 struct ThreeQualifierShader {

@@ -897,14 +897,7 @@ FragmentKernelInput kernel_input(const PreparedDraw& draw, int32_t qx, int32_t q
   in.frag_z = &lanes.frag_z;
   in.frag_w = &lanes.frag_w;
   in.varyings = lanes.varyings.data();
-  // One sample per pixel: gl_SampleMaskIn is the pixel's one sample.
-  static constexpr std::array<uint32_t, kBatchLanes> kOneSample = [] {
-    std::array<uint32_t, kBatchLanes> mask{};
-    mask.fill(1u);
-    return mask;
-  }();
   in.sample_positions = sample_positions(1).data();
-  in.sample_mask_in = &kOneSample;
   if (draw.sample >= 0) {
     in.sample_count = draw.samples;
     in.sample_positions = sample_positions(draw.samples).data();

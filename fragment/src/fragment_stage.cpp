@@ -301,13 +301,7 @@ FragmentKernelInput FragmentStage<I>::kernel_input(Lanes& lanes) const {
   const std::array<const LaneArray*, 2> perspective{&lanes.p1, &lanes.p2};
   const std::array<const LaneArray*, 2> linear{&lanes.b1, &lanes.b2};
   in.weights = {perspective, linear, linear, perspective, linear, perspective, linear};
-  static constexpr std::array<uint32_t, kBatchLanes> kOneSample = [] {
-    std::array<uint32_t, kBatchLanes> mask{};
-    mask.fill(1u);
-    return mask;
-  }();
   in.sample_positions = sample_positions(1).data();
-  in.sample_mask_in = &kOneSample;
   in.at_centre = {&lanes.b0, &lanes.b1, &lanes.b2};
   for (size_t i = 0; i < 3; ++i) in.at_sample[i] = in.at_centre[i];
   for (uint32_t quad = 0; quad < kBatchQuads; ++quad) in.plane[quad] = &lanes.plane[quad];

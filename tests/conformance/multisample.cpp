@@ -66,19 +66,7 @@ struct CountShader {
 };
 
 // Colour = the window position of attribute 1, noperspective centroid: the centroid.
-struct CentroidShader {
-  struct Uniforms {};
-  static constexpr std::array varyings{
-      sl::Varying{"window", 2, sl::Qualifier::NoPerspectiveCentroid}};
-  static void vertex(const sl::VertexAttributes& in, const Uniforms&, sl::VertexOutput<2>& out) {
-    out.position = in[0];
-    out.write(0, in[1].x);
-    out.write(1, in[1].y);
-  }
-  static void fragment(const sl::Fragment<2>& in, const Uniforms&, sl::FragmentOutput& out) {
-    out.color[0] = vec4(in.varying(0), in.varying(1), 0.0f, 1.0f);
-  }
-};
+using CentroidShader = PositionShader<sl::Qualifier::NoPerspectiveCentroid>;
 
 class Multisample : public MultisampleTest {
  protected:

@@ -67,6 +67,22 @@ sl::Framebuffer render_shadelab_samples(const std::vector<Vertex>& vertices, boo
   return framebuffer;
 }
 
+// Colour = (window position at Q, 0, 1), attribute 1 holding each vertex's window position
+// (window_vertices).
+template <sl::Qualifier Q>
+struct PositionShader {
+  struct Uniforms {};
+  static constexpr std::array varyings{sl::Varying{"window", 2, Q}};
+  static void vertex(const sl::VertexAttributes& in, const Uniforms&, sl::VertexOutput<2>& out) {
+    out.position = in[0];
+    out.write(0, in[1].x);
+    out.write(1, in[1].y);
+  }
+  static void fragment(const sl::Fragment<2>& in, const Uniforms&, sl::FragmentOutput& out) {
+    out.color[0] = vec4(in.varying(0), in.varying(1), 0.0f, 1.0f);
+  }
+};
+
 // The coverage case's triangle families, in a 256 x 256 window, windings shuffled.
 struct Family {
   const char* name;

@@ -41,21 +41,6 @@ void main() { )" +
          body + " }\n";
 }
 
-// Colour = (window position at Q, 0, 1).
-template <sl::Qualifier Q>
-struct PositionShader {
-  struct Uniforms {};
-  static constexpr std::array varyings{sl::Varying{"window", 2, Q}};
-  static void vertex(const sl::VertexAttributes& in, const Uniforms&, sl::VertexOutput<2>& out) {
-    out.position = in[0];
-    out.write(0, in[1].x);
-    out.write(1, in[1].y);
-  }
-  static void fragment(const sl::Fragment<2>& in, const Uniforms&, sl::FragmentOutput& out) {
-    out.color[0] = vec4(in.varying(0), in.varying(1), 0.0f, 1.0f);
-  }
-};
-
 // The families without slivers: on those llvmpipe's float plane equations put a value up
 // to 0.65 pixel from its position (multisample.cpp), so where it was taken cannot be read.
 std::vector<Family> placeable_families() {

@@ -128,6 +128,13 @@ constexpr bool is_noperspective(InterpolationMode mode) {
          mode == InterpolationMode::NoPerspectiveSample;
 }
 
+// gl_SampleMaskIn of every lane of a single-sample framebuffer: its one sample.
+inline constexpr std::array<uint32_t, kBatchLanes> kSingleSampleMaskIn = [] {
+  std::array<uint32_t, kBatchLanes> mask{};
+  mask.fill(1u);
+  return mask;
+}();
+
 // What a fragment kernel reads for one batch. The fixed-function part (coverage,
 // barycentrics, depth, the perspective weights) is the library's; interpolating the
 // varyings is the kernel's, so that it runs in the shader's own loops, specialised for its
@@ -166,7 +173,8 @@ struct FragmentKernelInput {
   uint32_t sample_count = 1;
   int32_t sample_id = -1;
   const SamplePosition* sample_positions = nullptr;  // sample_count of them (one: the centre)
-  const std::array<uint32_t, kBatchLanes>* sample_mask_in = nullptr;  // gl_SampleMaskIn
+  // gl_SampleMaskIn per lane.
+  const std::array<uint32_t, kBatchLanes>* sample_mask_in = &kSingleSampleMaskIn;
   // interpolateAt*, where the kernel says it calls them (ShaderKernel::interpolates_at;
   // null otherwise): the screen-space barycentrics b0, b1, b2 at the pixel's centre and at
   // each sample (exact, from the edge values: at_sample[3 * s + i]), and each quad's
