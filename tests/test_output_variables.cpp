@@ -252,8 +252,9 @@ TEST(OutputVariables, ProvokingVertexIsGlsChoiceForListsStripsAndFans) {
             return convention == ProvokingVertex::First ? i : i + 2;
           case Topology::TriangleFan:
             return convention == ProvokingVertex::First ? i + 1 : i + 2;
+          default:  // the adjacency topologies are not drawn here
+            return 0u;
         }
-        return 0u;
       };
       int covered = 0;
       for (uint32_t y = 0; y < kSize; ++y)

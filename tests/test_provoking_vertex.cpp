@@ -26,7 +26,8 @@ namespace shadelab {
 namespace {
 
 constexpr std::array kTopologies{Topology::TriangleList, Topology::TriangleStrip,
-                                 Topology::TriangleFan};
+                                 Topology::TriangleFan, Topology::TrianglesAdjacency,
+                                 Topology::TriangleStripAdjacency};
 constexpr std::array kConventions{ProvokingVertex::First, ProvokingVertex::Last};
 
 // ---- glProvokingVertex's table, written out as docs/gl-rules.md states it ----
@@ -41,6 +42,10 @@ uint32_t table_vertex_number(Topology topology, ProvokingVertex convention, uint
       return first ? i : i + 2;
     case Topology::TriangleFan:
       return first ? i + 1 : i + 2;
+    case Topology::TrianglesAdjacency:
+      return first ? 6 * i - 5 : 6 * i - 1;
+    case Topology::TriangleStripAdjacency:
+      return first ? 2 * i - 1 : 2 * i + 3;
   }
   return 0;
 }
@@ -51,7 +56,9 @@ uint32_t expected_provoking_element(Topology topology, ProvokingVertex conventio
 }
 
 // Elements of 0-based primitive p in the order that decides its facing (Vulkan's
-// definitions: strips p_i = {v_i, v_(i+1+i%2), v_(i+2-i%2)}, fans {v_(i+1), v_(i+2), v_0}).
+// definitions: strips p_i = {v_i, v_(i+1+i%2), v_(i+2-i%2)}, fans {v_(i+1), v_(i+2), v_0},
+// lists with adjacency {v_6i, v_(6i+2), v_(6i+4)}, strips with adjacency {v_2i,
+// v_(2i+2+2(i%2)), v_(2i+4-2(i%2))}).
 std::array<uint32_t, 3> expected_winding(Topology topology, uint32_t p) {
   switch (topology) {
     case Topology::TriangleList:
@@ -60,6 +67,10 @@ std::array<uint32_t, 3> expected_winding(Topology topology, uint32_t p) {
       return {p, p + 1 + p % 2, p + 2 - p % 2};
     case Topology::TriangleFan:
       return {p + 1, p + 2, 0};
+    case Topology::TrianglesAdjacency:
+      return {6 * p, 6 * p + 2, 6 * p + 4};
+    case Topology::TriangleStripAdjacency:
+      return {2 * p, 2 * p + 2 + 2 * (p % 2), 2 * p + 4 - 2 * (p % 2)};
   }
   return {};
 }
@@ -206,13 +217,26 @@ std::array<uint32_t, 3> elements_of(Topology topology, uint32_t p) {
       return {p, p + 1, p + 2};
     case Topology::TriangleFan:
       return {0, p + 1, p + 2};
+    case Topology::TrianglesAdjacency:
+      return {6 * p, 6 * p + 2, 6 * p + 4};
+    case Topology::TriangleStripAdjacency:
+      return {2 * p, 2 * p + 2, 2 * p + 4};
   }
   return {};
 }
 
 uint32_t primitives_of(const Scene& scene) {
   const uint32_t n = uint32_t(scene.element.size());
-  return scene.topology == Topology::TriangleList ? n / 3 : n - 2;
+  switch (scene.topology) {
+    case Topology::TriangleList:
+      return n / 3;
+    case Topology::TrianglesAdjacency:
+      return n / 6;
+    case Topology::TriangleStripAdjacency:
+      return (n - 4) / 2;
+    default:
+      return n - 2;
+  }
 }
 
 // Per primitive: how many pixels certainly inside it were checked.
@@ -307,8 +331,27 @@ Scene fan_scene(uint32_t rotation) {
   return scene;
 }
 
+// `scene` with an adjacent vertex after each of its elements, far from every triangle
+// (the framebuffer's top-right corner): as a list with adjacency, every triangle's
+// vertices are elements 6i, 6i + 2 and 6i + 4; as a strip with adjacency, the even
+// elements make the strip. A renderer that drew an adjacent vertex would move a corner.
+Scene with_adjacency(Scene scene, Topology topology) {
+  std::vector<glm::vec4> elements;
+  for (const glm::vec4& e : scene.element) {
+    elements.push_back(e);
+    elements.push_back(at_window(scene.width - 1.0, scene.height - 1.0, 1.0, scene));
+  }
+  scene.topology = topology;
+  scene.element = elements;
+  return scene;
+}
+
 Scene scene_for(Topology topology, uint32_t rotation) {
   switch (topology) {
+    case Topology::TrianglesAdjacency:
+      return with_adjacency(list_scene(rotation), topology);
+    case Topology::TriangleStripAdjacency:
+      return with_adjacency(strip_scene(rotation), topology);
     case Topology::TriangleList:
       return list_scene(rotation);
     case Topology::TriangleStrip:
@@ -323,13 +366,21 @@ Scene scene_for(Topology topology, uint32_t rotation) {
 
 TEST(PrimitiveAssembly, PrimitiveCountFollowsGl) {
   // Lists ignore leftover elements; strips and fans make count - 2 triangles.
-  const std::array<uint32_t, 7> counts{0, 1, 2, 3, 5, 9, 10};
-  const std::array<uint32_t, 7> list{0, 0, 0, 1, 1, 3, 3};
-  const std::array<uint32_t, 7> strip{0, 0, 0, 1, 3, 7, 8};
+  // With adjacency: lists take 6 elements a triangle; strips make (count - 4) / 2
+  // triangles from 6 elements on, an odd last element ignored (measured on llvmpipe).
+  const std::array<uint32_t, 9> counts{0, 1, 2, 3, 5, 6, 7, 9, 13};
+  const std::array<uint32_t, 9> list{0, 0, 0, 1, 1, 2, 2, 3, 4};
+  const std::array<uint32_t, 9> strip{0, 0, 0, 1, 3, 4, 5, 7, 11};
+  const std::array<uint32_t, 9> list_adjacency{0, 0, 0, 0, 0, 1, 1, 1, 2};
+  const std::array<uint32_t, 9> strip_adjacency{0, 0, 0, 0, 0, 1, 1, 2, 4};
   for (size_t k = 0; k < counts.size(); ++k) {
     EXPECT_EQ(primitive_count(Topology::TriangleList, counts[k]), list[k]) << counts[k];
     EXPECT_EQ(primitive_count(Topology::TriangleStrip, counts[k]), strip[k]) << counts[k];
     EXPECT_EQ(primitive_count(Topology::TriangleFan, counts[k]), strip[k]) << counts[k];
+    EXPECT_EQ(primitive_count(Topology::TrianglesAdjacency, counts[k]), list_adjacency[k])
+        << counts[k];
+    EXPECT_EQ(primitive_count(Topology::TriangleStripAdjacency, counts[k]), strip_adjacency[k])
+        << counts[k];
   }
 }
 
@@ -379,6 +430,18 @@ TEST(PrimitiveAssembly, TableSpotChecksInOneBasedNumbers) {
   const AssembledTriangle fan_last =
       assemble_triangle(Topology::TriangleFan, ProvokingVertex::Last, 4);
   EXPECT_EQ(fan_last.element[fan_last.provoking] + 1, 7u);  // primitive 5: vertex 7
+  const AssembledTriangle adjacency_first =
+      assemble_triangle(Topology::TrianglesAdjacency, ProvokingVertex::First, 1);
+  EXPECT_EQ(adjacency_first.element[adjacency_first.provoking] + 1, 7u);  // 6 * 2 - 5
+  const AssembledTriangle adjacency_last =
+      assemble_triangle(Topology::TrianglesAdjacency, ProvokingVertex::Last, 1);
+  EXPECT_EQ(adjacency_last.element[adjacency_last.provoking] + 1, 11u);  // 6 * 2 - 1
+  const AssembledTriangle strip_adjacency_first =
+      assemble_triangle(Topology::TriangleStripAdjacency, ProvokingVertex::First, 2);
+  EXPECT_EQ(strip_adjacency_first.element[strip_adjacency_first.provoking] + 1, 5u);  // 2 * 3 - 1
+  const AssembledTriangle strip_adjacency_last =
+      assemble_triangle(Topology::TriangleStripAdjacency, ProvokingVertex::Last, 1);
+  EXPECT_EQ(strip_adjacency_last.element[strip_adjacency_last.provoking] + 1, 7u);  // 2 * 2 + 3
 }
 
 // ---- Rendering: every topology x convention x rotation x indexing ----

@@ -66,6 +66,10 @@ std::string to_string(Topology topology) {
       return "triangle_strip";
     case Topology::TriangleFan:
       return "triangle_fan";
+    case Topology::TrianglesAdjacency:
+      return "triangles_adjacency";
+    case Topology::TriangleStripAdjacency:
+      return "triangle_strip_adjacency";
   }
   return "unknown";
 }

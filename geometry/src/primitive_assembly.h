@@ -1,4 +1,5 @@
-// Primitive assembly: turns the draw's element sequence into triangles.
+// Primitive assembly: turns the draw's element sequence into triangles (the adjacency
+// topologies' adjacent elements are skipped).
 // Takes: a topology, the provoking-vertex convention and a primitive number.
 // Produces: the primitive's three element positions in the winding order that decides its
 // facing, and which of the three is provoking.
@@ -29,6 +30,10 @@ constexpr uint32_t primitive_count(Topology topology, uint32_t element_count) {
     case Topology::TriangleStrip:
     case Topology::TriangleFan:
       return element_count >= 3 ? element_count - 2 : 0;
+    case Topology::TrianglesAdjacency:
+      return element_count / 6;
+    case Topology::TriangleStripAdjacency:
+      return element_count >= 6 ? (element_count - 4) / 2 : 0;
   }
   return 0;
 }
@@ -53,6 +58,19 @@ constexpr AssembledTriangle assemble_triangle(Topology topology, ProvokingVertex
       const uint32_t i = primitive;
       // The hub (element 0) is never provoking.
       return {{0, i + 1, i + 2}, first ? 1u : 2u};
+    }
+    case Topology::TrianglesAdjacency: {
+      // Elements 6i + 1, 3 and 5 are the adjacent vertices.
+      const uint32_t base = 6 * primitive;
+      return {{base, base + 2, base + 4}, first ? 0u : 2u};
+    }
+    case Topology::TriangleStripAdjacency: {
+      // The even elements make a strip (the odd ones are adjacent vertices), and odd
+      // triangles are reversed as in a strip: (2i + 2, 2i, 2i + 4) keeps element 2i first
+      // in GL's order of the triangle.
+      const uint32_t e = 2 * primitive;
+      if (primitive % 2 == 0) return {{e, e + 2, e + 4}, first ? 0u : 2u};
+      return {{e + 2, e, e + 4}, first ? 1u : 2u};
     }
   }
   return {{0, 0, 0}, 0};

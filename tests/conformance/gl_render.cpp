@@ -44,6 +44,22 @@ bool fail(std::string& error, const std::string& message) {
   return false;
 }
 
+GLenum gl_mode(sl::Topology topology) {
+  switch (topology) {
+    case sl::Topology::TriangleList:
+      return GL_TRIANGLES;
+    case sl::Topology::TriangleStrip:
+      return GL_TRIANGLE_STRIP;
+    case sl::Topology::TriangleFan:
+      return GL_TRIANGLE_FAN;
+    case sl::Topology::TrianglesAdjacency:
+      return GL_TRIANGLES_ADJACENCY;
+    case sl::Topology::TriangleStripAdjacency:
+      return GL_TRIANGLE_STRIP_ADJACENCY;
+  }
+  return GL_TRIANGLES;
+}
+
 }  // namespace
 
 GlRenderer::~GlRenderer() {
@@ -130,10 +146,7 @@ Image GlRenderer::render(const Scene& scene, std::string& error) {
     }
     glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(draw.vertices.size() * sizeof(Vertex)),
                  draw.vertices.data(), GL_STREAM_DRAW);
-    const GLenum mode = draw.topology == sl::Topology::TriangleList    ? GL_TRIANGLES
-                        : draw.topology == sl::Topology::TriangleStrip ? GL_TRIANGLE_STRIP
-                                                                       : GL_TRIANGLE_FAN;
-    glDrawArrays(mode, 0, GLsizei(draw.vertices.size()));
+    glDrawArrays(gl_mode(draw.topology), 0, GLsizei(draw.vertices.size()));
   }
   glFinish();
   Image image;

@@ -1,8 +1,8 @@
 // Case 2: the provoking vertex. Lists, strips and fans, some clipped at x or at the near
-// plane, drawn with the FIRST and the LAST convention: the flat attribute of vertex k is
-// (k + 1, random, random, random), so the flat value a pixel gets names the vertex that
-// provoked it, which must be glProvokingVertex's table's for both llvmpipe and shadelab,
-// bit for bit the same.
+// plane, and lists and strips with adjacency, drawn with the FIRST and the LAST convention: the
+// flat attribute of vertex k is (k + 1, random, random, random), so the flat value a pixel gets
+// names the vertex that provoked it, which must be glProvokingVertex's table's for both llvmpipe
+// and shadelab, bit for bit the same.
 #include <cinttypes>
 #include <cstring>
 #include <map>
@@ -24,6 +24,10 @@ uint32_t expected_provoking(sl::Topology topology, sl::ProvokingVertex pv, uint3
       return first ? i : i + 2;
     case sl::Topology::TriangleFan:
       return first ? i + 1 : i + 2;
+    case sl::Topology::TrianglesAdjacency:
+      return first ? 6 * i : 6 * i + 4;
+    case sl::Topology::TriangleStripAdjacency:
+      return first ? 2 * i : 2 * i + 4;
   }
   return 0;
 }
@@ -108,6 +112,21 @@ std::vector<ProvokingScene> provoking_scenes() {
     }
     geometries.push_back(g);
   }
+  // The list and the first strip again, each element followed by an adjacent vertex in
+  // the far corner, which neither renderer may draw.
+  const auto with_adjacency = [](const Geometry& g, sl::Topology topology, const char* name) {
+    Geometry adjacent{name, topology, {}, g.exact_coverage};
+    for (const Vertex& v : g.vertices) {
+      adjacent.vertices.push_back(v);
+      adjacent.vertices.push_back(
+          {clip_from_window(kW - 2.5, kH - 2.5, 0.5, 1.0), vec4(0.0f), vec4(0.0f)});
+    }
+    return adjacent;
+  };
+  geometries.push_back(with_adjacency(geometries[0], sl::Topology::TrianglesAdjacency,
+                                      "triangles with adjacency (64 triangles)"));
+  geometries.push_back(with_adjacency(geometries[1], sl::Topology::TriangleStripAdjacency,
+                                      "strip with adjacency (40 triangles)"));
   for (Geometry& g : geometries)
     for (uint32_t k = 0; k < g.vertices.size(); ++k) {
       const float w = float(rng.range(-1, 1)), z = float(rng.range(-1, 1));  // w, z, y as first

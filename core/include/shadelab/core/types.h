@@ -32,10 +32,14 @@ struct PixelRect {
   bool empty() const { return min_x > max_x || min_y > max_y; }
 };
 
+// The adjacency topologies are drawn as GL draws them without a geometry shader: their
+// adjacent vertices are shaded, and only the triangles are rasterized.
 enum class Topology : uint8_t {
-  TriangleList,   // GL_TRIANGLES
-  TriangleStrip,  // GL_TRIANGLE_STRIP
-  TriangleFan,    // GL_TRIANGLE_FAN
+  TriangleList,            // GL_TRIANGLES
+  TriangleStrip,           // GL_TRIANGLE_STRIP
+  TriangleFan,             // GL_TRIANGLE_FAN
+  TrianglesAdjacency,      // GL_TRIANGLES_ADJACENCY
+  TriangleStripAdjacency,  // GL_TRIANGLE_STRIP_ADJACENCY
 };
 
 enum class ProvokingVertex : uint8_t {
