@@ -243,6 +243,9 @@ namespace {
 // same things).
 void assemble(const DrawInput& input, const PipelineState& state, PreparedDraw& draw) {
   const uint64_t number = draw.draw_number;
+  if (std::holds_alternative<std::monostate>(input.indices) && input.base_vertex != 0)
+    fail(number, "base vertex ", input.base_vertex,
+         " is given to a draw without indices; it applies to indexed draws only");
   uint32_t vertex_count = input.attributes.empty() ? kMaxAttributelessVertices : UINT32_MAX;
   for (size_t i = 0; i < input.attributes.size(); ++i) {
     const VertexAttribute& attribute = input.attributes[i];
@@ -261,20 +264,22 @@ void assemble(const DrawInput& input, const PipelineState& state, PreparedDraw& 
          " are drawn but the index buffer holds ", index_count);
   auto vertex_of = [&](uint32_t element) -> uint32_t {
     const uint64_t position = uint64_t(input.first) + element;
-    const uint64_t vertex = indices16   ? (*indices16)[position]
-                            : indices32 ? (*indices32)[position]
-                                        : position;
-    if (vertex >= vertex_count)
+    const int64_t vertex = (indices16   ? int64_t((*indices16)[position])
+                            : indices32 ? int64_t((*indices32)[position])
+                                        : int64_t(position)) +
+                           input.base_vertex;
+    if (vertex < 0 || uint64_t(vertex) >= vertex_count)
       fail(number, "element ", element, " names vertex ", vertex, " but the attributes hold ",
            vertex_count, " vertices");
     return uint32_t(vertex);
   };
-  const uint32_t primitives = primitive_count(state.topology, input.count);
+  const DrawAssembly assembly = assemble_draw(state, input);
+  const uint32_t primitives = assembly.primitive_count();
   draw.triangles.resize(primitives);
   draw.provoking.resize(primitives);
   uint32_t vertex_end = 0;
   for (uint32_t p = 0; p < primitives; ++p) {
-    const AssembledTriangle triangle = assemble_triangle(state.topology, state.provoking_vertex, p);
+    const AssembledTriangle triangle = assembly.triangle(p);
     for (int i = 0; i < 3; ++i) {
       draw.triangles[p][i] = vertex_of(triangle.element[i]);
       vertex_end = std::max(vertex_end, draw.triangles[p][i] + 1);

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <variant>
 
@@ -19,39 +20,58 @@ struct BadIndex {
   uint64_t value = 0;
 };
 
-template <class Index>
+// The vertex ids of a draw's indices: each plus the base vertex, the restart index (if
+// any) naming no vertex.
+struct IndexMapping {
+  int64_t base_vertex = 0;
+  std::optional<uint32_t> restart;
+  // Past any index: the sentinel for "no restart" (an index is at most 0xFFFFFFFF).
+  uint64_t restart_value() const { return restart ? *restart : uint64_t(1) << 32; }
+};
+
+// kMapped: the draw restarts or has a base vertex (compiled apart, so that a plain draw's
+// loops test nothing more than an index's range).
+template <bool kMapped, class Index>
 void mark_indexed(ThreadPool& pool, uint64_t draw_id, std::span<const Index> indices,
-                  uint32_t first, uint32_t count, uint32_t vertex_count, ShadedVertices& shaded) {
-  // Pass 1: the largest index, and the first one out of range.
+                  uint32_t first, uint32_t count, uint32_t vertex_count,
+                  const IndexMapping& mapping, ShadedVertices& shaded) {
+  const uint64_t restart = kMapped ? mapping.restart_value() : uint64_t(1) << 32;
+  const int64_t base = kMapped ? mapping.base_vertex : 0;
+  // Pass 1: one past the largest vertex id, and the first index out of range.
   const size_t tasks = (size_t(count) + kIndicesPerTask - 1) / kIndicesPerTask;
-  std::vector<uint32_t> largest(tasks, 0);
+  std::vector<uint32_t> vertex_end(tasks, 0);
   std::vector<BadIndex> bad(tasks);
   pool.for_each_index(tasks, [&](size_t task) {
     const size_t begin = first + task * kIndicesPerTask;
     const size_t end = std::min(size_t(first) + count, begin + kIndicesPerTask);
-    uint32_t max_index = 0;
+    uint32_t past_largest = 0;
     for (size_t k = begin; k < end; ++k) {
       const uint32_t index = indices[k];
-      if (index >= vertex_count) {
+      if (kMapped && index == restart) continue;
+      const int64_t vertex = kMapped ? int64_t(index) + base : int64_t(index);
+      if ((kMapped && vertex < 0) || vertex >= int64_t(vertex_count)) {
         bad[task] = {k, index};
         return;
       }
-      max_index = std::max(max_index, index);
+      past_largest = std::max(past_largest, uint32_t(vertex) + 1);
     }
-    largest[task] = max_index;
+    vertex_end[task] = past_largest;
   });
-  uint32_t max_index = 0;
+  uint32_t past_largest = 0;
   for (size_t task = 0; task < tasks; ++task) {
     if (bad[task].position != std::numeric_limits<uint64_t>::max()) {
       std::ostringstream message;
       message << "draw " << draw_id << ": index buffer position " << bad[task].position
-              << " holds vertex index " << bad[task].value << ", but the vertex buffers hold "
-              << vertex_count << " vertices";
+              << " holds vertex index " << bad[task].value;
+      if (base != 0)
+        message << ", which with base vertex " << base << " is vertex "
+                << int64_t(bad[task].value) + base;
+      message << ", but the vertex buffers hold " << vertex_count << " vertices";
       throw Error(message.str());
     }
-    max_index = std::max(max_index, largest[task]);
+    past_largest = std::max(past_largest, vertex_end[task]);
   }
-  shaded.vertex_end = count > 0 ? max_index + 1 : 0;
+  shaded.vertex_end = past_largest;
   shaded.mark_slices = pool.threads();
   shaded.referenced.assign(size_t(shaded.vertex_end) * shaded.mark_slices, 0);
   // Pass 2: mark, each thread in its own slice.
@@ -59,7 +79,8 @@ void mark_indexed(ThreadPool& pool, uint64_t draw_id, std::span<const Index> ind
     const size_t begin = first + task * kIndicesPerTask;
     const size_t end = std::min(size_t(first) + count, begin + kIndicesPerTask);
     uint8_t* slice = shaded.referenced.data() + size_t(thread) * shaded.vertex_end;
-    for (size_t k = begin; k < end; ++k) slice[indices[k]] = 1;
+    for (size_t k = begin; k < end; ++k)
+      if (!kMapped || indices[k] != restart) slice[int64_t(indices[k]) + base] = 1;
   });
 }
 
@@ -112,18 +133,28 @@ uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input, const ShaderKe
 }
 
 void mark_referenced_vertices(ThreadPool& pool, uint64_t draw_id, const DrawInput& input,
-                              uint32_t vertex_count, uint32_t components, ShadedVertices& shaded) {
+                              std::optional<uint32_t> restart, uint32_t vertex_count,
+                              uint32_t components, ShadedVertices& shaded) {
   shaded.components = components;
+  const IndexMapping mapping{input.base_vertex, restart};
   if (std::holds_alternative<std::monostate>(input.indices)) {
     shaded.vertex_end = input.first + input.count;
     shaded.mark_slices = 1;
     shaded.referenced.assign(shaded.vertex_end, 0);
     std::fill(shaded.referenced.begin() + input.first, shaded.referenced.end(), uint8_t(1));
-  } else if (auto* u16 = std::get_if<std::span<const uint16_t>>(&input.indices)) {
-    mark_indexed(pool, draw_id, *u16, input.first, input.count, vertex_count, shaded);
   } else {
-    mark_indexed(pool, draw_id, std::get<std::span<const uint32_t>>(input.indices), input.first,
-                 input.count, vertex_count, shaded);
+    const auto mark = [&](auto indices) {
+      if (mapping.restart || mapping.base_vertex != 0)
+        mark_indexed<true>(pool, draw_id, indices, input.first, input.count, vertex_count, mapping,
+                           shaded);
+      else
+        mark_indexed<false>(pool, draw_id, indices, input.first, input.count, vertex_count, mapping,
+                            shaded);
+    };
+    if (auto* u16 = std::get_if<std::span<const uint16_t>>(&input.indices))
+      mark(*u16);
+    else
+      mark(std::get<std::span<const uint32_t>>(input.indices));
   }
   // Sized, not cleared: only referenced entries are written and read.
   if (shaded.position.size() < shaded.vertex_end) {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include <glm/vec4.hpp>
@@ -61,11 +62,13 @@ struct VertexPostTransform {
 // Vertices shaded per task: large enough to amortize scheduling, small enough to balance.
 inline constexpr uint32_t kVerticesPerTask = 2048;
 
-// Marks the vertices the draw references and sizes `shaded` for them. `vertex_count` is
+// Marks the vertices the draw references and sizes `shaded` for them: its indices but the
+// restart index `restart` (restart_index()), each plus the base vertex. `vertex_count` is
 // the number of vertices the attributes hold (or the limit on gl_VertexID when the draw
-// has no attributes). Throws shadelab::Error for an index at or past vertex_count.
+// has no attributes). Throws shadelab::Error for an index whose vertex is outside them.
 void mark_referenced_vertices(ThreadPool& pool, uint64_t draw_id, const DrawInput& input,
-                              uint32_t vertex_count, uint32_t components, ShadedVertices& shaded);
+                              std::optional<uint32_t> restart, uint32_t vertex_count,
+                              uint32_t components, ShadedVertices& shaded);
 
 // Runs the kernel's vertex shader on every referenced vertex, kVertexBatchSize at a time,
 // then classifies each position against the clip planes and, when inside them, transforms

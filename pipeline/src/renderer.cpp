@@ -50,6 +50,7 @@ struct Renderer::Impl {
   // primitive came from, the provoking one, and the vertex shader's own values at the
   // set-up vertices that are the primitive's.
   void complete_trace(uint64_t draw_id, const PipelineState& state, const DrawInput& input,
+                      const DrawAssembly& assembly,
                       std::vector<std::vector<FragmentTrace>>& tile_traces, DrawTrace& trace) const;
 
   ThreadPool pool;
@@ -118,6 +119,9 @@ uint32_t validate_vertex_input(uint64_t draw_id, const DrawInput& input) {
 
   const bool indexed = !std::holds_alternative<std::monostate>(input.indices);
   const uint64_t end = uint64_t(input.first) + input.count;
+  if (!indexed && input.base_vertex != 0)
+    fail(draw_id, "base vertex ", input.base_vertex,
+         " is given to a draw without indices; it applies to indexed draws only");
   if (indexed) {
     const size_t available = index_count(input.indices);
     if (end > available)
@@ -398,7 +402,9 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   stats.draw_id = draw_id;
   stats.vertices_submitted = input.count;
   const auto vertex_start = Clock::now();
-  mark_referenced_vertices(r.pool, draw_id, input, plan.vertex_count, kernel.components, r.shaded);
+  mark_referenced_vertices(r.pool, draw_id, input,
+                           restart_index(state.primitive_restart, input.indices), plan.vertex_count,
+                           kernel.components, r.shaded);
   stats.vertex_shader_invocations =
       shade_vertices(r.pool, input, kernel, uniforms.data,
                      {&plan.primitive.clip_planes, &plan.primitive.setup.viewport}, r.shaded);
@@ -409,7 +415,7 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   const uint64_t pass_cycles =
       r.run_tile_pass(plan, framebuffer, kernel, uniforms.data, trace, tile_traces);
   const auto raster_end = Clock::now();
-  if (trace) r.complete_trace(draw_id, state, input, tile_traces, *trace);
+  if (trace) r.complete_trace(draw_id, state, input, plan.primitive.assembly, tile_traces, *trace);
 
   FragmentCounters fragments;
   for (const FragmentCounters& tile : r.tile_counters) fragments += tile;
@@ -473,8 +479,7 @@ DrawPlan Renderer::Impl::plan_draw(uint64_t draw_id, const Framebuffer& framebuf
       resolve_qualifiers(draw_id, state, kernel);
 
   PrimitiveStageState& primitive = plan.primitive;
-  primitive.topology = state.topology;
-  primitive.provoking_vertex = state.provoking_vertex;
+  primitive.assembly = assemble_draw(state, input);
   primitive.setup = make_setup_state(resolved, framebuffer.width(), framebuffer.height(),
                                      framebuffer.samples(), kernel.components, qualifier.data());
   primitive.grid = make_tile_grid(framebuffer.width(), framebuffer.height(), tile_size);
@@ -497,7 +502,7 @@ DrawPlan Renderer::Impl::plan_draw(uint64_t draw_id, const Framebuffer& framebuf
 }
 
 void Renderer::Impl::complete_trace(uint64_t draw_id, const PipelineState& state,
-                                    const DrawInput& input,
+                                    const DrawInput& input, const DrawAssembly& assembly,
                                     std::vector<std::vector<FragmentTrace>>& tile_traces,
                                     DrawTrace& trace) const {
   std::vector<FragmentTrace>& out = trace.fragments;
@@ -511,21 +516,14 @@ void Renderer::Impl::complete_trace(uint64_t draw_id, const PipelineState& state
                      if (a.primitive_id != b.primitive_id) return a.primitive_id < b.primitive_id;
                      return a.y != b.y ? a.y < b.y : a.x < b.x;
                    });
-  const auto* indices16 = std::get_if<std::span<const uint16_t>>(&input.indices);
-  const auto* indices32 = std::get_if<std::span<const uint32_t>>(&input.indices);
   for (size_t i = first; i < out.size(); ++i) {
     FragmentTrace& fragment = out[i];
     fragment.draw_id = draw_id;
     fragment.convention = state.provoking_vertex;
-    const AssembledTriangle triangle =
-        assemble_triangle(state.topology, state.provoking_vertex, fragment.primitive_id);
+    const AssembledTriangle triangle = assembly.triangle(fragment.primitive_id);
     fragment.provoking = triangle.provoking;
-    for (int k = 0; k < 3; ++k) {
-      const uint64_t position = uint64_t(input.first) + triangle.element[k];
-      fragment.vertex_index[k] = indices16   ? (*indices16)[position]
-                                 : indices32 ? (*indices32)[position]
-                                             : uint32_t(position);
-    }
+    for (int k = 0; k < 3; ++k)
+      fragment.vertex_index[k] = element_vertex(input, triangle.element[k]);
     // The set-up vertices that are the primitive's (setup recorded which) get the vertex
     // shader's values, flat components included.
     const uint32_t components = shaded.components;

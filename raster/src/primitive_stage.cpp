@@ -92,6 +92,7 @@ template <bool kMultisample, class VertexOfElement>
 void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shaded,
                    VertexOfElement vertex_of_element, uint32_t begin, uint32_t end, TileBins& bins,
                    PrimitiveCounters& counters) {
+  const AssemblyView assembly = state.assembly.view();
   for (uint32_t block = begin; block < end; block += kSetupLanes) {
     const uint32_t count = std::min(kSetupLanes, end - block);
     std::array<std::array<uint32_t, 3>, kSetupLanes> vertex;
@@ -103,8 +104,7 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
     for (uint32_t k = 0; k < count; ++k) {
       const uint32_t primitive = block + k;
       if (primitive + kPrefetchVerticesAhead < end) {
-        const AssembledTriangle ahead = assemble_triangle(state.topology, state.provoking_vertex,
-                                                          primitive + kPrefetchVerticesAhead);
+        const AssembledTriangle ahead = assembly.triangle(primitive + kPrefetchVerticesAhead);
         for (int i = 0; i < 3; ++i) {
           const uint32_t v = vertex_of_element(ahead.element[i]);
           __builtin_prefetch(&shaded.clip_code[v]);
@@ -116,8 +116,7 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
           if (shaded.components > 0) __builtin_prefetch(varyings + shaded.components - 1);
         }
       }
-      const AssembledTriangle tri =
-          assemble_triangle(state.topology, state.provoking_vertex, primitive);
+      const AssembledTriangle tri = assembly.triangle(primitive);
       for (int i = 0; i < 3; ++i) vertex[k][i] = vertex_of_element(tri.element[i]);
       provoking[k] = vertex[k][tri.provoking];
       const uint8_t code0 = shaded.clip_code[vertex[k][0]];
@@ -175,7 +174,7 @@ void process_chunk(const PrimitiveStageState& state, const ShadedVertices& shade
 PrimitiveCounters run_primitive_stage(ThreadPool& pool, const PrimitiveStageState& state,
                                       const DrawInput& input, const ShadedVertices& shaded,
                                       std::vector<TileBins>& chunks) {
-  const uint32_t primitives = primitive_count(state.topology, input.count);
+  const uint32_t primitives = state.assembly.primitive_count();
   const uint64_t rows_allowed =
       std::max<uint64_t>(1, kMaxBinRowEntries / (uint64_t(state.grid.count()) + 1));
   const uint32_t max_chunks = uint32_t(
@@ -200,16 +199,22 @@ PrimitiveCounters run_primitive_stage(ThreadPool& pool, const PrimitiveStageStat
       else
         process_chunk<false>(state, shaded, vertex_of_element, begin, end, bins, local);
     };
-    const uint32_t first = input.first;
-    if (std::holds_alternative<std::monostate>(input.indices)) {
+    // As element_vertex(), specialised per index type, and for a base vertex. The sums wrap
+    // as uint32_t: every one names a vertex the attributes hold (mark_referenced_vertices
+    // checked).
+    const uint32_t first = input.first, base = uint32_t(input.base_vertex);
+    const auto process_indices = [&](const auto* indices) {
+      if (base == 0)
+        process([indices](uint32_t e) { return uint32_t(indices[e]); });
+      else
+        process([indices, base](uint32_t e) { return uint32_t(indices[e]) + base; });
+    };
+    if (std::holds_alternative<std::monostate>(input.indices))
       process([first](uint32_t e) { return first + e; });
-    } else if (auto* u16 = std::get_if<std::span<const uint16_t>>(&input.indices)) {
-      const uint16_t* indices = u16->data() + first;
-      process([indices](uint32_t e) { return uint32_t(indices[e]); });
-    } else {
-      const uint32_t* indices = std::get<std::span<const uint32_t>>(input.indices).data() + first;
-      process([indices](uint32_t e) { return indices[e]; });
-    }
+    else if (auto* u16 = std::get_if<std::span<const uint16_t>>(&input.indices))
+      process_indices(u16->data() + first);
+    else
+      process_indices(std::get<std::span<const uint32_t>>(input.indices).data() + first);
     local.tiles_touched = bin_triangles(state.grid, state.setup.samples, bins);
     counters[c] = local;
   });

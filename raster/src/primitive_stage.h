@@ -1,6 +1,6 @@
 // The geometry front end between the vertex stage and the tiles.
-// Takes: shaded vertices, the draw's topology, provoking-vertex convention, clip planes
-// and setup state.
+// Takes: shaded vertices, the draw's assembly (topology, provoking-vertex convention,
+// restart runs), clip planes and setup state.
 // Produces: chunks of set-up triangles binned into tiles (raster/src/tile_bins.h), each chunk
 // a consecutive run of primitives, and the counters of what happened to each primitive.
 // Guarantees: primitive order is kept within every tile; a primitive with a non-finite
@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "clipping.h"
+#include "primitive_assembly.h"
 #include "shadelab/core/vertex_input.h"
 #include "thread_pool.h"
 #include "tile_bins.h"
@@ -40,8 +41,7 @@ struct PrimitiveCounters {
 };
 
 struct PrimitiveStageState {
-  Topology topology;
-  ProvokingVertex provoking_vertex;
+  DrawAssembly assembly;
   ClipPlanes clip_planes;
   NoPerspectiveMask noperspective;
   SetupState setup;

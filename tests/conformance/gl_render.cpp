@@ -103,6 +103,8 @@ bool GlRenderer::init(std::string& error) {
   glBindVertexArray(vao_);
   glGenBuffers(1, &vbo_);
   glBindBuffer(GL_ARRAY_BUFFER, vbo_);
+  glGenBuffers(1, &ibo_);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_);
   for (GLuint i = 0; i < 3; ++i) {
     glEnableVertexAttribArray(i);
     glVertexAttribPointer(i, 4, GL_FLOAT, GL_FALSE, sizeof(Vertex),
@@ -146,7 +148,20 @@ Image GlRenderer::render(const Scene& scene, std::string& error) {
     }
     glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(draw.vertices.size() * sizeof(Vertex)),
                  draw.vertices.data(), GL_STREAM_DRAW);
-    glDrawArrays(gl_mode(draw.topology), 0, GLsizei(draw.vertices.size()));
+    if (draw.restart_index) {
+      glEnable(GL_PRIMITIVE_RESTART);
+      glPrimitiveRestartIndex(*draw.restart_index);
+    } else {
+      glDisable(GL_PRIMITIVE_RESTART);
+    }
+    if (draw.indices.empty()) {
+      glDrawArrays(gl_mode(draw.topology), 0, GLsizei(draw.vertices.size()));
+    } else {
+      glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(draw.indices.size() * sizeof(uint32_t)),
+                   draw.indices.data(), GL_STREAM_DRAW);
+      glDrawElementsBaseVertex(gl_mode(draw.topology), GLsizei(draw.indices.size()),
+                               GL_UNSIGNED_INT, nullptr, draw.base_vertex);
+    }
   }
   glFinish();
   Image image;

@@ -32,6 +32,44 @@ uint32_t expected_provoking(sl::Topology topology, sl::ProvokingVertex pv, uint3
   return 0;
 }
 
+// The vertex that provokes each primitive of `draw`, by gl_PrimitiveID: the table over each
+// run of elements between restart indices (the whole draw without them), primitive ids
+// counting on across runs, and an element's vertex its index plus the base vertex.
+std::vector<uint32_t> table_provoking_vertices(const DrawCall& draw) {
+  const bool indexed = !draw.indices.empty();
+  const uint32_t n = uint32_t(indexed ? draw.indices.size() : draw.vertices.size());
+  std::vector<uint32_t> vertices;
+  uint32_t start = 0;
+  for (uint32_t e = 0; e <= n; ++e) {
+    if (e < n && !(indexed && draw.restart_index && draw.indices[e] == *draw.restart_index))
+      continue;
+    const uint32_t count = e - start;
+    uint32_t primitives = 0;
+    switch (draw.topology) {
+      case sl::Topology::TriangleList:
+        primitives = count / 3;
+        break;
+      case sl::Topology::TriangleStrip:
+      case sl::Topology::TriangleFan:
+        primitives = count >= 3 ? count - 2 : 0;
+        break;
+      case sl::Topology::TrianglesAdjacency:
+        primitives = count / 6;
+        break;
+      case sl::Topology::TriangleStripAdjacency:
+        primitives = count >= 6 ? (count - 4) / 2 : 0;
+        break;
+    }
+    for (uint32_t i = 0; i < primitives; ++i) {
+      const uint32_t element = start + expected_provoking(draw.topology, draw.provoking, i);
+      vertices.push_back(indexed ? uint32_t(int64_t(draw.indices[element]) + draw.base_vertex)
+                                 : element);
+    }
+    start = e + 1;
+  }
+  return vertices;
+}
+
 struct ProvokingScene {
   Scene scene;
   bool exact_coverage;  // false where the geometry is clipped
@@ -45,6 +83,9 @@ std::vector<ProvokingScene> provoking_scenes() {
     sl::Topology topology;
     std::vector<Vertex> vertices;
     bool exact_coverage;
+    std::vector<uint32_t> indices{};
+    int32_t base_vertex = 0;
+    std::optional<uint32_t> restart_index{};
   };
   std::vector<Geometry> geometries;
   {  // list: 8 x 8 cells, one random triangle each
@@ -127,6 +168,34 @@ std::vector<ProvokingScene> provoking_scenes() {
                                       "triangles with adjacency (64 triangles)"));
   geometries.push_back(with_adjacency(geometries[1], sl::Topology::TriangleStripAdjacency,
                                       "strip with adjacency (40 triangles)"));
+  // Indexed draws: the first strip and the fan with a restart index every few elements,
+  // and the list behind 10 vertices it skips with a base vertex, its indices reversed.
+  const auto restarted = [](const Geometry& g, uint32_t run, const char* name) {
+    Geometry r{name, g.topology, g.vertices, g.exact_coverage};
+    r.restart_index = 0xFFFFu;
+    for (uint32_t k = 0; k < g.vertices.size(); ++k) {
+      if (k > 0 && k % run == 0) r.indices.push_back(*r.restart_index);
+      r.indices.push_back(k);
+    }
+    return r;
+  };
+  geometries.push_back(restarted(geometries[1], 7, "strip restarted every 7 elements"));
+  geometries.push_back(restarted(geometries[3], 5, "fan restarted every 5 elements"));
+  {
+    Geometry g{"list, reversed indices, base vertex 10", sl::Topology::TriangleList,
+               std::vector<Vertex>(10, geometries[0].vertices[0]), true};
+    g.vertices.insert(g.vertices.end(), geometries[0].vertices.begin(),
+                      geometries[0].vertices.end());
+    g.base_vertex = 10;
+    for (uint32_t k = uint32_t(geometries[0].vertices.size()); k-- > 0;) g.indices.push_back(k);
+    geometries.push_back(g);
+  }
+  {
+    Geometry g = restarted(geometries[1], 9, "strip restarted every 9 elements, base vertex 3");
+    g.vertices.insert(g.vertices.begin(), 3, g.vertices[0]);
+    g.base_vertex = 3;
+    geometries.push_back(g);
+  }
   for (Geometry& g : geometries)
     for (uint32_t k = 0; k < g.vertices.size(); ++k) {
       const float w = float(rng.range(-1, 1)), z = float(rng.range(-1, 1));  // w, z, y as first
@@ -143,6 +212,9 @@ std::vector<ProvokingScene> provoking_scenes() {
       draw.topology = g.topology;
       draw.provoking = pv;
       draw.vertices = g.vertices;
+      draw.indices = g.indices;
+      draw.base_vertex = g.base_vertex;
+      draw.restart_index = g.restart_index;
       s.scene.draws.push_back(draw);
       scenes.push_back(s);
     }
@@ -158,6 +230,10 @@ TEST_P(ProvokingVertex, FlatValuesComeFromTheTablesVertex) {
   const Scene& scene = GetParam().scene;
   const DrawCall& draw = scene.draws.front();
   const Rendered r = render_both(scene);
+  const std::vector<uint32_t> provoking = table_provoking_vertices(draw);
+  const auto off_table = [&](int prim, int vertex) {
+    return prim < 0 || size_t(prim) >= provoking.size() || uint32_t(vertex) != provoking[prim];
+  };
   Row flat;
   flat.name = scene.name + ": flat value";
   uint64_t gl_off_table = 0, sl_off_table = 0, mismatches = 0;
@@ -167,15 +243,13 @@ TEST_P(ProvokingVertex, FlatValuesComeFromTheTablesVertex) {
       if (r.gl.covered(x, y)) {
         const int prim = r.gl.primitive(x, y);
         const int vert = int(r.gl.at(2, x, y).x) - 1;
-        gl_off_table +=
-            uint32_t(vert) != expected_provoking(draw.topology, draw.provoking, uint32_t(prim));
+        gl_off_table += off_table(prim, vert);
         per_primitive[prim].first = vert;
       }
       if (r.sl.covered(x, y)) {
         const int prim = r.sl.primitive(x, y);
         const int vert = int(r.sl.at(2, x, y).x) - 1;
-        sl_off_table +=
-            uint32_t(vert) != expected_provoking(draw.topology, draw.provoking, uint32_t(prim));
+        sl_off_table += off_table(prim, vert);
         per_primitive[prim].second = vert;
       }
       if (!same_primitive(r, x, y)) continue;

@@ -89,7 +89,13 @@ Image render_shadelab(const Scene& scene) {
     sl::DrawInput input;
     input.attributes = attributes;
     input.count = uint32_t(draw.vertices.size());
+    if (!draw.indices.empty()) {
+      input.indices = std::span<const uint32_t>(draw.indices);
+      input.count = uint32_t(draw.indices.size());
+      input.base_vertex = draw.base_vertex;
+    }
     sl::PipelineState state;
+    state.primitive_restart.index = draw.restart_index;
     state.topology = draw.topology;
     state.provoking_vertex = draw.provoking;
     state.viewport = scene.viewport;

@@ -14,6 +14,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,11 @@ struct DrawCall {
   sl::FrontFace front_face = sl::FrontFace::CounterClockwise;
   sl::CullMode cull = sl::CullMode::None;
   bool additive = false;  // glBlendFunc(GL_ONE, GL_ONE) on every attachment
+  // glDrawElementsBaseVertex with 32-bit indices when there are indices, glDrawArrays
+  // otherwise; GL_PRIMITIVE_RESTART with glPrimitiveRestartIndex when restart_index is set.
+  std::vector<uint32_t> indices;
+  int32_t base_vertex = 0;
+  std::optional<uint32_t> restart_index;
 };
 
 struct Scene {

@@ -75,14 +75,26 @@ void random_draw(FuzzedDataProvider& input) {
     clip.push_back({x, y, z, w});
   }
   PipelineState state;
-  state.topology = static_cast<Topology>(input.ConsumeIntegralInRange<int>(0, 2));
+  state.topology = static_cast<Topology>(input.ConsumeIntegralInRange<int>(0, 4));
   state.provoking_vertex = input.ConsumeBool() ? ProvokingVertex::First : ProvokingVertex::Last;
   state.rasterizer.cull = static_cast<CullMode>(input.ConsumeIntegralInRange<int>(0, 3));
   state.depth.test = input.ConsumeBool();
   const uint32_t threads = input.ConsumeIntegralInRange<uint32_t>(1, 2);
   const uint32_t tile_size = 2 * input.ConsumeIntegralInRange<uint32_t>(4, 32);
 
-  const testing::ScalarDraw draw(clip);
+  testing::ScalarDraw draw(clip);
+  // Half the draws are indexed, some restarting at index `vertices` (no vertex).
+  std::vector<uint32_t> indices;
+  if (input.ConsumeBool()) {
+    const bool restarts = input.ConsumeBool();
+    if (restarts) state.primitive_restart.index = uint32_t(vertices);
+    const size_t count = input.ConsumeIntegralInRange<size_t>(0, 3 * 64);
+    const uint32_t largest = restarts ? uint32_t(vertices) : uint32_t(vertices) - 1;
+    for (size_t i = 0; i < count; ++i)
+      indices.push_back(input.ConsumeIntegralInRange<uint32_t>(0, largest));
+    draw.input.indices = std::span<const uint32_t>(indices);
+    draw.input.count = uint32_t(indices.size());
+  }
   Renderer renderer({.threads = threads, .tile_size = tile_size});
   Framebuffer framebuffer(
       kWidth, kHeight,

@@ -91,6 +91,18 @@ struct MultisampleState {
   float min_sample_shading = 0.0f;  // 0 to 1
 };
 
+// GL_PRIMITIVE_RESTART_FIXED_INDEX, and GL_PRIMITIVE_RESTART with glPrimitiveRestartIndex.
+// In an indexed draw, an element whose index equals the restart index is no vertex: the
+// primitive being assembled ends before it, and assembly starts afresh after it (a strip's
+// next triangle takes the three elements that follow). gl_PrimitiveID goes on counting
+// across restarts. The index is compared before DrawInput::base_vertex is added. The
+// fixed index (0xFFFF for 16-bit indices, 0xFFFFFFFF for 32-bit ones) takes precedence
+// over `index`, as in GL; draws without indices never restart (as llvmpipe draws them).
+struct PrimitiveRestart {
+  bool fixed_index = false;
+  std::optional<uint32_t> index;  // GL_PRIMITIVE_RESTART enabled with this index
+};
+
 // A run-time change of one varying's interpolation qualifier, so a user can flip a
 // varying between smooth, noperspective and flat without recompiling the shader.
 struct QualifierOverride {
@@ -101,6 +113,7 @@ struct QualifierOverride {
 struct PipelineState {
   Topology topology = Topology::TriangleList;
   ProvokingVertex provoking_vertex = ProvokingVertex::Last;
+  PrimitiveRestart primitive_restart;
   Viewport viewport;
   DepthRange depth_range;
   std::optional<ScissorRect> scissor;

@@ -23,12 +23,15 @@ using IndexBuffer =
     std::variant<std::monostate, std::span<const uint16_t>, std::span<const uint32_t>>;
 
 // The inputs of one draw call: glDrawArrays(first, count) when `indices` is empty,
-// glDrawElements(count, first index) when it holds indices.
+// glDrawElementsBaseVertex(count, first index, base_vertex) when it holds indices.
 struct DrawInput {
   std::span<const VertexAttribute> attributes;
   IndexBuffer indices;
   uint32_t first = 0;  // first vertex (non-indexed) or first index (indexed)
   uint32_t count = 0;  // vertices (non-indexed) or indices (indexed) to draw
+  // Indexed draws only: added to every index (after the primitive-restart comparison) to
+  // give the vertex id; every sum must name a vertex the attributes hold.
+  int32_t base_vertex = 0;
 };
 
 // glDrawElements(GL_..., indices.size(), GL_UNSIGNED_INT, 0) over `attributes`: the
