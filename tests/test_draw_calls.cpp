@@ -1,12 +1,14 @@
 // Draw calls beyond one plain draw: primitive restart (the fixed index and
-// glPrimitiveRestartIndex) and base vertex. Each scene draws a strip of triangles that cover
-// pixels of their own, so the framebuffer says which primitives were drawn, with which
+// glPrimitiveRestartIndex), base vertex, and instancing. Each scene draws a strip of triangles that
+// cover pixels of their own, so the framebuffer says which primitives were drawn, with which
 // gl_PrimitiveID and provoking vertex. The expected tables are counted by hand from GL's
 // rules, and are what llvmpipe draws for the same calls (measured with its EGL context).
 #include <gtest/gtest.h>
 
 #include <map>
+#include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "shadelab/shadelab.h"
@@ -49,22 +51,30 @@ struct Drawn {
   DrawStatistics stats;
 };
 
+// Draws `input` with shader S on two threads in 16-pixel tiles, into a framebuffer cleared
+// to -1, then calls visit(colour) for each pixel a fragment reached (colour x >= 0).
+template <class S, class Visit>
+DrawStatistics draw_and_visit(const PipelineState& state, const DrawInput& input, Visit&& visit,
+                              DrawTrace* trace = nullptr) {
+  Framebuffer framebuffer(kWidth, kHeight, {.depth = false});
+  Renderer renderer({.threads = 2, .tile_size = 16});
+  renderer.clear(framebuffer, {.color = glm::vec4(-1.0f)});
+  const DrawStatistics stats = renderer.draw<S>(framebuffer, state, input, {}, trace);
+  for (uint32_t y = 0; y < kHeight; ++y)
+    for (uint32_t x = 0; x < kWidth; ++x)
+      if (framebuffer.color(x, y).x >= 0.0f) visit(framebuffer.color(x, y));
+  return stats;
+}
+
 Drawn draw(const PipelineState& state, DrawInput input) {
   static const std::vector<float> positions = strip_positions();
   const std::array attributes{VertexAttribute{positions, 4}};
   input.attributes = attributes;
-  Framebuffer framebuffer(kWidth, kHeight, {.depth = false});
-  Renderer renderer({.threads = 2, .tile_size = 16});
-  renderer.clear(framebuffer, {.color = glm::vec4(-1.0f)});
   Drawn drawn;
-  drawn.stats = renderer.draw<PrimitiveTagShader>(framebuffer, state, input, {});
-  for (uint32_t y = 0; y < kHeight; ++y)
-    for (uint32_t x = 0; x < kWidth; ++x) {
-      const glm::vec4 c = framebuffer.color(x, y);
-      if (c.x < 0.0f) continue;
-      const auto [it, fresh] = drawn.provoking.emplace(uint32_t(c.x), int(c.y));
-      if (!fresh && it->second != int(c.y)) it->second = -1;
-    }
+  drawn.stats = draw_and_visit<PrimitiveTagShader>(state, input, [&](const glm::vec4& c) {
+    const auto [it, fresh] = drawn.provoking.emplace(uint32_t(c.x), int(c.y));
+    if (!fresh && it->second != int(c.y)) it->second = -1;
+  });
   return drawn;
 }
 
@@ -206,6 +216,135 @@ TEST(BaseVertex, AnIndexItTakesOutOfTheBuffersIsAnErrorNamingIt) {
   arrays.base_vertex = 1;
   EXPECT_NE(error_of(PipelineState{}, arrays).find("applies to indexed draws only"),
             std::string::npos);
+}
+
+// Instanced draws: attribute 1 is per instance, (x offset in pixels, 0, tag, 0), and each
+// fragment reports (gl_PrimitiveID, provoking gl_VertexID, gl_InstanceID, tag).
+struct InstanceTagShader {
+  struct Uniforms {};
+  static constexpr std::array varyings{Varying{"tags", 3, Qualifier::Flat}};
+  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<3>& out) {
+    const glm::vec4 instance = in[1];
+    out.position = in[0] + glm::vec4(2.0f * instance.x / float(kWidth), 0.0f, 0.0f, 0.0f);
+    out.write(0, float(in.vertex_id()));
+    out.write(1, float(in.instance_id()));
+    out.write(2, instance.z);
+  }
+  static void fragment(const Fragment<3>& in, const Uniforms&, FragmentOutput& out) {
+    out.color[0] = glm::vec4(float(in.primitive_id()), in.read<3>(0));
+  }
+};
+
+using Tag = std::tuple<int, int, int, int>;  // primitive, provoking vertex, instance, tag
+
+struct DrawnInstances {
+  std::set<Tag> tags;  // what the pixels hold
+  DrawStatistics stats;
+};
+
+// Draws `input` with three instance elements: offsets 0, 8 and 16 pixels, tags 10, 11, 12.
+DrawnInstances draw_instances(const PipelineState& state, DrawInput input, uint32_t divisor) {
+  static const std::vector<float> positions = strip_positions();
+  static const std::vector<float> instances{0, 0, 10, 0, 8, 0, 11, 0, 16, 0, 12, 0};
+  const std::array attributes{VertexAttribute{positions, 4},
+                              VertexAttribute{instances, 4, divisor}};
+  input.attributes = attributes;
+  DrawnInstances drawn;
+  drawn.stats = draw_and_visit<InstanceTagShader>(state, input, [&](const glm::vec4& c) {
+    drawn.tags.insert({int(c.x), int(c.y), int(c.z), int(c.w)});
+  });
+  return drawn;
+}
+
+PipelineState strip_state() {
+  PipelineState state;
+  state.topology = Topology::TriangleStrip;
+  return state;
+}
+
+DrawInput instanced(uint32_t count, uint32_t instances, uint32_t base_instance = 0) {
+  DrawInput input;
+  input.count = count;
+  input.instance_count = instances;
+  input.base_instance = base_instance;
+  return input;
+}
+
+TEST(Instancing, EachInstanceReadsItsElementAndCountsPrimitivesFromZero) {
+  const DrawnInstances d = draw_instances(strip_state(), instanced(4, 3), 1);
+  EXPECT_EQ(d.tags, (std::set<Tag>{{0, 2, 0, 10},
+                                   {1, 3, 0, 10},
+                                   {0, 2, 1, 11},
+                                   {1, 3, 1, 11},
+                                   {0, 2, 2, 12},
+                                   {1, 3, 2, 12}}));
+  EXPECT_EQ(d.stats.vertices_submitted, 12u);
+  EXPECT_EQ(d.stats.vertex_shader_invocations, 12u);  // 4 vertices, once per instance
+  EXPECT_EQ(d.stats.primitives_submitted, 6u);
+  EXPECT_EQ(d.stats.rasterized_primitives, 6u);
+}
+
+TEST(Instancing, TheBaseInstanceMovesTheElementsButNotGlInstanceId) {
+  const DrawnInstances d = draw_instances(strip_state(), instanced(4, 2, 1), 1);
+  EXPECT_EQ(d.tags, (std::set<Tag>{{0, 2, 0, 11}, {1, 3, 0, 11}, {0, 2, 1, 12}, {1, 3, 1, 12}}));
+}
+
+TEST(Instancing, ADivisorSharesAnElementAndLaterInstancesDrawOverEarlierOnes) {
+  // Divisor 2: instances 0 and 1 read element 0 and cover the same pixels, where instance
+  // 1, drawn after, is left; instance 2 reads element 1.
+  const DrawnInstances d = draw_instances(strip_state(), instanced(4, 3), 2);
+  EXPECT_EQ(d.tags, (std::set<Tag>{{0, 2, 1, 10}, {1, 3, 1, 10}, {0, 2, 2, 11}, {1, 3, 2, 11}}));
+}
+
+TEST(Instancing, RestartsWithinEveryInstance) {
+  const std::vector<uint32_t> indices{0, 1, 2, R, 3, 4, 5};
+  DrawInput input = indexed(indices);
+  input.instance_count = 3;
+  const DrawnInstances d = draw_instances(restarting(Topology::TriangleStrip, R), input, 1);
+  EXPECT_EQ(d.tags, (std::set<Tag>{{0, 2, 0, 10},
+                                   {1, 5, 0, 10},
+                                   {0, 2, 1, 11},
+                                   {1, 5, 1, 11},
+                                   {0, 2, 2, 12},
+                                   {1, 5, 2, 12}}));
+}
+
+TEST(Instancing, NoInstanceDrawsNothing) {
+  const DrawnInstances d = draw_instances(strip_state(), instanced(4, 0), 1);
+  EXPECT_TRUE(d.tags.empty());
+  EXPECT_EQ(d.stats.vertex_shader_invocations, 0u);
+  EXPECT_EQ(d.stats.primitives_submitted, 0u);
+}
+
+TEST(Instancing, TracesNameEachFragmentsInstanceInDrawingOrder) {
+  // Pixel (2, 4) lies in triangle 0 of instances 0 and 1 (divisor 2: both unmoved).
+  static const std::vector<float> positions = strip_positions();
+  static const std::vector<float> instances{0, 0, 10, 0, 8, 0, 11, 0};
+  const std::array attributes{VertexAttribute{positions, 4}, VertexAttribute{instances, 4, 2}};
+  DrawInput input = instanced(4, 3);
+  input.attributes = attributes;
+  DrawTrace trace;
+  trace.request.pixels = {2, 4, 2, 4};
+  draw_and_visit<InstanceTagShader>(
+      strip_state(), input, [](const glm::vec4&) {}, &trace);
+  std::vector<std::tuple<uint32_t, uint32_t, bool>> fragments;  // instance, primitive, covered
+  for (const FragmentTrace& f : trace.fragments)
+    if (!f.helper) fragments.emplace_back(f.instance, f.primitive_id, f.covered);
+  EXPECT_EQ(fragments,
+            (std::vector<std::tuple<uint32_t, uint32_t, bool>>{{0, 0, true}, {1, 0, true}}));
+}
+
+TEST(Instancing, AnInstancedAttributeTooShortIsAnErrorNamingIt) {
+  // Four instances from base instance 1 with divisor 1 read elements 1 to 4 of 3.
+  try {
+    draw_instances(strip_state(), instanced(4, 4, 1), 1);
+    ADD_FAILURE() << "the draw was not refused";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("attribute 1 (divisor 1) holds 3 elements but 4 "
+                                         "instances from base instance 1 read 5"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

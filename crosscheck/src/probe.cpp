@@ -99,6 +99,7 @@ json fragment_json(const FragmentTrace& f, const std::vector<std::string>& names
     varyings.push_back(varying);
   }
   json out = {
+      {"instance", f.instance},
       {"primitive_id", f.primitive_id},
       {"vertices", triple(f.vertex_index)},
       {"provoking", f.provoking},
@@ -285,8 +286,10 @@ std::string probe_text(const scene::Scene& scene, const ProbeResult& probe, cons
         << " fragment(s)\n";
     for (const json& f : draw["fragments"]) {
       ++fragments;
-      out << "  primitive " << f["primitive_id"] << ": vertices " << f["vertices"].dump()
-          << ", provoking #" << f["provoking"] << " (" << f["convention"].get<std::string>() << ")"
+      out << "  primitive " << f["primitive_id"];
+      if (f["instance"].get<uint32_t>() > 0) out << " of instance " << f["instance"];
+      out << ": vertices " << f["vertices"].dump() << ", provoking #" << f["provoking"] << " ("
+          << f["convention"].get<std::string>() << ")"
           << (f["clipped"].get<bool>() ? ", a piece made by the clipper" : "")
           << (f["front_facing"].get<bool>() ? ", front-facing" : ", back-facing") << "\n";
       if (!f["sample_id"].is_null())

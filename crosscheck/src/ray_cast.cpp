@@ -246,14 +246,22 @@ void assemble(const DrawInput& input, const PipelineState& state, PreparedDraw& 
   if (std::holds_alternative<std::monostate>(input.indices) && input.base_vertex != 0)
     fail(number, "base vertex ", input.base_vertex,
          " is given to a draw without indices; it applies to indexed draws only");
-  uint32_t vertex_count = input.attributes.empty() ? kMaxAttributelessVertices : UINT32_MAX;
+  if (input.instance_count != 1)
+    fail(number, "the draw has ", input.instance_count,
+         " instances; the ray cast draws one instance of a draw");
+  uint32_t vertex_count = UINT32_MAX;
   for (size_t i = 0; i < input.attributes.size(); ++i) {
     const VertexAttribute& attribute = input.attributes[i];
     if (attribute.components < 1 || attribute.components > 4)
       fail(number, "attribute ", i, " has ", attribute.components, " components");
-    vertex_count =
-        std::min<uint32_t>(vertex_count, uint32_t(attribute.data.size() / attribute.components));
+    const uint32_t elements = uint32_t(attribute.data.size() / attribute.components);
+    if (attribute.divisor == 0)
+      vertex_count = std::min(vertex_count, elements);
+    else if (elements <= input.base_instance)
+      fail(number, "attribute ", i, " holds ", elements, " elements, none at base instance ",
+           input.base_instance);
   }
+  if (vertex_count == UINT32_MAX) vertex_count = kMaxAttributelessVertices;
   const auto* indices16 = std::get_if<std::span<const uint16_t>>(&input.indices);
   const auto* indices32 = std::get_if<std::span<const uint32_t>>(&input.indices);
   const size_t index_count = indices16   ? indices16->size()
@@ -715,7 +723,7 @@ void RayCaster::shade_vertices(PreparedDraw& draw, const DrawInput& input,
   renderer_.for_each_index(
       (vertex_count + kVerticesPerTask - 1) / kVerticesPerTask, [&](size_t task) {
         const size_t end = std::min(vertex_count, (task + 1) * kVerticesPerTask);
-        VertexBatch batch{input.attributes, {}, 0};
+        VertexBatch batch{input.attributes, {}, 0, 0, input.base_instance};
         for (size_t i = task * kVerticesPerTask; i < end; ++i) {
           batch.vertex_ids[batch.count++] = draw.vertex_ids[i];
           if (batch.count == kVertexBatchSize || i + 1 == end) {

@@ -101,9 +101,9 @@ void post_transform(const VertexBatch& batch, const VertexPostTransform& post,
 
 }  // namespace
 
-uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input, const ShaderKernel& kernel,
-                        const void* uniforms, const VertexPostTransform& post,
-                        ShadedVertices& shaded) {
+uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input, uint32_t instance,
+                        const ShaderKernel& kernel, const void* uniforms,
+                        const VertexPostTransform& post, ShadedVertices& shaded) {
   const uint32_t end = shaded.vertex_end;
   const size_t tasks = (size_t(end) + kVerticesPerTask - 1) / kVerticesPerTask;
   std::vector<uint64_t> invocations(tasks, 0);
@@ -112,7 +112,7 @@ uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input, const ShaderKe
     const uint32_t begin = uint32_t(task * kVerticesPerTask);
     const uint32_t stop = std::min(end, begin + kVerticesPerTask);
     uint64_t count = 0;
-    VertexBatch batch{input.attributes, {}, 0};
+    VertexBatch batch{input.attributes, {}, 0, instance, input.base_instance};
     const auto flush = [&] {
       shade_vertex_batch(kernel, uniforms, batch, out);
       post_transform(batch, post, shaded);

@@ -49,8 +49,8 @@ struct Renderer::Impl {
   // Orders a traced draw's records and adds what only the draw knows: the vertices each
   // primitive came from, the provoking one, and the vertex shader's own values at the
   // set-up vertices that are the primitive's.
-  void complete_trace(uint64_t draw_id, const PipelineState& state, const DrawInput& input,
-                      const DrawAssembly& assembly,
+  void complete_trace(uint64_t draw_id, uint32_t instance, const PipelineState& state,
+                      const DrawInput& input, const DrawAssembly& assembly,
                       std::vector<std::vector<FragmentTrace>>& tile_traces, DrawTrace& trace) const;
 
   ThreadPool pool;
@@ -97,6 +97,7 @@ uint32_t validate_vertex_input(uint64_t draw_id, const DrawInput& input) {
     fail(draw_id, "the draw has ", input.attributes.size(), " vertex attributes; at most ",
          kMaxVertexAttributes, " are supported (GL_MAX_VERTEX_ATTRIBS)");
   uint64_t vertex_count = kMaxAttributelessVertices;
+  std::optional<size_t> first_per_vertex;
   for (size_t i = 0; i < input.attributes.size(); ++i) {
     const VertexAttribute& attribute = input.attributes[i];
     if (attribute.components < 1 || attribute.components > 4)
@@ -106,11 +107,23 @@ uint32_t validate_vertex_input(uint64_t draw_id, const DrawInput& input) {
       fail(draw_id, "attribute ", i, " holds ", attribute.data.size(),
            " floats, which is not a whole number of ", attribute.components, "-component vertices");
     const uint64_t count = attribute.data.size() / attribute.components;
-    if (i == 0) {
+    if (attribute.divisor > 0) {
+      // Instance n reads element base_instance + n / divisor.
+      const uint64_t needed =
+          input.instance_count == 0
+              ? 0
+              : uint64_t(input.base_instance) + (input.instance_count - 1) / attribute.divisor + 1;
+      if (count < needed)
+        fail(draw_id, "attribute ", i, " (divisor ", attribute.divisor, ") holds ", count,
+             " elements but ", input.instance_count, " instances from base instance ",
+             input.base_instance, " read ", needed);
+    } else if (!first_per_vertex) {
+      first_per_vertex = i;
       vertex_count = count;
     } else if (count != vertex_count) {
-      fail(draw_id, "attribute ", i, " holds ", count, " vertices but attribute 0 holds ",
-           vertex_count, "; every attribute must hold the same number");
+      fail(draw_id, "attribute ", i, " holds ", count, " vertices but attribute ",
+           *first_per_vertex, " holds ", vertex_count,
+           "; every per-vertex attribute must hold the same number");
     }
   }
   if (vertex_count > 0xFFFFFFFFull)
@@ -400,29 +413,36 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
 
   DrawStatistics stats;
   stats.draw_id = draw_id;
-  stats.vertices_submitted = input.count;
-  const auto vertex_start = Clock::now();
+  stats.vertices_submitted = uint64_t(input.count) * input.instance_count;
+  const auto mark_start = Clock::now();
   mark_referenced_vertices(r.pool, draw_id, input,
                            restart_index(state.primitive_restart, input.indices), plan.vertex_count,
                            kernel.components, r.shaded);
-  stats.vertex_shader_invocations =
-      shade_vertices(r.pool, input, kernel, uniforms.data,
-                     {&plan.primitive.clip_planes, &plan.primitive.setup.viewport}, r.shaded);
-  const auto setup_start = Clock::now();
-  const PrimitiveCounters primitives =
-      run_primitive_stage(r.pool, plan.primitive, input, r.shaded, r.chunks);
-  const auto raster_start = Clock::now();
-  const uint64_t pass_cycles =
-      r.run_tile_pass(plan, framebuffer, kernel, uniforms.data, trace, tile_traces);
-  const auto raster_end = Clock::now();
-  if (trace) r.complete_trace(draw_id, state, input, plan.primitive.assembly, tile_traces, *trace);
-
+  stats.vertex_stage_ns = elapsed_ns(mark_start, Clock::now());
+  // Instance by instance, each one the whole pipeline: its primitives reach every pixel
+  // after the last instance's, as GL orders them.
+  PrimitiveCounters primitives;
   FragmentCounters fragments;
-  for (const FragmentCounters& tile : r.tile_counters) fragments += tile;
+  uint64_t pass_cycles = 0;
+  for (uint32_t instance = 0; instance < input.instance_count; ++instance) {
+    const auto vertex_start = Clock::now();
+    stats.vertex_shader_invocations +=
+        shade_vertices(r.pool, input, instance, kernel, uniforms.data,
+                       {&plan.primitive.clip_planes, &plan.primitive.setup.viewport}, r.shaded);
+    const auto setup_start = Clock::now();
+    primitives += run_primitive_stage(r.pool, plan.primitive, input, r.shaded, r.chunks);
+    const auto raster_start = Clock::now();
+    pass_cycles += r.run_tile_pass(plan, framebuffer, kernel, uniforms.data, trace, tile_traces);
+    const auto raster_end = Clock::now();
+    if (trace)
+      r.complete_trace(draw_id, instance, state, input, plan.primitive.assembly, tile_traces,
+                       *trace);
+    for (const FragmentCounters& tile : r.tile_counters) fragments += tile;
+    stats.vertex_stage_ns += elapsed_ns(vertex_start, setup_start);
+    stats.setup_and_binning_ns += elapsed_ns(setup_start, raster_start);
+    stats.raster_and_fragment_ns += elapsed_ns(raster_start, raster_end);
+  }
   add_counters(primitives, fragments, stats);
-  stats.vertex_stage_ns = elapsed_ns(vertex_start, setup_start);
-  stats.setup_and_binning_ns = elapsed_ns(setup_start, raster_start);
-  stats.raster_and_fragment_ns = elapsed_ns(raster_start, raster_end);
   split_raster_time(fragments, pass_cycles,
                     tile_pass_threads(r.pool.threads(), plan.primitive.grid.count()), stats);
   return stats;
@@ -501,14 +521,16 @@ DrawPlan Renderer::Impl::plan_draw(uint64_t draw_id, const Framebuffer& framebuf
   return plan;
 }
 
-void Renderer::Impl::complete_trace(uint64_t draw_id, const PipelineState& state,
+void Renderer::Impl::complete_trace(uint64_t draw_id, uint32_t instance, const PipelineState& state,
                                     const DrawInput& input, const DrawAssembly& assembly,
                                     std::vector<std::vector<FragmentTrace>>& tile_traces,
                                     DrawTrace& trace) const {
   std::vector<FragmentTrace>& out = trace.fragments;
   const size_t first = out.size();
-  for (std::vector<FragmentTrace>& tile : tile_traces)
+  for (std::vector<FragmentTrace>& tile : tile_traces) {
     for (FragmentTrace& fragment : tile) out.push_back(std::move(fragment));
+    tile.clear();
+  }
   // Primitive order, then pixel; a tile keeps the order of a primitive's clipped pieces,
   // and a pixel lies in one tile, so the order is the same for every tile size.
   std::stable_sort(out.begin() + std::ptrdiff_t(first), out.end(),
@@ -519,6 +541,7 @@ void Renderer::Impl::complete_trace(uint64_t draw_id, const PipelineState& state
   for (size_t i = first; i < out.size(); ++i) {
     FragmentTrace& fragment = out[i];
     fragment.draw_id = draw_id;
+    fragment.instance = instance;
     fragment.convention = state.provoking_vertex;
     const AssembledTriangle triangle = assembly.triangle(fragment.primitive_id);
     fragment.provoking = triangle.provoking;

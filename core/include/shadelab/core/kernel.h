@@ -32,8 +32,9 @@ SHADELAB_API_BEGIN
 namespace shadelab {
 
 // Bumped with every change to a layout or a signature in this file (2: weights per
-// interpolation mode, for centroid; 3: sample shading, interpolateAt*, gl_SampleMask).
-inline constexpr uint32_t kKernelAbiVersion = 3;
+// interpolation mode, for centroid; 3: sample shading, interpolateAt*, gl_SampleMask;
+// 4: instanced draws, gl_InstanceID).
+inline constexpr uint32_t kKernelAbiVersion = 4;
 
 // GL_MAX_VERTEX_ATTRIBS (GL 4.6 guarantees 16).
 inline constexpr uint32_t kMaxVertexAttributes = 16;
@@ -67,39 +68,57 @@ using LaneArray = std::array<float, kBatchLanes>;
 // the same SIMD registers (and the same lane helpers) serve both.
 inline constexpr uint32_t kVertexBatchSize = kBatchLanes;
 
-// What a vertex shader reads: the attributes of one vertex. An attribute the draw does not
-// supply reads as GL's current-attribute default (0, 0, 0, 1).
+// What a vertex shader reads: the attributes of one vertex of one instance. An attribute
+// the draw does not supply reads as GL's current-attribute default (0, 0, 0, 1); an
+// instanced one (VertexAttribute::divisor > 0) is read at element
+// base_instance + instance_id / divisor, as GL fetches it.
 class VertexAttributes {
  public:
-  VertexAttributes(std::span<const VertexAttribute> attributes, uint32_t vertex_id)
-      : attributes_(attributes), vertex_id_(vertex_id) {}
+  VertexAttributes(std::span<const VertexAttribute> attributes, uint32_t vertex_id,
+                   uint32_t instance_id = 0, uint32_t base_instance = 0)
+      : attributes_(attributes),
+        vertex_id_(vertex_id),
+        instance_id_(instance_id),
+        base_instance_(base_instance) {}
 
   glm::vec4 operator[](uint32_t index) const {
     glm::vec4 value(0.0f, 0.0f, 0.0f, 1.0f);
     if (index < attributes_.size()) {
       const VertexAttribute& attribute = attributes_[index];
-      const float* source = attribute.data.data() + size_t(vertex_id_) * attribute.components;
+      const size_t element = attribute.divisor == 0
+                                 ? size_t(vertex_id_)
+                                 : size_t(base_instance_) + instance_id_ / attribute.divisor;
+      const float* source = attribute.data.data() + element * attribute.components;
       for (uint32_t c = 0; c < attribute.components; ++c) value[c] = source[c];
     }
     return value;
   }
-  // gl_VertexID: the vertex's index in the vertex buffers (the index-buffer value).
+  // gl_VertexID: the vertex's index in the vertex buffers (the index-buffer value, plus the
+  // base vertex).
   uint32_t vertex_id() const { return vertex_id_; }
+  // gl_InstanceID: the instance, from 0 (the base instance is not added, as in GL).
+  uint32_t instance_id() const { return instance_id_; }
 
  private:
   std::span<const VertexAttribute> attributes_;
   uint32_t vertex_id_;
+  uint32_t instance_id_;
+  uint32_t base_instance_;
 };
 
-// What a vertex kernel reads: lane i is the vertex vertex_ids[i]. Lanes from `count` on
-// repeat lane 0's vertex, so that every lane reads a vertex the draw has; nothing is
-// written for them.
+// What a vertex kernel reads: lane i is the vertex vertex_ids[i] of instance instance_id.
+// Lanes from `count` on repeat lane 0's vertex, so that every lane reads a vertex the draw
+// has; nothing is written for them.
 struct VertexBatch {
   std::span<const VertexAttribute> attributes;
   std::array<uint32_t, kVertexBatchSize> vertex_ids;
-  uint32_t count;  // 1 to kVertexBatchSize
+  uint32_t count;              // 1 to kVertexBatchSize
+  uint32_t instance_id = 0;    // gl_InstanceID
+  uint32_t base_instance = 0;  // DrawInput::base_instance, for the instanced attributes
 
-  VertexAttributes lane(uint32_t i) const { return {attributes, vertex_ids[i]}; }
+  VertexAttributes lane(uint32_t i) const {
+    return {attributes, vertex_ids[i], instance_id, base_instance};
+  }
 };
 
 // Where a vertex kernel writes lane i's results: position[vertex_ids[i]] (gl_Position, clip

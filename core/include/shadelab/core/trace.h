@@ -58,6 +58,7 @@ struct SampleTrace {
 
 struct FragmentTrace {
   uint64_t draw_id = 0;
+  uint32_t instance = 0;  // gl_InstanceID of the primitive's instance
   uint32_t primitive_id = 0;
   int32_t x = 0, y = 0;  // window pixel (y up)
   // Helper invocation: shaded for derivatives, never written (not covered, or rejected
@@ -131,7 +132,7 @@ struct TraceRequest {
 
 struct DrawTrace {
   TraceRequest request;
-  std::vector<FragmentTrace> fragments;  // in primitive order, then by pixel
+  std::vector<FragmentTrace> fragments;  // in instance order, then primitive, then pixel
 };
 
 // The exact reference of a traced fragment: its barycentrics from the snapped integer

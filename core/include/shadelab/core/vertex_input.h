@@ -13,10 +13,13 @@ SHADELAB_API_BEGIN
 
 namespace shadelab {
 
-// One vertex attribute: `components` floats per vertex, vertex i at data[i * components].
+// One vertex attribute: `components` floats per element, element i at data[i * components].
+// The element of vertex v is v; with a divisor (glVertexAttribDivisor), the attribute is
+// per instance instead: instance n reads element base_instance + n / divisor.
 struct VertexAttribute {
   std::span<const float> data;
   uint32_t components = 4;  // 1 to 4; the missing components read as GL fills them (0, 0, 0, 1)
+  uint32_t divisor = 0;     // 0: per vertex
 };
 
 using IndexBuffer =
@@ -32,6 +35,11 @@ struct DrawInput {
   // Indexed draws only: added to every index (after the primitive-restart comparison) to
   // give the vertex id; every sum must name a vertex the attributes hold.
   int32_t base_vertex = 0;
+  // glDraw*InstancedBaseInstance: the draw is drawn instance_count times, instance n with
+  // gl_InstanceID n, each instance's primitives after the last one's, gl_PrimitiveID
+  // counting from 0 in each; the instanced attributes start at element base_instance.
+  uint32_t instance_count = 1;
+  uint32_t base_instance = 0;
 };
 
 // glDrawElements(GL_..., indices.size(), GL_UNSIGNED_INT, 0) over `attributes`: the
