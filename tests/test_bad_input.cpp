@@ -347,7 +347,7 @@ TEST(BadInput, DrawRangesBeyondTheBuffersAreErrors) {
     attributeless.count = kMaxAttributelessVertices + 1;
     const std::string message =
         error_message([&] { draw_input(renderer, framebuffer, attributeless); });
-    EXPECT_THAT(message, HasSubstr("draws without attributes allow 16777216"));
+    EXPECT_THAT(message, HasSubstr("draws without per-vertex attributes allow 16777216"));
   }
 }
 

@@ -1,7 +1,7 @@
 // Draw calls beyond one plain draw: primitive restart (the fixed index and
-// glPrimitiveRestartIndex), base vertex, and instancing. Each scene draws a strip of triangles that
-// cover pixels of their own, so the framebuffer says which primitives were drawn, with which
-// gl_PrimitiveID and provoking vertex. The expected tables are counted by hand from GL's
+// glPrimitiveRestartIndex), base vertex, instancing and multi-draws. Each scene draws a strip of
+// triangles that cover pixels of their own, so the framebuffer says which primitives were drawn,
+// with which gl_PrimitiveID and provoking vertex. The expected tables are counted by hand from GL's
 // rules, and are what llvmpipe draws for the same calls (measured with its EGL context).
 #include <gtest/gtest.h>
 
@@ -342,6 +342,104 @@ TEST(Instancing, AnInstancedAttributeTooShortIsAnErrorNamingIt) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("attribute 1 (divisor 1) holds 3 elements but 4 "
                                          "instances from base instance 1 read 5"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// gl_DrawID and gl_PrimitiveID per fragment.
+struct DrawIndexShader {
+  struct Uniforms {};
+  static constexpr std::array varyings{Varying{"draw_index", 1, Qualifier::Flat}};
+  static void vertex(const VertexAttributes& in, const Uniforms&, VertexOutput<1>& out) {
+    out.position = in[0];
+    out.varyings[0] = float(in.draw_index());
+  }
+  static void fragment(const Fragment<1>& in, const Uniforms&, FragmentOutput& out) {
+    out.color[0] = glm::vec4(in.varying(0), float(in.primitive_id()), 0.0f, 1.0f);
+  }
+};
+
+TEST(MultiDraw, DrawsTheListInOrderEachWithItsDrawIdAndStatistics) {
+  static const std::vector<float> positions = strip_positions();
+  const std::array attributes{VertexAttribute{positions, 4}};
+  const std::vector<uint32_t> indices{0, 1, 2, 3, 4, 5};
+  std::array<DrawInput, 3> draws;
+  draws[0].count = 4;  // strip of vertices 0 to 3
+  draws[1].first = 8;  // vertices 8 to 11
+  draws[1].count = 4;
+  draws[2].indices = std::span<const uint32_t>(indices);  // vertices 16 to 21
+  draws[2].count = 6;
+  draws[2].base_vertex = 16;
+  for (DrawInput& d : draws) d.attributes = attributes;
+  Framebuffer framebuffer(kWidth, kHeight, {.depth = false});
+  Renderer renderer({.threads = 2, .tile_size = 16});
+  renderer.clear(framebuffer, {.color = glm::vec4(-1.0f)});
+  const uint64_t next_id =
+      renderer.draw<DrawIndexShader>(framebuffer, strip_state(), draws[0], {}).draw_id + 1;
+  renderer.clear(framebuffer, {.color = glm::vec4(-1.0f)});
+  const std::vector<DrawStatistics> stats =
+      renderer.multi_draw<DrawIndexShader>(framebuffer, strip_state(), draws, {});
+  ASSERT_EQ(stats.size(), 3u);
+  for (uint32_t i = 0; i < 3; ++i) EXPECT_EQ(stats[i].draw_id, next_id + i);
+  EXPECT_EQ(stats[0].primitives_submitted, 2u);
+  EXPECT_EQ(stats[1].primitives_submitted, 2u);
+  EXPECT_EQ(stats[2].primitives_submitted, 4u);
+  // Which (gl_DrawID, gl_PrimitiveID) pairs the pixels hold, and in which columns: strip
+  // vertex 2j lies at x = 4j, so draw 0 covers x < 6, draw 1 16 to 22, draw 2 32 to 42.
+  std::map<std::pair<int, int>, std::pair<uint32_t, uint32_t>> columns;
+  for (uint32_t y = 0; y < kHeight; ++y)
+    for (uint32_t x = 0; x < kWidth; ++x) {
+      const glm::vec4 c = framebuffer.color(x, y);
+      if (c.x < 0.0f) continue;
+      const auto [it, fresh] = columns.try_emplace({int(c.x), int(c.y)}, x, x);
+      it->second.first = std::min(it->second.first, x);
+      it->second.second = std::max(it->second.second, x);
+    }
+  ASSERT_EQ(columns.size(), 8u);
+  for (const auto& [key, range] : columns) {
+    const auto [draw, primitive] = key;
+    const uint32_t begin = draw == 0 ? 0 : draw == 1 ? 16 : 32;
+    EXPECT_GE(range.first, begin + 2 * uint32_t(primitive)) << draw << ", " << primitive;
+    EXPECT_LE(range.second, begin + 2 * uint32_t(primitive) + 4) << draw << ", " << primitive;
+  }
+}
+
+TEST(MultiDraw, ChecksEveryDrawBeforeDrawingAndNamesTheEntry) {
+  static const std::vector<float> positions = strip_positions();
+  const std::array attributes{VertexAttribute{positions, 4}};
+  const std::vector<uint32_t> past_the_end{0, 1, 2, 32};
+  for (const char* fault : {"base vertex", "index"}) {
+    SCOPED_TRACE(fault);
+    std::array<DrawInput, 2> draws;
+    draws[0].count = 4;
+    if (fault == std::string("base vertex")) {
+      draws[1].count = 4;
+      draws[1].base_vertex = 2;  // without indices: refused
+    } else {
+      draws[1] = indexed(past_the_end);  // vertex 32 of 32: found before entry 0 draws
+    }
+    for (DrawInput& d : draws) d.attributes = attributes;
+    Framebuffer framebuffer(kWidth, kHeight, {.depth = false});
+    Renderer renderer({.threads = 1});
+    renderer.clear(framebuffer, {.color = glm::vec4(-1.0f)});
+    try {
+      renderer.multi_draw<DrawIndexShader>(framebuffer, strip_state(), draws, {});
+      ADD_FAILURE() << "the list was not refused";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("multi-draw entry 1: draw ", 0), 0u) << e.what();
+    }
+    for (uint32_t y = 0; y < kHeight; ++y)
+      for (uint32_t x = 0; x < kWidth; ++x) ASSERT_EQ(framebuffer.color(x, y).x, -1.0f);
+  }
+}
+
+TEST(Instancing, MoreInstancesThanTheLimitAreRefused) {
+  try {
+    draw_instances(strip_state(), instanced(4, kMaxInstances + 1), 0);
+    ADD_FAILURE() << "the draw was not refused";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("instance count 16777217 is over the limit of 16777216"),
               std::string::npos)
         << e.what();
   }

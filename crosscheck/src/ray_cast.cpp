@@ -723,7 +723,7 @@ void RayCaster::shade_vertices(PreparedDraw& draw, const DrawInput& input,
   renderer_.for_each_index(
       (vertex_count + kVerticesPerTask - 1) / kVerticesPerTask, [&](size_t task) {
         const size_t end = std::min(vertex_count, (task + 1) * kVerticesPerTask);
-        VertexBatch batch{input.attributes, {}, 0, 0, input.base_instance};
+        VertexBatch batch{input.attributes, {}, 0, 0, input.base_instance, 0};
         for (size_t i = task * kVerticesPerTask; i < end; ++i) {
           batch.vertex_ids[batch.count++] = draw.vertex_ids[i];
           if (batch.count == kVertexBatchSize || i + 1 == end) {

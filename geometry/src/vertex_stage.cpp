@@ -4,6 +4,7 @@
 #include <limits>
 #include <optional>
 #include <sstream>
+#include <type_traits>
 #include <variant>
 
 #include "shadelab/core/types.h"
@@ -29,15 +30,16 @@ struct IndexMapping {
   uint64_t restart_value() const { return restart ? *restart : uint64_t(1) << 32; }
 };
 
+// One past the largest vertex id `indices[first, first + count)` name (each plus the
+// base vertex, the restart index skipped); throws for the first one out of range.
 // kMapped: the draw restarts or has a base vertex (compiled apart, so that a plain draw's
-// loops test nothing more than an index's range).
+// loop tests nothing more than an index's range).
 template <bool kMapped, class Index>
-void mark_indexed(ThreadPool& pool, uint64_t draw_id, std::span<const Index> indices,
-                  uint32_t first, uint32_t count, uint32_t vertex_count,
-                  const IndexMapping& mapping, ShadedVertices& shaded) {
+uint32_t checked_vertex_end(ThreadPool& pool, uint64_t draw_id, std::span<const Index> indices,
+                            uint32_t first, uint32_t count, uint32_t vertex_count,
+                            const IndexMapping& mapping) {
   const uint64_t restart = kMapped ? mapping.restart_value() : uint64_t(1) << 32;
   const int64_t base = kMapped ? mapping.base_vertex : 0;
-  // Pass 1: one past the largest vertex id, and the first index out of range.
   const size_t tasks = (size_t(count) + kIndicesPerTask - 1) / kIndicesPerTask;
   std::vector<uint32_t> vertex_end(tasks, 0);
   std::vector<BadIndex> bad(tasks);
@@ -71,10 +73,21 @@ void mark_indexed(ThreadPool& pool, uint64_t draw_id, std::span<const Index> ind
     }
     past_largest = std::max(past_largest, vertex_end[task]);
   }
-  shaded.vertex_end = past_largest;
+  return past_largest;
+}
+
+template <bool kMapped, class Index>
+void mark_indexed(ThreadPool& pool, uint64_t draw_id, std::span<const Index> indices,
+                  uint32_t first, uint32_t count, uint32_t vertex_count,
+                  const IndexMapping& mapping, ShadedVertices& shaded) {
+  shaded.vertex_end =
+      checked_vertex_end<kMapped>(pool, draw_id, indices, first, count, vertex_count, mapping);
   shaded.mark_slices = pool.threads();
   shaded.referenced.assign(size_t(shaded.vertex_end) * shaded.mark_slices, 0);
-  // Pass 2: mark, each thread in its own slice.
+  const uint64_t restart = kMapped ? mapping.restart_value() : uint64_t(1) << 32;
+  const int64_t base = kMapped ? mapping.base_vertex : 0;
+  // Each thread marks in its own slice.
+  const size_t tasks = (size_t(count) + kIndicesPerTask - 1) / kIndicesPerTask;
   pool.for_each_index(tasks, [&](size_t task, uint32_t thread) {
     const size_t begin = first + task * kIndicesPerTask;
     const size_t end = std::min(size_t(first) + count, begin + kIndicesPerTask);
@@ -82,6 +95,21 @@ void mark_indexed(ThreadPool& pool, uint64_t draw_id, std::span<const Index> ind
     for (size_t k = begin; k < end; ++k)
       if (!kMapped || indices[k] != restart) slice[int64_t(indices[k]) + base] = 1;
   });
+}
+
+// Calls visit(indices, kMapped) with an indexed draw's indices and whether they are mapped.
+template <class Visit>
+void visit_indices(const DrawInput& input, const IndexMapping& mapping, Visit&& visit) {
+  const auto by_mapping = [&](auto indices) {
+    if (mapping.restart || mapping.base_vertex != 0)
+      visit(indices, std::true_type{});
+    else
+      visit(indices, std::false_type{});
+  };
+  if (auto* u16 = std::get_if<std::span<const uint16_t>>(&input.indices))
+    by_mapping(*u16);
+  else
+    by_mapping(std::get<std::span<const uint32_t>>(input.indices));
 }
 
 // Classifies the batch's shaded vertices against the clip planes, and transforms those
@@ -102,7 +130,7 @@ void post_transform(const VertexBatch& batch, const VertexPostTransform& post,
 }  // namespace
 
 uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input, uint32_t instance,
-                        const ShaderKernel& kernel, const void* uniforms,
+                        uint32_t draw_index, const ShaderKernel& kernel, const void* uniforms,
                         const VertexPostTransform& post, ShadedVertices& shaded) {
   const uint32_t end = shaded.vertex_end;
   const size_t tasks = (size_t(end) + kVerticesPerTask - 1) / kVerticesPerTask;
@@ -112,7 +140,7 @@ uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input, uint32_t insta
     const uint32_t begin = uint32_t(task * kVerticesPerTask);
     const uint32_t stop = std::min(end, begin + kVerticesPerTask);
     uint64_t count = 0;
-    VertexBatch batch{input.attributes, {}, 0, instance, input.base_instance};
+    VertexBatch batch{input.attributes, {}, 0, instance, input.base_instance, draw_index};
     const auto flush = [&] {
       shade_vertex_batch(kernel, uniforms, batch, out);
       post_transform(batch, post, shaded);
@@ -143,18 +171,10 @@ void mark_referenced_vertices(ThreadPool& pool, uint64_t draw_id, const DrawInpu
     shaded.referenced.assign(shaded.vertex_end, 0);
     std::fill(shaded.referenced.begin() + input.first, shaded.referenced.end(), uint8_t(1));
   } else {
-    const auto mark = [&](auto indices) {
-      if (mapping.restart || mapping.base_vertex != 0)
-        mark_indexed<true>(pool, draw_id, indices, input.first, input.count, vertex_count, mapping,
-                           shaded);
-      else
-        mark_indexed<false>(pool, draw_id, indices, input.first, input.count, vertex_count, mapping,
-                            shaded);
-    };
-    if (auto* u16 = std::get_if<std::span<const uint16_t>>(&input.indices))
-      mark(*u16);
-    else
-      mark(std::get<std::span<const uint32_t>>(input.indices));
+    visit_indices(input, mapping, [&](auto indices, auto mapped) {
+      mark_indexed<mapped()>(pool, draw_id, indices, input.first, input.count, vertex_count,
+                             mapping, shaded);
+    });
   }
   // Sized, not cleared: only referenced entries are written and read.
   if (shaded.position.size() < shaded.vertex_end) {
@@ -164,6 +184,16 @@ void mark_referenced_vertices(ThreadPool& pool, uint64_t draw_id, const DrawInpu
   }
   const size_t floats = size_t(shaded.vertex_end) * components;
   if (shaded.varyings.size() < floats) shaded.varyings.resize(floats);
+}
+
+void check_vertex_indices(ThreadPool& pool, uint64_t draw_id, const DrawInput& input,
+                          std::optional<uint32_t> restart, uint32_t vertex_count) {
+  if (std::holds_alternative<std::monostate>(input.indices)) return;
+  const IndexMapping mapping{input.base_vertex, restart};
+  visit_indices(input, mapping, [&](auto indices, auto mapped) {
+    checked_vertex_end<mapped()>(pool, draw_id, indices, input.first, input.count, vertex_count,
+                                 mapping);
+  });
 }
 
 }  // namespace shadelab

@@ -70,11 +70,17 @@ void mark_referenced_vertices(ThreadPool& pool, uint64_t draw_id, const DrawInpu
                               std::optional<uint32_t> restart, uint32_t vertex_count,
                               uint32_t components, ShadedVertices& shaded);
 
-// Runs the kernel's vertex shader on every referenced vertex of instance `instance`,
-// kVertexBatchSize at a time, then classifies each position against the clip planes and,
-// when inside them, transforms it to the window; returns the number of invocations.
+// Throws the Error mark_referenced_vertices would for an index out of range, marking
+// nothing (a multi-draw checks every draw's indices before the first is drawn).
+void check_vertex_indices(ThreadPool& pool, uint64_t draw_id, const DrawInput& input,
+                          std::optional<uint32_t> restart, uint32_t vertex_count);
+
+// Runs the kernel's vertex shader on every referenced vertex of instance `instance` (of
+// draw `draw_index` of a multi-draw), kVertexBatchSize at a time, then classifies each
+// position against the clip planes and, when inside them, transforms it to the window;
+// returns the number of invocations.
 uint64_t shade_vertices(ThreadPool& pool, const DrawInput& input, uint32_t instance,
-                        const ShaderKernel& kernel, const void* uniforms,
+                        uint32_t draw_index, const ShaderKernel& kernel, const void* uniforms,
                         const VertexPostTransform& post, ShadedVertices& shaded);
 
 }  // namespace shadelab

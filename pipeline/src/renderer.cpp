@@ -31,6 +31,7 @@ namespace shadelab {
 // Everything decided once per draw, after validation.
 struct DrawPlan {
   uint32_t vertex_count = 0;
+  std::optional<uint32_t> restart_index;  // the index that restarts primitives, if any
   PrimitiveStageState primitive;
   FragmentState fragment;
 };
@@ -41,6 +42,11 @@ struct Renderer::Impl {
 
   DrawPlan plan_draw(uint64_t draw_id, const Framebuffer& framebuffer, const PipelineState& state,
                      const DrawInput& input, const ShaderKernel& kernel) const;
+  // The stages of a planned draw, `draw_index` its place in a multi-draw (gl_DrawID).
+  DrawStatistics run_draw(uint64_t draw_id, uint32_t draw_index, DrawPlan& plan,
+                          Framebuffer& framebuffer, const PipelineState& state,
+                          const DrawInput& input, const ShaderKernel& kernel, UniformBlock uniforms,
+                          DrawTrace* trace);
   // The tiles, each rasterized and shaded by one thread; fills tile_counters and returns
   // the pass's cycle_count() span.
   uint64_t run_tile_pass(const DrawPlan& plan, Framebuffer& framebuffer, const ShaderKernel& kernel,
@@ -93,6 +99,9 @@ size_t index_count(const IndexBuffer& indices) {
 }
 
 uint32_t validate_vertex_input(uint64_t draw_id, const DrawInput& input) {
+  if (input.instance_count > kMaxInstances)
+    fail(draw_id, "instance count ", input.instance_count, " is over the limit of ", kMaxInstances,
+         " (kMaxInstances)");
   if (input.attributes.size() > kMaxVertexAttributes)
     fail(draw_id, "the draw has ", input.attributes.size(), " vertex attributes; at most ",
          kMaxVertexAttributes, " are supported (GL_MAX_VERTEX_ATTRIBS)");
@@ -142,7 +151,8 @@ uint32_t validate_vertex_input(uint64_t draw_id, const DrawInput& input) {
            available);
   } else if (end > vertex_count) {
     fail(draw_id, "vertices ", input.first, " to ", end, " are drawn but ",
-         input.attributes.empty() ? "draws without attributes allow " : "the vertex buffers hold ",
+         first_per_vertex ? "the vertex buffers hold "
+                          : "draws without per-vertex attributes allow ",
          vertex_count);
   }
   return uint32_t(vertex_count);
@@ -288,7 +298,9 @@ void add_multisample_state(uint64_t draw_id, const MultisampleState& state,
   if (fragment.alpha_to_coverage || fragment.writes_sample_mask) fragment.early_depth = false;
 }
 
-void check_uniforms(uint64_t draw_id, const ShaderKernel& kernel, const UniformBlock& uniforms) {
+// The kernel as kernel_problem() checks it, and the uniforms it is given.
+void check_kernel(uint64_t draw_id, const ShaderKernel& kernel, const UniformBlock& uniforms) {
+  if (const std::optional<std::string> problem = kernel_problem(kernel)) fail(draw_id, *problem);
   if (uniforms.size != kernel.uniforms_size)
     fail(draw_id, "the shader reads ", kernel.uniforms_size, " bytes of uniforms but the draw ",
          "passes ", uniforms.size);
@@ -402,9 +414,53 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   // pool's loops do.
   const PipelineFloatMode mode;
   const uint64_t draw_id = r.next_draw_id++;
-  if (const std::optional<std::string> problem = kernel_problem(kernel)) fail(draw_id, *problem);
-  check_uniforms(draw_id, kernel, uniforms);
+  check_kernel(draw_id, kernel, uniforms);
   DrawPlan plan = r.plan_draw(draw_id, framebuffer, state, input, kernel);
+  return r.run_draw(draw_id, 0, plan, framebuffer, state, input, kernel, uniforms, trace);
+}
+
+std::vector<DrawStatistics> Renderer::multi_draw(Framebuffer& framebuffer,
+                                                 const PipelineState& state,
+                                                 std::span<const DrawInput> draws,
+                                                 const ShaderKernel& kernel, UniformBlock uniforms,
+                                                 DrawTrace* trace) {
+  Impl& r = *impl_;
+  std::lock_guard lock(r.mutex);
+  const PipelineFloatMode mode;
+  // Every draw is planned (and so validated) before the first one runs.
+  std::vector<uint64_t> draw_ids;
+  std::vector<DrawPlan> plans;
+  // Errors name the list's entry too.
+  const auto in_entry = [](size_t entry, auto&& step) {
+    try {
+      return step();
+    } catch (const Error& e) {
+      throw Error("multi-draw entry " + std::to_string(entry) + ": " + e.what());
+    }
+  };
+  for (const DrawInput& input : draws) {
+    const uint64_t draw_id = r.next_draw_id++;
+    plans.push_back(in_entry(plans.size(), [&] {
+      check_kernel(draw_id, kernel, uniforms);
+      DrawPlan plan = r.plan_draw(draw_id, framebuffer, state, input, kernel);
+      check_vertex_indices(r.pool, draw_id, input, plan.restart_index, plan.vertex_count);
+      return plan;
+    }));
+    draw_ids.push_back(draw_id);
+  }
+  std::vector<DrawStatistics> stats;
+  for (uint32_t i = 0; i < draws.size(); ++i)
+    stats.push_back(in_entry(i, [&] {
+      return r.run_draw(draw_ids[i], i, plans[i], framebuffer, state, draws[i], kernel, uniforms,
+                        trace);
+    }));
+  return stats;
+}
+
+DrawStatistics Renderer::Impl::run_draw(uint64_t draw_id, uint32_t draw_index, DrawPlan& plan,
+                                        Framebuffer& framebuffer, const PipelineState& state,
+                                        const DrawInput& input, const ShaderKernel& kernel,
+                                        UniformBlock uniforms, DrawTrace* trace) {
   std::vector<std::vector<FragmentTrace>> tile_traces;
   if (trace) {
     plan.fragment.trace = &trace->request;
@@ -415,9 +471,8 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   stats.draw_id = draw_id;
   stats.vertices_submitted = uint64_t(input.count) * input.instance_count;
   const auto mark_start = Clock::now();
-  mark_referenced_vertices(r.pool, draw_id, input,
-                           restart_index(state.primitive_restart, input.indices), plan.vertex_count,
-                           kernel.components, r.shaded);
+  mark_referenced_vertices(pool, draw_id, input, plan.restart_index, plan.vertex_count,
+                           kernel.components, shaded);
   stats.vertex_stage_ns = elapsed_ns(mark_start, Clock::now());
   // Instance by instance, each one the whole pipeline: its primitives reach every pixel
   // after the last instance's, as GL orders them.
@@ -427,24 +482,23 @@ DrawStatistics Renderer::draw(Framebuffer& framebuffer, const PipelineState& sta
   for (uint32_t instance = 0; instance < input.instance_count; ++instance) {
     const auto vertex_start = Clock::now();
     stats.vertex_shader_invocations +=
-        shade_vertices(r.pool, input, instance, kernel, uniforms.data,
-                       {&plan.primitive.clip_planes, &plan.primitive.setup.viewport}, r.shaded);
+        shade_vertices(pool, input, instance, draw_index, kernel, uniforms.data,
+                       {&plan.primitive.clip_planes, &plan.primitive.setup.viewport}, shaded);
     const auto setup_start = Clock::now();
-    primitives += run_primitive_stage(r.pool, plan.primitive, input, r.shaded, r.chunks);
+    primitives += run_primitive_stage(pool, plan.primitive, input, shaded, chunks);
     const auto raster_start = Clock::now();
-    pass_cycles += r.run_tile_pass(plan, framebuffer, kernel, uniforms.data, trace, tile_traces);
+    pass_cycles += run_tile_pass(plan, framebuffer, kernel, uniforms.data, trace, tile_traces);
     const auto raster_end = Clock::now();
     if (trace)
-      r.complete_trace(draw_id, instance, state, input, plan.primitive.assembly, tile_traces,
-                       *trace);
-    for (const FragmentCounters& tile : r.tile_counters) fragments += tile;
+      complete_trace(draw_id, instance, state, input, plan.primitive.assembly, tile_traces, *trace);
+    for (const FragmentCounters& tile : tile_counters) fragments += tile;
     stats.vertex_stage_ns += elapsed_ns(vertex_start, setup_start);
     stats.setup_and_binning_ns += elapsed_ns(setup_start, raster_start);
     stats.raster_and_fragment_ns += elapsed_ns(raster_start, raster_end);
   }
   add_counters(primitives, fragments, stats);
   split_raster_time(fragments, pass_cycles,
-                    tile_pass_threads(r.pool.threads(), plan.primitive.grid.count()), stats);
+                    tile_pass_threads(pool.threads(), plan.primitive.grid.count()), stats);
   return stats;
 }
 
@@ -499,6 +553,7 @@ DrawPlan Renderer::Impl::plan_draw(uint64_t draw_id, const Framebuffer& framebuf
       resolve_qualifiers(draw_id, state, kernel);
 
   PrimitiveStageState& primitive = plan.primitive;
+  plan.restart_index = restart_index(state.primitive_restart, input.indices);
   primitive.assembly = assemble_draw(state, input);
   primitive.setup = make_setup_state(resolved, framebuffer.width(), framebuffer.height(),
                                      framebuffer.samples(), kernel.components, qualifier.data());

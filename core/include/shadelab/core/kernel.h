@@ -33,7 +33,7 @@ namespace shadelab {
 
 // Bumped with every change to a layout or a signature in this file (2: weights per
 // interpolation mode, for centroid; 3: sample shading, interpolateAt*, gl_SampleMask;
-// 4: instanced draws, gl_InstanceID).
+// 4: instanced draws and multi-draws, gl_InstanceID and gl_DrawID).
 inline constexpr uint32_t kKernelAbiVersion = 4;
 
 // GL_MAX_VERTEX_ATTRIBS (GL 4.6 guarantees 16).
@@ -75,11 +75,12 @@ inline constexpr uint32_t kVertexBatchSize = kBatchLanes;
 class VertexAttributes {
  public:
   VertexAttributes(std::span<const VertexAttribute> attributes, uint32_t vertex_id,
-                   uint32_t instance_id = 0, uint32_t base_instance = 0)
+                   uint32_t instance_id = 0, uint32_t base_instance = 0, uint32_t draw_index = 0)
       : attributes_(attributes),
         vertex_id_(vertex_id),
         instance_id_(instance_id),
-        base_instance_(base_instance) {}
+        base_instance_(base_instance),
+        draw_index_(draw_index) {}
 
   glm::vec4 operator[](uint32_t index) const {
     glm::vec4 value(0.0f, 0.0f, 0.0f, 1.0f);
@@ -98,12 +99,15 @@ class VertexAttributes {
   uint32_t vertex_id() const { return vertex_id_; }
   // gl_InstanceID: the instance, from 0 (the base instance is not added, as in GL).
   uint32_t instance_id() const { return instance_id_; }
+  // gl_DrawID: the draw's place in its multi-draw's list (0 for a single draw).
+  uint32_t draw_index() const { return draw_index_; }
 
  private:
   std::span<const VertexAttribute> attributes_;
   uint32_t vertex_id_;
   uint32_t instance_id_;
   uint32_t base_instance_;
+  uint32_t draw_index_;
 };
 
 // What a vertex kernel reads: lane i is the vertex vertex_ids[i] of instance instance_id.
@@ -115,9 +119,10 @@ struct VertexBatch {
   uint32_t count;              // 1 to kVertexBatchSize
   uint32_t instance_id = 0;    // gl_InstanceID
   uint32_t base_instance = 0;  // DrawInput::base_instance, for the instanced attributes
+  uint32_t draw_index = 0;     // gl_DrawID
 
   VertexAttributes lane(uint32_t i) const {
-    return {attributes, vertex_ids[i], instance_id, base_instance};
+    return {attributes, vertex_ids[i], instance_id, base_instance, draw_index};
   }
 };
 

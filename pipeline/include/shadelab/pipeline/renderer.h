@@ -18,7 +18,9 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 #include <type_traits>
+#include <vector>
 
 #include <glm/vec4.hpp>
 
@@ -41,6 +43,10 @@ namespace shadelab {
 inline constexpr uint32_t kDefaultTileSize = 128;
 inline constexpr uint32_t kMinTileSize = 8;
 inline constexpr uint32_t kMaxTileSize = 1024;
+
+// An instanced draw's bound on instance_count: each instance is a pass of the whole
+// pipeline, and 2^24 passes of even a tiny draw take about a minute.
+inline constexpr uint32_t kMaxInstances = 1u << 24;
 
 // gl_VertexID bound for draws without attributes (vertex shaders that generate geometry
 // from gl_VertexID); it bounds the per-draw vertex storage at 2^24 vertices.
@@ -84,11 +90,29 @@ class Renderer {
                       const ShaderKernel& kernel, UniformBlock uniforms,
                       DrawTrace* trace = nullptr);
 
+  // glMultiDrawElementsBaseVertex, glMultiDrawArrays: the draws of `draws` one after the
+  // other, each its own draw (its own draw id and statistics, in order), with gl_DrawID
+  // (VertexAttributes::draw_index()) its place in the list. Every draw is checked, its
+  // indices included, before the first one is drawn: a refused list draws nothing.
+  std::vector<DrawStatistics> multi_draw(Framebuffer& framebuffer, const PipelineState& state,
+                                         std::span<const DrawInput> draws,
+                                         const ShaderKernel& kernel, UniformBlock uniforms,
+                                         DrawTrace* trace = nullptr);
+
   // Draws with the C++ shader struct S (shader.h): its kernel, instantiated here.
   template <Shader S>
   DrawStatistics draw(Framebuffer& framebuffer, const PipelineState& state, const DrawInput& input,
                       const typename S::Uniforms& uniforms, DrawTrace* trace = nullptr) {
     return draw(framebuffer, state, input, shader_kernel<S>(), UniformBlock::of(uniforms), trace);
+  }
+
+  template <Shader S>
+  std::vector<DrawStatistics> multi_draw(Framebuffer& framebuffer, const PipelineState& state,
+                                         std::span<const DrawInput> draws,
+                                         const typename S::Uniforms& uniforms,
+                                         DrawTrace* trace = nullptr) {
+    return multi_draw(framebuffer, state, draws, shader_kernel<S>(), UniformBlock::of(uniforms),
+                      trace);
   }
 
   // glClear on the renderer's threads (a 1080p colour + depth clear is 40 MB of stores).

@@ -41,7 +41,7 @@ namespace shadelab::scene {
 // 5: a plugin lists kernels instead of instantiating the pipeline for its shaders.
 // 6: kernel ABI 2 (centroid weights in FragmentKernelInput).
 // 7: kernel ABI 3 (sample shading, interpolateAt*, gl_SampleMask).
-// 8: kernel ABI 4 (instanced draws, gl_InstanceID).
+// 8: kernel ABI 4 (instanced draws and multi-draws, gl_InstanceID and gl_DrawID).
 inline constexpr uint32_t kPluginAbiVersion = 8;
 
 // The entry point's name, as SHADELAB_PLUGIN defines it.
