@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -215,6 +217,28 @@ TEST(SceneFile, BadInputNamesTheKeyPath) {
       {R"({"objects": [{"mesh": {"file": ""}}]})",
        {},
        "objects[0].mesh.file: expected a file name"},
+      {R"({"objects": [{"mesh": {"procedural": "cube"}, "topology": "triangle_strip"}]})",
+       {},
+       "objects[0].topology: a mesh file's or a procedural mesh's indices are a triangle list"},
+      {R"({"objects": [{"mesh": {"positions": [0, 0, 0, 1]}}]})",
+       {},
+       "objects[0].mesh.positions: expected x, y, z per vertex, got 4 numbers"},
+      {R"({"objects": [{"mesh": {"positions": [0, 0, 0], "normals": []}}]})",
+       {},
+       "objects[0].mesh.normals: expected one normal per vertex (1), got 0"},
+      {R"({"objects": [{"mesh": {"positions": [0, 0, 0], "indices": [-1]}}]})",
+       {},
+       "objects[0].mesh.indices[0]: expected an integer from 0 to 4294967295, got -1"},
+      {R"({"objects": [{"mesh": {"positions": [0, 0, 0, 1, 0, 0, 0, 1, 0], "indices": [0, 1, 5]}}]})",
+       {},
+       "test.json: objects[0].mesh.indices[2]: vertex index 5, but the mesh has 3 vertices"},
+      {R"({"objects": [{"mesh": {"procedural": "sphere"}, "primitive_restart": 0}]})",
+       {},
+       "objects[0].primitive_restart: a mesh file's or a procedural mesh's indices have no "
+       "restart index"},
+      {R"({"objects": [{"mesh": {"positions": [0, 0, 0]}, "topology": "lines"}]})",
+       {},
+       "objects[0].topology: unknown value \"lines\""},
       {kMinimal, {"pipeline.provoking"}, "--set pipeline.provoking: expected key=value"},
       {kMinimal, {"objects[3].shader.name=x"}, "--set objects[3]: no such element"},
       {kMinimal, {"resolution=[64]"}, "resolution: expected 2 integers"},
@@ -314,6 +338,71 @@ TEST(RenderScene, UnknownShaderAndUnknownVaryingAreErrorsBeforeDrawing) {
                 "shader": {"name": "depth", "qualifiers": {"eye_normal": "flat"}}}]})")
                 .find("objects[0].shader.qualifiers.eye_normal: shader depth declares no"),
             std::string::npos);
+}
+
+// An inline strip in clip space (identity camera): vertex 2j at x = -0.9 + 0.2 j, y = -0.5,
+// vertex 2j + 1 0.1 to its right at y = 0.5 (window x = 32 (x + 1)); the indices restart
+// after vertex 3.
+const char* kInlineStrip = R"({"resolution": [64, 16],
+  "camera": {"view": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1],
+             "projection": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]},
+  "objects": [{"mesh": {"positions": [-0.9, -0.5, 0, -0.8, 0.5, 0, -0.7, -0.5, 0, -0.6, 0.5, 0,
+                                      -0.5, -0.5, 0, -0.4, 0.5, 0, -0.3, -0.5, 0, -0.2, 0.5, 0],
+                        "indices": [0, 1, 2, 3, 99, 4, 5, 6, 7]},
+               "topology": "triangle_strip", "primitive_restart": 99,
+               "shader": {"name": "primitive-id"}}]})";
+
+TEST(SceneFile, InlineMeshesTakeATopologyAndPrimitiveRestart) {
+  const Scene scene = parse(kInlineStrip);
+  const SceneObject& object = scene.objects.at(0);
+  EXPECT_EQ(object.mesh.kind, MeshSpec::Kind::Inline);
+  EXPECT_EQ(object.mesh.positions.size(), 24u);
+  EXPECT_EQ(object.mesh.indices, (std::vector<uint32_t>{0, 1, 2, 3, 99, 4, 5, 6, 7}));
+  EXPECT_EQ(object.topology, Topology::TriangleStrip);
+  EXPECT_EQ(object.primitive_restart.index, std::optional<uint32_t>(99));
+  EXPECT_FALSE(object.primitive_restart.fixed_index);
+  const Scene fixed = parse(kInlineStrip, {"objects[0].primitive_restart=true",
+                                           "objects[0].mesh.indices=[0,1,2,3,4294967295,4,5,6,7]"});
+  EXPECT_TRUE(fixed.objects.at(0).primitive_restart.fixed_index);
+  EXPECT_FALSE(fixed.objects.at(0).primitive_restart.index);
+  // 99 is no restart index for the fixed index, and names no vertex.
+  EXPECT_NE(error_of(kInlineStrip, {"objects[0].primitive_restart=true"})
+                .find("objects[0].mesh.indices[4]: vertex index 99, but the mesh has 8 vertices"),
+            std::string::npos);
+}
+
+TEST(RenderScene, DrawsAnInlineStripWithRestarts) {
+  const Scene scene = parse(kInlineStrip);
+  SceneMeshes meshes = build_meshes(scene);
+  Renderer renderer({.threads = 1});
+  const RenderResult result = render_scene(scene, renderer, meshes);
+  // Two strips of two triangles, ids 0 to 3: the first run within pixels 3 to 12, the
+  // second 16 to 25, and no triangle joins them across 13 to 15.
+  EXPECT_EQ(result.statistics.primitives_submitted, 4u);
+  std::map<uint32_t, std::pair<uint32_t, uint32_t>> columns;
+  for (uint32_t y = 0; y < 16; ++y)
+    for (uint32_t x = 0; x < 64; ++x) {
+      const uint32_t id = result.framebuffer.primitive_id(x, y);
+      if (id == kNoPrimitive) continue;
+      const auto [it, fresh] = columns.try_emplace(id, x, x);
+      it->second.first = std::min(it->second.first, x);
+      it->second.second = std::max(it->second.second, x);
+    }
+  ASSERT_EQ(columns.size(), 4u);
+  EXPECT_LE(columns.at(1).second, 12u);
+  EXPECT_GE(columns.at(2).first, 16u);
+  // The barycentric view unwelds triangle lists only.
+  const Scene barycentric = parse(kInlineStrip, {"objects[0].shader.name=barycentric"});
+  SceneMeshes barycentric_meshes = build_meshes(barycentric);
+  try {
+    render_scene(barycentric, renderer, barycentric_meshes);
+    ADD_FAILURE() << "the barycentric view drew a strip";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("objects[0].shader: barycentric reads corner "
+                                         "barycentrics, which need a triangle list"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

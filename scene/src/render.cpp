@@ -30,6 +30,17 @@ Mesh build_mesh(const MeshSpec& spec, const MeshLoadOptions& options) {
       return make_torus(spec.major_radius, spec.minor_radius, spec.rings, spec.sides);
     case MeshSpec::Kind::Plane:
       return make_plane(spec.width, spec.depth, spec.subdivisions_x, spec.subdivisions_z);
+    case MeshSpec::Kind::Inline: {
+      Mesh mesh;
+      mesh.positions = spec.positions;
+      mesh.normals = spec.normals;
+      for (size_t v = mesh.normals.size() / 3; v < spec.positions.size() / 3; ++v)
+        mesh.normals.insert(mesh.normals.end(), {0.0f, 0.0f, 1.0f});
+      mesh.indices = spec.indices;
+      if (mesh.indices.empty())
+        for (uint32_t v = 0; v < spec.positions.size() / 3; ++v) mesh.indices.push_back(v);
+      return mesh;
+    }
   }
   throw Error("unknown mesh kind");
 }
@@ -156,6 +167,8 @@ void check_vertex_ids_exact(const Scene& scene, const SceneMeshes& meshes) {
 PipelineState object_state(const Scene& scene, const SceneObject& object,
                            const ShaderProgram& program) {
   PipelineState state = scene.pipeline;
+  state.topology = object.topology;
+  state.primitive_restart = object.primitive_restart;
   state.qualifier_overrides = qualifier_overrides(scene, object, program);
   program.adjust_state(state);
   return state;
@@ -163,9 +176,11 @@ PipelineState object_state(const Scene& scene, const SceneObject& object,
 
 const Mesh& object_mesh(SceneMeshes& meshes, size_t index, const ShaderProgram& program) {
   if (!program.needs_corner_barycentrics()) return meshes.meshes.at(index);
-  if (meshes.unwelded.empty())
-    for (const Mesh& mesh : meshes.meshes) meshes.unwelded.push_back(unweld(mesh));
-  return meshes.unwelded.at(index);
+  // Only the objects drawn so: another object's mesh may be no list to unweld.
+  meshes.unwelded.resize(meshes.meshes.size());
+  Mesh& unwelded = meshes.unwelded.at(index);
+  if (unwelded.positions.empty()) unwelded = unweld(meshes.meshes.at(index));
+  return unwelded;
 }
 
 std::vector<const ShaderProgram*> object_programs(const Scene& scene,
@@ -181,6 +196,15 @@ std::vector<const ShaderProgram*> object_programs(const Scene& scene,
     }
   }
   if (shader_override.empty()) check_qualifier_names(scene, programs);
+  // The corner barycentrics come from unwelding the mesh's triangles as a list.
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    const SceneObject& object = scene.objects[i];
+    const bool list = object.topology == Topology::TriangleList &&
+                      !object.primitive_restart.fixed_index && !object.primitive_restart.index;
+    if (programs[i]->needs_corner_barycentrics() && !list)
+      throw Error(scene.source + ": " + object.name + ".shader: " + programs[i]->name() +
+                  " reads corner barycentrics, which need a triangle list without restarts");
+  }
   return programs;
 }
 
@@ -355,6 +379,11 @@ RenderResult render_and_write(const Scene& scene, Renderer& renderer,
                      aov.kind == AovKind::Depth         ? "depth"
                      : aov.kind == AovKind::PrimitiveId ? "the primitive id"
                                                         : "this output variable");
+  // The views the output variables draw with, looked up before anything is drawn.
+  for (const AovKind kind : {AovKind::Barycentrics, AovKind::ScreenBarycentrics})
+    if (wants_output(scene, kind))
+      object_programs(scene, registry,
+                      kind == AovKind::Barycentrics ? "barycentric" : "screen-barycentric");
   SceneMeshes meshes = build_meshes(scene);
   if (wants_output(scene, AovKind::ProvokingVertex)) check_vertex_ids_exact(scene, meshes);
   RenderResult result = render_scene(scene, renderer, meshes, registry, progress);

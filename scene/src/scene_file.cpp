@@ -168,6 +168,12 @@ constexpr std::array kEvaluations{std::pair{"per-vertex", Evaluation::PerVertex}
 constexpr std::array kNormalMatrices{
     std::pair{"inverse-transpose", shaders::NormalMatrixMode::InverseTranspose},
     std::pair{"upper-left", shaders::NormalMatrixMode::UpperLeft}};
+constexpr std::array kTopologies{
+    std::pair{"triangles", Topology::TriangleList},
+    std::pair{"triangle_strip", Topology::TriangleStrip},
+    std::pair{"triangle_fan", Topology::TriangleFan},
+    std::pair{"triangles_adjacency", Topology::TrianglesAdjacency},
+    std::pair{"triangle_strip_adjacency", Topology::TriangleStripAdjacency}};
 constexpr std::array kProvoking{std::pair{"first", ProvokingVertex::First},
                                 std::pair{"last", ProvokingVertex::Last}};
 constexpr std::array kCull{std::pair{"none", CullMode::None}, std::pair{"back", CullMode::Back},
@@ -272,6 +278,52 @@ uint32_t tessellation(const Node& node, int64_t minimum) {
   return uint32_t(node.integer(minimum, kMaxTessellation));
 }
 
+// An inline mesh's coordinates: x, y, z per vertex, finite and far from float overflow.
+std::vector<float> parse_coordinates(const Node& node) {
+  node.expect_array();
+  if (node.size() % 3 != 0)
+    node.fail("expected x, y, z per vertex, got " + std::to_string(node.size()) + " numbers");
+  std::vector<float> values;
+  for (size_t i = 0; i < node.size(); ++i) values.push_back(node.at(i).float_in(-1e6, 1e6));
+  return values;
+}
+
+MeshSpec parse_inline_mesh(const Node& node) {
+  node.expect_object({"positions", "normals", "indices"});
+  MeshSpec mesh;
+  mesh.kind = MeshSpec::Kind::Inline;
+  mesh.positions = parse_coordinates(node["positions"]);
+  if (mesh.positions.empty()) node["positions"].fail("expected at least one vertex");
+  if (node.has("normals")) {
+    mesh.normals = parse_coordinates(node["normals"]);
+    if (mesh.normals.size() != mesh.positions.size())
+      node["normals"].fail("expected one normal per vertex (" +
+                           std::to_string(mesh.positions.size() / 3) + "), got " +
+                           std::to_string(mesh.normals.size() / 3));
+  }
+  if (node.has("indices")) {
+    const Node indices = node["indices"];
+    indices.expect_array();
+    for (size_t i = 0; i < indices.size(); ++i)
+      mesh.indices.push_back(uint32_t(indices.at(i).integer(0, 0xFFFFFFFFll)));
+  }
+  return mesh;
+}
+
+// Every index of an inline mesh names one of its vertices, or is the object's restart index.
+void check_inline_indices(const Node& mesh, const SceneObject& object) {
+  const std::vector<uint32_t>& indices = object.mesh.indices;
+  const size_t vertices = object.mesh.positions.size() / 3;
+  const PrimitiveRestart& restart = object.primitive_restart;
+  for (size_t i = 0; i < indices.size(); ++i) {
+    const bool restarts =
+        (restart.fixed_index && indices[i] == 0xFFFFFFFFu) || restart.index == indices[i];
+    if (indices[i] >= vertices && !restarts)
+      mesh["indices"].at(i).fail("vertex index " + std::to_string(indices[i]) +
+                                 ", but the mesh has " + std::to_string(vertices) + " vertices");
+  }
+}
+
 MeshSpec parse_mesh(const Node& node, const std::filesystem::path& base_folder) {
   if (!node.value().is_object()) node.fail("expected an object, got " + type_name(node.value()));
   MeshSpec mesh;
@@ -284,7 +336,8 @@ MeshSpec parse_mesh(const Node& node, const std::filesystem::path& base_folder) 
                                                           : base_folder / file;
     return mesh;
   }
-  if (!node.has("procedural")) node.fail("expected \"file\" or \"procedural\"");
+  if (node.has("positions")) return parse_inline_mesh(node);
+  if (!node.has("procedural")) node.fail("expected \"file\", \"procedural\" or \"positions\"");
   constexpr std::array kinds{
       std::pair{"cube", MeshSpec::Kind::Cube}, std::pair{"sphere", MeshSpec::Kind::Sphere},
       std::pair{"torus", MeshSpec::Kind::Torus}, std::pair{"plane", MeshSpec::Kind::Plane}};
@@ -323,6 +376,7 @@ MeshSpec parse_mesh(const Node& node, const std::filesystem::path& base_folder) 
       }
       break;
     case MeshSpec::Kind::File:
+    case MeshSpec::Kind::Inline:
       break;
   }
   return mesh;
@@ -590,11 +644,32 @@ Scene parse_scene(std::string_view text, const std::string& source,
   if (objects.size() == 0) objects.fail("expected at least one object");
   for (size_t i = 0; i < objects.size(); ++i) {
     const Node node = objects.at(i);
-    node.expect_object({"name", "mesh", "transform", "material", "shader"});
+    node.expect_object(
+        {"name", "mesh", "topology", "primitive_restart", "transform", "material", "shader"});
     SceneObject object;
     object.name = node.has("name") ? node["name"].string() : node.path();
     if (!node.has("mesh")) node.fail("expected \"mesh\"");
     object.mesh = parse_mesh(node["mesh"], base_folder);
+    if (node.has("topology")) {
+      object.topology = node["topology"].choice(kTopologies);
+      if (object.topology != Topology::TriangleList && object.mesh.kind != MeshSpec::Kind::Inline)
+        node["topology"].fail(
+            "a mesh file's or a procedural mesh's indices are a triangle list; "
+            "other topologies need an inline mesh (\"positions\")");
+    }
+    if (node.has("primitive_restart")) {
+      if (object.mesh.kind != MeshSpec::Kind::Inline)
+        node["primitive_restart"].fail(
+            "a mesh file's or a procedural mesh's indices have no "
+            "restart index; restarts need an inline mesh");
+      // true: GL_PRIMITIVE_RESTART_FIXED_INDEX; an integer: glPrimitiveRestartIndex.
+      const Node restart = node["primitive_restart"];
+      if (restart.value().is_boolean())
+        object.primitive_restart.fixed_index = restart.boolean();
+      else
+        object.primitive_restart.index = uint32_t(restart.integer(0, 0xFFFFFFFFll));
+    }
+    if (object.mesh.kind == MeshSpec::Kind::Inline) check_inline_indices(node["mesh"], object);
     if (node.has("transform")) object.model = parse_transform(node["transform"]);
     if (node.has("material")) {
       const Node material = node["material"];

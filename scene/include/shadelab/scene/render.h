@@ -37,7 +37,7 @@ shaders::ShadingUniforms object_uniforms(const Scene& scene, const SceneObject& 
 // framebuffer and the meshes before it hold; the mesh files load with scene.mesh_loading.
 struct SceneMeshes {
   std::vector<Mesh> meshes;    // as loaded
-  std::vector<Mesh> unwelded;  // built on first use by a shader that needs them
+  std::vector<Mesh> unwelded;  // each built on first use by a shader that needs it
 };
 SceneMeshes build_meshes(const Scene& scene);
 
@@ -47,8 +47,8 @@ SceneMeshes build_meshes(const Scene& scene);
 PipelineState object_state(const Scene& scene, const SceneObject& object,
                            const ShaderProgram& program);
 
-// The mesh object `index` is drawn with by `program`: as loaded, or unwelded (built for
-// every object on first use) when the program reads per-corner barycentrics.
+// The mesh object `index` is drawn with by `program`: as loaded, or unwelded (built on
+// first use) when the program reads per-corner barycentrics.
 const Mesh& object_mesh(SceneMeshes& meshes, size_t index, const ShaderProgram& program);
 
 // The programs of the scene's objects, every name looked up (and every qualifier override

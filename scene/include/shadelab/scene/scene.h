@@ -24,10 +24,11 @@ SHADELAB_API_BEGIN
 
 namespace shadelab::scene {
 
-// Where an object's triangles come from: a mesh file, or a built-in procedural mesh with
-// its parameters (mesh/include/shadelab/mesh/procedural.h).
+// Where an object's triangles come from: a mesh file, a built-in procedural mesh with
+// its parameters (mesh/include/shadelab/mesh/procedural.h), or vertices and indices
+// written in the scene file.
 struct MeshSpec {
-  enum class Kind { File, Cube, Sphere, Torus, Plane };
+  enum class Kind { File, Cube, Sphere, Torus, Plane, Inline };
   Kind kind = Kind::Sphere;
   std::filesystem::path file;  // Kind::File: resolved against the scene file's folder
   float size = 1.0f;           // cube edge length
@@ -37,6 +38,10 @@ struct MeshSpec {
   uint32_t rings = 48, sides = 24;
   float width = 1.0f, depth = 1.0f;  // plane
   uint32_t subdivisions_x = 1, subdivisions_z = 1;
+  // Kind::Inline: xyz per vertex, the normals (0, 0, 1) unless given, and the elements in
+  // the object's topology (each vertex in order unless given).
+  std::vector<float> positions, normals;
+  std::vector<uint32_t> indices;
 };
 
 // Which shading model, and how it is evaluated. The registry name of the shader is built
@@ -59,6 +64,10 @@ struct ShaderSpec {
 struct SceneObject {
   std::string name;  // for messages; "objects[i]" when the file gives none
   MeshSpec mesh;
+  // How the mesh's indices make primitives: a mesh file's and a procedural mesh's are
+  // triangle lists, an inline mesh's whatever it was written as.
+  Topology topology = Topology::TriangleList;
+  PrimitiveRestart primitive_restart;
   glm::mat4 model{1.0f};
   shaders::PhongMaterial material;
   ShaderSpec shader;
