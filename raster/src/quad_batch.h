@@ -31,6 +31,8 @@ struct QuadBatch {
   // of its lane i (4 lanes of up to 8 samples). A lane is covered where any of its are.
   // Not padded: the padding quads cover nothing.
   std::array<uint32_t, kBatchQuads> sample_coverage{};
+  // The triangle every quad belongs to, or null when the batch is empty or mixed.
+  const TriangleSetup* sole_triangle = nullptr;
 
   // Whether a quad at (x, y) covering `lanes` would cover a pixel one of the batch's quads
   // covers: the batch must be shaded first, so that each pixel sees its fragments in
@@ -66,15 +68,12 @@ struct QuadBatch {
   }
 
   // Whether every quad is the same triangle's (a large triangle fills whole batches).
-  bool one_triangle() const {
-    bool same = true;
-    for (uint32_t quad = 1; quad < quad_count; ++quad) same = same && triangle[quad] == triangle[0];
-    return same;
-  }
+  bool one_triangle() const { return sole_triangle != nullptr; }
 
   void clear() {
     quad_count = 0;
     coverage = 0;
+    sole_triangle = nullptr;
   }
 };
 

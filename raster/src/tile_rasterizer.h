@@ -33,11 +33,13 @@ template <bool kMultisample = false, class Shade>
 void add_quad(const TriangleSetup& tri, const float* interpolation, int32_t x, int32_t y,
               uint32_t lanes, const std::array<int64_t, 3>& edge, Shade& shade, QuadBatch& batch,
               uint32_t sample_coverage = 0) {
-  if (batch.covers_pixels_of(x, y, lanes)) {
+  // A triangle's own quads never share a pixel: a batch of only its quads cannot conflict.
+  if (batch.sole_triangle != &tri && batch.covers_pixels_of(x, y, lanes)) {
     shade(batch);
     batch.clear();
   }
   const uint32_t quad = batch.quad_count++;
+  batch.sole_triangle = quad == 0 || batch.sole_triangle == &tri ? &tri : nullptr;
   batch.triangle[quad] = &tri;
   batch.interpolation[quad] = interpolation;
   batch.quad_x[quad] = x;
