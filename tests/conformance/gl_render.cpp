@@ -11,14 +11,16 @@ constexpr const char* kVertexShader = R"(#version 450 core
 layout(location = 0) in vec4 a_position;
 layout(location = 1) in vec4 a_attr;
 layout(location = 2) in vec4 a_flat;
+layout(location = 3) in vec4 a_instance;
+uniform vec2 u_pixel;  // 2 / framebuffer size
 out vec4 v_smooth;
 noperspective out vec4 v_noperspective;
 flat out vec4 v_flat;
 void main() {
-  gl_Position = a_position;
+  gl_Position = a_position + vec4(a_instance.xy * u_pixel * a_position.w, 0.0, 0.0);
   v_smooth = a_attr;
   v_noperspective = a_attr;
-  v_flat = a_flat;
+  v_flat = a_flat + vec4(0.0, 0.0, 0.0, 1000.0 * float(gl_InstanceID) + a_instance.z);
 }
 )";
 
@@ -110,7 +112,9 @@ bool GlRenderer::init(std::string& error) {
     glVertexAttribPointer(i, 4, GL_FLOAT, GL_FALSE, sizeof(Vertex),
                           reinterpret_cast<const void*>(uintptr_t(i * 4 * sizeof(float))));
   }
+  glGenBuffers(1, &instance_buffer_);
   glUseProgram(program_);
+  glUniform2f(glGetUniformLocation(program_, "u_pixel"), 2.0f / float(kW), 2.0f / float(kH));
   glPixelStorei(GL_PACK_ALIGNMENT, 4);
   if (glGetError() != GL_NO_ERROR) return fail(error, "GL error during setup");
   return true;
@@ -154,13 +158,28 @@ Image GlRenderer::render(const Scene& scene, std::string& error) {
     } else {
       glDisable(GL_PRIMITIVE_RESTART);
     }
+    if (draw.instances.empty()) {
+      glDisableVertexAttribArray(3);
+      glVertexAttrib4f(3, 0.0f, 0.0f, 0.0f, 1.0f);
+    } else {
+      glBindBuffer(GL_ARRAY_BUFFER, instance_buffer_);
+      glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(draw.instances.size() * sizeof(vec4)),
+                   draw.instances.data(), GL_STREAM_DRAW);
+      glEnableVertexAttribArray(3);
+      glVertexAttribPointer(3, 4, GL_FLOAT, GL_FALSE, sizeof(vec4), nullptr);
+      glVertexAttribDivisor(3, draw.divisor);
+      glBindBuffer(GL_ARRAY_BUFFER, vbo_);
+    }
+    const GLsizei instances = GLsizei(draw.instance_count);
     if (draw.indices.empty()) {
-      glDrawArrays(gl_mode(draw.topology), 0, GLsizei(draw.vertices.size()));
+      glDrawArraysInstancedBaseInstance(gl_mode(draw.topology), 0, GLsizei(draw.vertices.size()),
+                                        instances, draw.base_instance);
     } else {
       glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(draw.indices.size() * sizeof(uint32_t)),
                    draw.indices.data(), GL_STREAM_DRAW);
-      glDrawElementsBaseVertex(gl_mode(draw.topology), GLsizei(draw.indices.size()),
-                               GL_UNSIGNED_INT, nullptr, draw.base_vertex);
+      glDrawElementsInstancedBaseVertexBaseInstance(
+          gl_mode(draw.topology), GLsizei(draw.indices.size()), GL_UNSIGNED_INT, nullptr, instances,
+          draw.base_vertex, draw.base_instance);
     }
   }
   glFinish();

@@ -29,7 +29,7 @@ class GlRenderer {
 
  private:
   llvmpipe::LlvmpipeContext context_;
-  GLuint program_ = 0, fbo_ = 0, depth_ = 0, vao_ = 0, vbo_ = 0, ibo_ = 0;
+  GLuint program_ = 0, fbo_ = 0, depth_ = 0, vao_ = 0, vbo_ = 0, ibo_ = 0, instance_buffer_ = 0;
   std::array<GLuint, 4> textures_{};
 };
 

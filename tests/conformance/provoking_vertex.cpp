@@ -80,16 +80,19 @@ std::vector<ProvokingScene> provoking_scenes() {
   testing::Rng rng(2001);
   struct Geometry {
     std::string name;
-    sl::Topology topology;
-    std::vector<Vertex> vertices;
+    DrawCall draw;  // all of the draw but its convention
     bool exact_coverage;
-    std::vector<uint32_t> indices{};
-    int32_t base_vertex = 0;
-    std::optional<uint32_t> restart_index{};
+  };
+  const auto geometry = [](std::string name, sl::Topology topology, std::vector<Vertex> vertices,
+                           bool exact_coverage) {
+    Geometry g{std::move(name), {}, exact_coverage};
+    g.draw.topology = topology;
+    g.draw.vertices = std::move(vertices);
+    return g;
   };
   std::vector<Geometry> geometries;
   {  // list: 8 x 8 cells, one random triangle each
-    Geometry g{"list (64 triangles)", sl::Topology::TriangleList, {}, true};
+    Geometry g = geometry("list (64 triangles)", sl::Topology::TriangleList, {}, true);
     for (int cy = 0; cy < 8; ++cy)
       for (int cx = 0; cx < 8; ++cx) {
         ClipTriangle p;
@@ -102,7 +105,7 @@ std::vector<ProvokingScene> provoking_scenes() {
           v = clip_from_window(x, y, z, 1.0);
         }
         if (rng.coin()) std::swap(p[1], p[2]);
-        for (const vec4& v : p) g.vertices.push_back({v, vec4(0.0f), vec4(0.0f)});
+        for (const vec4& v : p) g.draw.vertices.push_back({v, vec4(0.0f), vec4(0.0f)});
       }
     geometries.push_back(g);
   }
@@ -120,16 +123,16 @@ std::vector<ProvokingScene> provoking_scenes() {
     }
     return v;
   };
-  geometries.push_back({"strip (40 triangles)", sl::Topology::TriangleStrip,
-                        strip(8, 248, 10, 70, 20, 1.0, 0.0), true});
-  geometries.push_back({"strip, w = 2 (30 triangles)", sl::Topology::TriangleStrip,
-                        strip(8, 248, 80, 120, 15, 2.0, 0.0), true});
+  geometries.push_back(geometry("strip (40 triangles)", sl::Topology::TriangleStrip,
+                                strip(8, 248, 10, 70, 20, 1.0, 0.0), true));
+  geometries.push_back(geometry("strip, w = 2 (30 triangles)", sl::Topology::TriangleStrip,
+                                strip(8, 248, 80, 120, 15, 2.0, 0.0), true));
   {  // fan: hub + 25 ring vertices over 330 degrees
-    Geometry g{"fan (24 triangles)", sl::Topology::TriangleFan, {}, true};
-    g.vertices.push_back({clip_from_window(128.3, 180.6, 0.5, 1.0), vec4(0.0f), vec4(0.0f)});
+    Geometry g = geometry("fan (24 triangles)", sl::Topology::TriangleFan, {}, true);
+    g.draw.vertices.push_back({clip_from_window(128.3, 180.6, 0.5, 1.0), vec4(0.0f), vec4(0.0f)});
     for (int k = 0; k < 25; ++k) {
       const double a = k * (330.0 / 24.0) * std::numbers::pi / 180.0;
-      g.vertices.push_back(
+      g.draw.vertices.push_back(
           {clip_from_window(128.3 + 70 * std::cos(a), 180.6 + 70 * std::sin(a) * 0.9,
                             rng.range(0.1, 0.9), 1.0),
            vec4(0.0f), vec4(0.0f)});
@@ -138,16 +141,17 @@ std::vector<ProvokingScene> provoking_scenes() {
   }
   // Partly off screen (piglit's flat-shaded strip off screen) and through the near plane:
   // the clipper must keep the original provoking vertex.
-  geometries.push_back({"strip partly off screen (x in [-90,346])", sl::Topology::TriangleStrip,
-                        strip(-90, 346, 130, 170, 16, 1.0, 0.0), false});
-  geometries.push_back({"strip through the near plane", sl::Topology::TriangleStrip,
-                        strip(8, 248, 200, 250, 12, 1.0, -0.6), false});
+  geometries.push_back(geometry("strip partly off screen (x in [-90,346])",
+                                sl::Topology::TriangleStrip,
+                                strip(-90, 346, 130, 170, 16, 1.0, 0.0), false));
+  geometries.push_back(geometry("strip through the near plane", sl::Topology::TriangleStrip,
+                                strip(8, 248, 200, 250, 12, 1.0, -0.6), false));
   {  // fan whose hub is behind the near plane
-    Geometry g{"fan, hub behind the near plane", sl::Topology::TriangleFan, {}, false};
-    g.vertices.push_back({vec4(-0.6f, -0.2f, -2.0f, 1.0f), vec4(0.0f), vec4(0.0f)});
+    Geometry g = geometry("fan, hub behind the near plane", sl::Topology::TriangleFan, {}, false);
+    g.draw.vertices.push_back({vec4(-0.6f, -0.2f, -2.0f, 1.0f), vec4(0.0f), vec4(0.0f)});
     for (int k = 0; k < 9; ++k) {
       const double a = k * 35.0 * std::numbers::pi / 180.0;
-      g.vertices.push_back(
+      g.draw.vertices.push_back(
           {clip_from_window(60 + 40 * std::cos(a), 100 + 40 * std::sin(a), 0.5, 1.0), vec4(0.0f),
            vec4(0.0f)});
     }
@@ -155,11 +159,11 @@ std::vector<ProvokingScene> provoking_scenes() {
   }
   // The list and the first strip again, each element followed by an adjacent vertex in
   // the far corner, which neither renderer may draw.
-  const auto with_adjacency = [](const Geometry& g, sl::Topology topology, const char* name) {
-    Geometry adjacent{name, topology, {}, g.exact_coverage};
-    for (const Vertex& v : g.vertices) {
-      adjacent.vertices.push_back(v);
-      adjacent.vertices.push_back(
+  const auto with_adjacency = [&](const Geometry& g, sl::Topology topology, const char* name) {
+    Geometry adjacent = geometry(name, topology, {}, g.exact_coverage);
+    for (const Vertex& v : g.draw.vertices) {
+      adjacent.draw.vertices.push_back(v);
+      adjacent.draw.vertices.push_back(
           {clip_from_window(kW - 2.5, kH - 2.5, 0.5, 1.0), vec4(0.0f), vec4(0.0f)});
     }
     return adjacent;
@@ -170,37 +174,56 @@ std::vector<ProvokingScene> provoking_scenes() {
                                       "strip with adjacency (40 triangles)"));
   // Indexed draws: the first strip and the fan with a restart index every few elements,
   // and the list behind 10 vertices it skips with a base vertex, its indices reversed.
-  const auto restarted = [](const Geometry& g, uint32_t run, const char* name) {
-    Geometry r{name, g.topology, g.vertices, g.exact_coverage};
-    r.restart_index = 0xFFFFu;
-    for (uint32_t k = 0; k < g.vertices.size(); ++k) {
-      if (k > 0 && k % run == 0) r.indices.push_back(*r.restart_index);
-      r.indices.push_back(k);
+  const auto restarted = [&](const Geometry& g, uint32_t run, const char* name) {
+    Geometry r = geometry(name, g.draw.topology, g.draw.vertices, g.exact_coverage);
+    r.draw.restart_index = 0xFFFFu;
+    for (uint32_t k = 0; k < g.draw.vertices.size(); ++k) {
+      if (k > 0 && k % run == 0) r.draw.indices.push_back(*r.draw.restart_index);
+      r.draw.indices.push_back(k);
     }
     return r;
   };
   geometries.push_back(restarted(geometries[1], 7, "strip restarted every 7 elements"));
   geometries.push_back(restarted(geometries[3], 5, "fan restarted every 5 elements"));
   {
-    Geometry g{"list, reversed indices, base vertex 10", sl::Topology::TriangleList,
-               std::vector<Vertex>(10, geometries[0].vertices[0]), true};
-    g.vertices.insert(g.vertices.end(), geometries[0].vertices.begin(),
-                      geometries[0].vertices.end());
-    g.base_vertex = 10;
-    for (uint32_t k = uint32_t(geometries[0].vertices.size()); k-- > 0;) g.indices.push_back(k);
+    Geometry g = geometry("list, reversed indices, base vertex 10", sl::Topology::TriangleList,
+                          std::vector<Vertex>(10, geometries[0].draw.vertices[0]), true);
+    g.draw.vertices.insert(g.draw.vertices.end(), geometries[0].draw.vertices.begin(),
+                           geometries[0].draw.vertices.end());
+    g.draw.base_vertex = 10;
+    for (uint32_t k = uint32_t(geometries[0].draw.vertices.size()); k-- > 0;)
+      g.draw.indices.push_back(k);
     geometries.push_back(g);
   }
   {
     Geometry g = restarted(geometries[1], 9, "strip restarted every 9 elements, base vertex 3");
-    g.vertices.insert(g.vertices.begin(), 3, g.vertices[0]);
-    g.base_vertex = 3;
+    g.draw.vertices.insert(g.draw.vertices.begin(), 3, g.draw.vertices[0]);
+    g.draw.base_vertex = 3;
+    geometries.push_back(g);
+  }
+  // Instanced: the fan four times from base instance 1 (whole-pixel offsets, exact in
+  // float on both sides), and the restarted strip three times with divisor 2.
+  {
+    Geometry g = geometries[3];
+    g.name = "fan, 3 instances from base instance 1";
+    g.draw.instances = {vec4(0, 0, 5, 0), vec4(-50, -100, 6, 0), vec4(50, -100, 7, 0),
+                        vec4(0, -50, 8, 0)};
+    g.draw.instance_count = 3;
+    g.draw.base_instance = 1;
+    geometries.push_back(g);
+  }
+  {
+    Geometry g = restarted(geometries[1], 7, "strip restarted, 3 instances, divisor 2");
+    g.draw.instances = {vec4(0, 0, 5, 0), vec4(0, 90, 6, 0)};
+    g.draw.instance_count = 3;
+    g.draw.divisor = 2;
     geometries.push_back(g);
   }
   for (Geometry& g : geometries)
-    for (uint32_t k = 0; k < g.vertices.size(); ++k) {
+    for (uint32_t k = 0; k < g.draw.vertices.size(); ++k) {
       const float w = float(rng.range(-1, 1)), z = float(rng.range(-1, 1));  // w, z, y as first
       const float y = float(rng.range(-1, 1));
-      g.vertices[k].flat = vec4(float(k + 1), y, z, w);
+      g.draw.vertices[k].flat = vec4(float(k + 1), y, z, w);
     }
 
   std::vector<ProvokingScene> scenes;
@@ -208,13 +231,8 @@ std::vector<ProvokingScene> provoking_scenes() {
     for (sl::ProvokingVertex pv : {sl::ProvokingVertex::First, sl::ProvokingVertex::Last}) {
       ProvokingScene s{{}, g.exact_coverage};
       s.scene.name = g.name + (pv == sl::ProvokingVertex::First ? " FIRST" : " LAST");
-      DrawCall draw;
-      draw.topology = g.topology;
+      DrawCall draw = g.draw;
       draw.provoking = pv;
-      draw.vertices = g.vertices;
-      draw.indices = g.indices;
-      draw.base_vertex = g.base_vertex;
-      draw.restart_index = g.restart_index;
       s.scene.draws.push_back(draw);
       scenes.push_back(s);
     }

@@ -15,10 +15,12 @@ struct CheckShader {
       sl::Varying{"flat", 4, sl::Qualifier::Flat}};
   static constexpr uint32_t color_outputs = 4;
   static void vertex(const sl::VertexAttributes& in, const Uniforms&, sl::VertexOutput<12>& out) {
-    out.position = in[0];
+    const vec4 instance = in[3];
+    out.position = in[0] + vec4(instance.x * (2.0f / float(kW)) * in[0].w,
+                                instance.y * (2.0f / float(kH)) * in[0].w, 0.0f, 0.0f);
     out.write(0, in[1]);
     out.write(4, in[1]);
-    out.write(8, in[2]);
+    out.write(8, in[2] + vec4(0.0f, 0.0f, 0.0f, 1000.0f * float(in.instance_id()) + instance.z));
   }
   static void fragment(const sl::Fragment<12>& in, const Uniforms&, sl::FragmentOutput& out) {
     out.color[0] = in.read<4>(0);
@@ -85,9 +87,15 @@ Image render_shadelab(const Scene& scene) {
   framebuffer.clear_depth(1.0f);
   for (const DrawCall& draw : scene.draws) {
     const VertexStreams streams(draw.vertices);
-    const std::array<sl::VertexAttribute, 3> attributes = streams.attributes();
+    std::vector<sl::VertexAttribute> attributes;
+    for (const sl::VertexAttribute& a : streams.attributes()) attributes.push_back(a);
+    std::vector<float> instances;
+    for (const vec4& v : draw.instances) instances.insert(instances.end(), {v.x, v.y, v.z, v.w});
+    if (!draw.instances.empty()) attributes.push_back({instances, 4, draw.divisor});
     sl::DrawInput input;
     input.attributes = attributes;
+    input.instance_count = draw.instance_count;
+    input.base_instance = draw.base_instance;
     input.count = uint32_t(draw.vertices.size());
     if (!draw.indices.empty()) {
       input.indices = std::span<const uint32_t>(draw.indices);

@@ -2,8 +2,9 @@
 // shadelab side renders them (through the public API only).
 //
 // Both sides run the same shader: attribute 0 is the clip-space position, attribute 1 is
-// passed to a smooth and to a noperspective varying, attribute 2 to a flat one, and the
-// fragment writes
+// passed to a smooth and to a noperspective varying, attribute 2 to a flat one (its w plus
+// 1000 gl_InstanceID and the instance's tag), attribute 3 (per instance, (0, 0, 0, 1)
+// when not given) moves the position by (x, y) pixels, and the fragment writes
 //   out0 = smooth, out1 = noperspective, out2 = flat,
 //   out3 = (gl_FragCoord.z, gl_FragCoord.w, 2 gl_PrimitiveID + gl_FrontFacing, 1/256).
 // With additive blending (GL_ONE, GL_ONE) out3.a * 256 counts the hits of a pixel and
@@ -57,6 +58,12 @@ struct DrawCall {
   std::vector<uint32_t> indices;
   int32_t base_vertex = 0;
   std::optional<uint32_t> restart_index;
+  // Instanced (glDraw*InstancedBaseInstance) when `instances` holds the per-instance
+  // attribute 3, (window x, y offset, tag, 0) with glVertexAttribDivisor(3, divisor).
+  std::vector<vec4> instances;
+  uint32_t divisor = 1;
+  uint32_t instance_count = 1;
+  uint32_t base_instance = 0;
 };
 
 struct Scene {
